@@ -241,15 +241,19 @@ def test_producer_restart_discards_transient(plan, healthy_run):
     sim = NetworkSimulator(tree_network(TREE), DT)
     disp = np.zeros_like(force)
     disp[restart:] = sim.step_block(force[restart:])
+    # its samples continue the stream, so one lower sequence number alone could be a glitch;
+    # the next block continuing the new sequence confirms the restart
     out = monitor.push(Block(restart, DT, force[restart:restart + BLOCK],
                              disp[restart:restart + BLOCK], 0, 0, "network_sim"))
+    assert not out.events and monitor.counters["producer_restarts"] == 0
+    blocks = (Block(b.first_index, DT, b.force, b.displacement, 0, b.sequence + 1,
+                    "network_sim") for b in _blocks(force, disp, start=restart + BLOCK))
+    out = monitor.push(next(blocks))
     assert out.events and "restarted" in out.events[0]
     assert monitor.counters["producer_restarts"] == 1
-    estimates, _, _ = _run(monitor, (Block(b.first_index, DT, b.force, b.displacement, 0,
-                                           b.sequence + 1, "network_sim")
-                                     for b in _blocks(force, disp, start=restart + BLOCK)))
+    estimates, _, _ = _run(monitor, blocks)
     assert estimates
-    assert min(e.window_start_index for e in estimates) >= restart + n // 2
+    assert min(e.window_start_index for e in estimates) >= restart + BLOCK + n // 2
     assert all(e.fit.dominant_order == pytest.approx(0.5) for e in estimates)
 
 
@@ -303,3 +307,132 @@ def test_ladder_signatures_name_spring_loss():
     base = Baseline.from_estimates([est[0]])
     assert DamageDetector(base).assess(est[1]).kind_name == "damping_loss"
     assert DamageDetector(base, signatures=sigs).assess(est[1]).kind_name == "stiffness_loss"
+
+
+# -- bounded lag, absurd data, sequence glitches (issue 9) -------------------------------------
+def test_skipping_stale_windows_keeps_the_detection(plan, healthy_run):
+    """A consumer that falls behind ingests every block but estimates only the newest window:
+    the skips are counted, each estimate says how many it follows, and the spring damage is
+    still detected within two periods of its onset."""
+    force, _, damaged, inject = healthy_run
+    n = plan.samples_per_period
+    monitor = OrderMonitor(fast(network="tree7"))
+    monitor.set_plan(plan, 1)
+    estimates, alerts = [], []
+    blocks = list(_blocks(force, damaged))
+    # the consumer is busy for ~0.4 period per estimate: it takes 7 blocks in at a time
+    for k in range(0, len(blocks), 7):
+        for block in blocks[k:k + 7]:
+            assert monitor.ingest(block).rejected is None
+        out = monitor.estimate(keep=1)
+        estimates += out.estimates
+        alerts += out.alerts
+    skipped = monitor.counters["skipped_windows"]
+    assert skipped > 0 and skipped == sum(e.skipped_before for e in estimates)
+    assert monitor.queued_windows == 0
+    # each estimate is of the newest window completed when it was made
+    assert np.diff([e.window_end_index for e in estimates]).min() > 0
+    first = next(a for a in alerts if a.level > 0)
+    assert first.kind_name == "stiffness_loss"
+    assert 0 < first.sample_time - inject * DT <= 2 * plan.period
+    assert estimates[-1].fit.dominant_order == pytest.approx(2 / 3)
+    assert estimates[0].window_end_index == 2 * n - 1 + (estimates[0].skipped_before * n) // 4
+
+
+def test_replay_of_a_run_that_skipped_gives_its_estimates(plan, healthy_run):
+    """``estimate(ends=...)`` makes exactly the windows a live run made, with its results."""
+    force, _, damaged, _ = healthy_run
+    live = OrderMonitor(fast(network="tree7"))
+    live.set_plan(plan, 1)
+    recorded = []
+    for k, block in enumerate(_blocks(force, damaged)):
+        live.ingest(block)
+        if k % 5 == 4:
+            recorded += live.estimate(keep=1).estimates
+    ends = {e.window_end_index for e in recorded}
+    replay = OrderMonitor(fast(network="tree7"))
+    replay.set_plan(plan, 1)
+    again = []
+    for block in _blocks(force, damaged):
+        replay.ingest(block)
+        again += replay.estimate(ends=ends).estimates
+    assert [e.window_end_index for e in again] == [e.window_end_index for e in recorded]
+    assert [e.fit.dominant_order for e in again] == [e.fit.dominant_order for e in recorded]
+    assert [e.skipped_before for e in again] == [e.skipped_before for e in recorded]
+    for a, b in zip(again, recorded, strict=True):
+        # same computation on the same samples in one process: only the BLAS path may differ
+        assert a.fit.J == pytest.approx(b.fit.J, rel=1e-9)
+
+
+def test_absurd_blocks_are_rejected_not_estimated(plan, healthy_run):
+    """One 1e300 displacement, one 10⁶ spike, one 10⁷-sample block: rejected and counted, no
+    estimate or alert from them; the stream goes on (a gap) and stays healthy."""
+    force, healthy, _, _ = healthy_run
+    monitor = OrderMonitor(fast(network="tree7", max_block_samples=100_000))
+    monitor.set_plan(plan, 1)
+    blocks = list(_blocks(force, healthy))
+    bad = {20: 1e300, 40: 1e6}
+    estimates, alerts, rejected = [], [], []
+    for k, b in enumerate(blocks):
+        if k in bad:
+            x = b.displacement.copy()
+            x[7] = bad[k]
+            b = Block(b.first_index, DT, b.force, x, b.stamp, b.sequence, b.source)
+        out = monitor.push(b)
+        estimates += out.estimates
+        alerts += out.alerts
+        if out.rejected:
+            rejected.append((k, out.rejected, out.message))
+        if k == 30:
+            huge = monitor.push(Block(b.first_index + b.count, DT, np.zeros(200_000),
+                                      np.zeros(200_000), 0, -1, ""))
+            assert huge.rejected == "too_long" and "200000 samples" in huge.message
+    assert [(k, r) for k, r, _ in rejected] == [(20, "implausible"), (40, "implausible")]
+    assert "1e+300 beyond" in rejected[0][2] and "running level" in rejected[1][2]
+    assert monitor.counters["rejected_implausible"] == 2
+    assert monitor.counters["rejected_too_long"] == 1
+    assert estimates and all(e.fit.dominant_order == pytest.approx(0.5) for e in estimates)
+    assert all(e.fit.J == pytest.approx(0.3951, abs=0.01) for e in estimates)
+    assert not alerts
+
+
+def test_a_new_amplitude_level_is_accepted(plan, healthy_run):
+    """Ten times the force and displacement from one block on (a new excitation amplitude, 80
+    dB would be implausible, 20 dB is not) passes; 10⁶ times passes after a run of blocks."""
+    force, healthy, _, _ = healthy_run
+    monitor = OrderMonitor(fast())
+    monitor.set_plan(plan, 1)
+    blocks = list(_blocks(force, healthy))
+    _, _, rejected = _run(monitor, (Block(b.first_index, DT, 10 * b.force, 10 * b.displacement,
+                                          b.stamp, b.sequence, b.source) if k > 15 else b
+                                    for k, b in enumerate(blocks[:40])))
+    assert not rejected
+    scale = 1e6
+    _, _, rejected = _run(monitor, (Block(b.first_index, DT, scale * b.force,
+                                          scale * b.displacement, b.stamp, b.sequence,
+                                          b.source) for b in blocks[40:60]))
+    runs = monitor.config.plausibility_blocks
+    assert rejected == ["implausible"] * (runs - 1)
+    assert monitor.counters["level_changes"] == 1
+
+
+@pytest.mark.parametrize("odd", [0, 1000], ids=["reset", "jump"])
+def test_one_sequence_glitch_is_not_a_restart(plan, healthy_run, odd):
+    """A single block whose sequence resets (or jumps by 1000) while its samples continue the
+    stream, followed by the old sequence: counted as a glitch, no window discarded."""
+    force, healthy, _, _ = healthy_run
+    clean = OrderMonitor(fast())
+    clean.set_plan(plan, 1)
+    expected, _, _ = _run(clean, _blocks(force, healthy))
+    monitor = OrderMonitor(fast())
+    monitor.set_plan(plan, 1)
+    blocks = list(_blocks(force, healthy))
+    k = 30
+    g = blocks[k]
+    blocks[k] = Block(g.first_index, DT, g.force, g.displacement, g.stamp,
+                      odd if odd == 0 else g.sequence + odd, g.source)
+    estimates, _, rejected = _run(monitor, blocks)
+    assert not rejected
+    assert monitor.counters["sequence_glitches"] == 1
+    assert monitor.counters["producer_restarts"] == 0
+    assert [e.window_end_index for e in estimates] == [e.window_end_index for e in expected]

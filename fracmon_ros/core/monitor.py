@@ -16,12 +16,36 @@ sync, so the estimates stay right):
 ``no_plan``        a block before any excitation plan arrived, when more than ``early_blocks``
                    such blocks are waiting (up to that many are kept and replayed by
                    :meth:`OrderMonitor.replay_early` once the plan is there: plan and blocks
-                   travel on different topics, so the first blocks may overtake the plan).
+                   travel on different topics, so the first blocks may overtake the plan);
+``too_long``       more than ``max_block_samples`` samples (default 2²⁰ = 1 048 576, 8 MiB
+                   per channel): a producer that sends that much at once is broken, and
+                   streaming it would take seconds of uninterruptible work;
+``implausible``    an amplitude no physical sensor of this stream produces: a peak above
+                   ``absolute_limit`` (1e100), or — once ``plausibility_blocks`` blocks set the
+                   running level — a peak ``plausibility_ratio`` (10⁴, 80 dB) above the median
+                   peak of the last accepted blocks (a 1e300 displacement, a 10⁶ spike).  The
+                   level adapts: ``plausibility_blocks`` contiguous blocks, all at one new level,
+                   are taken as a real change of level (e.g. a new excitation amplitude).
 
 A *gap* (a block starting after the next expected sample: blocks were lost) is not an error of
 the block: the stream is resynchronised at the new block (the FRF window restarts there) and the
-gap is counted.  A restarted producer (its ``sequence`` starts again from a lower value) may have
-restarted the physical simulation, so the window restarts with the transient discarded again.
+gap is counted.  A restarted producer may have restarted the physical simulation, so the window
+restarts with the transient discarded again.  A producer restarted when its ``sequence`` starts
+again from a lower value *and* either its sample index does not continue the stream or the next
+block continues the new sequence; one block whose sequence is off while its samples continue the
+stream, followed by a block that continues the old sequence, is a *sequence glitch* (counted,
+data kept).
+
+**Bounded lag.**  :meth:`OrderMonitor.push` = :meth:`~OrderMonitor.ingest` (checks, streaming
+FRF: cheap, linear in the samples) + :meth:`~OrderMonitor.estimate` (the fit and its
+uncertainty: ~0.1–0.5 s per window).  A consumer that cannot keep up ingests every block and
+then estimates only the newest completed window (``estimate(keep=1)``): the older queued windows
+are *skipped* (counted in ``skipped_windows``; each estimate says how many were skipped just
+before it), so the lag from the newest block to its estimate stays one fit, whatever the load.
+Skipping never hides a change: the newest window shows it first, and the detector's debounce
+counts the estimates made.  Offline (``push``) nothing is skipped; ``estimate(ends=...)``
+estimates exactly the windows a live run did (from its recorded ``window_end_index``), so a
+replay of a run that skipped gives its results again.
 A run of ``clock_restart_blocks`` contiguous blocks, all "backwards" or "duplicate", means the
 excitation's sample clock restarted (e.g. a restarted sweep_excitation): the stream
 resynchronises to it, transient discarded.
@@ -69,6 +93,7 @@ import dataclasses
 import math
 import time
 from collections import Counter, deque
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -79,7 +104,8 @@ from .identification import FitResult, fit_fractional_model, format_transfer_fun
 __all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
            "REJECT_REASONS"]
 
-REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwards", "no_plan")
+REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwards", "no_plan",
+                  "too_long", "implausible")
 
 
 @dataclass
@@ -124,6 +150,17 @@ class MonitorConfig:
     clock_restart_blocks: int = 5
     early_blocks: int = 256
     """Blocks kept while no plan has arrived yet (replayed once it has)."""
+    max_block_samples: int = 1 << 20
+    """Longest block accepted (samples); longer ones are rejected as ``too_long``."""
+    absolute_limit: float = 1e100
+    """A force or displacement beyond this magnitude is ``implausible`` in any unit."""
+    plausibility_ratio: float = 1e4
+    """A block whose peak exceeds the running median peak by this factor is ``implausible``."""
+    plausibility_blocks: int = 8
+    """Accepted blocks before the running level is trusted; also the run of contiguous blocks
+    at a new level that is taken as a real change of level."""
+    max_queued_windows: int = 64
+    """Completed windows kept for :meth:`OrderMonitor.estimate`; older ones are skipped."""
     network: str = ""
     bootstrap_samples: int = 100
     """Bootstrap replicates per estimate for the confidence intervals and the shift test
@@ -167,6 +204,8 @@ class EstimateResult:
     event: str | None = None
     baseline_completed: bool = False
     """This estimate completed the baseline."""
+    skipped_before: int = 0
+    """Completed windows skipped just before this one (the consumer fell behind)."""
     fit_seconds: float = 0.0
     """Wall time of the fit and of the uncertainty, spectrum, band and localisation work."""
     confidence: object | None = None
@@ -194,6 +233,17 @@ class PushResult:
     events: list[str] = field(default_factory=list)
     baseline: Baseline | None = None
     """Set when the baseline was completed by this block."""
+    skipped: int = 0
+    """Completed windows skipped (not estimated) by this call."""
+
+    def merge(self, other: PushResult) -> PushResult:
+        """``self`` with the estimates, alerts, events and skips of ``other`` appended."""
+        self.estimates += other.estimates
+        self.alerts += other.alerts
+        self.events += other.events
+        self.baseline = other.baseline if other.baseline is not None else self.baseline
+        self.skipped += other.skipped
+        return self
 
 
 class OrderMonitor:
@@ -225,7 +275,17 @@ class OrderMonitor:
         self.expected_index: int | None = None
         self.recent_starts: deque[int] = deque(maxlen=64)
         self.last_sequence: dict[str, int] = {}
+        self.sequence_suspect: dict[str, tuple[int, int]] = {}
+        """Per source: (old sequence, odd sequence) of a block whose sequence broke while its
+        samples continued the stream; the next block tells a glitch from a restart."""
         self.backwards_run: list[Block] = []
+        self.windows: deque[tuple[int, object]] = deque()
+        """Completed windows ``(end index, FrequencyResponse)`` not estimated yet."""
+        self.peaks: deque[tuple[float, float]] = deque(maxlen=32)
+        """Peak |force| and |displacement| of the last accepted blocks (plausibility level)."""
+        self.implausible_run: list[Block] = []
+        self.skipped_pending = 0
+        """Windows skipped since the last estimate (reported with the next one)."""
         self.last_estimate: EstimateResult | None = None
         self.last_alert: Alert | None = None
         self.last_block_stamp = float("nan")
@@ -290,6 +350,8 @@ class OrderMonitor:
         self.recent_starts.clear()
         self.backwards_run = []
         self.last_sequence.clear()
+        self.sequence_suspect.clear()
+        self.windows.clear()
         self.counters["plans"] += 1
         return True
 
@@ -327,6 +389,9 @@ class OrderMonitor:
         if f.ndim != 1 or f.shape != x.shape or f.size == 0:
             return "length", (f"block at index {block.first_index}: {f.size} forces and "
                               f"{x.size} displacements")
+        if f.size > self.config.max_block_samples:
+            return "too_long", (f"block at index {block.first_index}: {f.size} samples, more "
+                                f"than the {self.config.max_block_samples} accepted at once")
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(x))):
             bad = int(np.sum(~np.isfinite(f)) + np.sum(~np.isfinite(x)))
             return "non_finite", (f"block at index {block.first_index}: {bad} NaN/inf "
@@ -346,10 +411,55 @@ class OrderMonitor:
                 return "duplicate", f"block at index {block.first_index} received twice"
             return "backwards", (f"block at index {block.first_index} starts before the next "
                                  f"expected index {self.expected_index} (time went backwards)")
+        why = self._implausible(f, x)
+        if why:
+            return "implausible", f"block at index {block.first_index}: {why}"
         return None, ""
 
+    def _implausible(self, f: np.ndarray, x: np.ndarray) -> str:
+        """Why the amplitudes of a block cannot be measurements of this stream, or ``""``."""
+        c = self.config
+        peaks = (float(np.max(np.abs(f))), float(np.max(np.abs(x))))
+        for name, peak in zip(("force", "displacement"), peaks, strict=True):
+            if peak > c.absolute_limit:
+                return f"{name} peak {peak:.3g} beyond {c.absolute_limit:.3g}"
+        if len(self.peaks) < c.plausibility_blocks:
+            return ""
+        for k, (name, peak) in enumerate(zip(("force", "displacement"), peaks, strict=True)):
+            level = float(np.median([p[k] for p in self.peaks]))
+            if peak > c.plausibility_ratio * level:
+                return (f"{name} peak {peak:.3g} is {peak / level:.3g}× the running level "
+                        f"{level:.3g} (limit {c.plausibility_ratio:.3g}×)")
+        return ""
+
+    def _level_changed(self, block: Block) -> bool:
+        """``plausibility_blocks`` contiguous implausible blocks at one level: a new level."""
+        run = self.implausible_run
+        if run and block.first_index != run[-1].first_index + run[-1].count:
+            run.clear()
+        run.append(block)
+        if len(run) < self.config.plausibility_blocks:
+            return False
+        peaks = np.array([[np.max(np.abs(b.force)), np.max(np.abs(b.displacement))]
+                          for b in run])
+        if np.any(peaks.max(axis=0) > self.config.plausibility_ratio * peaks.min(axis=0)) or \
+                np.any(peaks > self.config.absolute_limit):
+            return False
+        self.counters["level_changes"] += 1
+        self.peaks.clear()
+        self.implausible_run = []
+        return True
+
     def push(self, block: Block) -> PushResult:
-        """Check, feed and fit one block; see the module docstring for what is rejected."""
+        """Ingest one block and estimate every window it completed (nothing skipped)."""
+        out = self.ingest(block)
+        if out.rejected is None and not out.deferred:
+            out.merge(self.estimate())
+        return out
+
+    def ingest(self, block: Block) -> PushResult:
+        """Check one block and feed it to the FRF streams; the windows it completes are queued
+        for :meth:`estimate`.  See the module docstring for what is rejected."""
         reason, message = self.check(block)
         out = PushResult()
         if reason == "no_plan" and len(self.early) < self.config.early_blocks:
@@ -360,38 +470,38 @@ class OrderMonitor:
             reason, message = None, ""
             out.events.append(f"sample clock restarted at index {block.first_index}: "
                               "resynchronised, transient discarded")
+        if reason == "implausible" and self._level_changed(block):
+            out.events.append(f"amplitude level changed at index {block.first_index} "
+                              f"({self.config.plausibility_blocks} contiguous blocks at the new "
+                              "level): accepted")
+            reason, message = None, ""
         if reason is not None:
             self.counters["rejected"] += 1
             self.counters[f"rejected_{reason}"] += 1
             return PushResult(rejected=reason, message=message)
+        clock_restart = bool(out.events)
         self.backwards_run = []
-        if self._producer_restarted(block) or (out.events and self.expected_index is None):
-            if not out.events:
-                self.counters["producer_restarts"] += 1
-                out.events.append(f"{block.source} restarted (sequence {block.sequence}): "
-                                  f"windows restart at index {block.first_index}, transient "
-                                  "discarded")
+        self.implausible_run = []
+        contiguous = self.expected_index is not None and block.first_index == self.expected_index
+        if self._producer_restarted(block, contiguous, out, quiet=clock_restart) or \
+                clock_restart:
             self._build_streams(block.first_index)
+            self.windows.clear()
         elif self.expected_index is None:
             for s in self.streams:
                 s.reset(block.first_index)
         elif block.first_index > self.expected_index:
-            lost = block.first_index - self.expected_index
-            self.counters["gaps"] += 1
-            self.counters["lost_samples"] += lost
+            out.events.append(self._count_gap(block))
             for s in self.streams:
                 s.reset(block.first_index)
-            out.events.append(f"gap of {lost} samples before index {block.first_index}: "
-                              "resynchronised")
         self.expected_index = block.first_index + block.count
         self.recent_starts.append(block.first_index)
-        if block.source:
-            self.last_sequence[block.source] = block.sequence
         self.last_block_stamp = block.stamp
         self.counters["blocks"] += 1
         self.counters["samples"] += block.count
         f = np.asarray(block.force, float)
         x = np.asarray(block.displacement, float)
+        self.peaks.append((float(np.max(np.abs(f))), float(np.max(np.abs(x)))))
         n = self.plan.samples_per_period
         completed = []
         stop = block.first_index + block.count
@@ -403,10 +513,53 @@ class OrderMonitor:
                 end = last_end - (len(frfs) - 1 - k) * n
                 completed.append((end, frf))
         completed.sort(key=lambda item: item[0])
-        for end, frf in completed:
+        self.windows.extend(completed)
+        out.skipped = self._drop_windows(self.config.max_queued_windows)
+        return out
+
+    def _count_gap(self, block: Block) -> str:
+        lost = block.first_index - self.expected_index
+        self.counters["gaps"] += 1
+        self.counters["lost_samples"] += lost
+        return f"gap of {lost} samples before index {block.first_index}: resynchronised"
+
+    def _drop_windows(self, keep: int) -> int:
+        """Skip all but the ``keep`` newest queued windows; how many were skipped."""
+        skipped = max(0, len(self.windows) - max(0, keep))
+        for _ in range(skipped):
+            self.windows.popleft()
+        return self._skip(skipped)
+
+    def _skip(self, n: int) -> int:
+        self.counters["skipped_windows"] += n
+        self.skipped_pending += n
+        return n
+
+    @property
+    def queued_windows(self) -> int:
+        """Completed windows waiting for :meth:`estimate`."""
+        return len(self.windows)
+
+    def estimate(self, keep: int | None = None, ends: Collection[int] | None = None
+                 ) -> PushResult:
+        """Estimate the queued windows, oldest first.
+
+        ``keep``: estimate only the ``keep`` newest, skip the older ones (a consumer that fell
+        behind: ``keep=1``); None: all.  ``ends``: estimate only windows whose last sample
+        index (``window_end_index``) is in it, skip the others (reproduce a live run).
+        """
+        out = PushResult()
+        if keep is not None:
+            out.skipped += self._drop_windows(keep)
+        while self.windows:
+            end, frf = self.windows.popleft()
+            if ends is not None and end - 1 not in ends:
+                out.skipped += self._skip(1)
+                continue
             result = self._estimate(frf, end)
             if result is None:
                 continue
+            result.skipped_before, self.skipped_pending = self.skipped_pending, 0
             out.estimates.append(result)
             if result.baseline_completed:
                 out.baseline = self.baseline
@@ -429,11 +582,44 @@ class OrderMonitor:
         # the run's earlier blocks were rejected; the windows restart at this one
         return True
 
-    def _producer_restarted(self, block: Block) -> bool:
+    def _producer_restarted(self, block: Block, contiguous: bool, out: PushResult,
+                            quiet: bool = False) -> bool:
+        """Did the producer restart at ``block``?  Tracks its sequence (see the module
+        docstring: a lower sequence with continuing samples waits for the next block).
+        ``quiet``: the stream restarts anyway (sample clock restart): only track."""
         if not block.source or block.sequence < 0:
             return False
-        last = self.last_sequence.get(block.source)
-        return last is not None and block.sequence < last
+        src, seq = block.source, block.sequence
+        last = self.last_sequence.get(src)
+        self.last_sequence[src] = seq
+        suspect = self.sequence_suspect.pop(src, None)
+        if quiet:
+            return False
+        if suspect is not None:
+            old, odd = suspect
+            if seq == old + 2 or (seq > old and seq != odd + 1):
+                # the old sequence goes on: the odd block was a glitch
+                self.counters["sequence_glitches"] += 1
+                out.events.append(f"{src}: sequence glitch ({odd} between {old} and {seq}) "
+                                  "in a continuous stream: data kept")
+                return False
+            if seq == odd + 1 and odd < old:
+                return self._restart_event(block, out)
+            return False  # a new sequence that goes on: renumbered, data continuous
+        if last is None or seq == last + 1:
+            return False
+        if contiguous:
+            self.sequence_suspect[src] = (last, seq)
+            return False
+        if seq < last:
+            return self._restart_event(block, out)
+        return False
+
+    def _restart_event(self, block: Block, out: PushResult) -> bool:
+        self.counters["producer_restarts"] += 1
+        out.events.append(f"{block.source} restarted (sequence {block.sequence}): windows "
+                          f"restart at index {block.first_index}, transient discarded")
+        return True
 
     def _estimate(self, frf, end: int) -> EstimateResult | None:
         c = self.config
