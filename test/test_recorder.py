@@ -81,6 +81,16 @@ def _rosbags_messages(path: Path) -> dict[str, list]:
     return out
 
 
+def _from_graph(decoded: dict[str, list]) -> dict[str, list]:
+    """Without the recorders' own ``/diagnostics`` (they record their loss status too); entries
+    are messages or (log time, message) pairs."""
+    def own(entry) -> bool:
+        msg = entry[1] if isinstance(entry, tuple) else entry
+        return all(": recording" in st.name and "recorder" in st.name for st in msg.status)
+    return {t: [m for m in msgs if not (t == "/diagnostics" and own(m))]
+            for t, msgs in decoded.items()}
+
+
 def _check_contents(decoded: dict[str, list], counts: dict[str, int]) -> None:
     """Message contents equal what the helper published (both readers give attribute access)."""
     blocks = decoded["/blocks"]
@@ -112,9 +122,10 @@ def test_record_everything_sigint(spawn, tmp_path: Path) -> None:
 
     # independent reader: mcap + mcap_ros2
     by_mcap = _mcap_messages(bag)
+    published = _from_graph(by_mcap)
     for topic, count in counts.items():
-        assert len(by_mcap[topic]) == count, (topic, recorder.describe())
-    _check_contents({t: [m for _, m in msgs] for t, msgs in by_mcap.items()}, counts)
+        assert len(published[topic]) == count, (topic, recorder.describe())
+    _check_contents({t: [m for _, m in msgs] for t, msgs in published.items()}, counts)
     assert {"/rosout", "/parameter_events"} <= set(by_mcap)
     logs = [m.msg for _, m in by_mcap["/rosout"]]
     assert "graph_publisher: publishing" in logs
@@ -130,7 +141,7 @@ def test_record_everything_sigint(spawn, tmp_path: Path) -> None:
     # rosbags decodes the same
     by_rosbags = _rosbags_messages(bag)
     assert {t: len(m) for t, m in by_rosbags.items()} == {t: len(m) for t, m in by_mcap.items()}
-    _check_contents(by_rosbags, counts)
+    _check_contents(_from_graph(by_rosbags), counts)
 
     # metadata.yaml: final, lists every topic with its count, QoS as offered
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -173,7 +184,10 @@ def test_sigterm_closes_and_sigkill_keeps_flushed_chunks(spawn, run, tmp_path: P
                       for t in meta["rosbag2_bagfile_information"]["topics_with_message_count"]}
         except (OSError, TypeError, KeyError, yaml.YAMLError):
             listed = {}
-        if all(listed.get(t) == counts[t] for t in TEST_TOPICS):
+        # /diagnostics also holds the recorders' own statuses
+        if all(listed.get(t) == counts[t] for t in TEST_TOPICS - {"/diagnostics"}) and \
+                listed.get("/diagnostics", 0) >= counts["/diagnostics"]:
+            time.sleep(0.6)  # three more flush periods: the helper's last status is flushed
             break
         assert time.monotonic() < deadline, (listed, kill.describe())
         time.sleep(0.2)
@@ -182,7 +196,7 @@ def test_sigterm_closes_and_sigkill_keeps_flushed_chunks(spawn, run, tmp_path: P
     term.send(signal.SIGTERM)
     assert term.wait(30) == 0, term.describe()
 
-    complete = _mcap_messages(clean)
+    complete = _from_graph(_mcap_messages(clean))
     assert all(len(complete[t]) == counts[t] for t in TEST_TOPICS)
     _check_contents({t: [m for _, m in msgs] for t, msgs in complete.items()}, counts)
 
@@ -195,7 +209,7 @@ def test_sigterm_closes_and_sigkill_keeps_flushed_chunks(spawn, run, tmp_path: P
     assert "fracmon bag recover" in info.stderr and "\n" not in info.stderr.strip()
     fixed = run([FRACMON, "bag", "recover", killed, "--output", tmp_path / "fixed"])
     assert fixed.returncode == 0, fixed.stderr
-    recovered = _mcap_messages(tmp_path / "fixed")
+    recovered = _from_graph(_mcap_messages(tmp_path / "fixed"))
     assert all(len(recovered[t]) == counts[t] for t in TEST_TOPICS)
     _check_contents({t: [m for _, m in msgs] for t, msgs in recovered.items()}, counts)
 

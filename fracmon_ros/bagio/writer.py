@@ -78,6 +78,13 @@ class BagWriter:
         self._open = False
         self._dirty = False
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Set a ``custom_data`` entry of ``metadata.yaml`` (also in the MCAP file's ``rosbag2``
+        metadata record); the provisional metadata carries it from the next flush on."""
+        self._writer.set_custom_data(key, value)
+        self._custom_data[key] = value
+        self._dirty = True
+
     # -- lifecycle -------------------------------------------------------------------------
     def open(self) -> None:
         """Create the bag directory and the MCAP file."""

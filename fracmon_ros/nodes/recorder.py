@@ -22,6 +22,19 @@ definitions are embedded (rosbags type store for standard types, the installed `
 ``fracmon_msgs`` and other custom types); the type hash recorded is the one the publisher
 announces.
 
+Nothing is lost silently (:mod:`fracmon_ros.bagio.loss`): per topic the recorder counts the
+messages received and those missing — sequence and sample-index gaps of sample-block topics,
+blocks published before its subscription existed, gaps in each publisher's middleware sequence
+numbers on other topics, DDS *sample lost* events — and reports them on ``/diagnostics``
+(``<ns>/recorder: recording``: OK, WARN once anything is missing, key-values per topic), in a
+warning per affected topic, and in the bag: ``custom_data`` entry ``fracmon.loss`` (JSON, per
+topic) of ``metadata.yaml``, which rosbag2 also stores in the MCAP file's ``rosbag2`` metadata
+record.
+
+Discovery subscribes first and registers the topics in the bag afterwards, volatile topics
+before latched ones (whose history arrives anyway): under load, every millisecond between a
+topic's appearance and its subscription is data that never reaches the bag.
+
 SIGINT or SIGTERM: the recorder stops subscribing, takes what is still queued, closes the bag
 (MCAP summary and footer, final ``metadata.yaml``), logs the message count per topic and exits 0.
 SIGKILL: everything up to the last flush survives in complete chunks, with a provisional
@@ -32,10 +45,16 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.event_handler import (
+    QoSMessageLostInfo,
+    SubscriptionEventCallbacks,
+    UnsupportedEventTypeError,
+)
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -46,8 +65,10 @@ from rclpy.subscription import MessageInfo
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from ..bagio import BagError, BagWriter, TypeDefinitions, default_output_path
+from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import RecordedTopic
+from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status
 from ..ros.graph import (
     StopSignals,
     bag_qos,
@@ -68,6 +89,35 @@ def _descriptor(description: str, *, low: float | None = None, high: float | Non
             desc.floating_point_range = [
                 FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
     return desc
+
+
+@dataclass
+class _Recording:
+    """One subscribed topic: its subscription, its bag topic (set right after subscribing) and
+    the QoS it was subscribed with."""
+
+    name: str
+    typename: str
+    subscription: object
+    reliability: ReliabilityPolicy
+    durability: DurabilityPolicy
+    publishers: int
+    topic: RecordedTopic | None = None
+
+
+@dataclass
+class _Pending:
+    """A topic selected for recording whose subscription is about to be created."""
+
+    name: str
+    typename: str
+    cls: type
+    publishers: list[TopicEndpointInfo]
+
+    @property
+    def latched(self) -> bool:
+        return all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                   for p in self.publishers)
 
 
 class Recorder(Node):
@@ -98,34 +148,56 @@ class Recorder(Node):
         self.bag = BagWriter(output or default_output_path(),
                              custom_data={"fracmon.recorder": self.get_fully_qualified_name()})
         self.bag.open()
-        self._recording: dict[str, tuple[object, RecordedTopic, ReliabilityPolicy,
-                                             DurabilityPolicy]] = {}
+        self._recording: dict[str, _Recording] = {}
         self._skipped: dict[str, str] = {}
         self._warned: set[tuple[str, ...]] = set()
+        self.loss = LossTracker()
+        """Received and missing messages per topic."""
+        self._loss_reported: dict[str, tuple[int, int, int]] = {}
+        self._loss_json = ""
+        self.lost_events: str = "supported"
+        """Whether the RMW reports DDS sample-lost events (else why not)."""
         self.get_logger().info(f"recording to {self.bag.path}")
+        self.diagnostics = DiagnosticsReporter(self, hardware_id="recorder")
+        self.diagnostics.add("recording", self.status)
         self._discovery_timer = self.create_timer(discovery, self.discover)
-        self._flush_timer = self.create_timer(flush, self.bag.flush)
+        self._flush_timer = self.create_timer(flush, self.flush)
 
     # -- topic selection and subscription -----------------------------------------------------
     def discover(self) -> None:
         """Subscribe to selected topics that appeared since the last search."""
         if not self.bag.is_open:
             return
+        pending: list[_Pending] = []
         for name, types in self.get_topic_names_and_types():
             if name in self._skipped or not self.wants(name):
                 continue
+            recording = self._recording.get(name)
+            if recording is not None:
+                count = self.count_publishers(name)
+                if count != recording.publishers:  # only then ask for the QoS of each
+                    recording.publishers = count
+                    self._check_publishers(recording, self.get_publishers_info_by_topic(name))
+                continue
             publishers = self.get_publishers_info_by_topic(name)
-            if name in self._recording:
-                self._check_publishers(name, publishers)
-            elif publishers:
-                self._start(name, types, publishers)
+            if publishers:
+                item = self._select(name, types, publishers)
+                if item is not None:
+                    pending.append(item)
+        # subscribe first (volatile topics first: their messages are gone if we are late),
+        # register in the bag (the slow part) afterwards; no callback runs in between
+        pending.sort(key=lambda p: p.latched)
+        started = [self._subscribe(item) for item in pending]
+        for recording, item in zip(started, pending, strict=True):
+            self._register(recording, item.publishers)
 
     def _warn_once(self, key: tuple[str, ...], text: str) -> None:
         if key not in self._warned:
             self._warned.add(key)
             self.get_logger().warning(text)
 
-    def _start(self, name: str, types: Sequence[str], publishers: list[TopicEndpointInfo]) -> None:
+    def _select(self, name: str, types: Sequence[str],
+                publishers: list[TopicEndpointInfo]) -> _Pending | None:
         typename = types[0]
         if len(types) > 1:
             self._warn_once(("types", name),
@@ -135,7 +207,30 @@ class Recorder(Node):
         except ValueError as exc:
             self._skipped[name] = str(exc)
             self.get_logger().warning(f"not recording {name}: {exc}")
-            return
+            return None
+        return _Pending(name, typename, cls, publishers)
+
+    def _subscribe(self, item: _Pending) -> _Recording:
+        qos = subscription_qos(item.publishers, self.queue_depth)
+        recording = _Recording(item.name, item.typename, None, qos.reliability, qos.durability,
+                               len(item.publishers))
+        self.loss.add_topic(item.name, item.typename)
+        events = SubscriptionEventCallbacks(message_lost=self._lost_handler(item.name))
+        try:
+            recording.subscription = self.create_subscription(
+                item.cls, item.name, self._writer_for(recording), qos, raw=True,
+                event_callbacks=events)
+        except UnsupportedEventTypeError as exc:
+            self.lost_events = f"unsupported by this RMW ({exc})"
+            self._warn_once(("lost-events",), f"DDS sample-lost events are {self.lost_events}; "
+                            "loss is detected from sequence gaps only")
+            recording.subscription = self.create_subscription(
+                item.cls, item.name, self._writer_for(recording), qos, raw=True)
+        self._recording[item.name] = recording
+        return recording
+
+    def _register(self, recording: _Recording, publishers: list[TopicEndpointInfo]) -> None:
+        name, typename = recording.name, recording.typename
         hashes = sorted({str(p.topic_type_hash) for p in publishers if p.topic_type == typename
                          and str(p.topic_type_hash).startswith("RIHS01_")})
         try:
@@ -152,19 +247,20 @@ class Recorder(Node):
         if definition is None and announced is None:
             self._skipped[name] = "no definition and no type hash"
             self.get_logger().warning(f"not recording {name}: no definition and no type hash")
+            self.destroy_subscription(recording.subscription)
+            del self._recording[name]
             return
-        topic = self.bag.add_topic(name, definition, typename=typename,
-                                   offered_qos=[bag_qos(p.qos_profile) for p in publishers],
-                                   type_hash=announced)
-        qos = subscription_qos(publishers, self.queue_depth)
-        sub = self.create_subscription(cls, name, self._writer_for(topic), qos, raw=True)
-        self._recording[name] = (sub, topic, qos.reliability, qos.durability)
+        recording.topic = self.bag.add_topic(
+            name, definition, typename=typename,
+            offered_qos=[bag_qos(p.qos_profile) for p in publishers], type_hash=announced)
         self.get_logger().info(
-            f"recording {name} [{typename}] {qos.reliability.name.lower()}, "
-            f"{qos.durability.name.lower()}")
+            f"recording {name} [{typename}] {recording.reliability.name.lower()}, "
+            f"{recording.durability.name.lower()}")
 
-    def _check_publishers(self, name: str, publishers: list[TopicEndpointInfo]) -> None:
-        _, _, reliability, durability = self._recording[name]
+    def _check_publishers(self, recording: _Recording,
+                          publishers: list[TopicEndpointInfo]) -> None:
+        reliability, durability, name = recording.reliability, recording.durability, \
+            recording.name
         for pub in publishers:
             offered = pub.qos_profile
             if (reliability == ReliabilityPolicy.RELIABLE
@@ -178,13 +274,85 @@ class Recorder(Node):
                     f"{offered.durability.name.lower()}, incompatible with the recording "
                     f"subscription; its messages are not recorded")
 
-    def _writer_for(self, topic: RecordedTopic):  # noqa: ANN202 - rclpy callback
-        write = self.bag.write
+    def _writer_for(self, recording: _Recording) -> Callable[[bytes, MessageInfo], None]:
+        write, observe, name = self.bag.write, self.loss.observe, recording.name
 
         def on_message(data: bytes, info: MessageInfo) -> None:
+            topic = recording.topic
+            if topic is None:  # its registration failed: the subscription is being removed
+                return
             write(topic, info.get("received_timestamp") or time.time_ns(), data)
+            gid = info.get("publisher_gid")
+            problem = observe(name, data, gid["data"] if gid else b"",
+                              info.get("publication_sequence_number"))
+            if problem is not None:
+                self._warn_once(("undecodable", name),
+                                f"{name}: a message is not a readable sample block ({problem});"
+                                " recorded as received, not counted for loss")
 
         return on_message
+
+    def _lost_handler(self, name: str) -> Callable[[QoSMessageLostInfo], None]:
+        def on_lost(info: QoSMessageLostInfo) -> None:
+            self.loss.message_lost(name, info.total_count_change)
+
+        return on_lost
+
+    # -- loss reporting -------------------------------------------------------------------------
+    def flush(self) -> None:
+        """Put the loss counts into the bag's metadata, flush the bag and warn about topics
+        that lost something since the last flush."""
+        self._update_loss()
+        self.bag.flush()
+
+    def _update_loss(self) -> None:
+        text = self.loss.to_json()
+        if text != self._loss_json and self.bag.is_open:
+            self._loss_json = text
+            self.bag.set_custom_data("fracmon.loss", text)
+        for name, loss in self.loss.missing().items():
+            now = (loss.lost, loss.lost_samples, loss.before_start)
+            if self._loss_reported.get(name) != now:
+                self._loss_reported[name] = now
+                self.get_logger().warning(f"{name}: {self._describe_loss(name)}")
+
+    def _describe_loss(self, name: str) -> str:
+        loss = self.loss.topic(name)
+        parts = []
+        if loss.lost:
+            parts.append(f"{loss.lost} messages lost while recording")
+        if loss.lost_samples:
+            parts.append(f"{loss.lost_samples} samples missing")
+        if loss.before_start:
+            parts.append(f"{loss.before_start} blocks ({loss.before_start_samples} samples) "
+                         "published before the recorder subscribed")
+        return f"{'; '.join(parts)} (received {loss.received})"
+
+    def status(self) -> Status:
+        """``/diagnostics``: OK while nothing is missing, WARN once anything is."""
+        topics = self.loss.topics
+        values: dict[str, object] = {
+            "topics": len(topics), "received": sum(t.received for t in topics.values()),
+            "lost": sum(t.lost for t in topics.values()),
+            "lost_samples": sum(t.lost_samples for t in topics.values()),
+            "before_start": sum(t.before_start for t in topics.values()),
+            "dds_sample_lost_events": self.lost_events, "bag": str(self.bag.path)}
+        for name, loss in sorted(topics.items()):
+            values[f"{name}: received"] = loss.received
+            values[f"{name}: lost"] = loss.lost
+            if self.loss.is_blocks(name):
+                values[f"{name}: lost_samples"] = loss.lost_samples
+                values[f"{name}: before_start"] = loss.before_start
+        missing = self.loss.missing()
+        if not missing:
+            return Status(OK, f"recording {len(topics)} topics, nothing lost", values)
+        lost = sum(t.lost for t in missing.values())
+        early = sum(t.before_start for t in missing.values())
+        text = (f"{lost} messages lost on {sum(1 for t in missing.values() if t.lost)} topics"
+                if lost else "no message lost while recording")
+        if early:
+            text += f"; {early} blocks published before the recorder subscribed"
+        return Status(WARN, text, values)
 
     # -- shutdown -------------------------------------------------------------------------------
     @property
@@ -206,16 +374,21 @@ class Recorder(Node):
                 last, quiet_since = self.message_total, time.monotonic()
 
     def close(self) -> dict[str, int]:
-        """Close the bag and log what was recorded; returns the counts per topic."""
-        for sub, *_ in self._recording.values():
-            self.destroy_subscription(sub)
+        """Close the bag and log what was recorded and what was lost; returns the counts per
+        topic."""
+        for recording in self._recording.values():
+            self.destroy_subscription(recording.subscription)
         self._recording.clear()
+        self._update_loss()
+        self.diagnostics.publish_now()
         counts = self.bag.close()
         log = self.get_logger()
         log.info(f"recorded {sum(counts.values())} messages on {len(counts)} topics "
                  f"to {self.bag.path}")
         for name, count in sorted(counts.items()):
-            log.info(f"  {name}: {count}")
+            missing = name in self.loss.missing()
+            (log.warning if missing else log.info)(
+                f"  {name}: {count}" + (f" — {self._describe_loss(name)}" if missing else ""))
         for name, why in sorted(self._skipped.items()):
             log.info(f"  {name}: not recorded ({why})")
         return counts
