@@ -139,6 +139,8 @@ GAIT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 FRAME = "walker"
 MODES = ("walk", "controller_probe")
 RESPONSE_FORCES = ("auto", "minus_v", "derivative", "torque")
+# WalkerStream event texts that report a failure (logged as warnings; the rest as info)
+_FAILURE_WORDS = ("fell", "singular", "timeout")
 
 
 def _check_q(value: float) -> str | None:
@@ -516,8 +518,12 @@ class WalkerSimNode(Node):
         log = self.get_logger()
         for text in block.events:
             self.last_event = text
-            (log.warning if ("fell" in text or "singular" in text or "timeout" in text)
-             else log.info)(text)
+            # one call site per severity: rclpy refuses a severity change at one call site
+            # (ValueError), which would end the node at the first fall
+            if any(word in text for word in _FAILURE_WORDS):
+                log.warning(text)
+            else:
+                log.info(text)
         if block.count:
             every = int(self.p.joint_state_every)
             for msg in joint_state_msgs(block, every):
