@@ -386,9 +386,10 @@ class Recorder(Node):
         log.info(f"recorded {sum(counts.values())} messages on {len(counts)} topics "
                  f"to {self.bag.path}")
         for name, count in sorted(counts.items()):
-            missing = name in self.loss.missing()
-            (log.warning if missing else log.info)(
-                f"  {name}: {count}" + (f" — {self._describe_loss(name)}" if missing else ""))
+            if name in self.loss.missing():
+                log.warning(f"  {name}: {count} — {self._describe_loss(name)}")
+            else:
+                log.info(f"  {name}: {count}")
         for name, why in sorted(self._skipped.items()):
             log.info(f"  {name}: not recorded ({why})")
         return counts
