@@ -42,6 +42,7 @@ __all__ = [
     "SetOutcome",
     "ValueNotSendable",
     "format_value",
+    "name_error_reason",
     "parse_value",
 ]
 
@@ -289,7 +290,13 @@ def _valid_node_name(target: str) -> str:
         validate_namespace(full)  # the whole name obeys the namespace rules (no "//", ...)
         validate_node_name(full.rpartition("/")[2])
     except (ValueError, NameValidationException) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        why = (first.partition(": ")[2] or first).rstrip(":")  # drop "Invalid ...: "
-        raise ParameterServiceError(f"{target!r} is not a valid node name: {why}") from None
+        raise ParameterServiceError(f"{target!r} is not a valid node name: "
+                                    f"{name_error_reason(exc)}") from None
     return full
+
+
+def name_error_reason(exc: Exception) -> str:
+    """The reason of an rclpy name-validation exception in one line (its text spans three:
+    the reason after "Invalid node name: ", the name, a caret under the bad character)."""
+    first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return (first.partition(": ")[2] or first).rstrip(":")
