@@ -169,3 +169,18 @@ def run(ros_env: dict[str, str]) -> Callable[..., subprocess.CompletedProcess]:
                               capture_output=True, text=True, timeout=timeout, check=False)
 
     return execute
+
+
+GRAPH_FIXTURES = frozenset({"ros_env", "spawn", "run", "observer"})
+"""Fixtures that start ROS processes or commands: a test using one is a ``graph`` test."""
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "graph: starts ROS 2 node processes or commands "
+                            "(deselect with -m 'not graph' for the quick unit run)")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if GRAPH_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.graph)

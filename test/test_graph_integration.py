@@ -205,9 +205,15 @@ def test_damage_alert(spawn, observer, overrides, no_band_overrides, damage, kin
     assert alert.magnitude_shift_db > 0.5 and alert.level >= 1
     assert component in alert.suspected_components[:3]
     assert len(alert.estimated_factors) == len(alert.likelihoods) == 3
-    # re-published with the localisation of the first window after the change
-    obs.spin_until(lambda: len(obs.alerts) >= 2, 60, "the localisation update", procs)
-    update = obs.alerts[1]
+    # a preliminary localisation (the window straddles the change) is re-published with that
+    # of the first window after the change; an identifier that skipped stale windows may have
+    # confirmed the detection on such a window already
+    if "preliminary" in alert.message:
+        obs.spin_until(lambda: len(obs.alerts) >= 2, 60, "the localisation update", procs)
+        update = obs.alerts[1]
+        assert update.message.startswith("update: ")
+    else:
+        update = alert
     assert update.detection_sample_time == alert.detection_sample_time
     assert update.kind_name == kind and update.current_order == pytest.approx(order)
     assert update.suspected_components[0] == component

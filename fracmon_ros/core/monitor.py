@@ -235,6 +235,8 @@ class PushResult:
     """Set when the baseline was completed by this block."""
     skipped: int = 0
     """Completed windows skipped (not estimated) by this call."""
+    completed: list[int] = field(default_factory=list)
+    """End indices (exclusive) of the windows this block completed (:meth:`ingest`)."""
 
     def merge(self, other: PushResult) -> PushResult:
         """``self`` with the estimates, alerts, events and skips of ``other`` appended."""
@@ -514,6 +516,7 @@ class OrderMonitor:
                 completed.append((end, frf))
         completed.sort(key=lambda item: item[0])
         self.windows.extend(completed)
+        out.completed = [end for end, _ in completed]
         out.skipped = self._drop_windows(self.config.max_queued_windows)
         return out
 

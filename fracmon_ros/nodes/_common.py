@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import threading
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -97,44 +98,97 @@ def network_model(p) -> NetworkModel:
 
 
 class Worker:
-    """One background thread running queued jobs in order (keeps the executor responsive, so
-    a slow computation never makes the DDS reader drop samples)."""
+    """One background thread running queued jobs in order, so a slow computation never blocks
+    the executor (DDS readers keep draining, services and timers keep answering).
 
-    def __init__(self, name: str, on_error: Callable[[BaseException], None]) -> None:
-        import queue
+    The queue is bounded by ``capacity`` *droppable* jobs (e.g. one per received data block):
+    beyond it the oldest droppable job is discarded and ``on_drop`` is called with it (the
+    node counts and reports it: a consumer that cannot even take its input in must say so,
+    not queue without end).  Other jobs (plans, parameter changes) are never dropped.  After
+    each batch of jobs taken from the queue ``after_batch`` runs, e.g. the expensive step of a
+    pipeline whose cheap step the jobs are (the identifier: ingest every block, then estimate
+    the newest window once).  :meth:`stop` lets the running job finish and drops the rest.
+    """
 
-        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+    def __init__(self, name: str, on_error: Callable[[BaseException], None],
+                 capacity: int | None = None,
+                 on_drop: Callable[[Callable[[], None]], None] | None = None,
+                 after_batch: Callable[[], None] | None = None) -> None:
+        self._jobs: deque[tuple[Callable[[], None], bool]] = deque()
+        self._droppable = 0
+        self._capacity = capacity
         self._on_error = on_error
+        self._on_drop = on_drop
+        self._after_batch = after_batch
+        self._cond = threading.Condition()
+        self._busy = False
+        self.stopping = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._pending = 0
-        self._lock = threading.Lock()
         self._thread.start()
 
-    def submit(self, job: Callable[[], None]) -> None:
-        with self._lock:
-            self._pending += 1
-        self._queue.put(job)
+    def submit(self, job: Callable[[], None], droppable: bool = False) -> None:
+        dropped = None
+        with self._cond:
+            if self.stopping:
+                return
+            self._jobs.append((job, droppable))
+            if droppable:
+                self._droppable += 1
+                if self._capacity is not None and self._droppable > self._capacity:
+                    dropped = self._drop_oldest()
+            self._cond.notify()
+        if dropped is not None and self._on_drop is not None:
+            self._on_drop(dropped)
+
+    def _drop_oldest(self) -> Callable[[], None]:
+        for i, (job, droppable) in enumerate(self._jobs):
+            if droppable:
+                del self._jobs[i]
+                self._droppable -= 1
+                return job
+        raise AssertionError("no droppable job although the count says so")
 
     @property
     def pending(self) -> int:
-        return self._pending
+        """Jobs queued or running."""
+        return len(self._jobs) + int(self._busy)
 
     def _run(self) -> None:
         while True:
-            job = self._queue.get()
-            if job is None:
-                return
+            with self._cond:
+                while not self._jobs and not self.stopping:
+                    self._cond.wait()
+                if self.stopping:
+                    return
+                batch = list(self._jobs)
+                self._jobs.clear()
+                self._droppable = 0
+                self._busy = True
             try:
-                job()
-            except BaseException as exc:  # noqa: B036 - report and keep serving
-                self._on_error(exc)
+                for job, _ in batch:
+                    if self.stopping:
+                        return
+                    self._call(job)
+                if self._after_batch is not None and not self.stopping:
+                    self._call(self._after_batch)
             finally:
-                with self._lock:
-                    self._pending -= 1
+                self._busy = False
 
-    def stop(self, timeout: float = 2.0) -> None:
-        self._queue.put(None)
+    def _call(self, job: Callable[[], None]) -> None:
+        try:
+            job()
+        except BaseException as exc:  # noqa: B036 - report and keep serving
+            if not self.stopping:
+                self._on_error(exc)
+
+    def stop(self, timeout: float = 5.0) -> bool:
+        """Stop taking jobs; wait up to ``timeout`` s for the running one.  True if done."""
+        with self._cond:
+            self.stopping = True
+            self._jobs.clear()
+            self._cond.notify_all()
         self._thread.join(timeout)
+        return not self._thread.is_alive()
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
@@ -159,6 +213,17 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        _close(node)
+    return status
+
+
+def _close(node: Node | None) -> None:
+    """Close and destroy ``node`` and shut rclpy down; a second SIGINT meanwhile (launch sends
+    one, the terminal another) does not interrupt it."""
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
         if node is not None:
             close = getattr(node, "close", None)
             if close is not None:
@@ -167,6 +232,8 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
                 except Exception as exc:  # shutting down: report, do not mask the status
                     print(f"warning: while closing: {exc}", file=sys.stderr)
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return status
+        rclpy.try_shutdown()
+    finally:
+        # rclpy's own handler is not a Python one (signal() returns None for it)
+        signal.signal(signal.SIGINT, previous if previous is not None
+                      else signal.default_int_handler)

@@ -13,17 +13,25 @@ of its localisation from the first window after the change, and on clearing) and
 ``stale_timeout`` s of wall time without a block arriving, or without a valid one once the
 queue is empty).
 
-Blocks are processed in arrival order on a worker thread, so a slow fit never makes the DDS
-reader drop blocks; ``queued_blocks`` on ``/diagnostics`` shows the backlog.
+Liveness under load: blocks are taken in by a worker thread (the executor only queues them, so
+``/diagnostics``, the parameter services and shutdown always answer: no callback of the executor
+waits for the worker).  The worker ingests every queued block (cheap: the streaming FRF), then
+fits only the newest completed window; windows that became stale while it fitted are *skipped*
+(``skipped_windows`` on ``/diagnostics``; each ``OrderEstimate`` carries how many it follows and
+its latency), so the lag from a block to its estimate stays about one fit whatever the load.
+At most ``max_queued_blocks`` blocks wait; beyond that the oldest are dropped (``dropped_blocks``,
+WARN; the stream resynchronises as after a gap).  Another publisher of ``order_estimate`` in the
+namespace (a second identifier) is reported as WARN.
 """
 
 from __future__ import annotations
 
 import os
-import threading
 import time
-from collections import Counter
+from collections import Counter, deque
+from dataclasses import dataclass
 
+import numpy as np
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
@@ -112,6 +120,10 @@ PARAMS = (
           "plan (reported with each estimate; the fit stays on all lines)."),
     Param("localize", True, "Alerts name the suspected components, fitted with the network "
           "model (network, layers/vehicles, k, b, masses)."),
+    Param("max_queued_blocks", 2000, "Blocks waiting for the worker before the oldest are "
+          "dropped (counted, reported).", low=1, high=1000000),
+    Param("max_block_samples", 1 << 20, "Longest block accepted (samples); longer ones are "
+          "rejected as too_long.", low=1, high=1 << 26),
     *NETWORK_PARAMS,
 )
 
@@ -133,7 +145,32 @@ def monitor_config(p) -> MonitorConfig:
         magnitude_deadband_db=float(p.magnitude_deadband_db), network=str(p.network_name),
         bootstrap_samples=int(p.bootstrap_samples),
         confidence_level=float(p.confidence_level), false_alarm=float(p.false_alarm),
-        noise_floor=float(p.noise_floor), auto_band=bool(p.auto_band), network_spec=spec)
+        noise_floor=float(p.noise_floor), auto_band=bool(p.auto_band), network_spec=spec,
+        max_block_samples=int(getattr(p, "max_block_samples", 1 << 20)))
+
+
+@dataclass(frozen=True)
+class _Snapshot:
+    """What ``/diagnostics`` shows, copied by the worker after each batch (the executor never
+    touches the monitor, which only the worker changes)."""
+
+    counters: Counter
+    last: object | None = None
+    assessment: object | None = None
+    baseline: Baseline | None = None
+    alert: object | None = None
+    active: bool = False
+    plan: object | None = None
+    localization: object | None = None
+    learned: int = 0
+    to_learn: int = 0
+    latency: float = float("nan")
+    """Wall seconds from the arrival of the block completing the last window to its estimate."""
+    latency_p50: float = float("nan")
+    latency_p99: float = float("nan")
+    latency_max: float = float("nan")
+    lag_sample: float = float("nan")
+    """Sample time of the newest block taken in minus that of the last estimate (s)."""
 
 
 class IdentifierNode(Node):
@@ -149,86 +186,92 @@ class IdentifierNode(Node):
                 f"baseline loaded from {self.baseline_path}: dominant order "
                 f"{baseline.dominant_order:.3g}, mean order {baseline.mean_order:.3f}")
         self.monitor = OrderMonitor(monitor_config(self.p), baseline)
-        self.lock = threading.Lock()
+        self.snapshot = _Snapshot(Counter())
         self.last_valid_wall: float | None = None
         self.last_arrival_wall: float | None = None
         self.reported: Counter[str] = Counter()
         self.fit_seconds = 0.0
-        self.worker = Worker("identifier", self._on_worker_error)
+        self.dropped_blocks = 0
+        self.arrivals: dict[int, float] = {}
+        """Window end index → wall time of the block that completed it (for the latency)."""
+        self.latencies: deque[float] = deque(maxlen=256)
+        self.max_latency = 0.0
+        self.newest_sample_time = float("nan")
         self.last_error = ""
+        self.closing = False
+        self.worker = Worker("identifier", self._on_worker_error,
+                             capacity=int(self.p.max_queued_blocks), on_drop=self._on_drop,
+                             after_batch=self._estimate)
         self.estimate_pub = self.create_publisher(OrderEstimate, ESTIMATE_TOPIC, RESULT_QOS)
         self.alert_pub = self.create_publisher(DamageAlert, ALERT_TOPIC, RESULT_QOS)
         self.create_subscription(ExcitationPlan, PLAN_TOPIC,
                                  lambda m: self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
-        self.create_subscription(SampleBlock, RESPONSE_TOPIC,
-                                 self._on_block,
-                                 BLOCK_SUB_QOS)
+        self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_block, BLOCK_SUB_QOS)
         self.p.on_change(self._on_params)
         self.diag = DiagnosticsReporter(self, hardware_id=self.network)
         self.diag.add("fractional order", self._status)
         self.get_logger().info("waiting for the excitation plan and response blocks")
 
-    # -- executor thread ------------------------------------------------------------------------
+    # -- executor thread (never waits for the worker) -------------------------------------------
     def _on_params(self, changed: dict) -> None:
         if any(name in changed for name in DETECTOR_PARAMS):
             self.worker.submit(self._update_detector)
 
-    def _update_detector(self) -> None:
-        with self.lock:
-            cfg = monitor_config(self.p)
-            cfg.network = self.monitor.config.network
-            self.monitor.config = cfg
-            det = self.monitor.detector
-            if det is not None:
-                det.dominant_threshold = cfg.dominant_threshold
-                det.mean_threshold_floor = cfg.mean_threshold
-                det.n_sigma = cfg.n_sigma
-                det.debounce = cfg.debounce
-                det.clear_ratio = cfg.clear_ratio
-                det.magnitude_deadband_db = cfg.magnitude_deadband_db
-
     def _on_block(self, msg: SampleBlock) -> None:
-        self.last_arrival_wall = time.monotonic()
-        self.worker.submit(lambda: self._block(msg))
+        self.last_arrival_wall = now = time.monotonic()
+        self.worker.submit(lambda: self._ingest(msg, now), droppable=True)
+
+    def _on_drop(self, _job) -> None:
+        self.dropped_blocks += 1
+        self.get_logger().warning(
+            f"identifier overloaded: {self.dropped_blocks} response blocks dropped so far "
+            f"(more than max_queued_blocks = {int(self.p.max_queued_blocks)} waiting)",
+            throttle_duration_sec=2.0)
 
     def _on_worker_error(self, exc: BaseException) -> None:
         self.last_error = f"{type(exc).__name__}: {exc}"
-        with self.lock:
-            self.monitor.counters["internal_errors"] += 1
+        self.monitor.counters["internal_errors"] += 1
         self.get_logger().error(f"processing failed: {self.last_error}")
 
     # -- worker thread --------------------------------------------------------------------------
+    def _update_detector(self) -> None:
+        cfg = monitor_config(self.p)
+        cfg.network = self.monitor.config.network
+        self.monitor.config = cfg
+        det = self.monitor.detector
+        if det is not None:
+            det.dominant_threshold = cfg.dominant_threshold
+            det.mean_threshold_floor = cfg.mean_threshold
+            det.n_sigma = cfg.n_sigma
+            det.debounce = cfg.debounce
+            det.clear_ratio = cfg.clear_ratio
+            det.magnitude_deadband_db = cfg.magnitude_deadband_db
+
     def _plan(self, msg: ExcitationPlan) -> None:
         try:
             plan = plan_from_msg(msg)
+            if not self.network and msg.header.frame_id:
+                self.network = msg.header.frame_id
+                self.monitor.config.network = self.network
+                self.diag.hardware_id = self.network
+            new = self.monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time))
         except ValueError as exc:
-            with self.lock:
-                self.monitor.counters["rejected_plans"] += 1
-            self.get_logger().error(f"excitation plan refused: {exc}")
+            self.monitor.counters["rejected_plans"] += 1
+            self.last_error = f"excitation plan refused: {exc}"
+            self.get_logger().error(self.last_error)
+            self._take_snapshot()
             return
-        if not self.network and msg.header.frame_id:
-            self.network = msg.header.frame_id
-            self.monitor.config.network = self.network
-            self.diag.hardware_id = self.network
-        with self.lock:
-            try:
-                new = self.monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time))
-            except ValueError as exc:
-                self.monitor.counters["rejected_plans"] += 1
-                self.get_logger().error(f"excitation plan refused: {exc}")
-                return
         if new and self.p.classification == "model":
             self._signatures(plan)
         if new:
-            with self.lock:
-                early = self.monitor.replay_early()
-            for out in early:
-                self._handle(out)
+            for out in self.monitor.replay_early():
+                self._report_block(out)
             self.get_logger().info(
                 f"plan {msg.plan_id}: {plan.frequencies.size} lines "
                 f"{plan.frequencies[0]:.4g}…{plan.frequencies[-1]:.4g} rad/s, period "
                 f"{plan.period:.6g} s; estimates every {plan.period / self.monitor.config.hops:.4g}"
                 " s of sample time")
+        self._take_snapshot()
 
     def _signatures(self, plan) -> None:
         model = network_model(self.p)
@@ -237,20 +280,25 @@ class IdentifierNode(Node):
         sigs = model_signatures(model.compliance, plan.frequencies, first,
                                 resolution=cfg.resolution, max_order=cfg.max_order,
                                 tie_ratio=cfg.tie_ratio)
-        with self.lock:
-            self.monitor.set_signatures(sigs)
+        self.monitor.set_signatures(sigs)
         self.get_logger().info(
             f"damage signatures of {model.name} on these lines: " + "; ".join(
                 f"{KIND_NAMES[s.kind]} ({s.component}): order {s.order_shift:+.3f}, "
                 f"|G| {s.magnitude_shift_db:+.2f} dB" for s in sigs))
 
-    def _block(self, msg: SampleBlock) -> None:
+    def _ingest(self, msg: SampleBlock, arrival: float) -> None:
         block = block_from_msg(msg)
-        with self.lock:
-            out = self.monitor.push(block)
-        self._handle(out)
+        out = self.monitor.ingest(block)
+        for end in out.completed:
+            self.arrivals[end] = arrival
+        if out.rejected is None and not out.deferred:
+            self.newest_sample_time = self.monitor.plan_start_time + (
+                self.monitor.expected_index - 1) * self.monitor.plan.sample_period
+        self._report_block(out)
 
-    def _handle(self, out) -> None:
+    def _report_block(self, out) -> None:
+        """Log what ingesting one block said (rejections, events); publish its estimates (the
+        blocks kept before the plan are replayed with estimates)."""
         if out.deferred:
             return
         if out.rejected is not None:
@@ -260,17 +308,43 @@ class IdentifierNode(Node):
         self.last_valid_wall = time.monotonic()
         for event in out.events:
             self.get_logger().warning(event)
+        self._publish(out)
+
+    def _estimate(self) -> None:
+        """After each batch: fit the newest completed window (skip the stale ones)."""
+        if self.monitor.queued_windows:
+            # all windows completed by the newest block are current (one block may complete a
+            # window of each staggered stream), up to one period of them
+            ends = sorted(self.arrivals)
+            newest = self.arrivals[ends[-1]] if ends else None
+            current = sum(1 for e in ends if self.arrivals[e] == newest)
+            keep = max(1, min(current, self.monitor.config.hops))
+            self._publish(self.monitor.estimate(keep=keep))
+        self._take_snapshot()
+
+    def _publish(self, out) -> None:
+        if self.closing:
+            return
         for result in out.estimates:
             self.fit_seconds += result.fit_seconds
+            arrival = self.arrivals.pop(result.window_end_index + 1, None)
+            latency = float("nan") if arrival is None else time.monotonic() - arrival
+            if arrival is not None:
+                self.latencies.append(latency)
+                self.max_latency = max(self.max_latency, latency)
             self.estimate_pub.publish(estimate_msg(result, self.network))
             ci = result.confidence
             spread = "" if ci is None else (
                 f" [{ci.mean_ci[0]:.4f}, {ci.mean_ci[1]:.4f}], continuous "
                 f"{ci.continuous_order:.4f} ± {ci.continuous_std:.2g}")
+            skipped = (f" ({result.skipped_before} stale windows skipped)"
+                       if result.skipped_before else "")
             self.get_logger().info(
                 f"t={result.sample_time:.1f} s: dominant order {result.fit.dominant_order:.3g} "
-                f"mean {result.fit.mean_order:.3f}{spread} J {result.fit.J:.3f}  {result.model}",
-                throttle_duration_sec=0.0)
+                f"mean {result.fit.mean_order:.3f}{spread} J {result.fit.J:.3f}  "
+                f"{result.model}{skipped}", throttle_duration_sec=0.0)
+        queued = {end for end, _ in self.monitor.windows}
+        self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
         if out.baseline is not None:
             b = out.baseline
             self.get_logger().info(
@@ -284,23 +358,33 @@ class IdentifierNode(Node):
                     self.get_logger().error(f"cannot save baseline: {exc}")
         for alert in out.alerts:
             self.alert_pub.publish(alert_msg(alert, self.network))
-            log = self.get_logger().warning if alert.level < ERROR else self.get_logger().error
-            log(alert.message)
+            # one call site per severity: rclpy refuses to change it between calls
+            if alert.level < ERROR:
+                self.get_logger().warning(alert.message)
+            else:
+                self.get_logger().error(alert.message)
         if out.alerts:
+            self._take_snapshot()
             self.diag.publish_now()
+
+    def _take_snapshot(self) -> None:
+        m = self.monitor
+        det = m.detector
+        lat = np.array(self.latencies) if self.latencies else np.full(1, np.nan)
+        last = m.last_estimate
+        self.snapshot = _Snapshot(
+            Counter(m.counters), last, None if det is None else det.last,
+            m.baseline, m.last_alert, m.active, m.plan, m.last_localization,
+            m.learner.count - m.learner.remaining, m.learner.count,
+            float(lat[-1]), float(np.median(lat)), float(np.percentile(lat, 99)),
+            self.max_latency if self.latencies else float("nan"),
+            self.newest_sample_time - last.sample_time if last is not None else float("nan"))
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _status(self) -> Status:
-        with self.lock:
-            m = self.monitor
-            c = Counter(m.counters)
-            last = m.last_estimate
-            det = m.detector
-            base = m.baseline
-            alert = m.last_alert
-            active = m.active
-            plan = m.plan
-            loc = m.last_localization
+        snap = self.snapshot
+        c, last, base, alert = snap.counters, snap.last, snap.baseline, snap.alert
+        active, plan, loc = snap.active, snap.plan, snap.localization
         values: dict[str, object] = {}
         if last is not None:
             values.update(order=last.fit.dominant_order, mean_order=last.fit.mean_order,
@@ -330,8 +414,8 @@ class IdentifierNode(Node):
                           band_high=float(plan.frequencies.max()))
         if base is not None:
             values.update(baseline_order=base.dominant_order, baseline_mean_order=base.mean_order)
-        if det is not None and det.last is not None:
-            a = det.last
+        if snap.assessment is not None:
+            a = snap.assessment
             values.update(shift=a.dominant_shift, mean_shift=a.mean_shift,
                           magnitude_shift_db=a.magnitude_shift_db, severity=a.severity)
         values.update(
@@ -339,10 +423,20 @@ class IdentifierNode(Node):
             **{f"rejected_{r}": c[f"rejected_{r}"] for r in REJECT_REASONS},
             gaps=c["gaps"], lost_samples=c["lost_samples"],
             producer_restarts=c["producer_restarts"], clock_restarts=c["clock_restarts"],
-            fit_failures=c["fit_failures"], queued_blocks=self.worker.pending,
-            fit_cpu_s=self.fit_seconds)
-        rejected_now = c["rejected"] - self.reported["rejected"]
-        self.reported = c
+            sequence_glitches=c["sequence_glitches"], level_changes=c["level_changes"],
+            fit_failures=c["fit_failures"], rejected_plans=c["rejected_plans"],
+            internal_errors=c["internal_errors"], skipped_windows=c["skipped_windows"],
+            dropped_blocks=self.dropped_blocks, queued_blocks=self.worker.pending,
+            latency_s=snap.latency, latency_p50_s=snap.latency_p50,
+            latency_p99_s=snap.latency_p99, latency_max_s=snap.latency_max,
+            lag_sample_s=snap.lag_sample, fit_cpu_s=self.fit_seconds)
+        if self.last_error:
+            values["last_error"] = self.last_error
+        new = {k: c[k] - self.reported[k] for k in ("rejected", "rejected_plans",
+                                                    "internal_errors")}
+        new["dropped"] = self.dropped_blocks - self.reported["dropped"]
+        self.reported = Counter(c)
+        self.reported["dropped"] = self.dropped_blocks
         stale_after = float(self.p.stale_timeout)
         now = time.monotonic()
         arrived, valid, queued = self.last_arrival_wall, self.last_valid_wall, self.worker.pending
@@ -363,17 +457,28 @@ class IdentifierNode(Node):
             values["kind"] = KIND_NAMES[alert.kind]
             return Status(alert.level, alert.message, values)
         if base is None:
-            text = f"learning baseline ({m.learner.count - m.learner.remaining}/" \
-                   f"{m.learner.count} estimates)"
+            text = f"learning baseline ({snap.learned}/{snap.to_learn} estimates)"
         else:
             text = (f"dominant order {last.fit.dominant_order:.3g} (baseline "
                     f"{base.dominant_order:.3g})" if last is not None else "monitoring")
-        if rejected_now > 0:
-            return Status(WARN, f"{text}; {rejected_now} bad blocks skipped", values)
+        problems = [f"{n} {what}" for n, what in (
+            (new["rejected"], "bad blocks skipped"), (new["rejected_plans"], "plans refused"),
+            (new["internal_errors"], "internal errors"),
+            (new["dropped"], "blocks dropped (overloaded)")) if n > 0]
+        others = self.count_publishers(self.estimate_pub.topic_name) - 1
+        values["other_estimate_publishers"] = others
+        if others > 0:
+            problems.append(f"{others} other publisher(s) on {self.estimate_pub.topic_name} "
+                            "(two identifiers in one namespace?)")
+        if problems:
+            return Status(WARN, f"{text}; " + "; ".join(problems), values)
         return Status(OK, text, values)
 
     def close(self) -> None:
-        self.worker.stop()
+        """Stop the worker before the node goes: nothing is published after shutdown."""
+        self.closing = True
+        if not self.worker.stop(timeout=5.0):
+            self.get_logger().warning("worker still busy after 5 s; exiting anyway")
 
 
 def main(args=None) -> int:

@@ -55,6 +55,9 @@ class DiagnosticsReporter:
         self._tasks.append((status_name(self.node, what), task))
 
     def publish_now(self) -> None:
+        """Publish every status now (a no-op once the node's context is shut down)."""
+        if not self.node.context.ok():
+            return
         msg = DiagnosticArray()
         msg.header.stamp = self.node.get_clock().now().to_msg()
         for name, task in self._tasks:
@@ -66,4 +69,8 @@ class DiagnosticsReporter:
                 level=bytes([st.level]), name=name, message=st.message,
                 hardware_id=self.hardware_id,
                 values=[KeyValue(key=k, value=_text(v)) for k, v in st.values.items()]))
-        self._pub.publish(msg)
+        try:
+            self._pub.publish(msg)
+        except Exception:
+            if self.node.context.ok():
+                raise  # shutdown raced the publish otherwise: nothing to report

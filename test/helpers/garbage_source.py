@@ -9,6 +9,15 @@ mismatched force/displacement lengths, sample periods 0, −dt and 2·dt, a dupl
 starting in the past, and one good block left out (a gap).  Prints JSON lines
 ``{"ready": true}``, ``{"faults": {...}}`` and ``{"done": BLOCKS}``, then stays alive (keeping
 the transient-local plan available) until SIGINT/SIGTERM.
+
+``--attack`` replaces that mix with one attack on an otherwise healthy stream:
+
+* ``absurd``: block 20 carries one displacement of 1e300, block 30 one of 1e6 (each in place of
+  the good block, so the stream has a gap there);
+* ``huge``: after block 10, one valid block of ``--huge-samples`` samples (the stream goes on
+  after it);
+* ``glitch``: block 20 has sequence 0 (a reset), block 30 its sequence + 1000 (a jump); the
+  samples are continuous and the other blocks go on with the old sequence.
 """
 
 from __future__ import annotations
@@ -32,6 +41,9 @@ def main() -> int:
     parser.add_argument("--namespace", default="/bad")
     parser.add_argument("--rtf", type=float, default=100.0)
     parser.add_argument("--periods", type=float, default=6.0)
+    parser.add_argument("--attack", choices=("faults", "absurd", "huge", "glitch"),
+                        default="faults")
+    parser.add_argument("--huge-samples", type=int, default=1_000_000)
     args = parser.parse_args()
 
     import rclpy
@@ -64,6 +76,9 @@ def main() -> int:
     plan_pub.publish(plan_msg(plan, "multisine", 42, 0.0, "tree7"))
 
     total = int(args.periods * plan.samples_per_period) // BLOCK * BLOCK
+    huge_at = 10
+    if args.attack == "huge":
+        total += args.huge_samples
     force = plan.samples(0, total)
     disp = NetworkSimulator(tree_network(tree), DT).step_block(force)
     print(json.dumps({"ready": True}), flush=True)
@@ -81,6 +96,14 @@ def main() -> int:
         msg.force, msg.displacement = f64(f), f64(x)
         return msg
 
+    if args.attack != "faults":
+        seq = attack(args, node, pub, force, disp, stop, huge_at)
+        print(json.dumps({"done": seq}), flush=True)
+        while not stop["now"]:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 0
     blocks = total // BLOCK
     gap_at = 12
     wall0 = time.monotonic()
@@ -122,6 +145,37 @@ def main() -> int:
     node.destroy_node()
     rclpy.try_shutdown()
     return 0
+
+
+def attack(args, node, pub, force, disp, stop, huge_at: int) -> int:
+    """Stream healthy blocks with the one attack of ``args.attack``; the blocks sent."""
+    import rclpy
+
+    from fracmon_ros.ros.blocks import block_msg
+
+    wall0 = time.monotonic()
+    seq, first, sent = 0, 0, 0
+    k = 0
+    while first + BLOCK <= force.size and not stop["now"]:
+        # paced by ordinary blocks: the huge one arrives at once, the stream goes on after it
+        while not stop["now"] and time.monotonic() - wall0 < k * BLOCK * DT / args.rtf:
+            rclpy.spin_once(node, timeout_sec=0.002)
+        n = args.huge_samples if args.attack == "huge" and k == huge_at else BLOCK
+        f, x = force[first:first + n], disp[first:first + n]
+        sequence = seq
+        if args.attack == "absurd" and k in (20, 30):
+            x = x.copy()
+            x[7] = 1e300 if k == 20 else 1e6
+        elif args.attack == "glitch" and k == 20:
+            sequence = 0
+        elif args.attack == "glitch" and k == 30:
+            sequence = seq + 1000
+        pub.publish(block_msg(first, DT, 0.0, f, x, sequence, "tree7", "garbage_source"))
+        sent += 1
+        seq += 1
+        first += n
+        k += 1
+    return sent
 
 
 if __name__ == "__main__":
