@@ -78,9 +78,12 @@ def test_recovers_an_exact_fractional_model():
     s = 1j * w
     g = 3.0 / (s ** (2 / 3) + 0.5 * s ** (1 / 6) + 2.0)
     fit = fit_fractional_model(w, g)
-    # J = Σ|r_i| is not smooth at r = 0, so SQP stops a little short of the exact zero
-    assert fit.J < 1e-4  # 30 points: mean relative error < 3e-6
-    np.testing.assert_allclose(fit.evaluate(w), g, rtol=2e-5)
+    # J = Σ|r_i| is not smooth at r = 0, so SQP stops short of the exact zero, where depends
+    # on the arithmetic: J 2.4e-6 … 1.23e-4 and max relative error 1.4e-7 … 3.6e-5 measured
+    # under plain, NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4", OPENBLAS_CORETYPE=Haswell /
+    # Sandybridge and OPENBLAS_NUM_THREADS=2 (the crumbs it leaves differ too); bounds ≈ 8×
+    assert fit.J < 1e-3  # 30 points: mean relative error < 3.3e-5
+    np.testing.assert_allclose(fit.evaluate(w), g, rtol=3e-4)
     # denominator 1/3·(s^{2/3} + 0.5 s^{1/6} + 2): shares 2/3.5 at order 0, 1/3.5 at 2/3
     assert fit.dominant_order == 0.0
     np.testing.assert_allclose(fit.shares[[0, 1, 4]], [2 / 3.5, 0.5 / 3.5, 1 / 3.5], atol=1e-3)

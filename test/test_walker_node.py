@@ -12,6 +12,14 @@ from fracmon_ros.core.walker import DISTURBANCE_STATE, make_controller, simulate
 from fracmon_ros.core.walker.stream import WalkerStream, initial_walker_state
 
 ORBIT_STEP = 0.4445  # m, PD's periodic gait on flat ground (DESIGN.md)
+# ∫|h| per step is a quadrature state of ~1e-4 (h stays near the constraint), so its error
+# control is atol = 1e-10 per solver step, and each zero of h is a kink of |h| that DOP853's
+# error estimate does not see.  The block run restarts the solver at every block boundary, so
+# the two runs take different solver steps (26 … 115 per gait step here): their difference is
+# bounded by ≈ 2 runs × 115 steps × 1e-10 = 2.3e-8.  Measured 2.2e-8 (step 6, where h hovers
+# about zero; ≤ 1.2e-9 elsewhere), the same under plain, NPY_DISABLE_CPU_FEATURES="X86_V3
+# X86_V4", OPENBLAS_CORETYPE=Haswell and OPENBLAS_NUM_THREADS=2; tolerance ≈ 4× that bound.
+INT_ABS_H_ATOL = 1e-7
 
 
 @pytest.fixture(scope="module")
@@ -37,10 +45,12 @@ def test_blocks_reproduce_one_run():
     assert [b.first_index for b in blocks] == list(range(0, 400, 50))
     assert np.allclose(cat["t"], np.arange(400) * 0.01, rtol=0, atol=1e-12)
     assert len(steps) == ref.n_steps >= 8
+    # the other tolerances are ≥ 60× the measured differences (t_end 2.0e-12, length 2.8e-12,
+    # ∫|u| 1.6e-8 relative, peak |u| 1.3e-11 relative; samples: h 8.7e-11, u 1.2e-8)
     for mine, theirs in zip(steps, ref.steps, strict=True):
         assert mine.t_end == pytest.approx(theirs.t_end, abs=1e-8)
         assert mine.length == pytest.approx(theirs.length, abs=1e-8)
-        assert mine.int_abs_h == pytest.approx(theirs.int_abs_h, abs=1e-8)  # atol 1e-10/call
+        assert mine.int_abs_h == pytest.approx(theirs.int_abs_h, abs=INT_ABS_H_ATOL)
         assert mine.int_abs_u == pytest.approx(theirs.int_abs_u, rel=1e-6)
         assert mine.peak_abs_u == pytest.approx(theirs.peak_abs_u, rel=1e-6)
     assert [s.index for s in steps] == list(range(len(steps)))
