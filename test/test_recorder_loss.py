@@ -96,7 +96,7 @@ def test_sequence_gap_is_reported(spawn, tmp_path: Path) -> None:
     last = statuses[-1]
     assert _level(last) == 1, last  # WARN
     assert "5 messages lost on 1 topics" in last.message
-    assert "7 blocks published before the recorder subscribed" in last.message
+    assert "7 blocks published before the first one received" in last.message
     values = {kv.key: kv.value for kv in last.values}
     assert values["/gap/t0: lost"] == "5" and values["/gap/t0: lost_samples"] == "80"
     assert values["/gap/t2: lost"] == "0" and values["/gap/t2: received"] == "30"
@@ -170,9 +170,10 @@ def test_tracker_counts_gaps_restarts_and_garbage() -> None:
     for pub_seq in (1, 2, 5):  # other topics: the middleware's sequence numbers
         tracker.observe("/s", b"", b"P", pub_seq)
     tracker.message_lost("/s", 4)
+    tracker.message_lost("/r", 6)  # the same drops the sequences show (2 gaps + 4 at the start)
     r, s = tracker.topic("/r"), tracker.topic("/s")
     assert (r.received, r.lost, r.lost_samples, r.before_start, r.before_start_samples,
-            r.restarts, r.undecodable) == (8, 2, 20, 4, 40, 1, 1)
+            r.restarts, r.undecodable, r.dds_lost) == (8, 2, 20, 4, 40, 1, 1, 6)
     assert (s.received, s.lost_messages, s.dds_lost, s.lost) == (3, 2, 4, 4)
     assert set(tracker.missing()) == {"/r", "/s"}
     assert json.loads(tracker.to_json())["/r"]["lost"] == 2

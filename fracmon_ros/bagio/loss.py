@@ -5,9 +5,9 @@ rosbag2 has no loss field, so the recorder counts for itself, from what arrives:
 * **sample-block topics** (``fracmon_msgs/msg/SampleBlock``): the producer's ``sequence``
   (+1 per block) and ``first_sample_index`` / sample count, read straight from the CDR bytes
   (:func:`block_header`, no deserialisation).  A jump forward is a loss (``lost_messages``,
-  ``lost_samples``); the first block received tells how many were published before the
-  subscription existed (``before_start``, ``before_start_samples``); a jump back is a
-  restarted producer (``restarts``, not a loss);
+  ``lost_samples``); the first block received tells how many were published before it
+  (``before_start``, ``before_start_samples``: before the subscription existed and matched,
+  or lost just after); a jump back is a restarted producer (``restarts``, not a loss);
 * **every other topic**: the middleware's publication sequence number of each publisher (the
   writer's sample counter, ``MessageInfo["publication_sequence_number"]``): gaps between two
   received messages of one publisher are ``lost_messages``;
@@ -82,9 +82,10 @@ class TopicLoss:
 
     @property
     def lost(self) -> int:
-        """Messages missing while recording: sequence gaps, or the middleware's count when it
-        saw more (both see the same best-effort drop)."""
-        return max(self.lost_messages, self.dds_lost)
+        """Messages missing while recording: the sequence gaps, or the middleware's count when
+        it saw more.  Both see the same drops, and the middleware's also counts those lost
+        between matching and the first block received, already in :attr:`before_start`."""
+        return max(self.lost_messages, self.dds_lost - self.before_start)
 
     @property
     def anything_missing(self) -> bool:

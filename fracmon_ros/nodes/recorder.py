@@ -55,7 +55,7 @@ from rclpy.event_handler import (
     SubscriptionEventCallbacks,
     UnsupportedEventTypeError,
 )
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -77,6 +77,9 @@ from ..ros.graph import (
 )
 
 __all__ = ["Recorder", "main"]
+
+DRAIN_BATCH = 64
+"""Messages a subscription callback takes from its queue at most, besides its own."""
 
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
@@ -277,7 +280,7 @@ class Recorder(Node):
     def _writer_for(self, recording: _Recording) -> Callable[[bytes, MessageInfo], None]:
         write, observe, name = self.bag.write, self.loss.observe, recording.name
 
-        def on_message(data: bytes, info: MessageInfo) -> None:
+        def handle(data: bytes, info: MessageInfo) -> None:
             topic = recording.topic
             if topic is None:  # its registration failed: the subscription is being removed
                 return
@@ -289,6 +292,21 @@ class Recorder(Node):
                 self._warn_once(("undecodable", name),
                                 f"{name}: a message is not a readable sample block ({problem});"
                                 " recorded as received, not counted for loss")
+
+        def on_message(data: bytes, info: MessageInfo) -> None:
+            # The executor costs more per message than writing it: take what else is queued
+            # on this subscription here (a bounded batch, so other topics get their turn).
+            handle(data, info)
+            sub = recording.subscription
+            try:
+                with sub.handle:
+                    for _ in range(DRAIN_BATCH):
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                        if taken is None:
+                            break
+                        handle(*taken)
+            except InvalidHandle:  # destroyed meanwhile (shutting down)
+                pass
 
         return on_message
 
@@ -325,7 +343,7 @@ class Recorder(Node):
             parts.append(f"{loss.lost_samples} samples missing")
         if loss.before_start:
             parts.append(f"{loss.before_start} blocks ({loss.before_start_samples} samples) "
-                         "published before the recorder subscribed")
+                         "published before the first one received")
         return f"{'; '.join(parts)} (received {loss.received})"
 
     def status(self) -> Status:
@@ -351,7 +369,7 @@ class Recorder(Node):
         text = (f"{lost} messages lost on {sum(1 for t in missing.values() if t.lost)} topics"
                 if lost else "no message lost while recording")
         if early:
-            text += f"; {early} blocks published before the recorder subscribed"
+            text += f"; {early} blocks published before the first one received"
         return Status(WARN, text, values)
 
     # -- shutdown -------------------------------------------------------------------------------
