@@ -4,17 +4,24 @@ The bag is a real run of the graph recorded by the project's own recorder
 (``test/data/make_coverage_small.py``, params ``test/data/coverage_small.yaml``: 7-layer coverage
 tree, 13-line multisine of 0.05 s samples, healthy baseline, then ``spring:1:1=0.1``).
 
+"Replays to the same results" means: the same windows, sample times, orders, dominant orders
+(and their confidence intervals, which are grid orders too) and the same alerts (level, kind,
+orders, suspected components, detection time) exactly, and every floating-point number within
+the tolerances of :data:`TOL` — each derived from how the number is computed and checked
+against the spread measured across arithmetic variants of one CPU (AMD EPYC, AVX2; the bag
+itself was recorded on another machine): plain; ``NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4"``
+(numpy's SSE loops instead of AVX2); ``OPENBLAS_CORETYPE=Haswell`` and ``Sandybridge``;
+``OPENBLAS_NUM_THREADS=2``.  Bit-identical floats are not promised: numpy's SIMD ufunc loops
+differ by an ulp between CPUs, and the fit, an iterative optimisation stopped at a tolerance,
+turns such differences into larger ones in the coefficients it determines poorly.
+
 * offline — its ``excitation/plan`` and ``response`` messages go through the identifier's core
-  (:class:`~fracmon_ros.core.monitor.OrderMonitor`, exactly as the node calls it); every
-  ``order_estimate`` and ``damage_alert`` the identifier published during the recording comes
-  out again: exactly in the recording's arithmetic (single-threaded BLAS, checked in a child
-  process started with ``OPENBLAS_NUM_THREADS=1``), and with any BLAS threading the same window,
-  sample time, FRF (exactly), orders and dominant orders, J to 1e-9 and coefficients to 1e-4
-  (the fit is an iterative optimisation stopped at a tolerance: BLAS's reduction order moves its
-  coefficients by ~1e-5 relative);
+  (:class:`~fracmon_ros.core.monitor.OrderMonitor`, exactly as the node calls it), in this
+  process and in a child process in other arithmetic (no AVX2 loops in numpy, Sandybridge BLAS
+  kernels, two BLAS threads): every field of every ``order_estimate`` and ``damage_alert`` the
+  identifier published during the recording comes out again;
 * ROS — a fresh ``identifier`` process fed by ``bag_player`` (plan and response topics only)
-  publishes the same estimates (count, sample times, dominant orders, J to 1e-6) and the same
-  alert;
+  publishes the same estimates and alerts;
 * independent reader — the bag opens with ``mcap`` + ``mcap_ros2`` and every topic has the
   message count ``metadata.yaml`` lists.
 """
@@ -25,6 +32,8 @@ import importlib.util
 import json
 import math
 import os
+import platform
+import re
 import subprocess
 import sys
 from collections import Counter
@@ -54,50 +63,162 @@ def _maker():
     return module
 
 
-def _estimate_fields(msg) -> dict:
+# -- what "the same results" means ------------------------------------------------------------
+# Each tolerance with its reason; "measured" is the largest difference between a replay and the
+# recording over its 19 estimates and 2 alerts, over the arithmetic variants of the module
+# docstring.
+TOL = {
+    # The FRF and what is computed from it alone: an rfft of 790 samples (rounding ≲ log2(790)
+    # ε ≈ 10 ε of the spectrum's norm, ≈ √13 times a line's size) and a few vectorised
+    # transcendentals (hypot, arctan2, log, the hold correction's sin; numpy's SIMD and scalar
+    # loops each within 4 ulp): ≲ 20 ε·√13 ≈ 1.6e-14, the local slope a difference quotient over
+    # 0.2 decade (× 2/0.46): ≈ 7e-14.  Measured: magnitude 5.0e-16 relative, phase 2.2e-16 rad,
+    # magnitude_uncertainty 4.0e-16 relative, local_order_phase 2.2e-16, local_order_slope 1.8e-15.
+    "frf": 1e-13,
+    # J: SLSQP stops when an iteration changes J by less than ftol = 1e-13; the bottom of J is
+    # flat, so runs stop at slightly different points of it.  Measured 3.2e-11 relative; 30×.
+    "cost_j": 1e-9,
+    # Shares (and the coefficients divided by their sum, which are the shares): a term with a
+    # small share hardly changes J, so the stop above leaves it loosely fixed.  Measured 2.9e-7
+    # absolute; 10×.  The message's coefficients are normalised to the highest order's = 1; when
+    # that term's share is small (1.5e-3 in the first estimate) the normalisation multiplies
+    # every error by 1/share (measured 1.1e-4 relative), hence the comparison of c/Σc.
+    "shares": 3e-6,
+    # The numerator over the same Σc (the model's gain, free of that normalisation): measured
+    # 4.7e-8 relative; 20×.
+    "numerator": 1e-6,
+    # mean order Σ s_k α_k: measured 3.1e-8 absolute; 30×.
+    "mean_order": 1e-6,
+    # Bootstrap quantiles of the mean order: 30 refits on resampled data, some of them poorly
+    # conditioned, each stopped as above.  Measured 2.8e-6 absolute; 10×.
+    "mean_order_ci": 3e-5,
+    # Localisation: the factor is an argmin of χ² found by comparing χ² values (grid, then
+    # golden section), which fixes it only to ≈ √ε ≈ 1.5e-8 relative times √(χ²/χ'').
+    # Measured 4.9e-8 relative; 20×.
+    "factors": 1e-6,
+    # Likelihoods exp(−Δχ²/2)/Σ: relative error ≈ |δΔχ²|/2, δχ² of second order in the factor's
+    # error at the minimum and ≈ χ²·"frf" from the data.  Measured 6.4e-14 relative.
+    "likelihoods": 1e-9,
+    # Text (model, alert message): the same words, every number within one unit of its last
+    # printed digit plus this relative tolerance (the coefficients in the model text carry the
+    # 1.1e-4 above; 9×).
+    "text": 1e-3,
+}
+# magnitude shift: 20/ln 10 × a mean of log-magnitude differences (each ≤ 2 "frf")
+TOL["magnitude_shift_db"] = 20 / math.log(10) * 2 * TOL["frf"]
+# severity min(1, max(|Δq_dom|, |Δq_mean|)/0.5 + |ΔdB|/12): Δq_dom is exact
+TOL["severity"] = 2 * TOL["mean_order"] / 0.5 + TOL["magnitude_shift_db"] / 12
+
+# every field of the messages is compared: exactly, or by the named rule
+_EXACT_ESTIMATE = ("stamp", "frame_id", "window_start_index", "window_end_index",
+                   "periods_averaged", "orders", "dominant_order", "dominant_orders",
+                   "dominant_order_ci_low", "dominant_order_ci_high", "frequencies",
+                   "band_low", "band_high")  # plan frequencies, grid orders, decisions
+_FRF_RELATIVE = ("magnitude", "magnitude_uncertainty")
+_FRF_ABSOLUTE = ("phase", "local_order_phase", "local_order_slope")
+_EXACT_ALERT = ("stamp", "frame_id", "level", "kind", "kind_name", "baseline_order",
+                "current_order", "order_shift", "suspected_components",
+                "detection_sample_time")  # decisions, grid orders and their difference
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _fields(msg) -> dict:
+    """Every field of a message (header as stamp and frame_id; arrays as numpy arrays)."""
     from fracmon_ros.ros.blocks import from_time
 
-    return {"stamp": from_time(msg.header.stamp), "frame_id": msg.header.frame_id,
-            "window": (msg.window_start_index, msg.window_end_index, msg.periods_averaged),
-            "orders": list(msg.orders), "dominant_order": msg.dominant_order,
-            "dominant_orders": list(msg.dominant_orders), "cost_j": msg.cost_j,
-            "coefficients": np.array(msg.coefficients), "shares": np.array(msg.shares),
-            "numerator": msg.numerator, "mean_order": msg.mean_order,
-            "frequencies": np.array(msg.frequencies), "magnitude": np.array(msg.magnitude),
-            "phase": np.array(msg.phase), "model": msg.model}
+    out = {"stamp": from_time(msg.header.stamp), "frame_id": msg.header.frame_id}
+    for name in msg.get_fields_and_field_types():
+        if name != "header":
+            value = getattr(msg, name)
+            out[name] = value if isinstance(value, (str, int, float)) else (
+                list(value) if name == "suspected_components" else np.asarray(value, float))
+    return out
 
 
-def _assert_same_estimate(ours, recorded, *, rel: float, exact_model: bool) -> None:
-    a, b = _estimate_fields(ours), _estimate_fields(recorded)
-    for key in ("stamp", "frame_id", "window", "orders", "dominant_order", "dominant_orders"):
-        assert a[key] == b[key], (key, a[key], b[key])
-    for key in ("frequencies", "magnitude", "phase"):  # the FRF: no BLAS, no tolerance
-        assert np.array_equal(a[key], b[key]), key
-    assert a["cost_j"] == pytest.approx(b["cost_j"], rel=1e-9, abs=0)
-    for key in ("coefficients", "numerator"):
-        np.testing.assert_allclose(a[key], b[key], rtol=rel, atol=0, err_msg=key)
-    np.testing.assert_allclose(a["shares"], b["shares"], rtol=rel, atol=rel)
-    assert a["mean_order"] == pytest.approx(b["mean_order"], rel=rel, abs=rel)
-    if exact_model:
-        assert a["model"] == b["model"]
+def _last_digit(token: str) -> float:
+    """One unit of the last printed digit of a number as written (``"0.3571"`` → 1e-4)."""
+    mantissa, _, exponent = token.lower().partition("e")
+    decimals = len(mantissa.partition(".")[2])
+    return 10.0 ** (int(exponent or 0) - decimals)
 
 
-def _assert_same_alert(ours, recorded, *, rel: float, exact_text: bool) -> None:
-    from fracmon_ros.ros.blocks import from_time
+def _assert_same_text(ours: str, recorded: str, what: str) -> None:
+    """The same words; numbers within one unit of their last printed digit plus TOL["text"]
+    (small integers — counts, order fractions — exactly)."""
+    assert _NUMBER.split(ours) == _NUMBER.split(recorded), (what, ours, recorded)
+    for a, b in zip(_NUMBER.findall(ours), _NUMBER.findall(recorded), strict=True):
+        if a.lstrip("+-").isdigit() and b.lstrip("+-").isdigit() and len(a.lstrip("+-")) <= 2:
+            assert a == b, (what, a, b, recorded)
+        else:
+            x, y = float(a), float(b)
+            assert abs(x - y) <= max(_last_digit(a), _last_digit(b)) + TOL["text"] * abs(y), (
+                what, a, b, recorded)
 
-    assert from_time(ours.header.stamp) == from_time(recorded.header.stamp)
-    for key in ("level", "kind", "kind_name", "baseline_order", "current_order",
-                "suspected_components", "detection_sample_time"):
-        assert getattr(ours, key) == getattr(recorded, key), key
-    for key in ("order_shift", "magnitude_shift_db", "severity"):
-        assert getattr(ours, key) == pytest.approx(getattr(recorded, key), rel=rel, abs=rel), key
-    if exact_text:
-        assert ours.message == recorded.message
+
+def _assert_same_estimate(ours, recorded) -> None:
+    a, b = _fields(ours), _fields(recorded)
+    assert a.keys() == b.keys()
+    rules = (set(_EXACT_ESTIMATE) | set(_FRF_RELATIVE) | set(_FRF_ABSOLUTE)
+             | {"cost_j", "coefficients", "shares", "numerator", "mean_order",
+                "mean_order_ci_low", "mean_order_ci_high", "model"})
+    assert rules == a.keys(), f"fields without a rule: {a.keys() - rules}"
+    for key in _EXACT_ESTIMATE:
+        assert np.array_equal(a[key], b[key]), (key, a[key], b[key])
+    for key in _FRF_RELATIVE:
+        np.testing.assert_allclose(a[key], b[key], rtol=TOL["frf"], atol=0, err_msg=key)
+    for key in _FRF_ABSOLUTE:
+        np.testing.assert_allclose(a[key], b[key], rtol=0, atol=TOL["frf"], err_msg=key)
+    assert a["cost_j"] == pytest.approx(b["cost_j"], rel=TOL["cost_j"], abs=0)
+    np.testing.assert_allclose(a["shares"], b["shares"], rtol=0, atol=TOL["shares"])
+    sum_a, sum_b = a["coefficients"].sum(), b["coefficients"].sum()
+    np.testing.assert_allclose(a["coefficients"] / sum_a, b["coefficients"] / sum_b, rtol=0,
+                               atol=TOL["shares"], err_msg="coefficients / their sum")
+    assert a["numerator"] / sum_a == pytest.approx(b["numerator"] / sum_b,
+                                                   rel=TOL["numerator"], abs=0)
+    assert a["mean_order"] == pytest.approx(b["mean_order"], rel=0, abs=TOL["mean_order"])
+    for key in ("mean_order_ci_low", "mean_order_ci_high"):
+        assert a[key] == pytest.approx(b[key], rel=0, abs=TOL["mean_order_ci"]), key
+    _assert_same_text(a["model"], b["model"], "model")
+
+
+def _assert_same_alert(ours, recorded) -> None:
+    a, b = _fields(ours), _fields(recorded)
+    assert a.keys() == b.keys()
+    rules = set(_EXACT_ALERT) | {"magnitude_shift_db", "severity", "estimated_factors",
+                                 "likelihoods", "message"}
+    assert rules == a.keys(), f"fields without a rule: {a.keys() - rules}"
+    for key in _EXACT_ALERT:
+        assert np.array_equal(a[key], b[key]), (key, a[key], b[key])
+    for key in ("magnitude_shift_db", "severity"):
+        assert a[key] == pytest.approx(b[key], rel=0, abs=TOL[key]), key
+    np.testing.assert_allclose(a["estimated_factors"], b["estimated_factors"],
+                               rtol=TOL["factors"], atol=0, err_msg="estimated_factors")
+    np.testing.assert_allclose(a["likelihoods"], b["likelihoods"], rtol=TOL["likelihoods"],
+                               atol=0, err_msg="likelihoods")
+    _assert_same_text(a["message"], b["message"], "message")
+
+
+def _assert_same_replay(estimates, alerts, replay) -> None:
+    """``estimates`` and ``alerts`` (messages) are the recording's: the same count, each the
+    same (:func:`_assert_same_estimate`, :func:`_assert_same_alert`)."""
+    assert len(estimates) == len(replay.recorded_estimates)
+    for i, (ours, recorded) in enumerate(zip(estimates, replay.recorded_estimates,
+                                             strict=True)):
+        try:
+            _assert_same_estimate(ours, recorded)
+        except AssertionError as exc:
+            raise AssertionError(f"estimate {i}: {exc}") from exc
+    assert len(alerts) == len(replay.recorded_alerts)
+    for i, (ours, recorded) in enumerate(zip(alerts, replay.recorded_alerts, strict=True)):
+        try:
+            _assert_same_alert(ours, recorded)
+        except AssertionError as exc:
+            raise AssertionError(f"alert {i}: {exc}") from exc
 
 
 @pytest.fixture(scope="module")
 def replay():
-    """The in-process offline replay (this process's BLAS threading) and the recorded messages."""
+    """The in-process offline replay (this process's arithmetic) and the recorded messages."""
     return _maker().replay_offline(BAG)
 
 
@@ -114,22 +235,16 @@ def test_committed_bag_is_small_and_complete(replay):
     assert kinds and kinds[0] == "stiffness_loss"
 
 
-def test_offline_replay_matches_recorded_any_blas(replay):
-    """Whatever the BLAS threading of this process: same windows, FRF, orders, J to 1e-9."""
+def test_offline_replay_matches_recorded(replay):
+    """In this process's arithmetic: every estimate and alert the same as recorded."""
     from fracmon_ros.ros.blocks import alert_msg, estimate_msg
 
-    assert len(replay.estimates) == len(replay.recorded_estimates)
-    for ours, recorded in zip(replay.estimates, replay.recorded_estimates, strict=True):
-        _assert_same_estimate(estimate_msg(ours, replay.network), recorded, rel=1e-4,
-                              exact_model=False)
-    assert len(replay.alerts) == len(replay.recorded_alerts)
-    for ours, recorded in zip(replay.alerts, replay.recorded_alerts, strict=True):
-        _assert_same_alert(alert_msg(ours, replay.network), recorded, rel=1e-4,
-                           exact_text=False)
+    _assert_same_replay([estimate_msg(e, replay.network) for e in replay.estimates],
+                        [alert_msg(a, replay.network) for a in replay.alerts], replay)
 
 
 def _replay_to_json(bag: Path, out: Path) -> None:
-    """Child process of the exact test: the offline replay's messages as CDR hex."""
+    """Child process of the other-arithmetic test: the offline replay's messages as CDR hex."""
     from rclpy.serialization import serialize_message
 
     from fracmon_ros.ros.blocks import alert_msg, estimate_msg
@@ -142,37 +257,39 @@ def _replay_to_json(bag: Path, out: Path) -> None:
                    for a in result.alerts]}), encoding="utf-8")
 
 
-def test_offline_replay_is_exact_with_single_threaded_blas(replay, tmp_path):
-    """In the recording's arithmetic (single-threaded BLAS) the replay is exact: every field of
-    every estimate and alert (coefficients, J, shares to 1e-9 relative; here they are
-    bit-identical), the model text and the alert message included."""
+def _other_arithmetic() -> dict[str, str]:
+    """Environment of a child process whose arithmetic differs from the default's: numpy's
+    SSE loops instead of AVX2/AVX-512, OpenBLAS's Sandybridge (AVX) kernels instead of the
+    Haswell ones Zen and Intel AVX2 CPUs get, and two BLAS threads (another reduction order).
+    Off x86-64 only the threading changes."""
+    env = {"OPENBLAS_NUM_THREADS": "2", "OMP_NUM_THREADS": "2"}
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        env |= {"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4", "OPENBLAS_CORETYPE": "Sandybridge"}
+    return env
+
+
+def test_offline_replay_matches_recorded_in_other_arithmetic(replay, tmp_path):
+    """In a child process with other SIMD loops, BLAS kernels and threading: every estimate
+    and alert the same as recorded (the tolerances hold beyond this process's arithmetic)."""
     from fracmon_msgs.msg import DamageAlert, OrderEstimate
     from rclpy.serialization import deserialize_message
 
     out = tmp_path / "replay.json"
-    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run([PYTHON, __file__, str(BAG), str(out)], env={**os.environ, **env},
-                          capture_output=True, text=True, timeout=60, check=False)
+    proc = subprocess.run([PYTHON, __file__, str(BAG), str(out)],
+                          env={**os.environ, **_other_arithmetic()}, capture_output=True,
+                          text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     data = json.loads(out.read_text(encoding="utf-8"))
-    ours = [bytes.fromhex(h) for h in data["estimates"]]
-    assert len(ours) == len(replay.recorded_estimates)
-    for raw, recorded in zip(ours, replay.recorded_estimates, strict=True):
-        _assert_same_estimate(deserialize_message(raw, OrderEstimate), recorded, rel=1e-9,
-                              exact_model=True)
-    alerts = [deserialize_message(bytes.fromhex(h), DamageAlert) for h in data["alerts"]]
-    assert len(alerts) == len(replay.recorded_alerts)
-    for ours_alert, recorded in zip(alerts, replay.recorded_alerts, strict=True):
-        _assert_same_alert(ours_alert, recorded, rel=1e-9, exact_text=True)
+    _assert_same_replay(
+        [deserialize_message(bytes.fromhex(h), OrderEstimate) for h in data["estimates"]],
+        [deserialize_message(bytes.fromhex(h), DamageAlert) for h in data["alerts"]], replay)
 
 
 def test_fresh_identifier_replays_the_bag(replay, spawn, tmp_path):
-    """bag_player (plan and response only) into a new identifier process: same estimates and
-    alert as recorded."""
+    """bag_player (plan and response only) into a new identifier process: every estimate and
+    alert the same as recorded."""
     from fracmon_msgs.msg import DamageAlert, OrderEstimate
     from rclpy.serialization import deserialize_message
-
-    from fracmon_ros.ros.blocks import from_time
 
     n_est, n_alert = len(replay.recorded_estimates), len(replay.recorded_alerts)
     out = tmp_path / "collected.json"
@@ -196,19 +313,8 @@ def test_fresh_identifier_replays_the_bag(replay, spawn, tmp_path):
                  for topic, h, _ in messages if topic == f"{NS}/order_estimate"]
     alerts = [deserialize_message(bytes.fromhex(h), DamageAlert)
               for topic, h, _ in messages if topic == f"{NS}/damage_alert"]
-    assert len(estimates) == n_est
-    for ours, recorded in zip(estimates, replay.recorded_estimates, strict=True):
-        assert from_time(ours.header.stamp) == from_time(recorded.header.stamp)
-        assert ours.dominant_order == recorded.dominant_order
-        assert list(ours.dominant_orders) == list(recorded.dominant_orders)
-        assert ours.cost_j == pytest.approx(recorded.cost_j, rel=1e-6)
-        assert (ours.window_start_index, ours.window_end_index) == (
-            recorded.window_start_index, recorded.window_end_index)
-    assert [(a.level, a.kind_name, a.current_order) for a in alerts] == [
-        (a.level, a.kind_name, a.current_order) for a in replay.recorded_alerts]
+    _assert_same_replay(estimates, alerts, replay)
     assert alerts[0].kind_name == "stiffness_loss"
-    assert [from_time(a.header.stamp) for a in alerts] == [
-        from_time(a.header.stamp) for a in replay.recorded_alerts]
 
 
 def test_independent_mcap_reader_counts():
@@ -241,5 +347,5 @@ def test_independent_mcap_reader_counts():
     assert types[f"{NS}/order_estimate"] == "fracmon_msgs/msg/OrderEstimate"
 
 
-if __name__ == "__main__":  # child process of test_offline_replay_is_exact_...
+if __name__ == "__main__":  # child process of test_..._in_other_arithmetic
     _replay_to_json(Path(sys.argv[1]), Path(sys.argv[2]))
