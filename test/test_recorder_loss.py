@@ -114,14 +114,15 @@ def test_sequence_gap_is_reported(spawn, tmp_path: Path) -> None:
 
 @pytest.mark.graph
 def test_many_topics_at_a_high_rate_lose_nothing_silently(spawn, tmp_path: Path) -> None:
-    """20 topics of 500-sample blocks as fast as the publisher goes: every block published is
-    in the bag or counted as lost; the status is WARN exactly when something is missing."""
-    done, bag, _ = _record(spawn, tmp_path, [
-        "--prefix", "/load", "--topics", "20", "--count", "150", "--samples", "500",
-        "--rate", "0"])
+    """20 topics of 500-sample blocks as fast as the publisher goes, the recorder stopped as
+    soon as the publisher is done: every block published is in the bag or counted as lost, and
+    the recorder's closing log names the topics that lost something (and only those)."""
+    done, bag, recorder = _record(spawn, tmp_path, [
+        "--prefix", "/load", "--topics", "20", "--count", "400", "--samples", "500",
+        "--rate", "0"], settle=0.0)
     sequences, statuses, _ = _bag_contents(bag)
     loss = _yaml_loss(bag)
-    missing = 0
+    log = recorder.stderr
     for topic, published in done["published"].items():
         got = sequences.get(topic, [])
         # no duplicate (log time = reception time: a repaired sample may come later)
@@ -129,9 +130,9 @@ def test_many_topics_at_a_high_rate_lose_nothing_silently(spawn, tmp_path: Path)
         entry = loss[topic]
         assert entry["received"] == len(got)
         assert len(got) + entry["lost"] + entry["before_start"] == published, (topic, entry)
-        missing += entry["lost"] + entry["before_start"]
+        missing = entry["lost"] + entry["before_start"]
+        assert (f"  {topic}: {len(got)} — " in log) == bool(missing), (topic, entry)
     assert statuses, "no recorder status on /diagnostics"
-    assert _level(statuses[-1]) == (1 if missing else 0), statuses[-1]
 
 
 # -- offline -----------------------------------------------------------------------------------

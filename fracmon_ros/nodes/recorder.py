@@ -106,6 +106,8 @@ class _Recording:
     durability: DurabilityPolicy
     publishers: int
     topic: RecordedTopic | None = None
+    take_queued: Callable[[int], int] | None = None
+    """Write up to n messages still queued on the subscription; returns how many."""
 
 
 @dataclass
@@ -293,21 +295,27 @@ class Recorder(Node):
                                 f"{name}: a message is not a readable sample block ({problem});"
                                 " recorded as received, not counted for loss")
 
-        def on_message(data: bytes, info: MessageInfo) -> None:
-            # The executor costs more per message than writing it: take what else is queued
-            # on this subscription here (a bounded batch, so other topics get their turn).
-            handle(data, info)
-            sub = recording.subscription
+        def take_queued(limit: int) -> int:
+            sub, done = recording.subscription, 0
             try:
                 with sub.handle:
-                    for _ in range(DRAIN_BATCH):
+                    while done < limit:
                         taken = sub.handle.take_message(sub.msg_type, True)
                         if taken is None:
                             break
                         handle(*taken)
+                        done += 1
             except InvalidHandle:  # destroyed meanwhile (shutting down)
                 pass
+            return done
 
+        def on_message(data: bytes, info: MessageInfo) -> None:
+            # The executor costs more per message than writing it: take what else is queued
+            # on this subscription here (a bounded batch, so other topics get their turn).
+            handle(data, info)
+            take_queued(DRAIN_BATCH)
+
+        recording.take_queued = take_queued
         return on_message
 
     def _lost_handler(self, name: str) -> Callable[[QoSMessageLostInfo], None]:
@@ -395,6 +403,9 @@ class Recorder(Node):
         """Close the bag and log what was recorded and what was lost; returns the counts per
         topic."""
         for recording in self._recording.values():
+            # whatever is still in the reader's queue goes into the bag, not away with it
+            if recording.take_queued is not None:
+                recording.take_queued(self.queue_depth)
             self.destroy_subscription(recording.subscription)
         self._recording.clear()
         self._update_loss()
