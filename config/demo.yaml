@@ -7,11 +7,12 @@
 #
 # Excitation: Schroeder multisine on the 25 harmonics nearest 10^-0.8 ... 10^1.6 rad/s (0.1 decade
 # steps), the shortest period with distinct lines (89.42 s = 8942 samples of 0.01 s), amplitudes
-# 1/|G| of the healthy tree (flat response), 1 N RMS; sample time runs 100x wall time.
+# 1/|G| of the healthy tree (flat response), 1 N RMS; sample time runs 25x wall time (a period in
+# 3.6 s: an estimate (0.3-0.7 s idle, 1-3 s when four demos share 2 cores) then takes well under a
+# period, so a detection stays within 2 periods on a busy machine; at 100x it took 3.5 periods).
 # Measurement noise 40 dB SNR on the displacement.  The identifier fits every quarter period a
 # one-period window (after one period of transient) and learns the baseline from its first three
-# estimates (healthy: dominant order 1/2), with bootstrap confidence intervals (40 replicates: at
-# 100x real time an estimate is due every 0.22 s of wall time, 100 replicates take 0.35 s; alerts
+# estimates (healthy: dominant order 1/2), with bootstrap confidence intervals (40 replicates; alerts
 # also come from the uncertainty-based shift test, and name the suspected components); `fracmon
 # demo` then sets network_sim's `damage` to spring:1:1=0.1 (order -> 2/3, stiffness loss).
 
@@ -41,7 +42,7 @@
     amplitudes: inverse_gain
     rms: 1.0
     block_size: 500
-    real_time_factor: 100.0
+    real_time_factor: 25.0
 
 /**/identifier:
   ros__parameters:

@@ -436,3 +436,19 @@ def test_one_sequence_glitch_is_not_a_restart(plan, healthy_run, odd):
     assert monitor.counters["sequence_glitches"] == 1
     assert monitor.counters["producer_restarts"] == 0
     assert [e.window_end_index for e in estimates] == [e.window_end_index for e in expected]
+
+
+def test_band_search_spread_over_estimates_finds_the_same_band(plan, healthy_run):
+    """The identifier node spreads the automatic-band search (a few window fits per estimate):
+    the band is reported later, and it is the band the whole search at once finds."""
+    force, healthy, _, _ = healthy_run
+    whole = OrderMonitor(MonitorConfig(bootstrap_samples=0))
+    whole.set_plan(plan, 1)
+    estimates, _, _ = _run(whole, _blocks(force, healthy))
+    spread = OrderMonitor(MonitorConfig(bootstrap_samples=0, band_fits_per_estimate=4))
+    spread.set_plan(plan, 1)
+    later, _, _ = _run(spread, _blocks(force, healthy))
+    assert estimates[0].band is whole.band is not None
+    assert later[0].band is None and later[-1].band is spread.band is not None
+    assert (spread.band.low, spread.band.high) == (whole.band.low, whole.band.high)
+    assert [e.fit.dominant_order for e in later] == [e.fit.dominant_order for e in estimates]

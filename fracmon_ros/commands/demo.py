@@ -19,6 +19,13 @@ recovered); it takes the same ``--params-file``, ``--json``, ``--out``, ``--no-r
 Detection delay: sample time of the alert (the end of the window that confirmed it) minus the
 sample time at which ``network_sim`` applied the damage (its ``/diagnostics`` key
 ``damage_applied_at``).
+
+The damage is injected relative to what the identifier has processed, not to what the simulator
+has produced: after the baseline, the demo waits (up to ``--catch-up`` s) until the identifier's
+sample-time lag behind the stream (``lag_sample_s`` on its ``/diagnostics``) is within one
+excitation period, so a busy machine delays the injection, not the verdict.  The summary gives
+the identifier's lag at the injection, its largest block-to-estimate latency and the windows it
+skipped because it was behind.
 """
 
 from __future__ import annotations
@@ -85,6 +92,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="override the scenario's sample-time speed-up")
     parser.add_argument("--timeout", type=float, default=120.0,
                         help="give up after this many wall seconds (default 120)")
+    parser.add_argument("--catch-up", type=float, default=20.0,
+                        help="wall seconds to wait, after the baseline, for the identifier to "
+                             "lag less than one period behind the stream (default 20)")
     parser.set_defaults(func=run)
 
 
@@ -123,6 +133,8 @@ class _Watch:
     applied_at: float | None = None
     applied_damage: str = ""
     alert_wall: float | None = None
+    identifier: dict = field(default_factory=dict)
+    """Key-values of the identifier's last ``/diagnostics`` status."""
 
 
 def _fmt_order(q: float) -> str:
@@ -167,6 +179,15 @@ def _draw_order_spectrum(estimates: list, n_baseline: int, path: Path) -> Path |
         [(f"baseline (t = {seconds(base):.0f} s)", spectrum(base)),
          (f"last estimate (t = {seconds(last):.0f} s)", spectrum(last))],
         path, title="local order across the band")
+
+
+def _number(text) -> float | None:
+    """A ``/diagnostics`` value as a finite number, or None."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -241,6 +262,8 @@ def run(args: argparse.Namespace) -> int:
 
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
+            if st.name == f"{ns}/identifier: fractional order":
+                watch.identifier = {kv.key: kv.value for kv in st.values}
             if st.name != f"{ns}/network_sim: simulation":
                 continue
             values = {kv.key: kv.value for kv in st.values}
@@ -261,6 +284,7 @@ def run(args: argparse.Namespace) -> int:
     ros_args = ["--ros-args", "--params-file", str(params_file), "-r", f"__ns:={ns}"]
     outcome = "ok"
     injected_wall = None
+    lag_at_injection = None
 
     def spin(seconds: float) -> None:
         deadline = time.monotonic() + seconds
@@ -313,6 +337,15 @@ def run(args: argparse.Namespace) -> int:
         say(f"  baseline: dominant order {_fmt_order(baseline_order)} at t = "
             f"{baseline_time:.1f} s (excitation period {period:.6g} s)")
         if damage:
+            def caught_up() -> bool:
+                lag = _number(watch.identifier.get("lag_sample_s"))
+                return lag is not None and lag <= period
+
+            if not spin_until(caught_up, args.catch_up, "the identifier to catch up"):
+                say(f"  the identifier is still more than one period behind after "
+                    f"{args.catch_up:.0f} s (lag {watch.identifier.get('lag_sample_s')} s); "
+                    "injecting anyway")
+            lag_at_injection = _number(watch.identifier.get("lag_sample_s"))
             client = AsyncParameterClient(node, f"{ns}/network_sim")
             if not client.wait_for_services(10.0):
                 raise RuntimeError(f"parameter service of {ns}/network_sim not available")
@@ -403,6 +436,10 @@ def run(args: argparse.Namespace) -> int:
         "detection_wall_delay_s": (watch.alert_wall - injected_wall
                                    if watch.alert_wall is not None and injected_wall else None),
         "period_s": watch.plan_period if math.isfinite(watch.plan_period) else None,
+        "identifier_lag_at_injection_s": lag_at_injection if damage else None,
+        "identifier_max_latency_s": _number(watch.identifier.get("latency_max_s")),
+        "identifier_skipped_windows": _number(watch.identifier.get("skipped_windows")),
+        "identifier_dropped_blocks": _number(watch.identifier.get("dropped_blocks")),
         "estimates": len(watch.estimates),
         "final_order": watch.estimates[-1].dominant_order if watch.estimates else None,
         "exit_codes": codes,
@@ -431,6 +468,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"  detection delay     {delay:.1f} s sample time "
                   f"({summary['detection_delay_periods']:.2f} excitation periods), "
                   f"{summary['detection_wall_delay_s']:.2f} s wall time")
+        lat, skipped = summary["identifier_max_latency_s"], summary["identifier_skipped_windows"]
+        if lat is not None:
+            print(f"  identifier          latency ≤ {lat:.2f} s wall, "
+                  f"{int(skipped or 0)} stale windows skipped")
         if summary["bag"]:
             print(f"  bag                 {bag}")
         if spectrum_png is not None:

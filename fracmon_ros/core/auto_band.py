@@ -20,14 +20,14 @@ the chosen band never reaches outside the excited lines.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .identification import FitResult, fit_fractional_model
 
-__all__ = ["BandChoice", "WindowScore", "choose_band", "band_windows"]
+__all__ = ["BandChoice", "WindowScore", "choose_band", "band_search", "band_windows"]
 
 
 @dataclass(frozen=True)
@@ -96,16 +96,32 @@ def band_windows(w: np.ndarray, min_lines: int = 8, min_decades: float = 1.0,
     return out
 
 
-def choose_band(w: np.ndarray, g: np.ndarray, excited: np.ndarray | None = None,
-                coherence: np.ndarray | None = None, min_coherence: float = 0.5,
-                min_lines: int = 8, min_decades: float = 1.0, edge_step: int = 2,
-                penalty: float = 1.0, tie_tolerance: float = 0.005,
-                fit: Callable[[np.ndarray, np.ndarray], FitResult] | None = None) -> BandChoice:
-    """Pick the band by score (1); see the module docstring.
+def choose_band(w: np.ndarray, g: np.ndarray, **options) -> BandChoice:
+    """Pick the band by score (1); see the module docstring and :func:`band_search` (same
+    arguments: ``excited``, ``coherence``, ``min_coherence``, ``min_lines``, ``min_decades``,
+    ``edge_step``, ``penalty``, ``tie_tolerance``, ``fit``).
 
     ``fit(w, g) -> FitResult`` defaults to :func:`fit_fractional_model` with its defaults.
     ``edge_step`` thins the window edges (2: every other line — about a quarter of the fits of
     ``edge_step=1``).
+    """
+    search = band_search(w, g, **options)
+    while True:
+        try:
+            next(search)
+        except StopIteration as done:
+            return done.value
+
+
+def band_search(w: np.ndarray, g: np.ndarray, excited: np.ndarray | None = None,
+                coherence: np.ndarray | None = None, min_coherence: float = 0.5,
+                min_lines: int = 8, min_decades: float = 1.0, edge_step: int = 2,
+                penalty: float = 1.0, tie_tolerance: float = 0.005,
+                fit: Callable[[np.ndarray, np.ndarray], FitResult] | None = None
+                ) -> Generator[None, None, BandChoice]:
+    """:func:`choose_band` one window fit at a time: yields after each fit, returns the
+    :class:`BandChoice` (``StopIteration.value``).  A consumer that must stay responsive (the
+    identifier) spreads the search over its estimates with it.
     """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
@@ -134,6 +150,7 @@ def choose_band(w: np.ndarray, g: np.ndarray, excited: np.ndarray | None = None,
         jpl = float(f.J / (b - a))
         scored.append((WindowScore(a, b, float(we[a]), float(we[b - 1]), margin, jpl,
                                    margin - penalty * jpl, float(f.dominant_order)), f))
+        yield
     top = max(s.score for s, _ in scored)
     tied = [(s, f) for s, f in scored if s.score >= top - tie_tolerance]
     best, best_fit = min(tied, key=lambda t: (-(t[0].stop - t[0].start), t[0].j_per_line))

@@ -176,6 +176,10 @@ class MonitorConfig:
     and it does not see the residual transient."""
     auto_band: bool = True
     """Choose (and report) the band where the dominant order is clearest, once per plan."""
+    band_fits_per_estimate: int = 0
+    """Window fits of the band search done with each estimate (0: the whole search, ~40
+    fits, at the first estimate; the identifier node spreads it, so its latency stays about one
+    estimate: the band is then reported from a later estimate on)."""
     network_spec: object | None = None
     """The nominal :class:`~.tree.TreeSpec` / :class:`~.ladder.LadderSpec`: alerts then carry
     the localisation; None for none."""
@@ -295,6 +299,8 @@ class OrderMonitor:
         self.band = None
         """The automatic band of the current plan (:class:`~.auto_band.BandChoice`)."""
         self._band_tried = False
+        self._band_search = None
+        """The running automatic-band search (a :func:`~.auto_band.band_search`)."""
         self.candidates = None
         """Localisation candidates (:class:`~.localization.CandidateSet`) on the plan's lines."""
         self.learning_confidence: list[tuple[object, int, int]] = []
@@ -346,6 +352,7 @@ class OrderMonitor:
             self._relearn()
         if self.plan is None or not _same_lines(plan, self.plan):
             self.band, self._band_tried, self.candidates = None, False, None
+            self._band_search = None
         self.plan, self.plan_id, self.plan_start_time = plan, plan_id, float(start_time)
         self._build_streams(0)
         self.expected_index = None
@@ -719,23 +726,32 @@ class OrderMonitor:
         return pool_confidence([ci for ci, _, _ in items], effective=span / window).as_dict()
 
     def _choose_band(self, frf, w: np.ndarray, g: np.ndarray) -> None:
+        """Search the automatic band on the plan's first window, ``band_fits_per_estimate``
+        window fits per estimate (0: all at once), so the search never stalls the stream."""
         c = self.config
-        if not c.auto_band or self._band_tried:
+        if not c.auto_band or (self._band_tried and self._band_search is None):
             return
-        self._band_tried = True
-        from .auto_band import choose_band
+        if not self._band_tried:
+            self._band_tried = True
+            from .auto_band import band_search
 
-        def fit(wb, gb):
-            return fit_fractional_model(wb, gb, resolution=c.resolution, max_order=c.max_order,
-                                        tie_ratio=c.tie_ratio)
+            def fit(wb, gb):
+                return fit_fractional_model(wb, gb, resolution=c.resolution,
+                                            max_order=c.max_order, tie_ratio=c.tie_ratio)
 
+            self._band_search = band_search(w, g, coherence=getattr(frf, "coherence", None),
+                                            fit=fit)
+        steps = c.band_fits_per_estimate if c.band_fits_per_estimate > 0 else None
         try:
             with np.errstate(all="ignore"):
-                self.band = choose_band(w, g, coherence=getattr(frf, "coherence", None),
-                                        fit=fit)
+                while steps is None or steps > 0:
+                    next(self._band_search)
+                    steps = None if steps is None else steps - 1
+        except StopIteration as done:
+            self.band, self._band_search = done.value, None
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             self.counters["band_failures"] += 1
-            self.band = None
+            self.band, self._band_search = None, None
 
     def _localize(self, w, g, sm, sp):
         c = self.config

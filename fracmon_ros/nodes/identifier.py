@@ -118,6 +118,9 @@ PARAMS = (
           "intervals and the localisation.", low=1e-12, high=1.0),
     Param("auto_band", True, "Choose the band where the dominant order is clearest once per "
           "plan (reported with each estimate; the fit stays on all lines)."),
+    Param("band_fits_per_estimate", 1, "Window fits of the automatic-band search made with "
+          "each estimate (0: the whole search, ~40 fits, at the first estimate).", low=0,
+          high=1000),
     Param("localize", True, "Alerts name the suspected components, fitted with the network "
           "model (network, layers/vehicles, k, b, masses)."),
     Param("max_queued_blocks", 2000, "Blocks waiting for the worker before the oldest are "
@@ -146,7 +149,8 @@ def monitor_config(p) -> MonitorConfig:
         bootstrap_samples=int(p.bootstrap_samples),
         confidence_level=float(p.confidence_level), false_alarm=float(p.false_alarm),
         noise_floor=float(p.noise_floor), auto_band=bool(p.auto_band), network_spec=spec,
-        max_block_samples=int(getattr(p, "max_block_samples", 1 << 20)))
+        max_block_samples=int(p.max_block_samples),
+        band_fits_per_estimate=int(p.band_fits_per_estimate))
 
 
 @dataclass(frozen=True)
