@@ -253,9 +253,7 @@ def print_section(payload: dict, path: Path) -> None:
     print("|---|---|---|---|---|---|---|---|---|---|")
     best = {}
     for r in payload["formations"]:
-        k = r["per_kind"]
-
-        def c(name: str, key: str = "cpu_percent") -> str:
+        def c(name: str, key: str = "cpu_percent", k: dict = r["per_kind"]) -> str:
             return f"{k.get(name, {}).get(key, float('nan')):.0f}"
         ok = r["bag_lost"] == 0 and r["identifier_lost_blocks"] == 0 and r["bounded"]
         if ok:
