@@ -142,12 +142,15 @@ def _last_digit(token: str) -> float:
     return 10.0 ** (int(exponent or 0) - decimals)
 
 
-def _assert_same_text(ours: str, recorded: str, what: str) -> None:
-    """The same words; numbers within one unit of their last printed digit plus TOL["text"]
-    (small integers — counts, order fractions — exactly)."""
+def _assert_same_text(ours: str, recorded: str, what: str, integer_digits: int) -> None:
+    """The same words; numbers within one unit of their last printed digit plus TOL["text"],
+    integers of up to ``integer_digits`` digits (counts, order fractions) exactly.  (In the
+    model text a coefficient of 100 … 9999 is printed as an integer by ``.4g``; in the alert
+    message every integer is a count.)"""
     assert _NUMBER.split(ours) == _NUMBER.split(recorded), (what, ours, recorded)
     for a, b in zip(_NUMBER.findall(ours), _NUMBER.findall(recorded), strict=True):
-        if a.lstrip("+-").isdigit() and b.lstrip("+-").isdigit() and len(a.lstrip("+-")) <= 2:
+        digits = a.lstrip("+-")
+        if digits.isdigit() and b.lstrip("+-").isdigit() and len(digits) <= integer_digits:
             assert a == b, (what, a, b, recorded)
         else:
             x, y = float(a), float(b)
@@ -178,7 +181,7 @@ def _assert_same_estimate(ours, recorded) -> None:
     assert a["mean_order"] == pytest.approx(b["mean_order"], rel=0, abs=TOL["mean_order"])
     for key in ("mean_order_ci_low", "mean_order_ci_high"):
         assert a[key] == pytest.approx(b[key], rel=0, abs=TOL["mean_order_ci"]), key
-    _assert_same_text(a["model"], b["model"], "model")
+    _assert_same_text(a["model"], b["model"], "model", integer_digits=2)
 
 
 def _assert_same_alert(ours, recorded) -> None:
@@ -195,7 +198,7 @@ def _assert_same_alert(ours, recorded) -> None:
                                rtol=TOL["factors"], atol=0, err_msg="estimated_factors")
     np.testing.assert_allclose(a["likelihoods"], b["likelihoods"], rtol=TOL["likelihoods"],
                                atol=0, err_msg="likelihoods")
-    _assert_same_text(a["message"], b["message"], "message")
+    _assert_same_text(a["message"], b["message"], "message", integer_digits=1000)
 
 
 def _assert_same_replay(estimates, alerts, replay) -> None:
