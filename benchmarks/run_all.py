@@ -29,6 +29,7 @@ TITLES = {
     "walker": "Walker simulation speed",
     "graph": "End-to-end ROS graph",
     "localization": "Localisation and the order bootstrap",
+    "recorder": "Recorder: loss under load and capacity",
 }
 
 
