@@ -20,8 +20,8 @@ turns such differences into larger ones in the coefficients it determines poorly
   process and in a child process in other arithmetic (no AVX2 loops in numpy, Sandybridge BLAS
   kernels, two BLAS threads): every field of every ``order_estimate`` and ``damage_alert`` the
   identifier published during the recording comes out again;
-* ROS — a fresh ``identifier`` process fed by ``bag_player`` (plan and response topics only)
-  publishes the same estimates and alerts;
+* ROS — a fresh ``identifier`` process fed the bag's plan and response messages (in lock step
+  with its estimates) publishes the same estimates and alerts;
 * independent reader — the bag opens with ``mcap`` + ``mcap_ros2`` and every topic has the
   message count ``metadata.yaml`` lists.
 """
@@ -36,19 +36,19 @@ import platform
 import re
 import subprocess
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from conftest import HELPERS, PYTHON
+from conftest import PYTHON
 
 DATA = Path(__file__).resolve().parent / "data"
 BAG = DATA / "coverage_small"
 NS = "/coverage"
 IDENTIFIER = Path(sys.executable).with_name("identifier")
-PLAYER = Path(sys.executable).with_name("bag_player")
 
 
 def _maker():
@@ -288,34 +288,76 @@ def test_offline_replay_matches_recorded_in_other_arithmetic(replay, tmp_path):
         [deserialize_message(bytes.fromhex(h), DamageAlert) for h in data["alerts"]], replay)
 
 
-def test_fresh_identifier_replays_the_bag(replay, spawn, tmp_path):
-    """bag_player (plan and response only) into a new identifier process: every estimate and
-    alert the same as recorded."""
-    from fracmon_msgs.msg import DamageAlert, OrderEstimate
+def test_fresh_identifier_replays_the_bag(replay, spawn, ros_env, monkeypatch):
+    """The bag's plan and response messages into a new identifier process: every estimate and
+    alert the same as recorded.
+
+    Fed in lock step — each response block once the estimates of the windows completed before
+    it (known from the recording) are out — because the identifier fits only the newest window
+    and skips the ones that went stale while it fitted (``skipped_windows``): a replay faster
+    than its fits tests that liveness rule (``test_identifier_liveness.py``), not the results.
+    """
+    import rclpy
+    from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
     from rclpy.serialization import deserialize_message
 
-    n_est, n_alert = len(replay.recorded_estimates), len(replay.recorded_alerts)
-    out = tmp_path / "collected.json"
-    collector = spawn([PYTHON, HELPERS / "collector.py", out,
-                       f"{NS}/order_estimate=fracmon_msgs/msg/OrderEstimate:latched:{n_est}",
-                       f"{NS}/damage_alert=fracmon_msgs/msg/DamageAlert:latched:{n_alert}",
-                       "--timeout", "60"], name="collector")
-    collector.wait_for("ready", timeout=30)
-    blas = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    identifier = spawn([IDENTIFIER, "--ros-args", "--params-file",
-                        DATA / "coverage_small.yaml", "-r", f"__ns:={NS}"], env=blas,
-                       name="identifier")
-    topics = f"[{NS}/excitation/plan,{NS}/response]"
-    player = spawn([PLAYER, "--ros-args", "-p", f"bag:={BAG}", "-p", f"topics:={topics}",
-                    "-p", "rate:=5.0", "-p", f"wait_for_topics:={topics}",
-                    "-p", "wait_timeout:=30.0"], name="bag_player")
-    assert player.wait(60) == 0, player.describe()
-    assert collector.wait(60) == 0, collector.describe() + identifier.describe()
-    messages = json.loads(out.read_text(encoding="utf-8"))["messages"]
-    estimates = [deserialize_message(bytes.fromhex(h), OrderEstimate)
-                 for topic, h, _ in messages if topic == f"{NS}/order_estimate"]
-    alerts = [deserialize_message(bytes.fromhex(h), DamageAlert)
-              for topic, h, _ in messages if topic == f"{NS}/damage_alert"]
+    from fracmon_ros.bagio import BagReader
+    from fracmon_ros.ros.blocks import BLOCK_QOS, PLAN_QOS, RESULT_QOS
+
+    maker = _maker()
+    plans, blocks = [], []
+    with BagReader(BAG) as reader:
+        for topic, _log_ns, data in reader.messages({maker.PLAN_TOPIC, maker.RESPONSE_TOPIC}):
+            if topic.name == maker.PLAN_TOPIC:
+                plans.append(deserialize_message(data, ExcitationPlan))
+            else:
+                blocks.append(deserialize_message(data, SampleBlock))
+    ends = [e.window_end_index for e in replay.recorded_estimates]
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, ros_env[key])
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node("replay_feeder", namespace=NS, context=ctx)
+        estimates: list = []
+        alerts: list = []
+        node.create_subscription(OrderEstimate, "order_estimate", estimates.append, RESULT_QOS)
+        node.create_subscription(DamageAlert, "damage_alert", alerts.append, RESULT_QOS)
+        plan_pub = node.create_publisher(ExcitationPlan, "excitation/plan", PLAN_QOS)
+        block_pub = node.create_publisher(SampleBlock, "response", BLOCK_QOS)
+        executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        identifier = spawn([IDENTIFIER, "--ros-args", "--params-file",
+                            DATA / "coverage_small.yaml", "-r", f"__ns:={NS}"],
+                           env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+                           name="identifier")
+
+        def spin_until(predicate, what: str, limit: float = 60.0) -> None:
+            deadline = time.monotonic() + limit
+            while not predicate():
+                assert identifier.popen.poll() is None, identifier.describe()
+                assert time.monotonic() < deadline, f"no {what}:\n{identifier.describe()}"
+                executor.spin_once(timeout_sec=0.02)
+
+        spin_until(lambda: block_pub.get_subscription_count() > 0
+                   and plan_pub.get_subscription_count() > 0
+                   and node.count_publishers(f"{NS}/order_estimate") > 0
+                   and node.count_publishers(f"{NS}/damage_alert") > 0, "identifier matched")
+        for plan in plans:
+            plan_pub.publish(plan)
+        for block in blocks:
+            first = block.first_sample_index
+            due = sum(1 for end in ends if end < first)
+            spin_until(lambda due=due: len(estimates) >= due, f"{due} estimates")
+            block_pub.publish(block)
+        spin_until(lambda: len(estimates) >= len(ends)
+                   and len(alerts) >= len(replay.recorded_alerts), "every estimate and alert")
+        settle = time.monotonic() + 1.0  # nothing more comes
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
     _assert_same_replay(estimates, alerts, replay)
     assert alerts[0].kind_name == "stiffness_loss"
 

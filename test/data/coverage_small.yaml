@@ -54,3 +54,7 @@
     stale_timeout: 5.0
     classification: model
     bootstrap_samples: 30
+    # the whole automatic-band search at the first estimate, as when the bag was recorded (the
+    # node's default since spreads it over the first ~40 estimates, so the first estimates of
+    # this 19-estimate bag would carry no band)
+    band_fits_per_estimate: 0
