@@ -8,7 +8,9 @@ The result is a fresh rosbag2 directory (MCAP, ``metadata.yaml``) written by ros
 from __future__ import annotations
 
 import io
+import shutil
 import struct
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -100,12 +102,59 @@ def _type_hash(name: str, definition: str, known: dict[str, str]) -> str:
 def recover_bag(path: Path | str, output: Path | str | None = None) -> RecoveryReport:
     """Copy every readable message of bag ``path`` into a new complete bag at ``output``
     (default: ``<path>-recovered`` next to it). Raises :class:`BagError` when nothing usable
-    is found or ``output`` exists."""
+    is found or ``output`` exists.
+
+    The bag is written into a hidden staging directory next to ``output`` and renamed to
+    ``output`` only when complete, so a failed (or killed) recovery leaves nothing that blocks
+    the retry; parent directories it had to create are removed again on failure."""
     path = Path(path)
     out = Path(output) if output is not None else path.with_name(f"{path.name}-recovered")
     files, hashes = _source_files(path)
     if out.exists():
         raise BagError(f"{out} exists already; choose another output")
+    created = _first_missing(out.parent)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.recovering-", dir=out.parent))
+    except OSError as exc:
+        _remove_created(created)
+        raise BagError(f"cannot create {out}: {exc.strerror or exc}") from None
+    done = False
+    try:
+        # the staging bag has the final name (rosbags names the .mcap after its directory)
+        report = _recover_into(path, files, hashes, staging / out.name)
+        try:
+            (staging / out.name).rename(out)
+        except OSError as exc:
+            raise BagError(f"cannot create {out}: {exc.strerror or exc}") from None
+        report.output = out
+        done = True
+        return report
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+        if not done:
+            _remove_created(created)
+
+
+def _first_missing(directory: Path) -> Path | None:
+    """The outermost ancestor of ``directory`` (itself included) that does not exist yet."""
+    missing = None
+    for candidate in (directory, *directory.parents):
+        if candidate.exists():
+            break
+        missing = candidate
+    return missing
+
+
+def _remove_created(top: Path | None) -> None:
+    """Remove the (empty) directories this recovery created, from ``top`` down."""
+    if top is not None:
+        shutil.rmtree(top, ignore_errors=True)
+
+
+def _recover_into(path: Path, files: list[Path], hashes: dict[str, str],
+                  out: Path) -> RecoveryReport:
+    """Write the recoverable content of ``files`` as a bag at ``out`` (which must not exist)."""
     report = RecoveryReport(source=path, output=out)
     writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
     try:
@@ -151,5 +200,5 @@ def recover_bag(path: Path | str, output: Path | str | None = None) -> RecoveryR
     writer.close()
     if not report.counts:
         raise BagError(f"{path}: no complete message found to recover "
-                       f"({'; '.join(report.damaged) or 'empty bag'}); partial output in {out}")
+                       f"({'; '.join(report.damaged) or 'empty bag'}); nothing written")
     return report

@@ -12,6 +12,8 @@ import json
 import time
 from pathlib import Path
 
+from ..errors import UsageError
+
 __all__ = ["register"]
 
 
@@ -110,11 +112,19 @@ def summary_dict(summary: object) -> dict[str, object]:
     }
 
 
+def _existing(path: Path) -> Path:
+    """``path`` if it exists; a one-line error naming it otherwise (the bag readers would call a
+    missing path "not a bag")."""
+    if not path.exists():
+        raise UsageError(f"{path}: no such file or directory")
+    return path
+
+
 def run_info(args: argparse.Namespace) -> int:
     """``fracmon bag info PATH``."""
     from ..bagio import inspect_bag
 
-    summary = inspect_bag(args.path)
+    summary = inspect_bag(_existing(args.path))
     if args.json:
         data = summary_dict(summary)
         if args.definitions:
@@ -155,12 +165,19 @@ def run_info(args: argparse.Namespace) -> int:
 
 def run_play(args: argparse.Namespace) -> int:
     """``fracmon bag play PATH``: the bag_player node with these parameters."""
+    from rclpy.exceptions import NameValidationException
     from rclpy.parameter import Parameter
+    from rclpy.validate_node_name import validate_node_name
 
     from ..bagio import inspect_bag
     from ..nodes import bag_player
+    from ..ros.param_client import name_error_reason
 
-    inspect_bag(args.path)  # a bad bag is a one-line error before any ROS set-up
+    inspect_bag(_existing(args.path))  # a bad bag is a one-line error before any ROS set-up
+    try:
+        validate_node_name(args.node_name)
+    except NameValidationException as exc:
+        raise UsageError(f"--node-name {args.node_name!r}: {name_error_reason(exc)}") from None
     overrides = [
         Parameter("bag", value=str(args.path)),
         Parameter("rate", value=float(args.rate)),
@@ -183,7 +200,7 @@ def run_recover(args: argparse.Namespace) -> int:
     """``fracmon bag recover PATH``."""
     from ..bagio import recover_bag
 
-    report = recover_bag(args.path, args.output)
+    report = recover_bag(_existing(args.path), args.output)
     for line in report.damaged:
         print(f"damaged: {line}")
     print(f"recovered {report.message_count} messages on {len(report.counts)} topics "

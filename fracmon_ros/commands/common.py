@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import math
+import os
+import tempfile
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -14,7 +18,21 @@ from ..core.tree import TreeSpec, tree_compliance
 from ..errors import UsageError
 
 __all__ = ["NetworkChoice", "add_network_arguments", "add_band_arguments", "network_from_args",
-           "frequencies_from_args"]
+           "frequencies_from_args", "check_output_file", "check_output_dir", "check_seed",
+           "check_snr", "BAND_LIMIT", "MAX_FREQUENCIES"]
+
+BAND_LIMIT = 12.0
+"""``--band`` ends must lie within ±BAND_LIMIT decades (1e-12 … 1e12 rad/s, the range the nodes
+accept for k and b) and span at most BAND_LIMIT decades; the fit already fails (J ≈ number of
+frequencies) on bands much wider than 8 decades."""
+
+MAX_FREQUENCIES = 10_000
+"""Most frequencies ``--nf``/``--step`` may ask for (a fit on more takes minutes and tells no
+more)."""
+
+SNR_RANGE = (-60.0, 300.0)
+"""Accepted ``--snr`` values (dB): far below -60 dB the noise model is meaningless, 300 dB is
+noise-free in double precision (the network_sim node's limit)."""
 
 
 @dataclass(frozen=True)
@@ -86,17 +104,81 @@ def frequencies_from_args(args: argparse.Namespace) -> np.ndarray:
     if not (np.isfinite(low) and np.isfinite(high)) or high <= low:
         raise UsageError(f"--band {low:g} {high:g}: HIGH must be greater than LOW "
                          "(both in decades, log10 rad/s)")
+    if max(abs(low), abs(high)) > BAND_LIMIT or high - low > BAND_LIMIT:
+        raise UsageError(f"--band {low:g} {high:g}: both ends must lie within ±{BAND_LIMIT:g} "
+                         f"decades (log10 rad/s) and span at most {BAND_LIMIT:g} decades")
     if args.nf is not None:
-        if args.nf < 2:
-            raise UsageError(f"--nf {args.nf}: need at least 2 frequencies")
+        if not 2 <= args.nf <= MAX_FREQUENCIES:
+            raise UsageError(f"--nf {args.nf}: need 2 … {MAX_FREQUENCIES} frequencies")
         count = args.nf
     else:
         step = 0.1 if args.step is None else args.step
-        if step <= 0:
+        if not (math.isfinite(step) and step > 0):
             raise UsageError(f"--step {step:g}: must be positive")
         steps = (high - low) / step
+        if steps >= MAX_FREQUENCIES:
+            raise UsageError(f"--step {step:g}: {steps:.4g} steps over the band; at most "
+                             f"{MAX_FREQUENCIES} frequencies")
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
             raise UsageError(f"--step {step:g} does not divide the band {low:g}…{high:g} "
                              f"({steps:.4g} steps); choose a step that does, or use --nf")
         count = int(round(steps)) + 1
     return 10.0 ** np.linspace(low, high, count)
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    """``seed`` if numpy accepts it as a seed (a whole number ≥ 0)."""
+    if seed < 0:
+        raise UsageError(f"{option} {seed}: must be a whole number ≥ 0")
+    return seed
+
+
+def check_snr(values: float | Sequence[float], option: str = "--snr") -> None:
+    """Every SNR (dB) finite and within :data:`SNR_RANGE`."""
+    low, high = SNR_RANGE
+    for value in np.atleast_1d(values):
+        if not (math.isfinite(value) and low <= value <= high):
+            raise UsageError(f"{option} {value:g}: must be a finite SNR in dB within "
+                             f"{low:g} … {high:g}")
+
+
+def _probe_writable(directory: Path, what: str) -> None:
+    """Raise UsageError naming ``what`` unless a file can be created in ``directory`` (tried,
+    not guessed from permission bits: root may write anywhere except /proc and the like)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".fracmon-write-test-", dir=directory)
+    except OSError as exc:
+        raise UsageError(f"{what}: cannot write in {directory}: "
+                         f"{exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def check_output_file(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a Path once its directory exists and is writable and it is not a directory,
+    so a command fails in one line before its work, not with a traceback after it."""
+    out = Path(path)
+    what = f"{option} {path}"
+    if out.is_dir():
+        raise UsageError(f"{what}: is a directory; give a file name")
+    parent = out.parent
+    if not parent.is_dir():
+        raise UsageError(f"{what}: directory {parent} does not exist")
+    _probe_writable(parent, what)
+    return out
+
+
+def check_output_dir(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a Path once it is a writable directory or can be created (its nearest
+    existing ancestor is a writable directory); nothing is created here."""
+    out = Path(path)
+    what = f"{option} {path}"
+    existing = out
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"{what}: {existing} is not a directory")
+    _probe_writable(existing, what)
+    return out

@@ -13,13 +13,20 @@ from ..core.identification import (
     fit_fractional_model,
     format_order,
     format_transfer_function,
+    order_grid,
 )
+from ..errors import UsageError
 from .common import (
     add_band_arguments,
     add_network_arguments,
+    check_output_file,
     frequencies_from_args,
     network_from_args,
 )
+
+WORKING_SET = 40
+"""Grids with more orders are fitted on a working set (``fit_fractional_model``'s
+``working_set_above``): at most this many denominator coefficients are solved for at once."""
 
 __all__ = ["register"]
 
@@ -64,6 +71,14 @@ def _fit(args: argparse.Namespace) -> tuple[FitResult, str]:
     except ValueError:
         raise ValueError(f"--numerator-orders {args.numerator_orders!r}: not a comma-separated "
                          "list of numbers") from None
+    # every frequency gives two real equations (real and imaginary part); fewer equations than
+    # coefficients solved for at once interpolate the points instead of identifying an order
+    unknowns = len(numerator) + min(order_grid(args.resolution, max_order).size, WORKING_SET)
+    if 2 * w.size < unknowns:
+        raise UsageError(f"{w.size} frequencies give {2 * w.size} real equations for {unknowns} "
+                         f"coefficients (grid {args.resolution} up to {max_order}, "
+                         f"{len(numerator)} numerator order(s)); use --nf {(unknowns + 1) // 2} "
+                         "or more, or a coarser --resolution")
     fit = fit_fractional_model(w, choice.compliance(w), resolution=args.resolution,
                                max_order=max_order, numerator_orders=numerator)
     return fit, choice.label
@@ -95,12 +110,13 @@ def run_identify(args: argparse.Namespace) -> int:
 
 def run_bode(args: argparse.Namespace) -> int:
     """Write a Bode plot of the network and the identified model."""
+    check_output_file(args.out)
+    fit, label = _fit(args)
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fit, label = _fit(args)
     choice = network_from_args(args)
     w = fit.frequencies
     dense = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, 400)

@@ -24,6 +24,8 @@ from ..errors import UsageError
 from .common import (
     add_band_arguments,
     add_network_arguments,
+    check_seed,
+    check_snr,
     frequencies_from_args,
     network_from_args,
 )
@@ -66,6 +68,8 @@ def run_localize(args: argparse.Namespace) -> int:
         raise UsageError(f"--top {args.top}: must be ≥ 1")
     if args.pairs < 1:
         raise UsageError(f"--pairs {args.pairs}: must be ≥ 1")
+    check_snr(args.snr)
+    check_seed(args.seed)
     choice = network_from_args(args)
     w = frequencies_from_args(args)
     sigma = line_noise_std(args.snr, w.size, args.samples_per_period, args.periods)

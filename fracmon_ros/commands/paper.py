@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import UsageError
+from .common import check_output_dir
 
 __all__ = ["register", "run_paper"]
 
@@ -29,6 +30,7 @@ def run_paper(args: argparse.Namespace) -> int:
     """List the parts, or build the report."""
     from ..paper import PARTS, run_report
     from ..paper.report import Progress
+    from ..paper.runner import get_part
 
     if args.list:
         width = max(len(p.name) for p in PARTS)
@@ -38,5 +40,8 @@ def run_paper(args: argparse.Namespace) -> int:
     if not args.out:
         raise UsageError("--out DIR is required (or --list to see the parts)")
     only = [n.strip() for item in args.only for n in item.split(",") if n.strip()]
+    for name in only:
+        get_part(name)  # an unknown part is refused before DIR is created
+    check_output_dir(args.out)
     run_report(args.out, only or None, Progress(enabled=not args.quiet))
     return 0

@@ -21,6 +21,9 @@ from ..errors import UsageError
 from .common import (
     add_band_arguments,
     add_network_arguments,
+    check_output_dir,
+    check_seed,
+    check_snr,
     frequencies_from_args,
     network_from_args,
 )
@@ -71,6 +74,10 @@ def run_roc(args: argparse.Namespace) -> int:
         raise UsageError(f"--trials {args.trials}: must be ≥ 1")
     if args.n_boot < 10:
         raise UsageError(f"--n-boot {args.n_boot}: must be ≥ 10")
+    check_snr(args.snr)
+    check_seed(args.seed)
+    if args.out:
+        check_output_dir(args.out)  # before minutes of work, not after
     choice = network_from_args(args)
     w = frequencies_from_args(args)
     comps = args.components or (["spring:1:1", "damper:1:1"] if args.network == "tree"
@@ -90,7 +97,10 @@ def run_roc(args: argparse.Namespace) -> int:
     markdown = table.to_markdown()
     if args.out:
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # changed since the check
+            raise UsageError(f"--out {out}: {exc.strerror or exc}") from None
         plot_roc(table, out / "roc.png")
         (out / "roc.md").write_text(markdown + "\n")
         (out / "roc.json").write_text(json.dumps(table.as_dict(), indent=2))

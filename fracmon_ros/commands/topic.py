@@ -89,10 +89,23 @@ def _spin_time(parser: argparse.ArgumentParser) -> None:
 
 
 def _absolute(topic: str) -> str:
-    topic = topic.strip()
-    if not topic:
+    """``topic`` as an absolute name; a one-line error naming it when it is not a valid ROS
+    topic name (it could never be on the graph)."""
+    from rclpy.exceptions import NameValidationException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    from ..ros.param_client import name_error_reason
+
+    name = topic.strip()
+    if not name:
         raise UsageError("empty topic name")
-    return topic if topic.startswith("/") else "/" + topic
+    name = name if name.startswith("/") else "/" + name
+    try:
+        validate_full_topic_name(name)
+    except NameValidationException as exc:
+        raise UsageError(f"{topic!r} is not a valid topic name: "
+                         f"{name_error_reason(exc)}") from None
+    return name
 
 
 def run_list(args: argparse.Namespace) -> int:

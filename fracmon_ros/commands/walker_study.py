@@ -22,6 +22,7 @@ import numpy as np
 from ..core.walker import DEFAULT_KD, DEFAULT_KP, run_walker_study, write_walker_study_outputs
 from ..core.walker.study import format_markdown_table
 from ..errors import UsageError
+from .common import check_output_dir
 
 __all__ = ["q_values_from_args", "register", "run_walker_study_command"]
 
@@ -125,8 +126,8 @@ def run_walker_study_command(args: argparse.Namespace) -> int:
     """Run the study, write the outputs, print the table or JSON."""
     _check_args(args)
     qs = q_values_from_args(args)
-    out_dir = Path(args.out) if args.out else Path(
-        "runs", "walker-study-" + time.strftime("%Y%m%d-%H%M%S"))
+    out_dir = check_output_dir(Path(args.out) if args.out else Path(
+        "runs", "walker-study-" + time.strftime("%Y%m%d-%H%M%S")))
     print(f"walker-study: {len(qs)} q values {qs[0]:g}…{qs[-1]:g}, K_P = {args.kp:g}, "
           f"K_D = {args.kd:g}, Padé order {args.pade_order} about s0 = {args.s0:g}"
           + ("" if args.no_reduced_gains else ", then the reduced-gain search"),

@@ -41,6 +41,11 @@ class Damage:
 def parse_damage(spec: str) -> Damage:
     """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string; raise ValueError saying what is wrong."""
     text = spec.strip()
+    if "[" in text or "]" in text:
+        raise ValueError(f"damage {spec!r}: brackets are not part of the damage syntax; give "
+                         "several damages comma-separated (spring:1:1=0.1,damper:2:1=0.5) or as "
+                         "a list of strings (a YAML list such as [spring:1:1=0.1] is one for "
+                         "fracmon param set and ros2 param set)")
     if "=" not in text:
         raise ValueError(f"damage {spec!r}: expected ELEMENT:ADDRESS=FACTOR, "
                          "e.g. spring:1:1=0.1 (tree) or damper:25=5 (ladder)")

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from types import SimpleNamespace
 
 import numpy as np
 from fracmon_msgs.msg import ExcitationPlan, SampleBlock
@@ -44,6 +45,11 @@ from ..ros.params import Param, declare
 from ._common import NETWORK_PARAMS, Worker, damage_list, network_model, run_node
 
 __all__ = ["NetworkSimNode", "main", "PARAMS"]
+
+
+_PROBE_DT = 0.01
+"""Sample period (s) at which a damage value is checked before the first force block
+(config/demo.yaml's); afterwards the blocks' own period is used."""
 
 
 def _check_snr(value) -> str | None:
@@ -108,19 +114,64 @@ class NetworkSimNode(Node):
         return out
 
     def _check_damage(self, value) -> str | None:
-        if not isinstance(value, (str, list, tuple)):
-            return "damage must be a string or a list of strings"
+        """Why ``value`` cannot be the damage, or None.
+
+        Beyond the syntax and the addresses, the network and the simulator that
+        :meth:`_apply_damage` will build are built here (at the current sample period), so a
+        value the simulator cannot apply is refused with its reason instead of being accepted
+        while the simulation carries on with the old damage.
+        """
+        if isinstance(value, bool) or not isinstance(value, (str, list, tuple)) or (
+                not isinstance(value, str) and not all(isinstance(v, str) for v in value)):
+            return (f"damage = {value!r}: expected damaged components with factors, e.g. "
+                    "spring:1:1=0.1 (one string, comma-separated, or a list of strings; "
+                    "empty = healthy)")
+        items = damage_list(value)
         try:
-            items = damage_list(value)
-            parse_damages(items)
+            damages = parse_damages(items)
         except ValueError as exc:
             return str(exc)
         model = self._model_for_check()
-        return model.check_damage(items) if model is not None else None
+        if model is None or not items:
+            return None
+        reason = model.check_damage(items)
+        if reason is not None:
+            return reason
+        cannot = f"damage {','.join(items)}: the simulator cannot apply it"
+        if rigid := [str(d) for d in damages if math.isinf(d.factor)]:
+            return (f"{cannot}: a rigid component ({', '.join(rigid)}) has no finite state-space "
+                    "model; use a large finite factor such as 1e6")
+        numerical = (f"{cannot}: the constants span too many decades for double precision "
+                     "({}); use a factor closer to 1")
+        try:
+            probe = NetworkSimulator(model.network(items), getattr(self, "dt", None) or
+                                     _PROBE_DT, hold=self._declared("hold", "foh"))
+            phi = probe.discrete.Phi
+            radius = float(np.max(np.abs(np.linalg.eigvals(phi)))) if phi.size else 0.0
+        except np.linalg.LinAlgError as exc:
+            return numerical.format(f"linear algebra failed: {exc}")
+        except ValueError as exc:
+            if "infs or NaNs" in str(exc):  # scipy's input check: an overflow on the way
+                return numerical.format("the model overflows")
+            return f"{cannot}: {exc}"  # e.g. a node whose motion is undetermined
+        # a passive network's exact discretisation has spectral radius ≤ 1; more means the
+        # rounding errors dominate and the simulated displacement would diverge
+        if not (np.all(np.isfinite(phi)) and radius <= 1.0 + 1e-9):
+            return numerical.format(f"its discretised model has spectral radius {radius:.6g} "
+                                    "> 1")
+        return None
+
+    def _declared(self, name: str, default):
+        """Value of parameter ``name``, or ``default`` while it is not declared yet (checks run
+        during declaration, in :data:`PARAMS` order)."""
+        return self.get_parameter(name).value if self.has_parameter(name) else default
 
     def _model_for_check(self):
+        """The network model of the declared network parameters (None if they are invalid:
+        the node then fails on them at start-up anyway)."""
         try:
-            return network_model(self.p)
+            return network_model(SimpleNamespace(**{
+                spec.name: self.get_parameter(spec.name).value for spec in NETWORK_PARAMS}))
         except Exception:
             return None
 

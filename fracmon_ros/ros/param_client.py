@@ -6,23 +6,33 @@ tool that changes a running node (e.g. injecting damage into ``network_sim``).
 >>> client.set("damage", "spring:1:1=0.1")                                  # doctest: +SKIP
 SetOutcome(name='damage', value='spring:1:1=0.1', successful=True, reason='')
 
-Values typed on a command line are parsed like ``ros2 param set`` does (YAML: ``true``, ``3``,
-``2.5``, ``[1, 2]``, anything else a string) and then converted to the parameter's declared type
-where that is lossless (``3`` for a double becomes ``3.0``; any text for a string parameter stays
-text), so ``fracmon param set /sim k 3`` works for a double parameter.
+Values typed on a command line are parsed as YAML, like ``ros2 param set`` does (``true``, ``3``,
+``2.5``, ``[1, 2]``, ``[a, b]``, anything else a string).  A parameter with ``dynamic_typing``
+gets exactly the type ``ros2 param set`` would send (so ``"[spring:1:1=0.1]"`` is a string list,
+``"spring:1:1=0.1"`` a string).  For a statically typed parameter the value is converted to the
+declared type where that is lossless (``3`` for a double becomes ``3.0``, ``5`` for a string
+parameter stays the text ``5``, a scalar for a string array becomes a one-element list); a YAML
+list for a string parameter is refused (``ros2 param set`` would send a string array, which the
+node refuses as the wrong type) with the hint to quote it.  Integers outside 64 bits and numbers
+beyond the range of a double are refused here, with one line naming the value: the service
+message cannot carry them.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import NameValidationException
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.task import Future
+from rclpy.validate_namespace import validate_namespace
+from rclpy.validate_node_name import validate_node_name
 
 from .graph import resolve_node_name, spin_until
 
@@ -30,7 +40,9 @@ __all__ = [
     "ParameterClient",
     "ParameterServiceError",
     "SetOutcome",
+    "ValueNotSendable",
     "format_value",
+    "name_error_reason",
     "parse_value",
 ]
 
@@ -67,29 +79,93 @@ def type_name(ptype: int) -> str:
     return _TYPE_NAMES.get(ptype, f"type {ptype}")
 
 
-def parse_value(text: str, declared: int = ParameterType.PARAMETER_NOT_SET) -> Any:
-    """The Python value of command-line ``text`` for a parameter of type ``declared``."""
+_INT64 = (-(2**63), 2**63 - 1)
+
+
+class ValueNotSendable(ValueError):
+    """A command-line value that cannot be sent as the parameter's type (the text says why)."""
+
+
+def _checked_int(value: int) -> int:
+    if not _INT64[0] <= value <= _INT64[1]:
+        raise ValueNotSendable(f"{value} is out of range of a 64-bit integer "
+                               f"({_INT64[0]} … {_INT64[1]})")
+    return value
+
+
+def _checked_float(value: int | float) -> float:
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueNotSendable(f"{value} is out of range of a double "
+                               "(about ±1.8e308)") from None
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _yaml_scalar_text(value: Any) -> str:
+    return value if isinstance(value, str) else \
+        yaml.safe_dump(value).strip().removesuffix("\n...").strip()
+
+
+def _ros2_value(value: Any, text: str) -> Any:
+    """What ``ros2 param set`` sends for YAML ``value`` parsed from ``text`` (see
+    ``rclpy.parameter.get_parameter_value``): bool, int, float, a homogeneous list, else text."""
+    if isinstance(value, (bool, int, float)):
+        return value
+    if isinstance(value, list):
+        for kind in (bool, int, float, str):
+            if all(isinstance(v, kind) and (kind is bool or not isinstance(v, bool))
+                   for v in value):
+                return list(value)
+        return text
+    return value if isinstance(value, str) else text
+
+
+def parse_value(text: str, declared: int = ParameterType.PARAMETER_NOT_SET,
+                dynamic_typing: bool = False) -> Any:
+    """The Python value of command-line ``text`` for a parameter of type ``declared``
+    (``dynamic_typing``: any type, as ``ros2 param set`` reads it).
+
+    Raises :class:`ValueNotSendable` when ``text`` cannot be sent as that type (an integer
+    beyond 64 bits, a number beyond a double, a YAML list for a string parameter)."""
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
         value = text
     if value is None:
         value = text
-    if declared == ParameterType.PARAMETER_STRING:
-        return text
-    if declared == ParameterType.PARAMETER_DOUBLE and isinstance(value, int) \
-            and not isinstance(value, bool):
-        return float(value)
-    if declared == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list) and all(
+    if dynamic_typing or declared == ParameterType.PARAMETER_NOT_SET:
+        value = _ros2_value(value, text)
+    elif declared == ParameterType.PARAMETER_STRING:
+        if isinstance(value, list):
+            raise ValueNotSendable(
+                f"{text!r} is a YAML list (ros2 param set would send a string array) and the "
+                f"parameter is a string; quote it to send the text: \"'{text}'\"")
+        value = value if isinstance(value, str) else text
+    elif declared == ParameterType.PARAMETER_DOUBLE and _is_int(value):
+        value = _checked_float(value)
+    elif declared == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list) and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        return [float(v) for v in value]
-    if declared == ParameterType.PARAMETER_STRING_ARRAY and isinstance(value, list):
-        return [v if isinstance(v, str) else yaml.safe_dump(v).strip().removesuffix("\n...")
-                for v in value]
-    if declared == ParameterType.PARAMETER_STRING_ARRAY and isinstance(value, str):
-        return [value]
-    if isinstance(value, dict):
-        return text
+        value = [_checked_float(v) for v in value]
+    elif declared == ParameterType.PARAMETER_STRING_ARRAY:
+        value = [_yaml_scalar_text(v) for v in value] if isinstance(value, list) else (
+            [value] if isinstance(value, str) else [text])
+    elif isinstance(value, dict):
+        value = text
+    return _check_sendable(value)
+
+
+def _check_sendable(value: Any) -> Any:
+    """``value`` unchanged if the parameter message can carry it (64-bit integers)."""
+    if _is_int(value):
+        _checked_int(value)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            if _is_int(v):
+                _checked_int(v)
     return value
 
 
@@ -112,7 +188,10 @@ class ParameterClient:
 
     def __init__(self, node: Node, target: str, timeout: float = 5.0) -> None:
         self.node = node
-        self.target = resolve_node_name(target)
+        self.target = _valid_node_name(target)
+        if not (math.isfinite(timeout) and timeout > 0):
+            raise ParameterServiceError(f"timeout {timeout:g} s: must be a positive number of "
+                                        "seconds")
         self.timeout = timeout
         self._client = AsyncParameterClient(node, self.target)
         if not spin_until(node, self._client.services_are_ready, timeout):
@@ -151,21 +230,30 @@ class ParameterClient:
             raise ParameterServiceError(
                 f"node {self.target} has no parameter {', '.join(map(repr, missing))}")
         reply = self._wait(self._client.get_parameters(list(names)), "get_parameters")
-        return {n: parameter_value_to_python(v) for n, v in zip(names, reply.values, strict=True)}
+        if len(reply.values) == len(names):
+            return {n: parameter_value_to_python(v) for n, v in zip(names, reply.values,
+                                                                    strict=True)}
+        # rclpy answers a request naming a declared parameter without a value (a statically
+        # typed parameter declared without default, e.g. the recorder's ``topics``) with no
+        # values at all; ask one by one: an empty answer means "not set"
+        values: dict[str, Any] = {}
+        for n in names:
+            single = self._wait(self._client.get_parameters([n]), "get_parameters")
+            values[n] = parameter_value_to_python(single.values[0]) if single.values else None
+        return values
 
     def set(self, name: str, value: Any) -> SetOutcome:
         """Ask the node to set ``name``; ``value`` a Python value or command-line text (parsed
         with :func:`parse_value` against the declared type). The outcome carries the node's
-        reason when it refuses."""
+        reason when it refuses, or ours when the value cannot be sent at all."""
         descriptor = self.describe(name)
-        if isinstance(value, str):
-            value = parse_value(value, descriptor.type)
+        dynamic = bool(descriptor.dynamic_typing)
         try:
-            param = Parameter(name, Parameter.Type(descriptor.type), value) \
-                if descriptor.type != ParameterType.PARAMETER_NOT_SET else Parameter(name,
-                                                                                     value=value)
-        except (TypeError, ValueError):
-            param = Parameter(name, value=value)  # let the node say what is wrong
+            value = parse_value(value, descriptor.type, dynamic) if isinstance(value, str) \
+                else _check_sendable(value)
+        except ValueNotSendable as exc:
+            return SetOutcome(name, value, False, f"{name}: {exc}")
+        param = _parameter(name, value, None if dynamic else descriptor.type)
         reply = self._wait(self._client.set_parameters([param]), "set_parameters")
         result = reply.results[0]
         reason = result.reason
@@ -174,3 +262,41 @@ class ParameterClient:
             reason = (f"{reason} ({name} is {type_name(descriptor.type)}, "
                       f"{format_value(value)!r} is {type_name(sent)})")
         return SetOutcome(name, value, bool(result.successful), reason)
+
+
+def _parameter(name: str, value: Any, declared: int | None) -> Parameter:
+    """The request's parameter: of type ``declared`` if ``value`` fits it, else of the type
+    ``value`` has (the node then says what is wrong); None = dynamically typed (an empty list
+    is sent as a string list, which rclpy would otherwise guess as a byte array)."""
+    if declared is not None and declared != ParameterType.PARAMETER_NOT_SET:
+        try:
+            return Parameter(name, Parameter.Type(declared), value)
+        except (TypeError, ValueError):
+            pass
+    if isinstance(value, (list, tuple)) and not value:
+        return Parameter(name, Parameter.Type.STRING_ARRAY, [])
+    try:
+        return Parameter(name, value=value)
+    except (TypeError, ValueError):  # e.g. a list mixing numbers and text
+        return Parameter(name, Parameter.Type.STRING, format_value(value))
+
+
+def _valid_node_name(target: str) -> str:
+    """``target`` as an absolute node name; :class:`ParameterServiceError` naming it if it is
+    not a valid ROS node name (rclpy would raise a multi-line exception when building the
+    service names)."""
+    try:
+        full = resolve_node_name(target)
+        validate_namespace(full)  # the whole name obeys the namespace rules (no "//", ...)
+        validate_node_name(full.rpartition("/")[2])
+    except (ValueError, NameValidationException) as exc:
+        raise ParameterServiceError(f"{target!r} is not a valid node name: "
+                                    f"{name_error_reason(exc)}") from None
+    return full
+
+
+def name_error_reason(exc: Exception) -> str:
+    """The reason of an rclpy name-validation exception in one line (its text spans three:
+    the reason after "Invalid node name: ", the name, a caret under the bad character)."""
+    first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return (first.partition(": ")[2] or first).rstrip(":")
