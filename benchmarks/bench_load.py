@@ -10,7 +10,8 @@
    excitation periods: response blocks lost (the identifiers' gaps, lost samples and dropped
    blocks; the bag against what the simulators published), identifier latency p50/p99 (the
    worst formation), CPU (% of one core) and RSS per process kind.  The largest N with 0 loss
-   and bounded lag (p99 latency below one estimate hop of wall time) is stated.
+   and bounded lag (p99 block-to-estimate latency below one excitation period of wall time: every
+   estimate is of the current period) is stated.
 
 Uses ``ROS_DOMAIN_ID`` from the environment (else 150 + pid mod 40) and localhost discovery;
 ``--quick`` runs a reduced set.  Prints a Markdown section, writes
@@ -185,7 +186,7 @@ def _summary(run: dict) -> dict:
     dropped = sum(int(r["dropped_blocks"]) if r["dropped_blocks"] == r["dropped_blocks"] else 0
                   for r in rows)
     published = sum(max(0, r["published"]) for r in rows)
-    hop_wall = PERIOD / 4 / run["rtf"]
+    period_wall = PERIOD / run["rtf"]
     p99 = worst("latency_p99_s")
     return {"N": run["formations"], "rtf": run["rtf"], "published": published,
             "bag_lost": bag_lost, "identifier_lost_blocks": ident_lost + dropped,
@@ -193,7 +194,7 @@ def _summary(run: dict) -> dict:
             "skipped_windows": sum(int(r["skipped_windows"]) for r in rows
                                    if r["skipped_windows"] == r["skipped_windows"]),
             "estimates": sum(int(r["estimates"]) for r in rows if r["estimates"] == r["estimates"]),
-            "bounded": p99 == p99 and p99 < max(hop_wall, 2.0),
+            "bounded": p99 == p99 and p99 < period_wall,
             "per_kind": run["per_kind"], "load_average": run["load_average"]}
 
 

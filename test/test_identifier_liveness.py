@@ -44,10 +44,10 @@ def test_huge_block_keeps_services_and_shutdown_live(spawn, observer, quick_over
     t0 = time.monotonic()
     ok = obs.set_params("identifier", debounce=3)
     assert ok[0].successful and time.monotonic() - t0 < 5.0
-    n = len(obs.estimates)
     src.wait_for(r'"done"', 120)
-    obs.spin_until(lambda: len(obs.estimates) > n, 60, "estimates after the huge block",
-                   [ident, src])
+    huge_end = 10 * 500 + 1_000_000  # ten ordinary blocks, then the huge one
+    obs.spin_until(lambda: any(e.window_start_index >= huge_end for e in obs.estimates), 60,
+                   "an estimate of a window after the huge block", [ident, src])
     assert all(e.dominant_order == pytest.approx(0.5) for e in obs.estimates)
     skipped = [e.skipped_windows for e in obs.estimates]
     assert max(skipped) > 400 and sum(skipped) == int(obs.values(NAME)["skipped_windows"])
@@ -86,17 +86,19 @@ def test_sequence_glitches_are_not_restarts(spawn, observer, quick_overrides):
     ident = spawn(node_cmd("identifier", ns, quick_overrides), name="identifier")
     src = _source(spawn, ns, "glitch", "--rtf", "100", "--periods", "5")
     src.wait_for(r'"done"', 120)
-    obs.spin_until(lambda: int(obs.values(NAME).get("sequence_glitches", 0)) == 2
-                   and int(obs.values(NAME).get("queued_blocks", 1)) == 0, 60,
-                   "both glitches counted", [ident, src])
-    v = obs.values(NAME)
-    assert int(v["producer_restarts"]) == 0 and int(v["gaps"]) == 0
-    # every window of the stream was completed: estimated or (if the machine is slow) skipped
+    # every window of the stream is completed: estimated or (if the machine is slow) skipped
     n, block = 8942, 500
     total = int(5 * n) // block * block
     offsets = [n + j * n // 4 for j in range(4)]  # one period discarded, four hops
     windows = sum((total - off) // n for off in offsets)
-    assert len(obs.estimates) + int(v["skipped_windows"]) == windows
+
+    def counted() -> bool:
+        v = obs.values(NAME)
+        return int(v.get("sequence_glitches", 0)) == 2 and (
+            int(v.get("estimates", 0)) + int(v.get("skipped_windows", 0)) == windows)
+    obs.spin_until(counted, 60, "both glitches counted, every window", [ident, src])
+    v = obs.values(NAME)
+    assert int(v["producer_restarts"]) == 0 and int(v["gaps"]) == 0
     assert all(e.dominant_order == pytest.approx(0.5) for e in obs.estimates)
 
 

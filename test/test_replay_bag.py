@@ -113,7 +113,8 @@ TOL["severity"] = 2 * TOL["mean_order"] / 0.5 + TOL["magnitude_shift_db"] / 12
 _EXACT_ESTIMATE = ("stamp", "frame_id", "window_start_index", "window_end_index",
                    "periods_averaged", "orders", "dominant_order", "dominant_orders",
                    "dominant_order_ci_low", "dominant_order_ci_high", "frequencies",
-                   "band_low", "band_high")  # plan frequencies, grid orders, decisions
+                   "band_low", "band_high",
+                   "skipped_windows")  # plan frequencies, grid orders, decisions
 _FRF_RELATIVE = ("magnitude", "magnitude_uncertainty")
 _FRF_ABSOLUTE = ("phase", "local_order_phase", "local_order_slope")
 _EXACT_ALERT = ("stamp", "frame_id", "level", "kind", "kind_name", "baseline_order",
@@ -163,8 +164,10 @@ def _assert_same_estimate(ours, recorded) -> None:
     assert a.keys() == b.keys()
     rules = (set(_EXACT_ESTIMATE) | set(_FRF_RELATIVE) | set(_FRF_ABSOLUTE)
              | {"cost_j", "coefficients", "shares", "numerator", "mean_order",
-                "mean_order_ci_low", "mean_order_ci_high", "model"})
+                "mean_order_ci_low", "mean_order_ci_high", "model", "latency"})
     assert rules == a.keys(), f"fields without a rule: {a.keys() - rules}"
+    # latency is wall time of the run that published it (NaN offline): only its sense is checked
+    assert b["latency"] >= 0 and (math.isnan(a["latency"]) or a["latency"] >= 0)
     for key in _EXACT_ESTIMATE:
         assert np.array_equal(a[key], b[key]), (key, a[key], b[key])
     for key in _FRF_RELATIVE:

@@ -16,7 +16,8 @@ queue is empty).
 Liveness under load: blocks are taken in by a worker thread (the executor only queues them, so
 ``/diagnostics``, the parameter services and shutdown always answer: no callback of the executor
 waits for the worker).  The worker ingests every queued block (cheap: the streaming FRF), then
-fits only the newest completed window; windows that became stale while it fitted are *skipped*
+fits the completed windows, but a window that waited more than ``max_lag`` s (1 s) while a
+newer one is ready is *skipped*
 (``skipped_windows`` on ``/diagnostics``; each ``OrderEstimate`` carries how many it follows and
 its latency), so the lag from a block to its estimate stays about one fit whatever the load.
 At most ``max_queued_blocks`` blocks wait; beyond that the oldest are dropped (``dropped_blocks``,
@@ -123,6 +124,9 @@ PARAMS = (
           high=1000),
     Param("localize", True, "Alerts name the suspected components, fitted with the network "
           "model (network, layers/vehicles, k, b, masses)."),
+    Param("max_lag", 1.0, "Wall seconds a completed window may wait for its fit; older ones "
+          "are skipped (counted) when a newer window is ready, so estimates stay current.",
+          low=0.0, high=3600.0, dynamic=True),
     Param("max_queued_blocks", 2000, "Blocks waiting for the worker before the oldest are "
           "dropped (counted, reported).", low=1, high=1000000),
     Param("max_block_samples", 1 << 20, "Longest block accepted (samples); longer ones are "
@@ -317,11 +321,10 @@ class IdentifierNode(Node):
     def _estimate(self) -> None:
         """After each batch: fit the newest completed window (skip the stale ones)."""
         if self.monitor.queued_windows:
-            # all windows completed by the newest block are current (one block may complete a
-            # window of each staggered stream), up to one period of them
-            ends = sorted(self.arrivals)
-            newest = self.arrivals[ends[-1]] if ends else None
-            current = sum(1 for e in ends if self.arrivals[e] == newest)
+            # windows completed within max_lag s are current, the newest always; at most one
+            # period of them (a huge block completes hundreds at once)
+            now, max_lag = time.monotonic(), float(self.p.max_lag)
+            current = sum(1 for t in self.arrivals.values() if now - t <= max_lag)
             keep = max(1, min(current, self.monitor.config.hops))
             self._publish(self.monitor.estimate(keep=keep))
         self._take_snapshot()
@@ -336,7 +339,7 @@ class IdentifierNode(Node):
             if arrival is not None:
                 self.latencies.append(latency)
                 self.max_latency = max(self.max_latency, latency)
-            self.estimate_pub.publish(estimate_msg(result, self.network))
+            self.estimate_pub.publish(estimate_msg(result, self.network, latency))
             ci = result.confidence
             spread = "" if ci is None else (
                 f" [{ci.mean_ci[0]:.4f}, {ci.mean_ci[1]:.4f}], continuous "

@@ -171,9 +171,11 @@ def plan_from_msg(msg: ExcitationPlan):
     return plan
 
 
-def estimate_msg(result: EstimateResult, network: str = "") -> OrderEstimate:
+def estimate_msg(result: EstimateResult, network: str = "",
+                 latency: float = float("nan")) -> OrderEstimate:
     """The ``OrderEstimate`` of one identified window (all fields filled; the confidence
-    intervals NaN when the identifier ran without bootstrap)."""
+    intervals NaN when the identifier ran without bootstrap; ``latency``: wall seconds from the
+    block that completed the window to now, NaN offline)."""
     fit, frf = result.fit, result.frf
     msg = OrderEstimate()
     msg.header.stamp = to_time(result.sample_time)
@@ -222,6 +224,8 @@ def estimate_msg(result: EstimateResult, network: str = "") -> OrderEstimate:
     msg.window_start_index = max(0, int(result.window_start_index))
     msg.window_end_index = max(0, int(result.window_end_index))
     msg.model = result.model
+    msg.skipped_windows = max(0, int(result.skipped_before))
+    msg.latency = float(latency)
     return msg
 
 

@@ -66,3 +66,11 @@ uint64 window_end_index
 
 # Human-readable transfer function, e.g. "562 / (s^(11/6) + 11 s^(2/3) + 776 s^(1/2) + 10)".
 string model
+
+# Completed windows NOT estimated just before this one: the identifier estimates the newest
+# window and skips those that went stale while it was fitting (0 when it keeps up).
+uint32 skipped_windows
+
+# Wall seconds from the arrival of the block that completed this window to this estimate's
+# publication (NaN when unknown, e.g. computed offline).
+float64 latency

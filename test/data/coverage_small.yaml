@@ -4,8 +4,9 @@
 #
 # 13 lines (0.2 decade steps between 10^-0.8 and 10^1.6 rad/s), sample period 0.05 s, the
 # shortest period with distinct lines (39.5 s = 790 samples), amplitudes 1/|G| of the healthy
-# tree, 1 N RMS, blocks of 250 samples; sample time runs 25x wall time (an excitation period in
-# 1.6 s of wall time, which the identifier's fits keep up with on 2 shared cores).
+# tree, 1 N RMS, blocks of 250 samples; sample time runs 10x wall time (an excitation period in
+# 4 s of wall time, an estimate due every second: the identifier's fits keep up on 2 shared
+# cores, so the bag holds the estimate of every window — make_coverage_small.py checks that).
 # Measurement noise 40 dB SNR.  The identifier: one-period windows every quarter period after
 # half a period of transient, baseline from the first three estimates (healthy: order 1/2),
 # 30 bootstrap replicates per estimate (so the fits keep up and the bag stays small); the
@@ -37,7 +38,7 @@
     amplitudes: inverse_gain
     rms: 1.0
     block_size: 250
-    real_time_factor: 25.0
+    real_time_factor: 10.0
 
 /**/identifier:
   ros__parameters:
@@ -54,7 +55,8 @@
     stale_timeout: 5.0
     classification: model
     bootstrap_samples: 30
-    # the whole automatic-band search at the first estimate, as when the bag was recorded (the
-    # node's default since spreads it over the first ~40 estimates, so the first estimates of
-    # this 19-estimate bag would carry no band)
-    band_fits_per_estimate: 0
+    # the automatic-band search spread over the first estimates (the node's default is 1 fit per
+    # estimate; 2 here, so the band is found within this short bag)
+    band_fits_per_estimate: 2
+    # keep every window (this run records a complete bag; the node's default is 1 s)
+    max_lag: 60.0

@@ -274,6 +274,12 @@ def check(bag: Path) -> None:
     replay = replay_offline(bag)
     from fracmon_ros.ros.blocks import estimate_msg
 
+    skipped = sum(int(e.skipped_windows) for e in replay.recorded_estimates)
+    if skipped:
+        raise RuntimeError(f"the identifier skipped {skipped} stale windows while recording "
+                           "(the machine was too busy): the bag must hold the estimate of every "
+                           "window; run again")
+
     if len(replay.estimates) != len(replay.recorded_estimates):
         raise RuntimeError(f"offline replay: {len(replay.estimates)} estimates, the bag "
                            f"{len(replay.recorded_estimates)}")
