@@ -444,10 +444,7 @@ class OrderMonitor:
     def _level_changed(self, block: Block) -> bool:
         """``plausibility_blocks`` contiguous implausible blocks at one level: a new level."""
         run = self.implausible_run
-        if run and block.first_index != run[-1].first_index + run[-1].count:
-            run.clear()
-        run.append(block)
-        if len(run) < self.config.plausibility_blocks:
+        if not _extend_run(run, block, self.config.plausibility_blocks):
             return False
         peaks = np.array([[np.max(np.abs(b.force)), np.max(np.abs(b.displacement))]
                           for b in run])
@@ -579,11 +576,7 @@ class OrderMonitor:
         return out
 
     def _clock_restarted(self, block: Block) -> bool:
-        run = self.backwards_run
-        if run and block.first_index != run[-1].first_index + run[-1].count:
-            run.clear()
-        run.append(block)
-        if len(run) < self.config.clock_restart_blocks:
+        if not _extend_run(self.backwards_run, block, self.config.clock_restart_blocks):
             return False
         self.counters["clock_restarts"] += 1
         self.expected_index = None
@@ -811,6 +804,15 @@ class OrderMonitor:
     def active(self) -> bool:
         """A damage is detected (and not cleared)."""
         return bool(self.detector is not None and self.detector.active)
+
+
+def _extend_run(run: list[Block], block: Block, length: int) -> bool:
+    """Append ``block`` to a run of contiguous blocks (a block that does not continue it starts
+    a new one); True once the run has ``length`` blocks."""
+    if run and block.first_index != run[-1].first_index + run[-1].count:
+        run.clear()
+    run.append(block)
+    return len(run) >= length
 
 
 def _band(w) -> str:

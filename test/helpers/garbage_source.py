@@ -98,12 +98,7 @@ def main() -> int:
 
     if args.attack != "faults":
         seq = attack(args, node, pub, force, disp, stop, huge_at)
-        print(json.dumps({"done": seq}), flush=True)
-        while not stop["now"]:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 0
+        return linger(node, stop, seq)
     blocks = total // BLOCK
     gap_at = 12
     wall0 = time.monotonic()
@@ -139,7 +134,15 @@ def main() -> int:
             back = k * BLOCK - 3 * BLOCK + 17
             pub.publish(raw(back, DT, force[back:back + BLOCK], disp[back:back + BLOCK]))
     print(json.dumps({"faults": FAULTS}), flush=True)
-    print(json.dumps({"done": seq}), flush=True)
+    return linger(node, stop, seq)
+
+
+def linger(node, stop: dict, sent: int) -> int:
+    """Say ``{"done": sent}`` and keep the node (and its transient-local plan) up until a
+    signal."""
+    import rclpy
+
+    print(json.dumps({"done": sent}), flush=True)
     while not stop["now"]:
         rclpy.spin_once(node, timeout_sec=0.1)
     node.destroy_node()
