@@ -216,7 +216,7 @@ def main() -> int:
         runs = []
         for rtf in rates:
             for n in counts:
-                runs.append(_summary(formations(n, rtf, 2.0 if rtf < 5 else 4.0,
+                runs.append(_summary(formations(n, rtf, 0.6 if rtf < 5 else 4.0,
                                                 out / f"f{n}_{rtf:g}")))
     payload = {"demo": {"idle": idle, "busy": busy, "four_at_once": four}, "formations": runs}
     path = write_results("load", payload)

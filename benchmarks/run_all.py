@@ -30,6 +30,7 @@ TITLES = {
     "graph": "End-to-end ROS graph",
     "localization": "Localisation and the order bootstrap",
     "recorder": "Recorder: loss under load and capacity",
+    "load": "The graph under load: a saturated machine, many formations",
 }
 
 

@@ -39,7 +39,8 @@ def overrides(tmp_path_factory) -> Path:
     """Test settings on top of config/demo.yaml (a later params file beats it; ``-p`` would not,
     being a wildcard override)."""
     return write_overrides(tmp_path_factory.mktemp("params") / "overrides.yaml", {
-        "identifier": {"stale_timeout": 1.5},
+        # the whole band search at the first estimate (the node spreads it over ~40 estimates)
+        "identifier": {"stale_timeout": 1.5, "band_fits_per_estimate": 0},
         "sweep_excitation": {"min_response_subscribers": 1}})
 
 
