@@ -117,3 +117,24 @@ def test_second_identifier_in_namespace_is_warned(spawn, observer, quick_overrid
     obs.spin_until(lambda: warned() and obs.status.get(f"{ns}/identifier_b: fractional order")
                    is not None, 30, "the duplicate warning", [a, b])
     assert obs.values(NAME)["other_estimate_publishers"] == "1"
+
+
+def test_refused_plan_is_counted_on_diagnostics(spawn, observer, quick_overrides):
+    """An excitation plan the identifier cannot use (a chirp) is refused: counted as
+    ``rejected_plans`` with the reason in ``last_error`` on /diagnostics, and the node goes on."""
+    from fracmon_msgs.msg import ExcitationPlan
+
+    from fracmon_ros.ros.blocks import PLAN_QOS, PLAN_TOPIC
+
+    ns = "/lv_plan"
+    obs = observer(ns)
+    ident = spawn(node_cmd("identifier", ns, quick_overrides), name="identifier")
+    pub = obs.node.create_publisher(ExcitationPlan, PLAN_TOPIC, PLAN_QOS)
+    pub.publish(ExcitationPlan(kind=ExcitationPlan.KIND_CHIRP, sample_period=0.01,
+                               samples_per_period=1000, period=10.0))
+    obs.spin_until(lambda: int(obs.values(NAME).get("rejected_plans", 0)) == 1, 30,
+                   "the refused plan on /diagnostics", [ident])
+    v = obs.values(NAME)
+    assert "plan refused" in v["last_error"] and "multisine" in v["last_error"]
+    assert int(v["internal_errors"]) == 0
+    assert ident.popen.poll() is None
