@@ -235,6 +235,16 @@ def test_damage_alert(spawn, observer, overrides, no_band_overrides, damage, kin
         procs[2].stop()  # the excitation stops: STALE within stale_timeout (1.5 s)
         obs.spin_until(lambda: obs.level("identifier: fractional order") == 3, 10, "STALE")
         assert procs[0].popen.poll() is None and procs[1].popen.poll() is None
+    else:
+        # repaired: the alert clears (an OK alert logged as a warning after the ERROR ones —
+        # rclpy refused a second severity from one call site, so this used to fail)
+        ok = obs.set_params("network_sim", damage="")
+        assert ok[0].successful, ok[0].reason
+        obs.spin_until(lambda: any(a.level == 0 for a in obs.alerts), 60, "the alert cleared",
+                       procs)
+        obs.spin_until(lambda: obs.level("identifier: fractional order") == 0, 10,
+                       "OK on /diagnostics")
+        assert "processing failed" not in procs[0].stderr
 
 
 def test_bad_input_counted_and_restart(spawn, observer, quick_overrides):
