@@ -321,13 +321,20 @@ class IdentifierNode(Node):
     def _estimate(self) -> None:
         """After each batch: fit the newest completed window (skip the stale ones)."""
         if self.monitor.queued_windows:
+            self._forget_unqueued()  # skipped while ingesting (more than max_queued_windows)
             # windows completed within max_lag s are current, the newest always; at most one
             # period of them (a huge block completes hundreds at once)
             now, max_lag = time.monotonic(), float(self.p.max_lag)
             current = sum(1 for t in self.arrivals.values() if now - t <= max_lag)
             keep = max(1, min(current, self.monitor.config.hops))
             self._publish(self.monitor.estimate(keep=keep))
+            self._forget_unqueued()
         self._take_snapshot()
+
+    def _forget_unqueued(self) -> None:
+        """Drop the arrival times of windows no longer queued (estimated or skipped)."""
+        queued = {end for end, _ in self.monitor.windows}
+        self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
 
     def _publish(self, out) -> None:
         if self.closing:
@@ -350,8 +357,6 @@ class IdentifierNode(Node):
                 f"t={result.sample_time:.1f} s: dominant order {result.fit.dominant_order:.3g} "
                 f"mean {result.fit.mean_order:.3f}{spread} J {result.fit.J:.3f}  "
                 f"{result.model}{skipped}", throttle_duration_sec=0.0)
-        queued = {end for end, _ in self.monitor.windows}
-        self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
         if out.baseline is not None:
             b = out.baseline
             self.get_logger().info(
