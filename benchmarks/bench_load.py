@@ -31,11 +31,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_results  # noqa: E402
-from bench_recorder import (  # noqa: E402
+from _graph import (  # noqa: E402
     DiagnosticsWatch,
-    _cpu_seconds,
     bag_blocks,
     bag_loss_record,
+    cpu_seconds,
+    graph_env,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,26 +48,15 @@ PERIOD = 89.42
 """Excitation period of config/demo.yaml (s of sample time)."""
 
 
-def _env(domain: int | None = None) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain if domain is not None else
-                               env.get("ROS_DOMAIN_ID") or 150 + os.getpid() % 40)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["PYTHONUNBUFFERED"] = "1"
-    env.setdefault("OPENBLAS_NUM_THREADS", "1")
-    env.setdefault("OMP_NUM_THREADS", "1")
-    return env
-
-
 # -- 1. the demo -------------------------------------------------------------------------------
 def demo_runs(count: int, out: Path, busy: int = 0) -> list[dict]:
     """``count`` demos started at once (domains apart), ``busy`` CPU-bound processes beside."""
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
-    base = int(_env()["ROS_DOMAIN_ID"])
+    base = int(graph_env(150 + os.getpid() % 40)["ROS_DOMAIN_ID"])
     try:
         procs = [subprocess.Popen(
             [*node_command("fracmon"), "demo", "--json", "--out", str(out / f"demo{i}")],
-            env=_env((base + 1 + i) % 200 + 1), stdout=subprocess.PIPE,
+            env=graph_env(0, (base + 1 + i) % 200 + 1), stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, text=True) for i in range(count)]
         results = []
         for p in procs:
@@ -98,7 +88,7 @@ def _rss_mb(pid: int) -> float:
 def formations(count: int, rtf: float, periods: float, out: Path) -> dict:
     """``count`` formations at ``rtf``× real time and one recorder, for ``periods``
     excitation periods of sample time after the first estimate could be made (2 periods)."""
-    env = _env()
+    env = graph_env(150 + os.getpid() % 40)
     out.mkdir(parents=True, exist_ok=True)
     overrides = out / "rate.yaml"
     overrides.write_text("/**/sweep_excitation:\n  ros__parameters:\n"
@@ -119,8 +109,8 @@ def formations(count: int, rtf: float, periods: float, out: Path) -> dict:
                 out / f"{name}_{i}.log")
     seconds = (2 + periods) * PERIOD / rtf + 5
     start = time.monotonic()
-    cpu0 = {k: _cpu_seconds(p.popen.pid) for k, p in procs.items()}
-    cpu0[("recorder", 0)] = _cpu_seconds(rec.popen.pid)
+    cpu0 = {k: cpu_seconds(p.popen.pid) for k, p in procs.items()}
+    cpu0[("recorder", 0)] = cpu_seconds(rec.popen.pid)
     rss: dict[tuple[str, int], float] = {}
     while time.monotonic() - start < seconds:
         watch.spin(min(5.0, seconds - (time.monotonic() - start)))
@@ -129,8 +119,8 @@ def formations(count: int, rtf: float, periods: float, out: Path) -> dict:
         print(f"[load] {count} formations at {rtf:g}x: {time.monotonic() - start:.0f}/"
               f"{seconds:.0f} s", file=sys.stderr, flush=True)
     took = time.monotonic() - start
-    cpu = {k: (_cpu_seconds(p.popen.pid) - cpu0[k]) / took for k, p in procs.items()}
-    cpu[("recorder", 0)] = (_cpu_seconds(rec.popen.pid) - cpu0[("recorder", 0)]) / took
+    cpu = {k: (cpu_seconds(p.popen.pid) - cpu0[k]) / took for k, p in procs.items()}
+    cpu[("recorder", 0)] = (cpu_seconds(rec.popen.pid) - cpu0[("recorder", 0)]) / took
     for (name, _), p in procs.items():
         if name == "sweep_excitation":
             p.interrupt()

@@ -34,88 +34,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_results  # noqa: E402
+from _graph import DiagnosticsWatch, bag_blocks, bag_loss_record, cpu_seconds, graph_env  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from fracmon_ros.commands.processes import NodeProcess, config_dir, node_command  # noqa: E402
 
 CONFIG = config_dir() / "demo.yaml"
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env.setdefault("ROS_DOMAIN_ID", str(200 + os.getpid() % 33))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or \
-        "LOCALHOST"
-    env["PYTHONUNBUFFERED"] = "1"
-    env.setdefault("OPENBLAS_NUM_THREADS", "1")
-    env.setdefault("OMP_NUM_THREADS", "1")
-    return env
-
-
-def bag_blocks(bag: Path, suffix: str = "/response") -> dict[str, list[int]]:
-    """topic -> sequence numbers of the SampleBlock messages on topics ending in ``suffix``."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-
-    out: dict[str, list[int]] = {}
-    with open(next(bag.glob("*.mcap")), "rb") as fh:
-        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-        summary = reader.get_summary()
-        topics = [c.topic for c in summary.channels.values() if c.topic.endswith(suffix)]
-        for _, channel, _, msg in reader.iter_decoded_messages(topics=topics):
-            out.setdefault(channel.topic, []).append(int(msg.sequence))
-    return out
-
-
-def bag_loss_record(bag: Path) -> dict[str, dict[str, int]]:
-    """The recorder's loss counts by topic: ``custom_data`` ``fracmon.loss`` of the rosbag2
-    metadata record in the MCAP file (read with ``mcap``; empty if none)."""
-    import yaml
-    from mcap.reader import make_reader
-
-    with open(next(bag.glob("*.mcap")), "rb") as fh:
-        for record in make_reader(fh).iter_metadata():
-            if record.name == "rosbag2":
-                info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
-                return json.loads((info.get("custom_data") or {}).get("fracmon.loss", "{}"))
-    return {}
-
-
-class DiagnosticsWatch:
-    """Latest ``/diagnostics`` key-values by status name, from a helper node in this process."""
-
-    def __init__(self, name: str) -> None:
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.signals import SignalHandlerOptions
-
-        from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS
-
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(name, start_parameter_services=False)
-        self.status: dict[str, dict[str, str]] = {}
-        self.levels: dict[str, int] = {}
-
-        def on_diag(msg: DiagnosticArray) -> None:
-            for st in msg.status:
-                self.status[st.name] = {kv.key: kv.value for kv in st.values}
-                self.levels[st.name] = st.level[0] if isinstance(st.level, bytes) else st.level
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag,
-                                      DIAGNOSTICS_QOS)
-
-    def spin(self, seconds: float) -> None:
-        import rclpy
-
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            rclpy.spin_once(self.node, timeout_sec=0.05)
-
-    def close(self) -> None:
-        import rclpy
-
-        self.node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def formations(env: dict[str, str], count: int, seconds: float, out: Path,
@@ -187,15 +112,6 @@ def formations(env: dict[str, str], count: int, seconds: float, out: Path,
 PUBLISHER = ROOT / "test" / "helpers" / "block_publisher.py"
 
 
-def _cpu_seconds(pid: int) -> float:
-    """User + system CPU time of a running process (Linux ``/proc``)."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return float("nan")
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def _wait_line(path: Path, needle: str, timeout: float) -> str | None:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -219,10 +135,10 @@ def record_step(env: dict[str, str], out: Path, topics: int, samples: int, rate:
         "--count", str(count), "--samples", str(samples), "--rate", str(rate)], env,
         out / "publisher.log")
     ready = _wait_line(out / "publisher.log", '"ready"', 60)
-    cpu0 = _cpu_seconds(rec.popen.pid) if ready else float("nan")
+    cpu0 = cpu_seconds(rec.popen.pid) if ready else float("nan")
     line = _wait_line(out / "publisher.log", '"done"', 60 + seconds * 3)
     time.sleep(1.0)  # the recorder takes what is still queued
-    cpu = _cpu_seconds(rec.popen.pid) - cpu0  # recording only, not start-up
+    cpu = cpu_seconds(rec.popen.pid) - cpu0  # recording only, not start-up
     rec_code = rec.stop(60)
     pub.stop(10)
     if line is None:
@@ -324,7 +240,7 @@ def main() -> int:
     parser.add_argument("--both", action="store_true",
                         help="formations: one run without waiting, one with")
     args = parser.parse_args()
-    env = _env()
+    env = graph_env(200 + os.getpid() % 33)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
     out = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
     payload: dict = {"benchmark": "bench_recorder", "ros_domain_id": env["ROS_DOMAIN_ID"]}
