@@ -20,14 +20,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, write_results  # noqa: E402
 
-from fracmon_ros.core.ladder import (  # noqa: E402
+from fracmon_ros.core.networks.ladder import (  # noqa: E402
     LadderSpec,
     ladder_compliance,
     ladder_compliance_recursive,
     ladder_network,
 )
-from fracmon_ros.core.limits import half_order_band_widths  # noqa: E402
-from fracmon_ros.core.tree import TreeSpec, tree_compliance, tree_network  # noqa: E402
+from fracmon_ros.core.networks.limits import half_order_band_widths  # noqa: E402
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network  # noqa: E402
 
 DENSE_LIMIT = 5000  # nodes: a dense solve beyond this takes minutes and gigabytes
 

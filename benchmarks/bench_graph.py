@@ -44,9 +44,9 @@ def _cmd(name: str, ns: str, *extra: str) -> list[str]:
 
 
 def bare_simulator(blocks: int, block: int = 500) -> dict:
-    from fracmon_ros.core.excitation import design_multisine
-    from fracmon_ros.core.simulation import NetworkSimulator
-    from fracmon_ros.core.tree import TreeSpec, tree_compliance, tree_network
+    from fracmon_ros.core.measurement.excitation import design_multisine
+    from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+    from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
     tree = TreeSpec(7)
     plan = design_multisine(10 ** (np.arange(25) / 10 - 0.8), 0.01, amplitudes="inverse_gain",

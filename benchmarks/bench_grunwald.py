@@ -43,12 +43,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from fracmon_ros.core.fractional_models import (  # noqa: E402
+from fracmon_ros.core.fractional.grunwald import gl_derivative  # noqa: E402
+from fracmon_ros.core.fractional.models import (  # noqa: E402
     half_order_tree_model_gain,
     root_acceleration_test_input,
     solve_fractional_model,
 )
-from fracmon_ros.core.grunwald import gl_derivative  # noqa: E402
 
 __all__ = ["main", "run_benchmarks"]
 

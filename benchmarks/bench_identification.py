@@ -20,9 +20,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, write_results  # noqa: E402
 
-from fracmon_ros.core.identification import fit_fractional_model  # noqa: E402
-from fracmon_ros.core.ladder import LadderSpec, ladder_compliance  # noqa: E402
-from fracmon_ros.core.tree import TreeSpec, tree_compliance  # noqa: E402
+from fracmon_ros.core.identification.fit import fit_fractional_model  # noqa: E402
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance  # noqa: E402
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance  # noqa: E402
 
 
 def main() -> None:

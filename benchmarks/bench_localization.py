@@ -2,12 +2,14 @@
 
 Localisation (issue 6 goal: all 254 candidates of the 7-layer tree in under 1 s): building the
 Möbius candidate set (once per set of lines) and ranking every candidate for one measured
-response (:func:`fracmon_ros.core.localization.localize`), for the 7-layer tree (25 lines) and
+response (:func:`fracmon_ros.core.diagnosis.localization.localize`), for the 7-layer tree (25
+lines) and
 the 1000-vehicle ladder, pairs 1…50 (41 lines).  The baseline it replaces: one bounded scalar fit
 per candidate with ``scipy.optimize.minimize_scalar`` on ``tree_compliance`` — timed on a few
 candidates and scaled to all of them.
 
-Bootstrap: :func:`fracmon_ros.core.uncertainty.order_confidence` at ``n_boot`` = 100 and 200, per
+Bootstrap: :func:`fracmon_ros.core.identification.uncertainty.order_confidence` at ``n_boot`` = 100
+and 200, per
 replicate, against one full multi-start grid fit.
 
 Usage: ``.venv/bin/python benchmarks/bench_localization.py`` — prints a markdown table and writes
@@ -26,15 +28,15 @@ from scipy.optimize import minimize_scalar
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, write_results  # noqa: E402
 
-from fracmon_ros.core.identification import fit_fractional_model  # noqa: E402
-from fracmon_ros.core.ladder import LadderSpec, ladder_compliance  # noqa: E402
-from fracmon_ros.core.localization import candidate_set, localize  # noqa: E402
-from fracmon_ros.core.tree import TreeSpec, tree_compliance  # noqa: E402
-from fracmon_ros.core.uncertainty import (  # noqa: E402
+from fracmon_ros.core.diagnosis.localization import candidate_set, localize  # noqa: E402
+from fracmon_ros.core.identification.fit import fit_fractional_model  # noqa: E402
+from fracmon_ros.core.identification.uncertainty import (  # noqa: E402
     add_line_noise,
     line_noise_std,
     order_confidence,
 )
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance  # noqa: E402
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance  # noqa: E402
 
 
 def _scalar_baseline(spec: TreeSpec, w: np.ndarray, g: np.ndarray, sigma: np.ndarray,

@@ -6,7 +6,8 @@ a Schroeder multisine sampled at 500 Hz (77 355 samples per 154.7 s period, 25 l
 to 10^−0.8 … 10^1.6 rad/s) and **linearly interpolated between the samples** (first-order
 hold); output the input-node displacement at every sample, from rest.
 
-* ``exact`` — :class:`~fracmon_ros.core.simulation.NetworkSimulator` with ``hold="foh"``, one
+* ``exact`` — :class:`~fracmon_ros.core.simulation.simulator.NetworkSimulator` with ``hold="foh"``,
+one
   ``step_block`` over the span (set-up — state space and modal decomposition — timed apart);
 * ``RK45`` — ``solve_ivp(method="RK45", rtol=1e-8, atol=1e-12)`` as ode45 in the dissertation,
   right-hand side ``A z + B f(t)`` with ``f`` by ``numpy.interp`` (``A`` sparse for the ladder),
@@ -62,11 +63,11 @@ from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from fracmon_ros.core.ladder import LadderSpec, ladder_network  # noqa: E402
-from fracmon_ros.core.network import Network  # noqa: E402
-from fracmon_ros.core.simulation import NetworkSimulator  # noqa: E402
-from fracmon_ros.core.state_space import network_state_space  # noqa: E402
-from fracmon_ros.core.tree import TreeSpec, tree_network  # noqa: E402
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_network  # noqa: E402
+from fracmon_ros.core.networks.network import Network  # noqa: E402
+from fracmon_ros.core.networks.tree import TreeSpec, tree_network  # noqa: E402
+from fracmon_ros.core.simulation.simulator import NetworkSimulator  # noqa: E402
+from fracmon_ros.core.simulation.state_space import network_state_space  # noqa: E402
 
 __all__ = ["main", "run_benchmarks", "multisine"]
 

@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.damage import parse_damages
-from ..core.ladder import LadderSpec, ladder_compliance
-from ..core.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.networks.damage import parse_damages
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+
 from ..errors import UsageError
 
 __all__ = ["NetworkChoice", "add_network_arguments", "add_band_arguments", "network_from_args",

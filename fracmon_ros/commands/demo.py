@@ -164,7 +164,7 @@ def _draw_order_spectrum(estimates: list, n_baseline: int, path: Path) -> Path |
         return None
     import numpy as np
 
-    from ..core.order_spectrum import OrderSpectrum, plot_order_spectrum
+    from fracmon_ros.core.identification.order_spectrum import OrderSpectrum, plot_order_spectrum
 
     def spectrum(msg) -> OrderSpectrum:
         nan = np.full(len(msg.frequencies), np.nan)

@@ -8,13 +8,14 @@ import math
 
 import numpy as np
 
-from ..core.identification import (
+from fracmon_ros.core.identification.fit import (
     FitResult,
     fit_fractional_model,
     format_order,
     format_transfer_function,
     order_grid,
 )
+
 from ..errors import UsageError
 from .common import (
     add_band_arguments,

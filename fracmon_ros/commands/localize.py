@@ -2,10 +2,11 @@
 
 The network (with its ``--damage``) is the *measured* system; its exact response on the band gets
 frequency-domain measurement noise for ``--snr`` (per-line 1-σ from
-:func:`~fracmon_ros.core.uncertainty.line_noise_std`: a multisine with flat output spectrum,
+:func:`~fracmon_ros.core.identification.uncertainty.line_noise_std`: a multisine with flat output
+spectrum,
 ``--samples-per-period`` samples per period, ``--periods`` averaged), and every candidate
 component of the *nominal* network is fitted to it
-(:func:`~fracmon_ros.core.localization.localize`).
+(:func:`~fracmon_ros.core.diagnosis.localization.localize`).
 """
 
 from __future__ import annotations
@@ -18,8 +19,13 @@ from collections import defaultdict
 
 import numpy as np
 
-from ..core.localization import Localization, localize
-from ..core.uncertainty import REFERENCE_SAMPLES_PER_PERIOD, add_line_noise, line_noise_std
+from fracmon_ros.core.diagnosis.localization import Localization, localize
+from fracmon_ros.core.identification.uncertainty import (
+    REFERENCE_SAMPLES_PER_PERIOD,
+    add_line_noise,
+    line_noise_std,
+)
+
 from ..errors import UsageError
 from .common import (
     add_band_arguments,

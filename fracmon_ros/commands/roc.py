@@ -1,7 +1,8 @@
 """``fracmon roc``: detection probability and false-alarm rate against SNR and damage severity.
 
 Writes ``roc.png`` (figure), ``roc.md`` (Markdown tables) and ``roc.json`` to ``--out DIR``; see
-:mod:`fracmon_ros.core.roc` for the set-up.  The default (5 SNRs × 2 components × 8 factors,
+:mod:`fracmon_ros.core.diagnosis.roc` for the set-up.  The default (5 SNRs × 2 components × 8
+factors,
 100 trials of two estimates each) takes one to two minutes on one core.  The SNR is a time-domain
 SNR with the processing gain of ``--samples-per-period`` samples; ``--samples-per-period`` equal
 to twice the number of lines gives the per-line SNR convention (no processing gain).
@@ -15,8 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.damage import parse_damage
-from ..core.roc import DEFAULT_FACTORS, DEFAULT_SNRS, plot_roc, roc_table
+from fracmon_ros.core.diagnosis.roc import DEFAULT_FACTORS, DEFAULT_SNRS, plot_roc, roc_table
+from fracmon_ros.core.networks.damage import parse_damage
+
 from ..errors import UsageError
 from .common import (
     add_band_arguments,
@@ -36,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``roc``."""
     p = sub.add_parser("roc", help="detection and false-alarm rates vs SNR and damage severity",
                        description="Monte-Carlo detection probability and false-alarm rate of "
-                                   "the order-shift test (fracmon_ros.core.uncertainty) for "
+                                   "the order-shift test "
+                                   "(fracmon_ros.core.identification.uncertainty) for "
                                    "single-component damage, written as figure and tables.")
     add_network_arguments(p)
     add_band_arguments(p)

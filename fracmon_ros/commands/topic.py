@@ -172,7 +172,8 @@ class _NoMessages(Exception):
 
 def run_echo(args: argparse.Namespace) -> int:
     """``fracmon topic echo``."""
-    from ..core.introspection import format_json, format_yaml, message_to_data
+    from fracmon_ros.ros.introspection import format_json, format_yaml, message_to_data
+
     from ..ros.graph import StopSignals, cli_node, import_message_type, subscription_qos
 
     topic = _absolute(args.topic)
@@ -221,7 +222,8 @@ def run_echo(args: argparse.Namespace) -> int:
 
 def run_hz(args: argparse.Namespace) -> int:
     """``fracmon topic hz``."""
-    from ..core.introspection import RateWindow, format_hz
+    from fracmon_ros.ros.introspection import RateWindow, format_hz
+
     from ..ros.graph import StopSignals, cli_node, import_message_type, subscription_qos
 
     topic = _absolute(args.topic)

@@ -19,10 +19,11 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from ..core.damage import parse_damages
-from ..core.ladder import LadderSpec, ladder_compliance, ladder_network
-from ..core.network import Network
-from ..core.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.damage import parse_damages
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
+from fracmon_ros.core.networks.network import Network
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+
 from ..ros.params import Param
 
 __all__ = ["NETWORK_PARAMS", "NetworkModel", "network_model", "damage_list", "run_node",

@@ -1,7 +1,8 @@
 """``identifier``: online fractional-order identification and damage alerts.
 
 Subscribes ``excitation/plan`` (transient-local: a restarted identifier gets it again) and
-``response``; all the work is :class:`~fracmon_ros.core.monitor.OrderMonitor` (FRF per sliding
+``response``; all the work is :class:`~fracmon_ros.core.online.monitor.OrderMonitor` (FRF per
+sliding
 window of ``window_periods`` excitation periods, ``hops`` estimates per period, transient
 discarded; fit of the fractional model; baseline from the first ``baseline_estimates``
 estimates or from ``baseline_file``; debounced detection and classification; bootstrap
@@ -36,9 +37,10 @@ import numpy as np
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
-from ..core.diagnosis import KIND_NAMES, Baseline, model_signatures
-from ..core.identification import order_grid
-from ..core.monitor import REJECT_REASONS, MonitorConfig, OrderMonitor
+from fracmon_ros.core.diagnosis.detection import KIND_NAMES, Baseline, model_signatures
+from fracmon_ros.core.identification.fit import order_grid
+from fracmon_ros.core.online.monitor import REJECT_REASONS, MonitorConfig, OrderMonitor
+
 from ..ros.blocks import (
     ALERT_TOPIC,
     BLOCK_SUB_QOS,

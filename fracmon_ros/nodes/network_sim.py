@@ -1,7 +1,7 @@
 """``network_sim``: simulates a tree or ladder network driven by the excitation's force blocks.
 
 Subscribes ``excitation/force`` (SampleBlock, force only) and ``excitation/plan``; integrates each
-block exactly (:class:`~fracmon_ros.core.simulation.NetworkSimulator`, first-order hold by
+block exactly (:class:`~fracmon_ros.core.simulation.simulator.NetworkSimulator`, first-order hold by
 default) and publishes ``response`` (SampleBlock with the same stamp and sample indices, force and
 measured displacement, with measurement noise at ``noise_snr_db`` when > 0).
 
@@ -26,9 +26,10 @@ from fracmon_msgs.msg import ExcitationPlan, SampleBlock
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
-from ..core.damage import parse_damages
-from ..core.excitation import add_measurement_noise
-from ..core.simulation import NetworkSimulator
+from fracmon_ros.core.measurement.excitation import add_measurement_noise
+from fracmon_ros.core.networks.damage import parse_damages
+from fracmon_ros.core.simulation.simulator import NetworkSimulator
+
 from ..ros.blocks import (
     BLOCK_QOS,
     BLOCK_SUB_QOS,

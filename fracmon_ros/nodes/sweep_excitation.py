@@ -24,7 +24,8 @@ import numpy as np
 from fracmon_msgs.msg import SampleBlock
 from rclpy.node import Node
 
-from ..core.excitation import LogChirp, SteppedSine, design_multisine
+from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, design_multisine
+
 from ..ros.blocks import (
     BLOCK_QOS,
     FORCE_TOPIC,

@@ -39,7 +39,8 @@ frequency): the controller order is identified by driving the controller with a 
 
 ``mode: controller_probe`` (:mod:`fracmon_ros.core.walker.probe`; no walker is simulated, no
 ``joint_states`` or ``gait_metrics``): the node designs a multisine on ``h``
-(:func:`fracmon_ros.core.excitation.design_multisine`, ``probe_lines`` log-spaced targets over
+(:func:`fracmon_ros.core.measurement.excitation.design_multisine`, ``probe_lines`` log-spaced
+targets over
 ``s0·10^probe_band_low … s0·10^probe_band_high``, the shortest period with distinct lines,
 RMS ``probe_rms`` rad, sample period ``sample_period``), publishes it once on
 ``excitation/plan`` (``fracmon_msgs/ExcitationPlan``, reliable, transient-local, depth 1 — the

@@ -8,7 +8,7 @@ to frequency-response samples ``G_i = G(jω_i)``, and are scored with the disser
 
     J = Σ_i |F(jω_i) − G_i| / |G_i|                                                          (2)
 
-(:func:`fracmon_ros.core.identification.cost_j`), whatever they minimise themselves.
+(:func:`fracmon_ros.core.identification.fit.cost_j`), whatever they minimise themselves.
 
 Levy (Levy, IRE Trans. Automatic Control 4, 1959; extended to commensurate fractional orders by
 Valério & Sá da Costa, "Levy's identification method extended to commensurate fractional order
@@ -44,7 +44,7 @@ a linear programme (``scipy.optimize.linprog``, HiGHS); the bounds ``a_k ≥ 0``
 own fit, so both search the same model set.
 
 Integer-order fit: our J-minimising SQP
-(:func:`~fracmon_ros.core.identification.fit_fractional_model`) restricted to the orders
+(:func:`~fracmon_ros.core.identification.fit.fit_fractional_model`) restricted to the orders
 0, 1, 2, 3, 4 — the
 classical rational model with a constant numerator, fitted by the same criterion, so the only
 difference from our fit is the order grid.
@@ -64,7 +64,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import linprog
 
-from fracmon_ros.core.identification import (
+from fracmon_ros.core.identification.fit import (
     FitResult,
     check_frequency_response,
     cost_j,
@@ -292,7 +292,7 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
 
 
 def from_fit_result(fit: FitResult, method: str = "ours") -> LinearFit:
-    """Our :class:`~fracmon_ros.core.identification.FitResult` in the common record."""
+    """Our :class:`~fracmon_ros.core.identification.fit.FitResult` in the common record."""
     present = fit.coefficients > 0
     return LinearFit(method=method, orders=fit.orders, coefficients=fit.coefficients,
                      numerator_orders=fit.numerator_orders,

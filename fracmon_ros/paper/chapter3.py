@@ -15,7 +15,7 @@ input node through the tree's admittance ``Y(s) ≈ √(kb) s^½``.  We therefor
 the model.  Intermediate nodes (layers 2 … n) may carry mass; the model neglects it.  The full
 network is simulated exactly (:mod:`.lti`, zero-order hold on the acceleration, exact here because
 its steps fall on samples); the model is stepped by Grünwald–Letnikov
-(:func:`~fracmon_ros.core.fractional_models.solve_fractional_model`).
+(:func:`~fracmon_ros.core.fractional.models.solve_fractional_model`).
 """
 
 from __future__ import annotations
@@ -27,14 +27,19 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import curve_fit
 
-from fracmon_ros.core.admittance import element_admittance, series
-from fracmon_ros.core.fractional_models import (
+from fracmon_ros.core.fractional.models import (
     half_order_tree_model_gain,
     root_acceleration_test_input,
     solve_fractional_model,
 )
-from fracmon_ros.core.limits import half_order_band, half_order_band_widths
-from fracmon_ros.core.tree import TreeSpec, critical_components, tree_compliance, tree_network
+from fracmon_ros.core.networks.admittance import element_admittance, series
+from fracmon_ros.core.networks.limits import half_order_band, half_order_band_widths
+from fracmon_ros.core.networks.tree import (
+    TreeSpec,
+    critical_components,
+    tree_compliance,
+    tree_network,
+)
 
 from .baselines import order_text
 from .chapter4 import TREE_BAND, identify, tree_case

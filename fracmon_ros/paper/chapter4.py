@@ -1,7 +1,7 @@
 """Chapter 4 of the report: identification of the fractional order — Leyden (2018), ch. 4.
 
 Every identification in the report goes through :func:`identify` (our fit,
-:func:`~fracmon_ros.core.identification.fit_fractional_model`) and :func:`compare` (our fit and
+:func:`~fracmon_ros.core.identification.fit.fit_fractional_model`) and :func:`compare` (our fit and
 the baselines of :mod:`.baselines`) on a :class:`Case` — a network, its damage and its frequency
 band — so the tables and the tests read the same numbers.  Both are cached per process: a full
 report fits each case once.
@@ -19,9 +19,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from fracmon_ros.core.identification import FitResult, fit_fractional_model
-from fracmon_ros.core.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
 
 from .baselines import (
     METHODS,

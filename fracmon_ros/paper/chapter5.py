@@ -7,7 +7,7 @@ against ``(Y1 Y2)^½``; a 5-layer tree driven at π/2 and 20π rad/s).
 Sinusoidal experiments.  A force ``F = sin(ω_d t)`` acts on the input node from rest.  The full
 network is simulated exactly (:mod:`.lti`, first-order hold — exact to O(Δt²) for a sine); the
 fractional model ``g D^q x = F`` is stepped by Grünwald–Letnikov
-(:func:`~fracmon_ros.core.fractional_models.solve_fractional_force_model` with no mass).  The
+(:func:`~fracmon_ros.core.fractional.models.solve_fractional_force_model` with no mass).  The
 model gain is ``g = 1/(|G(jω_d)| ω_d^q)``, so that the model has the magnitude the network's
 frequency response shows at the drive frequency ("magnitudes attenuated as the frequency
 responses suggest").  The phase-implied
@@ -21,16 +21,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fracmon_ros.core.admittance import series
-from fracmon_ros.core.fractional_models import solve_fractional_force_model
-from fracmon_ros.core.ladder import LadderSpec, ladder_compliance, ladder_network
-from fracmon_ros.core.limits import (
+from fracmon_ros.core.fractional.models import solve_fractional_force_model
+from fracmon_ros.core.networks.admittance import series
+from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
+from fracmon_ros.core.networks.limits import (
     ladder_input_admittance_limit,
     ladder_limit_admittance,
     tree_limit_admittance,
 )
-from fracmon_ros.core.network import Network
-from fracmon_ros.core.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.network import Network
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 
 from .baselines import order_text
 from .lti import mechanical_state_space, simulate

@@ -3,7 +3,8 @@
 The dissertation detects that the order moved; these parts show what the project adds on top
 (issue 6): where in the band the order moved (order spectrum), which component and how badly
 (localisation by fitting the network model), and how reliably a shift is detected against the
-noise (ROC).  Noise is the frequency-domain model of :mod:`fracmon_ros.core.uncertainty`:
+noise (ROC).  Noise is the frequency-domain model of
+:mod:`fracmon_ros.core.identification.uncertainty`:
 ``Ĝ = G (1 + σ ξ₁ + j σ ξ₂)`` with σ from a time-domain SNR over one 154.7 s, 100 Hz
 multisine period (flat output spectrum).
 """
@@ -12,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fracmon_ros.core.localization import candidate_set, localize
-from fracmon_ros.core.order_spectrum import order_spectrum, plot_order_spectrum
-from fracmon_ros.core.roc import plot_roc, roc_table
-from fracmon_ros.core.tree import TreeSpec, tree_compliance
-from fracmon_ros.core.uncertainty import add_line_noise, line_noise_std
+from fracmon_ros.core.diagnosis.localization import candidate_set, localize
+from fracmon_ros.core.diagnosis.roc import plot_roc, roc_table
+from fracmon_ros.core.identification.order_spectrum import order_spectrum, plot_order_spectrum
+from fracmon_ros.core.identification.uncertainty import add_line_noise, line_noise_std
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
 
 from .report import PartWriter, part
 

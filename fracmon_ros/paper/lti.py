@@ -3,7 +3,8 @@
 The report's chapter-3 experiment moves the tree's input node with a prescribed acceleration
 (the root-acceleration test input) and watches a mass at the far end; chapter 5 drives ladders and
 trees with a force.  Both are linear time-invariant systems built here from the network matrices
-(:meth:`~fracmon_ros.core.network.Network.mass_matrix`, ``damping_matrix``, ``stiffness_matrix``):
+(:meth:`~fracmon_ros.core.networks.network.Network.mass_matrix`, ``damping_matrix``,
+``stiffness_matrix``):
 
     M ẍ + C ẋ + K x = f.                                                                      (1)
 
@@ -42,7 +43,7 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve, expm
 from scipy.signal import fftconvolve
 
-from fracmon_ros.core.network import GROUND, Branch, Network
+from fracmon_ros.core.networks.network import GROUND, Branch, Network
 
 __all__ = ["StateSpace", "mechanical_state_space", "simulate", "phi_functions",
            "rewire_ground"]

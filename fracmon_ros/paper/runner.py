@@ -37,7 +37,8 @@ responses (tree recursion 3.1, ladder Möbius powers, nodal solves), exact state
 simulation, Grünwald–Letnikov stepping of the fractional models, and the identification of
 DESIGN.md §1 (SQP on J, normalised frequency). Source: K. Leyden, *System Monitoring by Tracking
 Fractional Order*, PhD dissertation, University of Notre Dame, 2018. Every number in the tables
-is computed by the functions in `fracmon_ros/paper/` that `test/test_paper.py` checks; where our
+is computed by the functions in `fracmon_ros/paper/` that `test/paper/test_paper.py` checks; where
+our
 numbers differ from the dissertation's, the text says so.
 """
 

@@ -24,9 +24,9 @@ from builtin_interfaces.msg import Time
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..core.diagnosis import Alert
-from ..core.monitor import Block, EstimateResult
-from ..core.order_spectrum import order_spectrum, unwrapped_phase
+from fracmon_ros.core.diagnosis.detection import Alert
+from fracmon_ros.core.identification.order_spectrum import order_spectrum, unwrapped_phase
+from fracmon_ros.core.online.monitor import Block, EstimateResult
 
 __all__ = [
     "PLAN_TOPIC", "FORCE_TOPIC", "RESPONSE_TOPIC", "ESTIMATE_TOPIC", "ALERT_TOPIC",
@@ -89,7 +89,8 @@ def f64(values) -> array.array:
 
 
 def block_from_msg(msg: SampleBlock) -> Block:
-    """The core :class:`~fracmon_ros.core.monitor.Block` of a message (no copy of the data)."""
+    """The core :class:`~fracmon_ros.core.online.monitor.Block` of a message (no copy of the
+    data)."""
     return Block(int(msg.first_sample_index), float(msg.sample_period),
                  np.frombuffer(msg.force, dtype=np.float64) if len(msg.force) else np.zeros(0),
                  np.frombuffer(msg.displacement, dtype=np.float64) if len(msg.displacement)
@@ -118,7 +119,8 @@ def block_msg(first_index: int, sample_period: float, start_time: float, force,
 
 def plan_msg(plan, kind: str = "multisine", plan_id: int = 0, start_time: float = 0.0,
              network: str = "") -> ExcitationPlan:
-    """The message of a :class:`~fracmon_ros.core.excitation.Multisine` (or stepped sine/chirp,
+    """The message of a :class:`~fracmon_ros.core.measurement.excitation.Multisine` (or stepped
+    sine/chirp,
     from their ``to_dict``)."""
     msg = ExcitationPlan()
     msg.header.stamp = to_time(start_time)
@@ -154,7 +156,7 @@ def plan_msg(plan, kind: str = "multisine", plan_id: int = 0, start_time: float 
 def plan_from_msg(msg: ExcitationPlan):
     """The core Multisine of a plan message; ValueError (with the reason) for other kinds or an
     inconsistent plan."""
-    from ..core.excitation import Multisine
+    from fracmon_ros.core.measurement.excitation import Multisine
 
     if msg.kind != ExcitationPlan.KIND_MULTISINE:
         raise ValueError(f"plan kind {msg.kind} is not a multisine; the identifier needs a "

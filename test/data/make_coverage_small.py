@@ -20,8 +20,8 @@ The recorder (the project's own, ``-p exclude:=^/rosout$``: the log topic only a
 noise) writes the bag; it is then moved to ``--out`` (default ``test/data/coverage_small``,
 replaced with ``--force``).  Finally the bag is checked: it opens, every topic has messages, it
 is under 1 MB, and the recorded estimates and alerts are exactly what
-:class:`~fracmon_ros.core.monitor.OrderMonitor` computes from its plan and response blocks
-(:func:`replay_offline`, shared with ``test/test_replay_bag.py``).
+:class:`~fracmon_ros.core.online.monitor.OrderMonitor` computes from its plan and response blocks
+(:func:`replay_offline`, shared with ``test/nodes/test_replay_bag.py``).
 
 ROS environment: the caller's ``ROS_DOMAIN_ID`` (``--domain``, default 187 when unset;
 Fast DDS accepts at most 232) and localhost-only discovery.  Takes about 20 s of wall time.
@@ -30,7 +30,7 @@ Arithmetic: the nodes and the check run with single-threaded BLAS (``OPENBLAS_NU
 as ``make test`` runs everything).  The FRF does not depend on it, but the fit is an iterative
 optimisation stopped at a tolerance: the reduction order of multi-threaded BLAS changes its
 coefficients by up to ~1e-5 relative (J by ~1e-12), so a replay is bit-identical only in the
-same arithmetic configuration; ``test/test_replay_bag.py`` replays under the same setting.
+same arithmetic configuration; ``test/nodes/test_replay_bag.py`` replays under the same setting.
 """
 
 from __future__ import annotations
@@ -80,9 +80,9 @@ class Replay:
     """What :func:`replay_offline` computed and what the bag recorded."""
 
     estimates: list = field(default_factory=list)
-    """:class:`~fracmon_ros.core.monitor.EstimateResult` of the offline monitor, in order."""
+    """:class:`~fracmon_ros.core.online.monitor.EstimateResult` of the offline monitor, in order."""
     alerts: list = field(default_factory=list)
-    """:class:`~fracmon_ros.core.diagnosis.Alert` of the offline monitor, in order."""
+    """:class:`~fracmon_ros.core.diagnosis.detection.Alert` of the offline monitor, in order."""
     network: str = ""
     recorded_estimates: list = field(default_factory=list)
     """``OrderEstimate`` messages of the bag (log-time order)."""
@@ -96,7 +96,7 @@ def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
 
     The identifier node converts each message with :func:`~fracmon_ros.ros.blocks.plan_from_msg`
     / :func:`~fracmon_ros.ros.blocks.block_from_msg`, calls
-    :meth:`~fracmon_ros.core.monitor.OrderMonitor.set_plan` (then ``replay_early``, with the
+    :meth:`~fracmon_ros.core.online.monitor.OrderMonitor.set_plan` (then ``replay_early``, with the
     damage signatures of its network model when ``classification: model``) and ``push``, in
     arrival order; this does the same in the bag's log-time order.
     """
@@ -104,8 +104,8 @@ def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
     from rclpy.serialization import deserialize_message
 
     from fracmon_ros.bagio import BagReader
-    from fracmon_ros.core.diagnosis import model_signatures
-    from fracmon_ros.core.monitor import OrderMonitor
+    from fracmon_ros.core.diagnosis.detection import model_signatures
+    from fracmon_ros.core.online.monitor import OrderMonitor
     from fracmon_ros.nodes._common import network_model
     from fracmon_ros.nodes.identifier import monitor_config
     from fracmon_ros.ros.blocks import block_from_msg, plan_from_msg

@@ -50,9 +50,9 @@ def main() -> int:
     from fracmon_msgs.msg import SampleBlock
     from rclpy.signals import SignalHandlerOptions
 
-    from fracmon_ros.core.excitation import design_multisine
-    from fracmon_ros.core.simulation import NetworkSimulator
-    from fracmon_ros.core.tree import TreeSpec, tree_compliance, tree_network
+    from fracmon_ros.core.measurement.excitation import design_multisine
+    from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+    from fracmon_ros.core.simulation.simulator import NetworkSimulator
     from fracmon_ros.ros.blocks import (
         BLOCK_QOS,
         PLAN_QOS,

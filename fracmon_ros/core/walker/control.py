@@ -28,7 +28,7 @@ Controllers on ``ḧ = v``:
 
 * PD:   ``v = −(K_D ḣ + K_P h)``;
 * PD^q: ``v = −(K_D D^q h + K_P h)``, with ``s^q`` replaced by the Padé
-  approximant of order ``n`` about ``s0`` (:mod:`fracmon_ros.core.pade`; first
+  approximant of order ``n`` about ``s0`` (:mod:`fracmon_ros.core.fractional.pade`; first
   order about 1 for q = 0.95 is ``(1 + 39 s)/(39 + s)``), realised as
   ``ẋ = A x + B h``, ``y = C x + D h ≈ D^q h``.  Its ``n`` states are integrated
   together with the walker's.  ``q = 1`` needs no approximant (``s¹ = s``,
@@ -57,7 +57,8 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from ..pade import pade_state_space
+from fracmon_ros.core.fractional.pade import pade_state_space
+
 from .dynamics import (
     DEFAULT_PARAMS,
     WalkerParams,

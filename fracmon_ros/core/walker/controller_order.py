@@ -48,9 +48,10 @@ import numpy.typing as npt
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
-from ..excitation import Multisine, design_multisine
-from ..frf import FrequencyResponse, estimate_multisine_frf
-from ..identification import FitResult, fit_fractional_model
+from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
+from fracmon_ros.core.measurement.excitation import Multisine, design_multisine
+from fracmon_ros.core.measurement.frf import FrequencyResponse, estimate_multisine_frf
+
 from .control import DEFAULT_KD, DEFAULT_KP, FractionalPDController
 
 __all__ = [
@@ -277,7 +278,7 @@ def identify_controller_order(
     else:
         d_mean, d_dom = float(fit.mean_order), float(fit.dominant_order)
     if controller.n_states:
-        from ..pade import pade_frequency_response
+        from fracmon_ros.core.fractional.pade import pade_frequency_response
 
         r = complex(pade_frequency_response(controller.q, controller.order, controller.s0,
                                             np.array([controller.s0]))[0])

@@ -37,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..excitation import Multisine
+from fracmon_ros.core.measurement.excitation import Multisine
+
 from .control import FractionalPDController
 from .controller_order import controller_probe_plan, controller_probe_signals
 

@@ -1,0 +1,2 @@
+"""Diagnosis: healthy baseline, damage detection and classification, localisation, detection-rate
+studies."""

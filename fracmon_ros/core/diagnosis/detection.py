@@ -1,0 +1,571 @@
+"""Diagnosis: is the identified fractional order still the healthy one, and if not, what changed?
+
+A :class:`Baseline` is learned from the first estimates of a healthy run (mean and spread of the
+dominant order, of the share-weighted mean order ``Σ shares_k α_k`` and of ``ln|G(jω)|`` on every
+excited line).  A :class:`DamageDetector` compares every later estimate against it: a change
+is *detected* when the dominant order has moved by at least ``dominant_threshold`` or the mean
+order by at least ``max(mean_threshold, n_sigma·σ_mean)`` in ``debounce`` consecutive estimates,
+and *cleared* again only when both shifts stay below ``clear_ratio`` times their thresholds for
+``debounce`` consecutive estimates (hysteresis: a shift hovering at a threshold does not chatter).
+A second verdict per estimate (the identifier's uncertainty-based
+:func:`~fracmon_ros.core.identification.uncertainty.shift_test`) can be OR-ed in
+(``update(estimate, shifted)``):
+it counts as beyond the thresholds, and clearing then needs it False too.
+
+Classification (:func:`classify_damage`) uses the sign of the order shift and of the mean change of
+``|G|`` over the band in dB (weakening makes the network more compliant: ``|G|`` up).  The signs
+come from the coverage tree itself (7 layers, k = 2, b = 1, band 10^−0.8 … 10^1.6 rad/s; checked in
+``test/core/diagnosis/test_diagnosis.py`` by fitting ``tree_compliance`` for the first spring and
+damper at ×0.1
+and ×10):
+
+==============  ===========  ===============  ==========================================
+kind            order shift  magnitude shift  tree, first component
+==============  ===========  ===============  ==========================================
+stiffness loss  up           up (> 0 dB)      ``k₁₁ ×0.1``: 1/2 → 2/3, +4.4 dB
+damping loss    down         up               ``b₁₁ ×0.1``: 1/2 → 1/3, +4.8 dB
+stiffening      up           down (< 0 dB)    ``k₁₁ ×10``: mean order +0.05, −3.1 dB
+damping incr.   down         down             ``b₁₁ ×10``: mean order −0.06, −2.9 dB
+==============  ===========  ===============  ==========================================
+
+Note that *strengthening* a component moves the order the same way as weakening it: the half-order
+balance of a tree needs spring and damper admittances of equal weight, and a spring much stiffer
+(or much softer) than its damper leaves the damper branch (order 1 in admittance) in charge, which
+raises the compliance order, while an extreme damper leaves the spring branch (order 0) in charge.
+The magnitude separates weakening from strengthening.
+
+Everything here is plain Python/numpy; the identifier node calls exactly these functions.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "KIND_UNKNOWN", "KIND_STIFFNESS_LOSS", "KIND_DAMPING_LOSS", "KIND_STIFFENING",
+    "KIND_DAMPING_INCREASE", "KIND_NAMES", "LEVEL_OK", "LEVEL_WARN", "LEVEL_ERROR",
+    "Estimate", "Baseline", "BaselineLearner", "Assessment", "Alert", "DetectorUpdate",
+    "DamageDetector", "classify_damage", "magnitude_shift_db", "severity_of", "make_alert",
+    "Signature", "model_signatures",
+]
+
+KIND_UNKNOWN = 0
+KIND_STIFFNESS_LOSS = 1
+KIND_DAMPING_LOSS = 2
+KIND_STIFFENING = 3
+KIND_DAMPING_INCREASE = 4
+KIND_NAMES = {
+    KIND_UNKNOWN: "unknown",
+    KIND_STIFFNESS_LOSS: "stiffness_loss",
+    KIND_DAMPING_LOSS: "damping_loss",
+    KIND_STIFFENING: "stiffening",
+    KIND_DAMPING_INCREASE: "damping_increase",
+}
+"""Kind codes (the constants of ``fracmon_msgs/DamageAlert``) and their names."""
+
+LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
+"""Alert levels, the values of ``diagnostic_msgs/DiagnosticStatus``."""
+
+BASELINE_FORMAT = "fracmon-baseline/1"
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What diagnosis needs of one identified window.
+
+    ``magnitude`` is the measured ``|G(jω)|`` (m/N) at ``frequencies`` (rad/s); it may be empty
+    when only the orders are known (then no magnitude shift can be computed).
+    """
+
+    sample_time: float
+    dominant_order: float
+    mean_order: float
+    J: float = float("nan")
+    dominant_orders: tuple[float, ...] = ()
+    frequencies: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    magnitude: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        w = np.asarray(self.frequencies, dtype=float).ravel()
+        m = np.asarray(self.magnitude, dtype=float).ravel()
+        if w.shape != m.shape:
+            raise ValueError(f"estimate: {w.size} frequencies but {m.size} magnitudes")
+        for label, value in (("dominant_order", self.dominant_order),
+                             ("mean_order", self.mean_order), ("sample_time", self.sample_time)):
+            if not math.isfinite(value):
+                raise ValueError(f"estimate: {label} = {value} is not finite")
+        object.__setattr__(self, "frequencies", w)
+        object.__setattr__(self, "magnitude", m)
+        object.__setattr__(self, "dominant_orders",
+                           tuple(float(q) for q in (self.dominant_orders or
+                                                    (self.dominant_order,))))
+
+    @classmethod
+    def from_fit(cls, fit, sample_time: float, frequencies: np.ndarray | None = None,
+                 magnitude: np.ndarray | None = None) -> Estimate:
+        """From a :class:`~fracmon_ros.core.identification.fit.FitResult`; the magnitude defaults to
+        the data the fit was made to (``|fit.response|`` at ``fit.frequencies``)."""
+        w = fit.frequencies if frequencies is None else frequencies
+        m = np.abs(fit.response) if magnitude is None else magnitude
+        return cls(float(sample_time), float(fit.dominant_order), float(fit.mean_order),
+                   float(fit.J), tuple(fit.dominant_orders), np.asarray(w, float),
+                   np.asarray(m, float))
+
+
+def magnitude_shift_db(frequencies: np.ndarray, magnitude: np.ndarray,
+                       ref_frequencies: np.ndarray, ref_log_magnitude: np.ndarray,
+                       rtol: float = 1e-6) -> float:
+    """Mean of ``20·log10(|G| / |G_ref|)`` over the lines both have (dB; > 0 = more compliant).
+
+    Lines are matched by frequency (relative tolerance ``rtol``); ``ref_log_magnitude`` is the
+    natural log of the reference magnitude.  NaN when no line matches.
+    """
+    w = np.asarray(frequencies, float)
+    m = np.asarray(magnitude, float)
+    wr = np.asarray(ref_frequencies, float)
+    lr = np.asarray(ref_log_magnitude, float)
+    if w.size == 0 or wr.size == 0:
+        return float("nan")
+    idx = np.searchsorted(wr, w)
+    diffs = []
+    for i, (wi, mi) in enumerate(zip(w, m, strict=True)):
+        for j in (idx[i] - 1, idx[i]):
+            if 0 <= j < wr.size and abs(wr[j] - wi) <= rtol * max(abs(wi), 1e-300):
+                if mi > 0 and math.isfinite(mi):
+                    diffs.append(math.log(mi) - lr[j])
+                break
+    if not diffs:
+        return float("nan")
+    return float(20.0 / math.log(10.0) * np.mean(diffs))
+
+
+@dataclass
+class Baseline:
+    """The healthy reference: statistics of the first estimates of a run."""
+
+    dominant_order: float
+    dominant_order_std: float
+    mean_order: float
+    mean_order_std: float
+    J: float
+    frequencies: np.ndarray
+    log_magnitude: np.ndarray
+    log_magnitude_std: np.ndarray
+    count: int
+    network: str = ""
+    sample_time: float = float("nan")
+    confidence: dict | None = None
+    """Pooled bootstrap confidence of the baseline's orders
+    (:meth:`~fracmon_ros.core.identification.uncertainty.OrderConfidence.as_dict`), if it was
+    computed: the
+    reference of the uncertainty-based shift test."""
+
+    def __post_init__(self) -> None:
+        self.frequencies = np.asarray(self.frequencies, float).ravel()
+        self.log_magnitude = np.asarray(self.log_magnitude, float).ravel()
+        self.log_magnitude_std = np.asarray(self.log_magnitude_std, float).ravel()
+        if not (self.frequencies.shape == self.log_magnitude.shape
+                == self.log_magnitude_std.shape):
+            raise ValueError("baseline: frequencies, log_magnitude and log_magnitude_std must "
+                             "have the same length")
+        if self.frequencies.size and np.any(np.diff(self.frequencies) <= 0):
+            raise ValueError("baseline: frequencies must increase")
+        if self.count < 1:
+            raise ValueError("baseline: needs at least one estimate")
+
+    @classmethod
+    def from_estimates(cls, estimates: Sequence[Estimate], network: str = "") -> Baseline:
+        """Mean and standard deviation (ddof = 0) of the estimates' orders and log-magnitudes.
+
+        Magnitudes are averaged on the lines of the first estimate that has any; estimates
+        whose lines differ from those are ignored for the magnitude (not for the orders).
+        """
+        if not estimates:
+            raise ValueError("baseline: needs at least one estimate")
+        dom = np.array([e.dominant_order for e in estimates])
+        mean = np.array([e.mean_order for e in estimates])
+        js = np.array([e.J for e in estimates])
+        with_mag = [e for e in estimates if e.frequencies.size]
+        if with_mag:
+            order = np.argsort(with_mag[0].frequencies)
+            w = with_mag[0].frequencies[order]
+            logs = np.array([np.log(e.magnitude[np.argsort(e.frequencies)]) for e in with_mag
+                             if e.frequencies.shape == w.shape
+                             and np.allclose(np.sort(e.frequencies), w, rtol=1e-9)])
+            lm, ls = logs.mean(axis=0), logs.std(axis=0)
+        else:
+            w = lm = ls = np.zeros(0)
+        return cls(float(dom.mean()), float(dom.std()), float(mean.mean()), float(mean.std()),
+                   float(np.nanmean(js)) if np.any(np.isfinite(js)) else float("nan"),
+                   w, lm, ls, len(estimates), network, float(estimates[-1].sample_time))
+
+    def magnitude_shift_db(self, estimate: Estimate) -> float:
+        """Mean change of ``|G|`` of ``estimate`` against this baseline (dB)."""
+        return magnitude_shift_db(estimate.frequencies, estimate.magnitude, self.frequencies,
+                                  self.log_magnitude)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (see :meth:`save`)."""
+        extra = {} if self.confidence is None else {"confidence": self.confidence}
+        return {
+            "format": BASELINE_FORMAT,
+            "network": self.network,
+            "count": self.count,
+            "sample_time": self.sample_time,
+            "dominant_order": self.dominant_order,
+            "dominant_order_std": self.dominant_order_std,
+            "mean_order": self.mean_order,
+            "mean_order_std": self.mean_order_std,
+            "J": self.J,
+            "frequencies": self.frequencies.tolist(),
+            "log_magnitude": self.log_magnitude.tolist(),
+            "log_magnitude_std": self.log_magnitude_std.tolist(),
+            **extra,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Baseline:
+        """Inverse of :meth:`to_dict`; says which field is missing or wrong."""
+        if not isinstance(data, dict):
+            raise ValueError("baseline: expected a JSON object")
+        if data.get("format") != BASELINE_FORMAT:
+            raise ValueError(f"baseline: format is {data.get('format')!r}, expected "
+                             f"{BASELINE_FORMAT!r}")
+        try:
+            return cls(float(data["dominant_order"]), float(data["dominant_order_std"]),
+                       float(data["mean_order"]), float(data["mean_order_std"]),
+                       float(data.get("J", float("nan"))), np.asarray(data["frequencies"], float),
+                       np.asarray(data["log_magnitude"], float),
+                       np.asarray(data["log_magnitude_std"], float), int(data["count"]),
+                       str(data.get("network", "")),
+                       float(data.get("sample_time", float("nan"))),
+                       dict(data["confidence"]) if data.get("confidence") else None)
+        except KeyError as exc:
+            raise ValueError(f"baseline: missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"baseline: bad field value ({exc})") from None
+
+    def save(self, path: str | Path) -> None:
+        """Write as JSON (atomically: a temporary file renamed into place)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Baseline:
+        """Read a file written by :meth:`save`."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ValueError(f"baseline file {path}: {exc.strerror}") from None
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"baseline file {path}: not JSON ({exc})") from None
+        try:
+            return cls.from_dict(data)
+        except ValueError as exc:
+            raise ValueError(f"baseline file {path}: {exc}") from None
+
+
+class BaselineLearner:
+    """Collects the first ``count`` estimates, then yields the :class:`Baseline`."""
+
+    def __init__(self, count: int, network: str = "") -> None:
+        if count < 1:
+            raise ValueError(f"baseline estimate count {count} must be ≥ 1")
+        self.count = int(count)
+        self.network = network
+        self.estimates: list[Estimate] = []
+
+    def add(self, estimate: Estimate) -> Baseline | None:
+        """Add one estimate; returns the baseline once ``count`` have been added."""
+        self.estimates.append(estimate)
+        if len(self.estimates) >= self.count:
+            return Baseline.from_estimates(self.estimates[: self.count], self.network)
+        return None
+
+    @property
+    def remaining(self) -> int:
+        return max(0, self.count - len(self.estimates))
+
+
+@dataclass(frozen=True)
+class Signature:
+    """Predicted (order shift, magnitude shift) of one kind of change of a known network."""
+
+    kind: int
+    component: str
+    """The change the prediction is for, in damage syntax (e.g. ``spring:1:1=0.1``)."""
+    order_shift: float
+    magnitude_shift_db: float
+
+
+ORDER_SCALE = 0.1
+"""Scale of an order shift against ``MAGNITUDE_SCALE_DB`` when comparing with signatures."""
+MAGNITUDE_SCALE_DB = 3.0
+
+
+def classify_damage(order_shift: float, magnitude_shift_db: float,
+                    order_deadband: float = 0.0, magnitude_deadband_db: float = 0.5,
+                    signatures: Sequence[Signature] | None = None) -> int:
+    """The kind of change from the order shift and the magnitude shift (dB).
+
+    Without ``signatures``: the sign table of the module docstring (the coverage tree's).  With
+    ``signatures`` (predicted by :func:`model_signatures` for the monitored network): among the
+    signatures whose magnitude shift has the measured sign (weakening raises ``|G|`` in every
+    passive network), the nearest in ``(Δq/0.1, ΔdB/3)``.  The sign table does not hold for every
+    formation — on the 1000-vehicle ladder a weaker first spring *lowers* the order — so the
+    identifier uses the signatures of its network model when it has one.
+
+    ``KIND_UNKNOWN`` when a shift is NaN or within its dead band.
+    """
+    if not (math.isfinite(order_shift) and math.isfinite(magnitude_shift_db)):
+        return KIND_UNKNOWN
+    if abs(order_shift) <= order_deadband or abs(magnitude_shift_db) <= magnitude_deadband_db:
+        return KIND_UNKNOWN
+    if signatures:
+        same_side = [s for s in signatures if math.isfinite(s.magnitude_shift_db)
+                     and math.isfinite(s.order_shift)
+                     and (s.magnitude_shift_db > 0) == (magnitude_shift_db > 0)]
+        if same_side:
+            best = min(same_side, key=lambda s: math.hypot(
+                (s.order_shift - order_shift) / ORDER_SCALE,
+                (s.magnitude_shift_db - magnitude_shift_db) / MAGNITUDE_SCALE_DB))
+            return best.kind
+    if magnitude_shift_db > 0:
+        return KIND_STIFFNESS_LOSS if order_shift > 0 else KIND_DAMPING_LOSS
+    return KIND_STIFFENING if order_shift > 0 else KIND_DAMPING_INCREASE
+
+
+def severity_of(dominant_shift: float, mean_shift: float, magnitude_shift: float) -> float:
+    """Severity 0 … 1: ``min(1, max(|Δq_dom|, |Δq_mean|)/0.5 + |ΔdB|/12)``.
+
+    Scaled so that one grid step of the dominant order (1/6) with ~4 dB (the first tree spring at
+    10 %) is ≈ 0.7, and a shift of 1/2 in order or 12 dB in magnitude alone is 1.
+    """
+    dq = max(abs(dominant_shift) if math.isfinite(dominant_shift) else 0.0,
+             abs(mean_shift) if math.isfinite(mean_shift) else 0.0)
+    db = abs(magnitude_shift) if math.isfinite(magnitude_shift) else 0.0
+    return float(min(1.0, dq / 0.5 + db / 12.0))
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """One estimate compared with the baseline."""
+
+    sample_time: float
+    dominant_order: float
+    mean_order: float
+    dominant_shift: float
+    mean_shift: float
+    order_shift: float
+    """Signed order shift used for classification: the dominant shift if the dominant order moved,
+    else the mean-order shift."""
+    magnitude_shift_db: float
+    exceeded: bool
+    """Beyond the detection thresholds."""
+    below_clear: bool
+    """Below the clearing thresholds (hysteresis)."""
+    kind: int
+    severity: float
+
+    @property
+    def kind_name(self) -> str:
+        return KIND_NAMES[self.kind]
+
+
+@dataclass(frozen=True)
+class Alert:
+    """Content of a ``fracmon_msgs/DamageAlert``."""
+
+    level: int
+    kind: int
+    kind_name: str
+    baseline_order: float
+    current_order: float
+    order_shift: float
+    mean_order_shift: float
+    magnitude_shift_db: float
+    severity: float
+    detection_sample_time: float
+    sample_time: float
+    message: str
+    suspected_components: tuple[str, ...] = ()
+    estimated_factors: tuple[float, ...] = ()
+    likelihoods: tuple[float, ...] = ()
+
+    def as_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def make_alert(assessment: Assessment, baseline: Baseline, onset_time: float,
+               network: str = "", cleared: bool = False) -> Alert:
+    """The alert for a detection (or, with ``cleared``, for the return to the baseline)."""
+    a = assessment
+    if cleared:
+        level, kind = LEVEL_OK, KIND_UNKNOWN
+        text = (f"{network + ': ' if network else ''}order back to baseline "
+                f"{baseline.dominant_order:.3g} (dominant {a.dominant_order:.3g}, mean order "
+                f"{a.mean_order:.3f}) at t = {a.sample_time:.1f} s")
+    else:
+        level = LEVEL_ERROR if a.severity >= 0.5 else LEVEL_WARN
+        kind = a.kind
+        what = KIND_NAMES[kind].replace("_", " ")
+        text = (f"{network + ': ' if network else ''}{what} suspected: dominant order "
+                f"{baseline.dominant_order:.3g} -> {a.dominant_order:.3g} "
+                f"(shift {a.dominant_shift:+.3f}), mean order {baseline.mean_order:.3f} -> "
+                f"{a.mean_order:.3f} ({a.mean_shift:+.3f}), |G| {a.magnitude_shift_db:+.2f} dB, "
+                f"severity {a.severity:.2f}; first seen at t = {onset_time:.1f} s, confirmed at "
+                f"t = {a.sample_time:.1f} s")
+    return Alert(level, kind, KIND_NAMES[kind], baseline.dominant_order, a.dominant_order,
+                 a.dominant_shift, a.mean_shift, a.magnitude_shift_db, a.severity,
+                 float(onset_time), a.sample_time, text)
+
+
+@dataclass(frozen=True)
+class DetectorUpdate:
+    """Result of :meth:`DamageDetector.update`."""
+
+    assessment: Assessment
+    active: bool
+    """A change is detected (and not cleared) after this estimate."""
+    event: str | None
+    """``"detected"`` or ``"cleared"`` when the state changed with this estimate, else None."""
+    alert: Alert | None
+    """The alert to publish for the event, if any."""
+
+
+class DamageDetector:
+    """Debounced threshold detector of order shifts against a :class:`Baseline`.
+
+    Detection: ``|Δq_dom| ≥ dominant_threshold`` or ``|Δq_mean| ≥ max(mean_threshold,
+    n_sigma·σ_mean)`` in ``debounce`` consecutive estimates.  Clearing: both below
+    ``clear_ratio`` times their thresholds in ``debounce`` consecutive estimates.
+    """
+
+    def __init__(self, baseline: Baseline, dominant_threshold: float = 0.1,
+                 mean_threshold: float = 0.05, n_sigma: float = 4.0, debounce: int = 2,
+                 clear_ratio: float = 0.5, magnitude_deadband_db: float = 0.5,
+                 network: str = "", signatures: Sequence[Signature] | None = None) -> None:
+        if dominant_threshold <= 0 or mean_threshold <= 0:
+            raise ValueError("detection thresholds must be positive")
+        if debounce < 1:
+            raise ValueError(f"debounce {debounce} must be ≥ 1")
+        if not 0 < clear_ratio <= 1:
+            raise ValueError(f"clear_ratio {clear_ratio} must be in (0, 1]")
+        if n_sigma < 0 or magnitude_deadband_db < 0:
+            raise ValueError("n_sigma and magnitude_deadband_db must be non-negative")
+        self.baseline = baseline
+        self.dominant_threshold = float(dominant_threshold)
+        self.mean_threshold_floor = float(mean_threshold)
+        self.n_sigma = float(n_sigma)
+        self.debounce = int(debounce)
+        self.clear_ratio = float(clear_ratio)
+        self.magnitude_deadband_db = float(magnitude_deadband_db)
+        self.network = network
+        self.signatures = list(signatures) if signatures else None
+        self.active = False
+        self.streak: list[Assessment] = []
+        self.detections = 0
+        self.last: Assessment | None = None
+
+    @property
+    def mean_threshold(self) -> float:
+        return max(self.mean_threshold_floor, self.n_sigma * self.baseline.mean_order_std)
+
+    def assess(self, estimate: Estimate, shifted: bool | None = None) -> Assessment:
+        """Compare one estimate with the baseline (no state change).
+
+        ``shifted``: the verdict of a second test (the identifier's uncertainty-based
+        :func:`~fracmon_ros.core.identification.uncertainty.shift_test`), OR-ed into the detection;
+        when
+        given, clearing also needs it False."""
+        b = self.baseline
+        dom_shift = estimate.dominant_order - b.dominant_order
+        mean_shift = estimate.mean_order - b.mean_order
+        mag = b.magnitude_shift_db(estimate)
+        exceeded = (abs(dom_shift) >= self.dominant_threshold
+                    or abs(mean_shift) >= self.mean_threshold)
+        below = (abs(dom_shift) < self.clear_ratio * self.dominant_threshold
+                 and abs(mean_shift) < self.clear_ratio * self.mean_threshold)
+        if shifted is not None:
+            exceeded = exceeded or bool(shifted)
+            below = below and not shifted
+        order_shift = dom_shift if abs(dom_shift) >= self.dominant_threshold else mean_shift
+        kind = classify_damage(order_shift, mag, magnitude_deadband_db=self.magnitude_deadband_db,
+                               signatures=self.signatures)
+        return Assessment(float(estimate.sample_time), float(estimate.dominant_order),
+                          float(estimate.mean_order), float(dom_shift), float(mean_shift),
+                          float(order_shift), float(mag), bool(exceeded), bool(below), kind,
+                          severity_of(dom_shift, mean_shift, mag))
+
+    def update(self, estimate: Estimate, shifted: bool | None = None) -> DetectorUpdate:
+        """Assess one estimate (``shifted`` as in :meth:`assess`) and advance the
+        debounce/hysteresis state."""
+        a = self.assess(estimate, shifted)
+        self.last = a
+        flips = a.below_clear if self.active else a.exceeded
+        self.streak = self.streak + [a] if flips else []
+        if len(self.streak) < self.debounce:
+            return DetectorUpdate(a, self.active, None, None)
+        onset = self.streak[0].sample_time
+        self.streak = []
+        self.active = not self.active
+        if self.active:
+            self.detections += 1
+        alert = make_alert(a, self.baseline, onset, self.network, cleared=not self.active)
+        return DetectorUpdate(a, self.active, "detected" if self.active else "cleared", alert)
+
+    def reset(self, baseline: Baseline | None = None) -> None:
+        """Forget the state (and optionally replace the baseline)."""
+        if baseline is not None:
+            self.baseline = baseline
+        self.active = False
+        self.streak = []
+        self.last = None
+
+
+def estimates_from(items: Iterable[tuple[float, object]]) -> list[Estimate]:
+    """``[(sample_time, FitResult), …]`` → estimates (convenience for offline use)."""
+    return [Estimate.from_fit(fit, t) for t, fit in items]
+
+
+SIGNATURE_CHANGES = ((KIND_STIFFNESS_LOSS, "spring", 0.1), (KIND_DAMPING_LOSS, "damper", 0.1),
+                     (KIND_STIFFENING, "spring", 10.0), (KIND_DAMPING_INCREASE, "damper", 10.0))
+"""The changes whose predicted shifts stand for the four kinds (the first spring and damper)."""
+
+
+def model_signatures(compliance, frequencies: np.ndarray, first_address: str,
+                     fit=None, **fit_options) -> list[Signature]:
+    """Predicted shifts of the four kinds for a network model.
+
+    ``compliance(w, damage)`` is the exact ``G(jω)`` of the network with ``damage`` (a list of
+    damage strings); ``first_address`` addresses the first spring/damper (``"1:1"`` on a tree,
+    ``"1"`` on a ladder).  Each kind is represented by its first component at ×0.1 (losses) or
+    ×10 (gains); the shifts are those :class:`DamageDetector` would measure (same fit, same
+    order-shift rule).
+    """
+    from fracmon_ros.core.identification.fit import fit_fractional_model
+
+    fit = fit or fit_fractional_model
+    w = np.asarray(frequencies, float)
+
+    def estimate(damage):
+        with np.errstate(all="ignore"):
+            return Estimate.from_fit(fit(w, compliance(w, damage), **fit_options), 0.0)
+
+    base = Baseline.from_estimates([estimate([])])
+    detector = DamageDetector(base)
+    out = []
+    for kind, element, factor in SIGNATURE_CHANGES:
+        change = f"{element}:{first_address}={factor:g}"
+        a = detector.assess(estimate([change]))
+        out.append(Signature(kind, change, a.order_shift, a.magnitude_shift_db))
+    return out

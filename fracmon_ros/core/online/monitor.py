@@ -1,0 +1,957 @@
+"""The identifier's logic on plain arrays: block checks, streaming FRF, fit, baseline, detection.
+
+The ``identifier`` node is a thin shell around :class:`OrderMonitor`: it turns each received
+``SampleBlock`` into a :class:`Block`, calls :meth:`OrderMonitor.push`, and publishes what comes
+back (order estimates, damage alerts) and the counters on ``/diagnostics``.  Offline tests and
+the bag replay call the very same methods.
+
+Block checks (each rejected block is counted under its reason and skipped; the stream stays in
+sync, so the estimates stay right):
+
+``non_finite``     NaN or infinite force or displacement;
+``length``         force and displacement of different lengths, or empty;
+``sample_period``  non-positive or non-finite sample period, or not the plan's;
+``duplicate``      a block starting at a sample index already received;
+``backwards``      a block starting before the next expected sample (time going backwards);
+``no_plan``        a block before any excitation plan arrived, when more than ``early_blocks``
+                   such blocks are waiting (up to that many are kept and replayed by
+                   :meth:`OrderMonitor.replay_early` once the plan is there: plan and blocks
+                   travel on different topics, so the first blocks may overtake the plan);
+``too_long``       more than ``max_block_samples`` samples (default 2²⁰ = 1 048 576, 8 MiB
+                   per channel): a producer that sends that much at once is broken, and
+                   streaming it would take seconds of uninterruptible work;
+``implausible``    an amplitude no physical sensor of this stream produces: a peak above
+                   ``absolute_limit`` (1e100), or — once ``plausibility_blocks`` blocks set the
+                   running level — a peak ``plausibility_ratio`` (10⁴, 80 dB) above the median
+                   peak of the last accepted blocks (a 1e300 displacement, a 10⁶ spike).  The
+                   level adapts: ``plausibility_blocks`` contiguous blocks, all at one new level,
+                   are taken as a real change of level (e.g. a new excitation amplitude).
+
+A *gap* (a block starting after the next expected sample: blocks were lost) is not an error of
+the block: the stream is resynchronised at the new block (the FRF window restarts there) and the
+gap is counted.  A restarted producer may have restarted the physical simulation, so the window
+restarts with the transient discarded again.  A producer restarted when its ``sequence`` starts
+again from a lower value *and* either its sample index does not continue the stream or the next
+block continues the new sequence; one block whose sequence is off while its samples continue the
+stream, followed by a block that continues the old sequence, is a *sequence glitch* (counted,
+data kept).
+
+**Bounded lag.**  :meth:`OrderMonitor.push` = :meth:`~OrderMonitor.ingest` (checks, streaming
+FRF: cheap, linear in the samples) + :meth:`~OrderMonitor.estimate` (the fit and its
+uncertainty: ~0.1–0.5 s per window).  A consumer that cannot keep up ingests every block and
+then estimates only the newest completed window (``estimate(keep=1)``): the older queued windows
+are *skipped* (counted in ``skipped_windows``; each estimate says how many were skipped just
+before it), so the lag from the newest block to its estimate stays one fit, whatever the load.
+Skipping never hides a change: the newest window shows it first, and the detector's debounce
+counts the estimates made.  Offline (``push``) nothing is skipped; ``estimate(ends=...)``
+estimates exactly the windows a live run did (from its recorded ``window_end_index``), so a
+replay of a run that skipped gives its results again.
+A run of ``clock_restart_blocks`` contiguous blocks, all "backwards" or "duplicate", means the
+excitation's sample clock restarted (e.g. a restarted sweep_excitation): the stream
+resynchronises to it, transient discarded.
+
+Per estimate, beyond the grid fit (issue 6; each part switchable in :class:`MonitorConfig`):
+
+* **confidence intervals** of the dominant, share-weighted mean and continuous orders, by the
+  parametric bootstrap of :func:`~fracmon_ros.core.identification.uncertainty.order_confidence`
+  (``bootstrap_samples`` replicates of the measured response with its per-line noise, seeded by
+  the window's first sample index, so a replay gives the same intervals);
+* the **order spectrum** (:func:`~fracmon_ros.core.identification.order_spectrum.order_spectrum`);
+* the **automatic band** (:func:`~fracmon_ros.core.identification.auto_band.choose_band`), chosen
+once per plan
+  on the first estimate and reported with every estimate; the fit itself stays on all excited
+  lines (fitting on the chosen band resolved the orders no better in the demo scenarios, delayed
+  the dominant-order step of the spring damage by one estimate, and the damage signatures would
+  have to follow the band);
+* **detection**: the baseline's intervals are pooled (:func:`~.uncertainty.pool_confidence`,
+  overlapping windows counted by the periods they span), and every later estimate is tested
+  against them with :func:`~.uncertainty.shift_test` (eq. 2 there: design false-alarm
+  probability ``false_alarm`` per estimate); its verdict is OR-ed into the threshold detector of
+  :class:`~.diagnosis.DamageDetector` (same debounce and hysteresis);
+* **localisation** (with the nominal ``network_spec``): an alert carries the three components
+  whose single-damage fit explains the measured response best
+  (:func:`~fracmon_ros.core.diagnosis.localization.localize`), with their factors and relative
+  likelihoods.  The window that confirms a detection usually straddles the change (a mixture of
+  the old and the new response: the right component, but a factor between the two), so that
+  localisation is marked preliminary; the first later window lying entirely after the window
+  where the change was first seen is localised again and published as an update of the same
+  alert (same ``detection_sample_time``, message starting ``update:``).  When the localisation
+  is decisive (candidates naming one kind hold ≥ 90 % of the likelihood, clear evidence of a
+  change, the best candidate identifiable) it also names the kind — a spring below its nominal
+  value is a stiffness loss, etc. — in place of the order/magnitude classification, which fails
+  on a window that straddles the change (on the ladder it called the first spring's loss a
+  damping loss there) and for mild damage.
+
+The bootstrap costs ~0.35 s per estimate on the tree's 25 lines (100 replicates; ~1.5 s on the
+ladder's 16 lines, whose refits converge slowly), the automatic band ~4 s once: at 100× real
+time the identifier then lags behind the stream (the queue on ``/diagnostics`` shows it) — the
+sample-time results are the same, only later in wall time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import Counter, deque
+from collections.abc import Collection
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fracmon_ros.core.diagnosis.detection import (
+    Alert,
+    Baseline,
+    BaselineLearner,
+    DamageDetector,
+    Estimate,
+    make_alert,
+)
+from fracmon_ros.core.identification.fit import (
+    FitResult,
+    fit_fractional_model,
+    format_transfer_function,
+)
+
+__all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
+           "REJECT_REASONS"]
+
+REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwards", "no_plan",
+                  "too_long", "implausible")
+
+
+@dataclass
+class Block:
+    """One received sample block (see ``fracmon_msgs/SampleBlock``)."""
+
+    first_index: int
+    sample_period: float
+    force: np.ndarray
+    displacement: np.ndarray
+    stamp: float = float("nan")
+    sequence: int = -1
+    source: str = ""
+
+    @property
+    def count(self) -> int:
+        return int(np.size(self.force))
+
+
+@dataclass
+class MonitorConfig:
+    """Parameters of the identifier (the node's ROS parameters of the same names)."""
+
+    discard_periods: float = 1.0
+    """Periods discarded after a (re)start: after half a period the transient still biases the
+    lines by ~0.1 % (several σ at 40 dB), after one period by ~0.005 %."""
+    window_periods: int = 1
+    hops: int = 4
+    """Estimates per excitation period (sliding window hop = period / hops)."""
+    hold: str | None = "foh"
+    """Hold correction of the FRF (the simulator's hold); None for none."""
+    resolution: str = "1/6"
+    max_order: str = "13/6"
+    tie_ratio: float = 0.8
+    baseline_estimates: int = 3
+    dominant_threshold: float = 0.1
+    mean_threshold: float = 0.05
+    n_sigma: float = 4.0
+    debounce: int = 2
+    clear_ratio: float = 0.5
+    magnitude_deadband_db: float = 0.5
+    clock_restart_blocks: int = 5
+    early_blocks: int = 256
+    """Blocks kept while no plan has arrived yet (replayed once it has)."""
+    max_block_samples: int = 1 << 20
+    """Longest block accepted (samples); longer ones are rejected as ``too_long``."""
+    absolute_limit: float = 1e100
+    """A force or displacement beyond this magnitude is ``implausible`` in any unit."""
+    plausibility_ratio: float = 1e4
+    """A block whose peak exceeds the running median peak by this factor is ``implausible``."""
+    plausibility_blocks: int = 8
+    """Accepted blocks before the running level is trusted; also the run of contiguous blocks
+    at a new level that is taken as a real change of level."""
+    max_queued_windows: int = 64
+    """Completed windows kept for :meth:`OrderMonitor.estimate`; older ones are skipped."""
+    network: str = ""
+    bootstrap_samples: int = 100
+    """Bootstrap replicates per estimate for the confidence intervals and the shift test
+    (0: none — NaN intervals, threshold detector only; else ≥ 10)."""
+    confidence_level: float = 0.9
+    false_alarm: float = 1e-4
+    """Design false-alarm probability per estimate of the shift test."""
+    baseline_miss: float = 0.01
+    """Probability that the baseline is further off than the shift test allows for."""
+    noise_floor: float = 1e-4
+    """Lower bound of the per-line relative noise 1-σ used for the intervals and the
+    localisation: the noise-bin estimate is itself uncertain, a noise-free simulation has none,
+    and it does not see the residual transient."""
+    auto_band: bool = True
+    """Choose (and report) the band where the dominant order is clearest, once per plan."""
+    band_fits_per_estimate: int = 0
+    """Window fits of the band search done with each estimate (0: the whole search, ~40
+    fits, at the first estimate; the identifier node spreads it, so its latency stays about one
+    estimate: the band is then reported from a later estimate on)."""
+    network_spec: object | None = None
+    """The nominal :class:`~.tree.TreeSpec` / :class:`~.ladder.LadderSpec`: alerts then carry
+    the localisation; None for none."""
+    localization_pairs: int = 50
+    """Ladder: candidate pairs 1 … this."""
+
+
+@dataclass
+class EstimateResult:
+    """One identified window."""
+
+    fit: FitResult
+    frf: object
+    """The :class:`~fracmon_ros.core.measurement.frf.FrequencyResponse` the fit was made to."""
+    estimate: Estimate
+    window_start_index: int
+    window_end_index: int
+    sample_time: float
+    """Sample time of the last sample of the window (s)."""
+    periods_averaged: int
+    model: str
+    baseline_ready: bool
+    """A baseline existed when this estimate was made (it was assessed against it)."""
+    assessment: object | None = None
+    alert: Alert | None = None
+    event: str | None = None
+    baseline_completed: bool = False
+    """This estimate completed the baseline."""
+    skipped_before: int = 0
+    """Completed windows skipped just before this one (the consumer fell behind)."""
+    fit_seconds: float = 0.0
+    """Wall time of the fit and of the uncertainty, spectrum, band and localisation work."""
+    confidence: object | None = None
+    """:class:`~.uncertainty.OrderConfidence` of the orders (None without bootstrap)."""
+    spectrum: object | None = None
+    """:class:`~.order_spectrum.OrderSpectrum` at the fitted lines."""
+    shift: object | None = None
+    """:class:`~.uncertainty.ShiftDecision` against the baseline's pooled confidence."""
+    band: object | None = None
+    """The automatic :class:`~.auto_band.BandChoice` of this plan (reported, not fitted)."""
+    localization: object | None = None
+    """:class:`~.localization.Localization` of this window, when one was made (alerts)."""
+
+
+@dataclass
+class PushResult:
+    """What one block produced."""
+
+    rejected: str | None = None
+    message: str = ""
+    deferred: bool = False
+    """Kept until the excitation plan arrives (see :meth:`OrderMonitor.replay_early`)."""
+    estimates: list[EstimateResult] = field(default_factory=list)
+    alerts: list[Alert] = field(default_factory=list)
+    events: list[str] = field(default_factory=list)
+    baseline: Baseline | None = None
+    """Set when the baseline was completed by this block."""
+    skipped: int = 0
+    """Completed windows skipped (not estimated) by this call."""
+    completed: list[int] = field(default_factory=list)
+    """End indices (exclusive) of the windows this block completed (:meth:`ingest`)."""
+
+    def merge(self, other: PushResult) -> PushResult:
+        """``self`` with the estimates, alerts, events and skips of ``other`` appended."""
+        self.estimates += other.estimates
+        self.alerts += other.alerts
+        self.events += other.events
+        self.baseline = other.baseline if other.baseline is not None else self.baseline
+        self.skipped += other.skipped
+        return self
+
+
+class OrderMonitor:
+    """Streaming identification and damage detection for one network drive point.
+
+    Windows of ``window_periods`` excitation periods slide by ``hop`` = ``1/hops`` of a period:
+    ``hops`` staggered :class:`~fracmon_ros.core.measurement.frf.StreamingMultisineFRF` streams,
+    stream ``j``
+    on the window grid ``base + D + j·N/hops + p·N`` (``D`` = ``discard_periods``·N, ``base`` =
+    the sample where the transient began: 0, or the block after a producer restart).
+    """
+
+    def __init__(self, config: MonitorConfig | None = None,
+                 baseline: Baseline | None = None) -> None:
+        self.config = config or MonitorConfig()
+        self.signatures = None
+        if self.config.hops < 1:
+            raise ValueError(f"hops = {self.config.hops} must be ≥ 1")
+        self.plan = None
+        self.plan_id: int | None = None
+        self.plan_start_time = 0.0
+        self.streams: list = []
+        self.offsets: list[int] = []
+        self.counters: Counter[str] = Counter()
+        self.fixed_baseline = baseline is not None
+        self.baseline: Baseline | None = baseline
+        self.learner = BaselineLearner(self.config.baseline_estimates, self.config.network)
+        self.detector: DamageDetector | None = (self._detector(baseline)
+                                                if baseline is not None else None)
+        self.expected_index: int | None = None
+        self.recent_starts: deque[int] = deque(maxlen=64)
+        self.last_sequence: dict[str, int] = {}
+        self.sequence_suspect: dict[str, tuple[int, int]] = {}
+        """Per source: (old sequence, odd sequence) of a block whose sequence broke while its
+        samples continued the stream; the next block tells a glitch from a restart."""
+        self.backwards_run: list[Block] = []
+        self.windows: deque[tuple[int, object]] = deque()
+        """Completed windows ``(end index, FrequencyResponse)`` not estimated yet."""
+        self.peaks: deque[tuple[float, float]] = deque(maxlen=32)
+        """Peak |force| and |displacement| of the last accepted blocks (plausibility level)."""
+        self.implausible_run: list[Block] = []
+        self.skipped_pending = 0
+        """Windows skipped since the last estimate (reported with the next one)."""
+        self.last_estimate: EstimateResult | None = None
+        self.last_alert: Alert | None = None
+        self.last_block_stamp = float("nan")
+        self.early: list[Block] = []
+        self.band = None
+        """The automatic band of the current plan (:class:`~.auto_band.BandChoice`)."""
+        self._band_tried = False
+        self._band_search = None
+        """The running automatic-band search (a :func:`~.auto_band.band_search`)."""
+        self.candidates = None
+        """Localisation candidates (:class:`~.localization.CandidateSet`) on the plan's lines."""
+        self.learning_confidence: list[tuple[object, int, int]] = []
+        self.baseline_confidence = self._confidence_of(baseline)
+        """Pooled :class:`~.uncertainty.OrderConfidence` of the baseline (None: no shift test)."""
+        self.pending_update: dict | None = None
+        """A detection whose localisation waits for a window entirely after the change."""
+        self.last_localization = None
+
+    def replay_early(self) -> list[PushResult]:
+        """Push the blocks that arrived before the plan (call after :meth:`set_plan`)."""
+        if self.plan is None:
+            return []
+        early, self.early = self.early, []
+        return [self.push(block) for block in early]
+
+    # -- set-up --------------------------------------------------------------------------------
+    def _detector(self, baseline: Baseline) -> DamageDetector:
+        c = self.config
+        return DamageDetector(baseline, c.dominant_threshold, c.mean_threshold, c.n_sigma,
+                              c.debounce, c.clear_ratio, c.magnitude_deadband_db, c.network,
+                              self.signatures)
+
+    def set_signatures(self, signatures) -> None:
+        """Classify with these model signatures (:func:`~.diagnosis.model_signatures`); None
+        for the sign table."""
+        self.signatures = list(signatures) if signatures else None
+        if self.detector is not None:
+            self.detector.signatures = self.signatures
+
+    def set_plan(self, plan, plan_id: int | None = None, start_time: float = 0.0) -> bool:
+        """Use excitation ``plan`` (a :class:`~fracmon_ros.core.measurement.excitation.Multisine`).
+
+        Returns True when this is a new plan: the stream restarts; a baseline (learned or
+        loaded) is kept when its lines are the plan's, else a learned one is learned again (a
+        loaded one raises ValueError).
+        """
+        if self.plan is not None:
+            same = _same_plan(plan, self.plan)
+            if (plan_id is not None and plan_id == self.plan_id and same) or (
+                    plan_id is None and same):
+                return False
+        if self.baseline is not None and not _lines_match(plan, self.baseline):
+            if self.fixed_baseline:
+                raise ValueError(
+                    f"the loaded baseline has {self.baseline.frequencies.size} lines "
+                    f"{_band(self.baseline.frequencies)}, the excitation plan "
+                    f"{np.size(plan.frequencies)} lines {_band(plan.frequencies)}")
+            self._relearn()
+        if self.plan is None or not _same_lines(plan, self.plan):
+            self.band, self._band_tried, self.candidates = None, False, None
+            self._band_search = None
+        self.plan, self.plan_id, self.plan_start_time = plan, plan_id, float(start_time)
+        self._build_streams(0)
+        self.expected_index = None
+        self.recent_starts.clear()
+        self.backwards_run = []
+        self.last_sequence.clear()
+        self.sequence_suspect.clear()
+        self.windows.clear()
+        self.counters["plans"] += 1
+        return True
+
+    def _build_streams(self, base: int) -> None:
+        from fracmon_ros.core.measurement.frf import StreamingMultisineFRF
+        c = self.config
+        n = self.plan.samples_per_period
+        d = int(round(c.discard_periods * n))
+        self.offsets = [base + d + (j * n) // c.hops for j in range(c.hops)]
+        self.streams = [StreamingMultisineFRF(self.plan, discard_periods=off / n,
+                                              window_periods=c.window_periods, hold=c.hold)
+                        for off in self.offsets]
+
+    def _relearn(self) -> None:
+        self.baseline = None
+        self.detector = None
+        self.learner = BaselineLearner(self.config.baseline_estimates, self.config.network)
+        self.learning_confidence = []
+        self.baseline_confidence = None
+        self.pending_update = None
+
+    @staticmethod
+    def _confidence_of(baseline: Baseline | None):
+        if baseline is None or not baseline.confidence:
+            return None
+        from fracmon_ros.core.identification.uncertainty import OrderConfidence
+
+        return OrderConfidence.from_dict(baseline.confidence)
+
+    # -- per block -----------------------------------------------------------------------------
+    def check(self, block: Block) -> tuple[str | None, str]:
+        """Why ``block`` must be skipped ``(reason, message)``, or ``(None, "")``."""
+        f = np.asarray(block.force, float)
+        x = np.asarray(block.displacement, float)
+        if f.ndim != 1 or f.shape != x.shape or f.size == 0:
+            return "length", (f"block at index {block.first_index}: {f.size} forces and "
+                              f"{x.size} displacements")
+        if f.size > self.config.max_block_samples:
+            return "too_long", (f"block at index {block.first_index}: {f.size} samples, more "
+                                f"than the {self.config.max_block_samples} accepted at once")
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(x))):
+            bad = int(np.sum(~np.isfinite(f)) + np.sum(~np.isfinite(x)))
+            return "non_finite", (f"block at index {block.first_index}: {bad} NaN/inf "
+                                  "samples")
+        dt = block.sample_period
+        if not (math.isfinite(dt) and dt > 0):
+            return "sample_period", f"block at index {block.first_index}: sample period {dt}"
+        if self.plan is None:
+            return "no_plan", "no excitation plan received yet"
+        if abs(dt - self.plan.sample_period) > 1e-9 * self.plan.sample_period:
+            return "sample_period", (f"block at index {block.first_index}: sample period {dt} "
+                                     f"s is not the plan's {self.plan.sample_period} s")
+        if block.first_index < 0:
+            return "backwards", f"negative sample index {block.first_index}"
+        if self.expected_index is not None and block.first_index < self.expected_index:
+            if block.first_index in self.recent_starts:
+                return "duplicate", f"block at index {block.first_index} received twice"
+            return "backwards", (f"block at index {block.first_index} starts before the next "
+                                 f"expected index {self.expected_index} (time went backwards)")
+        why = self._implausible(f, x)
+        if why:
+            return "implausible", f"block at index {block.first_index}: {why}"
+        return None, ""
+
+    def _implausible(self, f: np.ndarray, x: np.ndarray) -> str:
+        """Why the amplitudes of a block cannot be measurements of this stream, or ``""``."""
+        c = self.config
+        peaks = (float(np.max(np.abs(f))), float(np.max(np.abs(x))))
+        for name, peak in zip(("force", "displacement"), peaks, strict=True):
+            if peak > c.absolute_limit:
+                return f"{name} peak {peak:.3g} beyond {c.absolute_limit:.3g}"
+        if len(self.peaks) < c.plausibility_blocks:
+            return ""
+        for k, (name, peak) in enumerate(zip(("force", "displacement"), peaks, strict=True)):
+            level = float(np.median([p[k] for p in self.peaks]))
+            if peak > c.plausibility_ratio * level:
+                return (f"{name} peak {peak:.3g} is {peak / level:.3g}× the running level "
+                        f"{level:.3g} (limit {c.plausibility_ratio:.3g}×)")
+        return ""
+
+    def _level_changed(self, block: Block) -> bool:
+        """``plausibility_blocks`` contiguous implausible blocks at one level: a new level."""
+        run = self.implausible_run
+        if not _extend_run(run, block, self.config.plausibility_blocks):
+            return False
+        peaks = np.array([[np.max(np.abs(b.force)), np.max(np.abs(b.displacement))]
+                          for b in run])
+        if np.any(peaks.max(axis=0) > self.config.plausibility_ratio * peaks.min(axis=0)) or \
+                np.any(peaks > self.config.absolute_limit):
+            return False
+        self.counters["level_changes"] += 1
+        self.peaks.clear()
+        self.implausible_run = []
+        return True
+
+    def push(self, block: Block) -> PushResult:
+        """Ingest one block and estimate every window it completed (nothing skipped)."""
+        out = self.ingest(block)
+        if out.rejected is None and not out.deferred:
+            out.merge(self.estimate())
+        return out
+
+    def ingest(self, block: Block) -> PushResult:
+        """Check one block and feed it to the FRF streams; the windows it completes are queued
+        for :meth:`estimate`.  See the module docstring for what is rejected."""
+        reason, message = self.check(block)
+        out = PushResult()
+        if reason == "no_plan" and len(self.early) < self.config.early_blocks:
+            self.early.append(block)
+            self.counters["early_blocks"] += 1
+            return PushResult(deferred=True, message=message)
+        if reason in ("backwards", "duplicate") and self._clock_restarted(block):
+            reason, message = None, ""
+            out.events.append(f"sample clock restarted at index {block.first_index}: "
+                              "resynchronised, transient discarded")
+        if reason == "implausible" and self._level_changed(block):
+            out.events.append(f"amplitude level changed at index {block.first_index} "
+                              f"({self.config.plausibility_blocks} contiguous blocks at the new "
+                              "level): accepted")
+            reason, message = None, ""
+        if reason is not None:
+            self.counters["rejected"] += 1
+            self.counters[f"rejected_{reason}"] += 1
+            return PushResult(rejected=reason, message=message)
+        clock_restart = bool(out.events)
+        self.backwards_run = []
+        self.implausible_run = []
+        contiguous = self.expected_index is not None and block.first_index == self.expected_index
+        if self._producer_restarted(block, contiguous, out, quiet=clock_restart) or \
+                clock_restart:
+            self._build_streams(block.first_index)
+            self.windows.clear()
+        elif self.expected_index is None:
+            for s in self.streams:
+                s.reset(block.first_index)
+        elif block.first_index > self.expected_index:
+            out.events.append(self._count_gap(block))
+            for s in self.streams:
+                s.reset(block.first_index)
+        self.expected_index = block.first_index + block.count
+        self.recent_starts.append(block.first_index)
+        self.last_block_stamp = block.stamp
+        self.counters["blocks"] += 1
+        self.counters["samples"] += block.count
+        f = np.asarray(block.force, float)
+        x = np.asarray(block.displacement, float)
+        self.peaks.append((float(np.max(np.abs(f))), float(np.max(np.abs(x)))))
+        n = self.plan.samples_per_period
+        completed = []
+        stop = block.first_index + block.count
+        for stream, off in zip(self.streams, self.offsets, strict=True):
+            frfs = stream.push(f, x, block.first_index)
+            # windows end on the grid off + (p+1)·N; these are the len(frfs) last ends ≤ stop
+            last_end = off + ((stop - off) // n) * n
+            for k, frf in enumerate(frfs):
+                end = last_end - (len(frfs) - 1 - k) * n
+                completed.append((end, frf))
+        completed.sort(key=lambda item: item[0])
+        self.windows.extend(completed)
+        out.completed = [end for end, _ in completed]
+        out.skipped = self._drop_windows(self.config.max_queued_windows)
+        return out
+
+    def _count_gap(self, block: Block) -> str:
+        lost = block.first_index - self.expected_index
+        self.counters["gaps"] += 1
+        self.counters["lost_samples"] += lost
+        return f"gap of {lost} samples before index {block.first_index}: resynchronised"
+
+    def _drop_windows(self, keep: int) -> int:
+        """Skip all but the ``keep`` newest queued windows; how many were skipped."""
+        skipped = max(0, len(self.windows) - max(0, keep))
+        for _ in range(skipped):
+            self.windows.popleft()
+        return self._skip(skipped)
+
+    def _skip(self, n: int) -> int:
+        self.counters["skipped_windows"] += n
+        self.skipped_pending += n
+        return n
+
+    @property
+    def queued_windows(self) -> int:
+        """Completed windows waiting for :meth:`estimate`."""
+        return len(self.windows)
+
+    def estimate(self, keep: int | None = None, ends: Collection[int] | None = None
+                 ) -> PushResult:
+        """Estimate the queued windows, oldest first.
+
+        ``keep``: estimate only the ``keep`` newest, skip the older ones (a consumer that fell
+        behind: ``keep=1``); None: all.  ``ends``: estimate only windows whose last sample
+        index (``window_end_index``) is in it, skip the others (reproduce a live run).
+        """
+        out = PushResult()
+        if keep is not None:
+            out.skipped += self._drop_windows(keep)
+        while self.windows:
+            end, frf = self.windows.popleft()
+            if ends is not None and end - 1 not in ends:
+                out.skipped += self._skip(1)
+                continue
+            result = self._estimate(frf, end)
+            if result is None:
+                continue
+            result.skipped_before, self.skipped_pending = self.skipped_pending, 0
+            out.estimates.append(result)
+            if result.baseline_completed:
+                out.baseline = self.baseline
+            if result.alert is not None:
+                out.alerts.append(result.alert)
+                self.last_alert = result.alert
+        return out
+
+    def _clock_restarted(self, block: Block) -> bool:
+        if not _extend_run(self.backwards_run, block, self.config.clock_restart_blocks):
+            return False
+        self.counters["clock_restarts"] += 1
+        self.expected_index = None
+        self.recent_starts.clear()
+        self.backwards_run = []
+        # the run's earlier blocks were rejected; the windows restart at this one
+        return True
+
+    def _producer_restarted(self, block: Block, contiguous: bool, out: PushResult,
+                            quiet: bool = False) -> bool:
+        """Did the producer restart at ``block``?  Tracks its sequence (see the module
+        docstring: a lower sequence with continuing samples waits for the next block).
+        ``quiet``: the stream restarts anyway (sample clock restart): only track."""
+        if not block.source or block.sequence < 0:
+            return False
+        src, seq = block.source, block.sequence
+        last = self.last_sequence.get(src)
+        self.last_sequence[src] = seq
+        suspect = self.sequence_suspect.pop(src, None)
+        if quiet:
+            return False
+        if suspect is not None:
+            old, odd = suspect
+            if seq == old + 2 or (seq > old and seq != odd + 1):
+                # the old sequence goes on: the odd block was a glitch
+                self.counters["sequence_glitches"] += 1
+                out.events.append(f"{src}: sequence glitch ({odd} between {old} and {seq}) "
+                                  "in a continuous stream: data kept")
+                return False
+            if seq == odd + 1 and odd < old:
+                return self._restart_event(block, out)
+            return False  # a new sequence that goes on: renumbered, data continuous
+        if last is None or seq == last + 1:
+            return False
+        if contiguous:
+            self.sequence_suspect[src] = (last, seq)
+            return False
+        if seq < last:
+            return self._restart_event(block, out)
+        return False
+
+    def _restart_event(self, block: Block, out: PushResult) -> bool:
+        self.counters["producer_restarts"] += 1
+        out.events.append(f"{block.source} restarted (sequence {block.sequence}): windows "
+                          f"restart at index {block.first_index}, transient discarded")
+        return True
+
+    def _estimate(self, frf, end: int) -> EstimateResult | None:
+        c = self.config
+        w = np.asarray(frf.frequencies, float)
+        g = np.asarray(frf.response, complex)
+        t0 = time.perf_counter()
+        try:
+            with np.errstate(all="ignore"):
+                fit = fit_fractional_model(w, g, resolution=c.resolution, max_order=c.max_order,
+                                           tie_ratio=c.tie_ratio)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            self.counters["fit_failures"] += 1
+            return None
+        n = self.plan.samples_per_period
+        start = end - int(frf.periods) * n
+        dt = self.plan.sample_period
+        t_end = self.plan_start_time + (end - 1) * dt
+        sm, sp = self._line_noise(frf, g)
+        conf = self._order_confidence(w, g, sm, sp, fit, start)
+        spectrum = _spectrum(w, g, sm, sp)
+        self._choose_band(frf, w, g)
+        est = Estimate.from_fit(fit, t_end, w, np.abs(g))
+        self.counters["estimates"] += 1
+        model = format_transfer_function(fit)
+        if self.band is not None:
+            model += f"  [auto band {_band(self.band.frequencies)}: order " \
+                     f"{_order_text(self.band.fit.dominant_order)}]"
+        result = EstimateResult(fit, frf, est, start, end - 1, t_end, int(frf.periods), model,
+                                self.detector is not None, confidence=conf, spectrum=spectrum,
+                                band=self.band)
+        if self.detector is None:
+            base = self.learner.add(est)
+            if conf is not None:
+                self.learning_confidence.append((conf, start, end - 1))
+            if base is not None:
+                base.confidence = self._pool_baseline(frf)
+                self.baseline_confidence = self._confidence_of(base)
+                self.baseline = base
+                self.detector = self._detector(base)
+                result.baseline_completed = True
+        else:
+            shifted = None
+            if self.baseline_confidence is not None and conf is not None:
+                from fracmon_ros.core.identification.uncertainty import shift_test
+
+                result.shift = shift_test(self.baseline_confidence, conf, c.false_alarm,
+                                          c.baseline_miss)
+                shifted = result.shift.shifted
+            update = self.detector.update(est, shifted)
+            result.assessment = update.assessment
+            result.event = update.event
+            result.alert = self._localized_alert(update, result, w, g, sm, sp, start)
+        result.fit_seconds = time.perf_counter() - t0
+        self.last_estimate = result
+        return result
+
+    # -- uncertainty, band, localisation ---------------------------------------------------------
+    def _line_noise(self, frf, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-line relative 1-σ of |G| and 1-σ of ∠G (rad), floored at ``noise_floor``."""
+        floor = max(float(self.config.noise_floor), 1e-12)
+        out = []
+        for std in (getattr(frf, "magnitude_std", None), getattr(frf, "phase_std", None)):
+            a = (np.full(g.shape, floor) if std is None or np.size(std) != g.size
+                 else np.asarray(std, float))
+            out.append(np.where(np.isfinite(a), np.maximum(a, floor), floor))
+        return out[0], out[1]
+
+    def _order_confidence(self, w, g, sm, sp, fit: FitResult, start: int):
+        c = self.config
+        if c.bootstrap_samples <= 0:
+            return None
+        from fracmon_ros.core.identification.uncertainty import order_confidence
+
+        try:
+            with np.errstate(all="ignore"):
+                return order_confidence(w, g, sm, sp, n_boot=int(c.bootstrap_samples),
+                                        rng=np.random.default_rng(max(0, int(start))),
+                                        level=c.confidence_level, fit=fit,
+                                        tie_ratio=c.tie_ratio)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            self.counters["confidence_failures"] += 1
+            return None
+
+    def _pool_baseline(self, frf) -> dict | None:
+        """The learned baseline's pooled confidence; overlapping windows count by the periods
+        of data they span (three one-period windows a quarter period apart: 1.5)."""
+        items = self.learning_confidence[: self.config.baseline_estimates]
+        if not items or len(items) < self.config.baseline_estimates:
+            return None
+        from fracmon_ros.core.identification.uncertainty import pool_confidence
+
+        span = items[-1][2] - items[0][1] + 1
+        window = max(1, int(frf.periods) * self.plan.samples_per_period)
+        return pool_confidence([ci for ci, _, _ in items], effective=span / window).as_dict()
+
+    def _choose_band(self, frf, w: np.ndarray, g: np.ndarray) -> None:
+        """Search the automatic band on the plan's first window, ``band_fits_per_estimate``
+        window fits per estimate (0: all at once), so the search never stalls the stream."""
+        c = self.config
+        if not c.auto_band or (self._band_tried and self._band_search is None):
+            return
+        if not self._band_tried:
+            self._band_tried = True
+            from fracmon_ros.core.identification.auto_band import band_search
+
+            def fit(wb, gb):
+                return fit_fractional_model(wb, gb, resolution=c.resolution,
+                                            max_order=c.max_order, tie_ratio=c.tie_ratio)
+
+            self._band_search = band_search(w, g, coherence=getattr(frf, "coherence", None),
+                                            fit=fit)
+        steps = c.band_fits_per_estimate if c.band_fits_per_estimate > 0 else None
+        try:
+            with np.errstate(all="ignore"):
+                while steps is None or steps > 0:
+                    next(self._band_search)
+                    steps = None if steps is None else steps - 1
+        except StopIteration as done:
+            self.band, self._band_search = done.value, None
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            self.counters["band_failures"] += 1
+            self.band, self._band_search = None, None
+
+    def _localize(self, w, g, sm, sp):
+        c = self.config
+        if c.network_spec is None:
+            return None
+        from fracmon_ros.core.diagnosis.localization import candidate_set, localize
+
+        try:
+            if self.candidates is None or self.candidates.frequencies.shape != w.shape or \
+                    not np.allclose(self.candidates.frequencies, w):
+                self.candidates = candidate_set(c.network_spec, w,
+                                                pairs=c.localization_pairs)
+            with np.errstate(all="ignore"):
+                loc = localize(w, g, sm, sp, candidates=self.candidates)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            self.counters["localization_failures"] += 1
+            return None
+        self.last_localization = loc
+        return loc
+
+    def _localized_alert(self, update, result: EstimateResult, w, g, sm, sp,
+                         start: int) -> Alert | None:
+        """The detector's alert with the localisation; or the update of a preliminary one."""
+        alert = update.alert
+        if update.event == "cleared":
+            self.pending_update = None
+            self.last_localization = None
+        if update.event == "detected":
+            onset_end = int(round((alert.detection_sample_time - self.plan_start_time)
+                                  / self.plan.sample_period))
+            final = start > onset_end  # the window lies after the window where it was seen
+            loc = self._localize(w, g, sm, sp)
+            result.localization = loc
+            alert = _with_kind(_with_shift(alert, result.shift), _kind_of(loc))
+            self.pending_update = None if final or loc is None else {
+                "onset_end": onset_end, "onset": alert.detection_sample_time,
+                "kind": alert.kind}
+            return _with_localization(alert, loc, preliminary=not final)
+        pending = self.pending_update
+        if (alert is None and pending is not None and self.detector.active
+                and start > pending["onset_end"]):
+            self.pending_update = None
+            loc = self._localize(w, g, sm, sp)
+            result.localization = loc
+            if loc is None:
+                return None
+            fresh = make_alert(update.assessment, self.detector.baseline, pending["onset"],
+                               self.config.network)
+            kind = _kind_of(loc)
+            fresh = _with_kind(_with_shift(fresh, result.shift),
+                               pending["kind"] if kind is None else kind)
+            return _with_localization(fresh, loc, preliminary=False, update=True)
+        return alert
+
+    # -- state for diagnostics -----------------------------------------------------------------
+    @property
+    def active(self) -> bool:
+        """A damage is detected (and not cleared)."""
+        return bool(self.detector is not None and self.detector.active)
+
+
+def _extend_run(run: list[Block], block: Block, length: int) -> bool:
+    """Append ``block`` to a run of contiguous blocks (a block that does not continue it starts
+    a new one); True once the run has ``length`` blocks."""
+    if run and block.first_index != run[-1].first_index + run[-1].count:
+        run.clear()
+    run.append(block)
+    return len(run) >= length
+
+
+def _band(w) -> str:
+    w = np.asarray(w, float)
+    return f"{w.min():.4g}…{w.max():.4g} rad/s" if w.size else "(none)"
+
+
+def _lines_match(plan, baseline: Baseline) -> bool:
+    w = np.sort(np.asarray(plan.frequencies, float))
+    return w.size == baseline.frequencies.size and bool(
+        np.allclose(w, baseline.frequencies, rtol=1e-6))
+
+
+def _same_plan(a, b) -> bool:
+    return (np.size(a.frequencies) == np.size(b.frequencies)
+            and np.allclose(a.frequencies, b.frequencies, rtol=1e-12)
+            and np.allclose(a.amplitudes, b.amplitudes, rtol=1e-12)
+            and np.allclose(a.phases, b.phases, rtol=1e-12)
+            and abs(a.sample_period - b.sample_period) <= 1e-15)
+
+
+def _same_lines(a, b) -> bool:
+    return (np.size(a.frequencies) == np.size(b.frequencies)
+            and np.allclose(a.frequencies, b.frequencies, rtol=1e-12))
+
+
+def _spectrum(w, g, sm, sp):
+    from fracmon_ros.core.identification.order_spectrum import order_spectrum
+
+    try:
+        return order_spectrum(w, g, sm, sp)
+    except ValueError:
+        return None
+
+
+def _order_text(q: float) -> str:
+    from fractions import Fraction
+
+    f = Fraction(float(q)).limit_denominator(12)
+    if abs(float(f) - q) < 1e-9 and f.denominator > 1:
+        return f"{f.numerator}/{f.denominator}"
+    return f"{q:.4g}"
+
+
+def _kind_of(loc, share: float = 0.9, evidence: float = 9.0) -> int | None:
+    """The kind a decisive localisation names, or None.
+
+    Every candidate names a kind by its element and the direction of its factor (a spring below
+    1: stiffness loss, above: stiffening; a damper: damping loss / increase); the kind whose
+    candidates hold at least ``share`` of the likelihood wins — provided the data show a clear
+    damage (``χ²_healthy − χ²_best ≥ evidence``) and the best candidate is identifiable from
+    this sensor.  This fits the network model itself, so it holds where the shift signatures do
+    not: on a window that straddles the change, and for mild damage.
+    """
+    from fracmon_ros.core.diagnosis.detection import (
+        KIND_DAMPING_INCREASE,
+        KIND_DAMPING_LOSS,
+        KIND_STIFFENING,
+        KIND_STIFFNESS_LOSS,
+    )
+
+    if loc is None or loc.evidence < evidence:
+        return None
+    if not any(i.component == loc.best.component and i.identifiable
+               for i in loc.identifiability):
+        return None
+    weights: Counter[int] = Counter()
+    for c in loc.candidates:
+        if c.factor == 1.0:
+            continue
+        weaker = c.factor < 1.0
+        if c.component.startswith("spring"):
+            weights[KIND_STIFFNESS_LOSS if weaker else KIND_STIFFENING] += c.likelihood
+        elif c.component.startswith("damper"):
+            weights[KIND_DAMPING_LOSS if weaker else KIND_DAMPING_INCREASE] += c.likelihood
+    if not weights:
+        return None
+    kind, weight = weights.most_common(1)[0]
+    return kind if weight >= share else None
+
+
+def _with_kind(alert: Alert, kind: int | None) -> Alert:
+    """``alert`` with the kind the localisation names (if any, and if it differs)."""
+    if kind is None or kind == alert.kind or alert.level == 0:
+        return alert
+    from fracmon_ros.core.diagnosis.detection import KIND_NAMES
+
+    old = KIND_NAMES[alert.kind].replace("_", " ")
+    new = KIND_NAMES[kind].replace("_", " ")
+    text = alert.message.replace(f"{old} suspected", f"{new} suspected", 1)
+    return dataclasses.replace(alert, kind=kind, kind_name=KIND_NAMES[kind],
+                               message=f"{text}; kind from the localisation (the shifts alone "
+                                       f"suggested {old})")
+
+
+def _with_shift(alert: Alert | None, shift) -> Alert | None:
+    """Add the continuous-order shift test's numbers to a detection's text."""
+    if alert is None or shift is None or alert.level == 0:
+        return alert
+    parts = []
+    for name in ("continuous", "mean"):
+        st = shift.statistics.get(name)
+        if st is not None:
+            parts.append(f"{name} order shift {st['delta']:+.4f} "
+                         f"({'beyond' if st['shifted'] else 'within'} ±{st['threshold']:.4f})")
+    if not parts:
+        return alert
+    return dataclasses.replace(alert, message=alert.message + "; uncertainty test: "
+                               + ", ".join(parts) + (" -> shifted" if shift.shifted else ""))
+
+
+def _with_localization(alert: Alert, loc, preliminary: bool, update: bool = False) -> Alert:
+    """``alert`` carrying the top three candidates of ``loc`` (and its notes in the text)."""
+    if loc is None:
+        return alert
+    top = loc.top(3)
+    where = ("from a window that straddles the change (preliminary: the factor lies between "
+             "the old and the new value)" if preliminary
+             else "from the first window entirely after the change" if update
+             else "from a window after the change")
+    text = (f"{'update: ' if update else ''}{alert.message}; suspected (localisation {where}): "
+            + ", ".join(f"{c.component} x{c.factor:.3g} (likelihood {c.likelihood:.2f})"
+                        for c in top))
+    if loc.notes:
+        text += "; " + "; ".join(loc.notes)
+    return dataclasses.replace(
+        alert, message=text, suspected_components=tuple(c.component for c in top),
+        estimated_factors=tuple(float(c.factor) for c in top),
+        likelihoods=tuple(float(c.likelihood) for c in top))

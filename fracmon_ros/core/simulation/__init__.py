@@ -1,0 +1,2 @@
+"""Time-domain simulation of linear networks: state-space models, exact discretisation,
+block-by-block simulator."""

@@ -1,0 +1,174 @@
+"""``fracmon topic list | info | echo | hz`` and ``fracmon param get | set | list | describe |
+dump`` against a live node in another process (``test/helpers/talker_node.py``), plus the
+pure helpers behind them."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import HELPERS, PYTHON, Process
+
+from fracmon_ros.ros.introspection import (
+    RateWindow,
+    format_hz,
+    format_json,
+    format_yaml,
+    message_to_data,
+)
+from fracmon_ros.ros.param_client import format_value, parse_value
+
+FRACMON = Path(sys.executable).with_name("fracmon")
+
+
+@pytest.fixture(scope="module")
+def talker(ros_env: dict[str, str]):
+    proc = Process([PYTHON, HELPERS / "talker_node.py", "--rate", "20"], ros_env, name="talker")
+    try:
+        proc.wait_for(r'"ready"', timeout=30)
+        yield proc
+    finally:
+        proc.stop()
+
+
+def _fracmon(spawn, *args: object) -> Process:
+    return spawn([FRACMON, *args], name="fracmon " + " ".join(map(str, args[:2])))
+
+
+def _finish(proc: Process, timeout: float = 45.0) -> tuple[int, str, str]:
+    code = proc.wait(timeout)
+    return code, proc.stdout, proc.stderr
+
+
+def test_topic_commands(talker, spawn) -> None:
+    # discovery on a loaded 2-core machine can take longer than the default 1.5 s
+    listing = _fracmon(spawn, "topic", "list", "-t", "--spin-time", "6")
+    echo3 = _fracmon(spawn, "topic", "echo", "/demo/chatter", "--count", "3", "--timeout", "30")
+    block = _fracmon(spawn, "topic", "echo", "demo/block", "--once", "--json", "--full-length",
+                     "--timeout", "30")
+    hz = _fracmon(spawn, "topic", "hz", "/demo/chatter", "--count", "15", "--json",
+                  "--timeout", "30")
+
+    code, out, err = _finish(listing)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "/demo/chatter [std_msgs/msg/String]" in lines
+    assert "/demo/block [fracmon_msgs/msg/SampleBlock]" in lines
+    assert {"/rosout [rcl_interfaces/msg/Log]",
+            "/parameter_events [rcl_interfaces/msg/ParameterEvent]"} <= set(lines)
+
+    code, out, err = _finish(echo3)
+    assert code == 0, err
+    docs = [d for d in yaml.safe_load_all(out) if d]
+    assert len(docs) == 3
+    ticks = [int(d["data"].split()[1]) for d in docs]
+    assert ticks == list(range(ticks[0], ticks[0] + 3))
+
+    code, out, err = _finish(block)
+    assert code == 0, err
+    msg = json.loads(out.strip().splitlines()[0])
+    assert list(msg) == ["header", "sample_period", "sequence", "first_sample_index", "force",
+                         "displacement", "force_name", "force_unit", "displacement_name",
+                         "displacement_unit", "source"]
+    assert msg["force"] == [float(k) for k in range(300)]
+    assert msg["displacement"] == [0.5 * k for k in range(300)]
+    assert msg["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "tree7"}
+
+    code, out, err = _finish(hz)
+    assert code == 0, err
+    final = json.loads(out.strip().splitlines()[-1])
+    assert final["final"] and final["messages"] == 15 and final["window"] == 15
+    assert 4.0 < final["rate"] < 100.0  # talker publishes at 20 Hz; loose on purpose
+    assert final["min"] <= 1 / final["rate"] <= final["max"]
+
+
+def test_echo_gives_up_on_absent_topic(spawn) -> None:
+    code, _, err = _finish(_fracmon(spawn, "topic", "echo", "/nobody/here", "--timeout", "1"))
+    assert code == 1
+    assert "fracmon topic echo: topic /nobody/here has no publisher after 1 s" in err
+
+
+def test_param_commands(talker, spawn) -> None:
+    node = "/demo/talker"
+    listing = _fracmon(spawn, "param", "list", node)
+    get = _fracmon(spawn, "param", "get", "demo/talker", "gain")
+    no_node = _fracmon(spawn, "param", "get", "/demo/nobody", "gain", "--timeout", "1")
+    code, out, err = _finish(listing)
+    assert code == 0, err
+    assert {"gain", "window", "mode", "enabled", "names", "fixed", "use_sim_time"} <= set(
+        out.split())
+    assert _finish(get)[:2] == (0, "1.5")
+    code, _, err = _finish(no_node)
+    assert code == 2 and "no node /demo/nobody on the graph" in err
+
+    # out of the descriptor's range: refused with the node's reason, exit status 1
+    refused = _fracmon(spawn, "param", "set", node, "gain", "42")
+    # an integer typed for a double parameter is converted; in range: accepted
+    accepted = _fracmon(spawn, "param", "set", node, "gain", "3")
+    code, out, err = _finish(refused)
+    assert code == 1
+    assert "Setting parameter gain failed:" in err and "gain" in err and "10" in err
+    code, out, err = _finish(accepted)
+    assert code == 0 and out.strip() == "Set parameter gain = 3.0", err
+
+    code, out, err = _finish(_fracmon(spawn, "param", "dump", node))
+    assert code == 0, err
+    dumped = yaml.safe_load(out)["/demo/talker"]["ros__parameters"]
+    assert dumped["gain"] == 3.0 and dumped["window"] == 4 and dumped["names"] == ["a", "b"]
+    assert dumped["mode"] == "fast" and dumped["enabled"] is True and dumped["fixed"] == "x"
+
+
+# -- the pure helpers --------------------------------------------------------------------------
+
+def test_message_to_data_and_formats() -> None:
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from fracmon_msgs.msg import SampleBlock
+
+    block = SampleBlock(force=[1.0, math.nan, math.inf], displacement=[0.1] * 5, source="sim")
+    data = message_to_data(block, truncate_length=3)
+    assert data["displacement"] == [0.1, 0.1, 0.1, "..."]
+    assert data["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
+    text = format_yaml(data)
+    assert "- .nan" in text and "- .inf" in text and "source: sim" in text
+    assert json.loads(format_json(data))["force"] == [1.0, "NaN", "Infinity"]
+    diag = DiagnosticArray(status=[DiagnosticStatus(level=DiagnosticStatus.WARN, name="id",
+                                                    values=[KeyValue(key="order", value="0.5")])])
+    data = message_to_data(diag)
+    assert data["status"][0]["level"] == [1]  # a byte field, as bytes -> list of ints
+    assert data["status"][0]["values"] == [{"key": "order", "value": "0.5"}]
+
+
+def test_rate_window() -> None:
+    window = RateWindow(window=5)
+    assert window.stats() is None
+    window.extend([0.0, 0.1, 0.2, 0.3, 0.5, 0.6])  # the first drops out of the window
+    stats = window.stats()
+    assert stats.window == 5
+    assert math.isclose(stats.rate, 1 / 0.125)
+    assert math.isclose(stats.min_interval, 0.1) and math.isclose(stats.max_interval, 0.2)
+    assert math.isclose(stats.std_interval, math.sqrt(3 * 0.025**2 + 0.075**2) / 2)
+    assert format_hz(stats).startswith("average rate: 8.000\n\tmin: 0.100s max: 0.200s")
+    with pytest.raises(ValueError):
+        RateWindow(window=1)
+
+
+def test_parse_and_format_values() -> None:
+    from rcl_interfaces.msg import ParameterType as P
+
+    assert parse_value("3", P.PARAMETER_DOUBLE) == 3.0
+    assert isinstance(parse_value("3", P.PARAMETER_DOUBLE), float)
+    assert parse_value("3", P.PARAMETER_INTEGER) == 3
+    assert parse_value("true", P.PARAMETER_BOOL) is True
+    assert parse_value("123", P.PARAMETER_STRING) == "123"
+    assert parse_value("spring:1:1=0.1", P.PARAMETER_STRING) == "spring:1:1=0.1"
+    assert parse_value("spring:1:1=0.1") == "spring:1:1=0.1"
+    assert parse_value("[1, 2]", P.PARAMETER_DOUBLE_ARRAY) == [1.0, 2.0]
+    assert parse_value("[a, 5]", P.PARAMETER_STRING_ARRAY) == ["a", "5"]
+    assert parse_value("x", P.PARAMETER_STRING_ARRAY) == ["x"]
+    assert format_value(2.5) == "2.5" and format_value(True) == "true"
+    assert format_value([1.0, 2.0]) == "[1.0, 2.0]" and format_value(None) == "(not set)"
+    assert format_value("text") == "text"
