@@ -94,24 +94,45 @@ import dataclasses
 import math
 import time
 from collections import Counter, deque
-from collections.abc import Collection
+from collections.abc import Collection, Generator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fracmon_ros.core.diagnosis.detection import (
     Alert,
+    Assessment,
     Baseline,
     BaselineLearner,
     DamageDetector,
     Estimate,
+    Signature,
     make_alert,
 )
+from fracmon_ros.core.diagnosis.localization import (
+    CandidateSet,
+    Localization,
+    candidate_set,
+    localize,
+)
+from fracmon_ros.core.identification.auto_band import BandChoice, band_search
 from fracmon_ros.core.identification.fit import (
     FitResult,
     fit_fractional_model,
     format_transfer_function,
 )
+from fracmon_ros.core.identification.order_spectrum import OrderSpectrum, order_spectrum
+from fracmon_ros.core.identification.uncertainty import (
+    OrderConfidence,
+    ShiftDecision,
+    order_confidence,
+    pool_confidence,
+    shift_test,
+)
+from fracmon_ros.core.measurement.excitation import Multisine
+from fracmon_ros.core.measurement.frf import FrequencyResponse, StreamingMultisineFRF
+from fracmon_ros.core.networks.ladder import LadderSpec
+from fracmon_ros.core.networks.tree import TreeSpec
 
 __all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
            "REJECT_REASONS"]
@@ -192,9 +213,8 @@ class MonitorConfig:
     """Window fits of the band search done with each estimate (0: the whole search, ~40
     fits, at the first estimate; the identifier node spreads it, so its latency stays about one
     estimate: the band is then reported from a later estimate on)."""
-    network_spec: object | None = None
-    """The nominal :class:`~.tree.TreeSpec` / :class:`~.ladder.LadderSpec`: alerts then carry
-    the localisation; None for none."""
+    network_spec: TreeSpec | LadderSpec | None = None
+    """The nominal network: alerts then carry the localisation; None for none."""
     localization_pairs: int = 50
     """Ladder: candidate pairs 1 … this."""
 
@@ -204,8 +224,8 @@ class EstimateResult:
     """One identified window."""
 
     fit: FitResult
-    frf: object
-    """The :class:`~fracmon_ros.core.measurement.frf.FrequencyResponse` the fit was made to."""
+    frf: FrequencyResponse
+    """The frequency response the fit was made to."""
     estimate: Estimate
     window_start_index: int
     window_end_index: int
@@ -215,7 +235,7 @@ class EstimateResult:
     model: str
     baseline_ready: bool
     """A baseline existed when this estimate was made (it was assessed against it)."""
-    assessment: object | None = None
+    assessment: Assessment | None = None
     alert: Alert | None = None
     event: str | None = None
     baseline_completed: bool = False
@@ -224,16 +244,16 @@ class EstimateResult:
     """Completed windows skipped just before this one (the consumer fell behind)."""
     fit_seconds: float = 0.0
     """Wall time of the fit and of the uncertainty, spectrum, band and localisation work."""
-    confidence: object | None = None
-    """:class:`~.uncertainty.OrderConfidence` of the orders (None without bootstrap)."""
-    spectrum: object | None = None
-    """:class:`~.order_spectrum.OrderSpectrum` at the fitted lines."""
-    shift: object | None = None
-    """:class:`~.uncertainty.ShiftDecision` against the baseline's pooled confidence."""
-    band: object | None = None
-    """The automatic :class:`~.auto_band.BandChoice` of this plan (reported, not fitted)."""
-    localization: object | None = None
-    """:class:`~.localization.Localization` of this window, when one was made (alerts)."""
+    confidence: OrderConfidence | None = None
+    """Confidence of the orders (None without bootstrap)."""
+    spectrum: OrderSpectrum | None = None
+    """Order spectrum at the fitted lines (None: zero or non-finite lines)."""
+    shift: ShiftDecision | None = None
+    """Shift test against the baseline's pooled confidence."""
+    band: BandChoice | None = None
+    """The automatic band of this plan (reported, not fitted)."""
+    localization: Localization | None = None
+    """Localisation of this window, when one was made (alerts)."""
 
 
 @dataclass
@@ -277,13 +297,13 @@ class OrderMonitor:
     def __init__(self, config: MonitorConfig | None = None,
                  baseline: Baseline | None = None) -> None:
         self.config = config or MonitorConfig()
-        self.signatures = None
+        self.signatures: list[Signature] | None = None
         if self.config.hops < 1:
             raise ValueError(f"hops = {self.config.hops} must be ≥ 1")
-        self.plan = None
+        self.plan: Multisine | None = None
         self.plan_id: int | None = None
         self.plan_start_time = 0.0
-        self.streams: list = []
+        self.streams: list[StreamingMultisineFRF] = []
         self.offsets: list[int] = []
         self.counters: Counter[str] = Counter()
         self.fixed_baseline = baseline is not None
@@ -298,7 +318,7 @@ class OrderMonitor:
         """Per source: (old sequence, odd sequence) of a block whose sequence broke while its
         samples continued the stream; the next block tells a glitch from a restart."""
         self.backwards_run: list[Block] = []
-        self.windows: deque[tuple[int, object]] = deque()
+        self.windows: deque[tuple[int, FrequencyResponse]] = deque()
         """Completed windows ``(end index, FrequencyResponse)`` not estimated yet."""
         self.peaks: deque[tuple[float, float]] = deque(maxlen=32)
         """Peak |force| and |displacement| of the last accepted blocks (plausibility level)."""
@@ -309,19 +329,19 @@ class OrderMonitor:
         self.last_alert: Alert | None = None
         self.last_block_stamp = float("nan")
         self.early: list[Block] = []
-        self.band = None
-        """The automatic band of the current plan (:class:`~.auto_band.BandChoice`)."""
+        self.band: BandChoice | None = None
+        """The automatic band of the current plan."""
         self._band_tried = False
-        self._band_search = None
+        self._band_search: Generator[None, None, BandChoice] | None = None
         """The running automatic-band search (a :func:`~.auto_band.band_search`)."""
-        self.candidates = None
-        """Localisation candidates (:class:`~.localization.CandidateSet`) on the plan's lines."""
-        self.learning_confidence: list[tuple[object, int, int]] = []
+        self.candidates: CandidateSet | None = None
+        """Localisation candidates on the plan's lines."""
+        self.learning_confidence: list[tuple[OrderConfidence, int, int]] = []
         self.baseline_confidence = self._confidence_of(baseline)
         """Pooled :class:`~.uncertainty.OrderConfidence` of the baseline (None: no shift test)."""
         self.pending_update: dict | None = None
         """A detection whose localisation waits for a window entirely after the change."""
-        self.last_localization = None
+        self.last_localization: Localization | None = None
 
     def replay_early(self) -> list[PushResult]:
         """Push the blocks that arrived before the plan (call after :meth:`set_plan`)."""
@@ -344,7 +364,8 @@ class OrderMonitor:
         if self.detector is not None:
             self.detector.signatures = self.signatures
 
-    def set_plan(self, plan, plan_id: int | None = None, start_time: float = 0.0) -> bool:
+    def set_plan(self, plan: Multisine, plan_id: int | None = None,
+                 start_time: float = 0.0) -> bool:
         """Use excitation ``plan`` (a :class:`~fracmon_ros.core.measurement.excitation.Multisine`).
 
         Returns True when this is a new plan: the stream restarts; a baseline (learned or
@@ -378,7 +399,6 @@ class OrderMonitor:
         return True
 
     def _build_streams(self, base: int) -> None:
-        from fracmon_ros.core.measurement.frf import StreamingMultisineFRF
         c = self.config
         n = self.plan.samples_per_period
         d = int(round(c.discard_periods * n))
@@ -396,11 +416,9 @@ class OrderMonitor:
         self.pending_update = None
 
     @staticmethod
-    def _confidence_of(baseline: Baseline | None):
+    def _confidence_of(baseline: Baseline | None) -> OrderConfidence | None:
         if baseline is None or not baseline.confidence:
             return None
-        from fracmon_ros.core.identification.uncertainty import OrderConfidence
-
         return OrderConfidence.from_dict(baseline.confidence)
 
     # -- per block -----------------------------------------------------------------------------
@@ -637,7 +655,7 @@ class OrderMonitor:
                           f"restart at index {block.first_index}, transient discarded")
         return True
 
-    def _estimate(self, frf, end: int) -> EstimateResult | None:
+    def _estimate(self, frf: FrequencyResponse, end: int) -> EstimateResult | None:
         c = self.config
         w = np.asarray(frf.frequencies, float)
         g = np.asarray(frf.response, complex)
@@ -679,8 +697,6 @@ class OrderMonitor:
         else:
             shifted = None
             if self.baseline_confidence is not None and conf is not None:
-                from fracmon_ros.core.identification.uncertainty import shift_test
-
                 result.shift = shift_test(self.baseline_confidence, conf, c.false_alarm,
                                           c.baseline_miss)
                 shifted = result.shift.shifted
@@ -693,7 +709,7 @@ class OrderMonitor:
         return result
 
     # -- uncertainty, band, localisation ---------------------------------------------------------
-    def _line_noise(self, frf, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _line_noise(self, frf: FrequencyResponse, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per-line relative 1-σ of |G| and 1-σ of ∠G (rad), floored at ``noise_floor``."""
         floor = max(float(self.config.noise_floor), 1e-12)
         out = []
@@ -703,12 +719,11 @@ class OrderMonitor:
             out.append(np.where(np.isfinite(a), np.maximum(a, floor), floor))
         return out[0], out[1]
 
-    def _order_confidence(self, w, g, sm, sp, fit: FitResult, start: int):
+    def _order_confidence(self, w: np.ndarray, g: np.ndarray, sm: np.ndarray, sp: np.ndarray,
+                          fit: FitResult, start: int) -> OrderConfidence | None:
         c = self.config
         if c.bootstrap_samples <= 0:
             return None
-        from fracmon_ros.core.identification.uncertainty import order_confidence
-
         try:
             with np.errstate(all="ignore"):
                 return order_confidence(w, g, sm, sp, n_boot=int(c.bootstrap_samples),
@@ -719,19 +734,17 @@ class OrderMonitor:
             self.counters["confidence_failures"] += 1
             return None
 
-    def _pool_baseline(self, frf) -> dict | None:
+    def _pool_baseline(self, frf: FrequencyResponse) -> dict | None:
         """The learned baseline's pooled confidence; overlapping windows count by the periods
         of data they span (three one-period windows a quarter period apart: 1.5)."""
         items = self.learning_confidence[: self.config.baseline_estimates]
         if not items or len(items) < self.config.baseline_estimates:
             return None
-        from fracmon_ros.core.identification.uncertainty import pool_confidence
-
         span = items[-1][2] - items[0][1] + 1
         window = max(1, int(frf.periods) * self.plan.samples_per_period)
         return pool_confidence([ci for ci, _, _ in items], effective=span / window).as_dict()
 
-    def _choose_band(self, frf, w: np.ndarray, g: np.ndarray) -> None:
+    def _choose_band(self, frf: FrequencyResponse, w: np.ndarray, g: np.ndarray) -> None:
         """Search the automatic band on the plan's first window, ``band_fits_per_estimate``
         window fits per estimate (0: all at once), so the search never stalls the stream."""
         c = self.config
@@ -739,7 +752,6 @@ class OrderMonitor:
             return
         if not self._band_tried:
             self._band_tried = True
-            from fracmon_ros.core.identification.auto_band import band_search
 
             def fit(wb, gb):
                 return fit_fractional_model(wb, gb, resolution=c.resolution,
@@ -759,12 +771,11 @@ class OrderMonitor:
             self.counters["band_failures"] += 1
             self.band, self._band_search = None, None
 
-    def _localize(self, w, g, sm, sp):
+    def _localize(self, w: np.ndarray, g: np.ndarray, sm: np.ndarray,
+                  sp: np.ndarray) -> Localization | None:
         c = self.config
         if c.network_spec is None:
             return None
-        from fracmon_ros.core.diagnosis.localization import candidate_set, localize
-
         try:
             if self.candidates is None or self.candidates.frequencies.shape != w.shape or \
                     not np.allclose(self.candidates.frequencies, w):
@@ -852,9 +863,7 @@ def _same_lines(a, b) -> bool:
             and np.allclose(a.frequencies, b.frequencies, rtol=1e-12))
 
 
-def _spectrum(w, g, sm, sp):
-    from fracmon_ros.core.identification.order_spectrum import order_spectrum
-
+def _spectrum(w, g, sm, sp) -> OrderSpectrum | None:
     try:
         return order_spectrum(w, g, sm, sp)
     except ValueError:
