@@ -1,6 +1,6 @@
 """Benchmark: exact frequency response by recursion vs sparse and dense nodal solves.
 
-Cases (issue 2): tree 7 and 14 layers, ladder 1000 and 100 000 vehicles, each with one damaged
+Cases: tree 7 and 14 layers, ladder 1000 and 100 000 vehicles, each with one damaged
 component so the recursion has to leave the healthy path; the 1…100-layer band-width curve.
 All methods are timed side by side in this run on the same frequencies (25 points,
 10^-0.8…10^1.6 for trees; 41 points 10^-3.4…10^0.6 for ladders) and checked to agree.

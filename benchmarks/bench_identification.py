@@ -4,7 +4,7 @@ Both runs use the same algorithm, starts and stopping rules (``fit_fractional_mo
 ``gradient="analytic"`` or ``"numeric"``); only the gradient differs, so the ratio is the price of
 finite differences.  Cases: the three 7-layer tree reference cases at resolution 1/6 and the
 1000-vehicle ladder (healthy and first spring at 10 %) at resolution 1/6 and 0.01 (221 orders).
-Goal (issue 2): resolution 0.01 in under 1 s per fit, same J.
+Goal: resolution 0.01 in under 1 s per fit, same J.
 
 Usage: ``.venv/bin/python benchmarks/bench_identification.py`` — prints a markdown table and
 writes ``benchmarks/results/identification.json``.

@@ -1,6 +1,6 @@
 """Benchmark: damage localisation over all candidates, and the cost of the order bootstrap.
 
-Localisation (issue 6 goal: all 254 candidates of the 7-layer tree in under 1 s): building the
+Localisation (goal: all 254 candidates of the 7-layer tree in under 1 s): building the
 Möbius candidate set (once per set of lines) and ranking every candidate for one measured
 response (:func:`fracmon_ros.core.diagnosis.localization.localize`), for the 7-layer tree (25
 lines) and

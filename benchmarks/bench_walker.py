@@ -1,4 +1,4 @@
-"""Benchmark: walker simulation speed at equal accuracy (issue 4).
+"""Benchmark: walker simulation speed at equal accuracy.
 
 Compares, in simulated seconds per wall-clock second,
 

@@ -1,5 +1,5 @@
 # The walker's PD^q controller probed alone, so that the identifier recovers its order q online
-# (issue 4), under the namespace /walker_probe:
+# (docs/science.md#controller-probe), under the namespace /walker_probe:
 #
 #   walker_sim --ros-args --params-file config/walker_probe.yaml -r __ns:=/walker_probe
 #   identifier --ros-args --params-file config/walker_probe.yaml -r __ns:=/walker_probe

@@ -1,4 +1,4 @@
-"""The walker scenario of ``fracmon demo``: walk, take a kick, recover (issue 4).
+"""The walker scenario of ``fracmon demo``: walk, take a kick, recover.
 
 :func:`run_walker_demo` starts ``recorder`` (unless ``--no-record``) and ``walker_sim``
 (``--ros-args --params-file config/walker.yaml -r __ns:=/walker``) as separate processes, prints

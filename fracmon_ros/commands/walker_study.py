@@ -1,4 +1,4 @@
-"""``fracmon walker-study``: the PD^q q sweep on the walker's disturbance case (issue 4).
+"""``fracmon walker-study``: the PD^q q sweep on the walker's disturbance case.
 
 Runs :func:`fracmon_ros.core.walker.run_walker_study` (PD's ten-step window, the q sweep, the
 reduced-gain search at the best q), writes ``walker_study.{csv,md,json}`` and the figures to

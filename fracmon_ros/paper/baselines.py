@@ -1,4 +1,4 @@
-"""Identification methods a user would pick instead of ours, on the same data (issue 5, ch. 4).
+"""Identification methods a user would pick instead of ours, on the same data (ch. 4).
 
 All methods fit a model with a constant numerator over a denominator of fractional powers,
 

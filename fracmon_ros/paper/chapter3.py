@@ -6,7 +6,7 @@ the full tree for the root-acceleration input), ``ch3-damage`` (k₁₁ and b₁
 ``ch3-infinite`` (infinite tree with its first layer changed), ``ch3-progression`` (damage along
 the critical components of a 7-layer tree).
 
-Time-domain set-up (our reading of the dissertation's eq. 3.5; DESIGN.md §1).  The half-order
+Time-domain set-up (our reading of the dissertation's eq. 3.5; docs/science.md).  The half-order
 model ``m ẍ_last + √(kb) D^½ x_last = √(kb) D^½ x₁₁`` describes a mass ``m`` joined to the moving
 input node through the tree's admittance ``Y(s) ≈ √(kb) s^½``.  We therefore take the tree of
 ``n`` layers, replace the ground its last layer's branches end on by **one rigid end mass** ``m``

@@ -127,7 +127,7 @@ REFERENCE = {
     "ladder spring:1=0.1 @0.01": {"dominant": [0.44]},
     "ladder spring:1=0.01 @0.01": {"dominant": [0.22]},
 }
-"""Results DESIGN.md quotes from the dissertation (J, dominant order, transfer function)."""
+"""Results the dissertation reports (J, dominant order, transfer function; ch. 4)."""
 
 
 def tree_case(damage: Sequence[str] = (), layers: int = 7, k: float = 2.0, b: float = 1.0,
@@ -393,7 +393,7 @@ def part_tree(out: PartWriter) -> None:
     rows = [_fit_row(c.label, identify(c), REFERENCE.get(c.label)) for c in refs]
     rows = [r[:-2] + [REFERENCE[c.label]["tf"]] + r[-2:] for r, c in zip(rows, refs, strict=True)]
     out.table(_FIT_HEADERS[:-2] + ["dissertation F(s)"] + _FIT_HEADERS[-2:], rows,
-              caption="The three reference cases (DESIGN.md §1).")
+              caption="The three reference cases (dissertation ch. 4).")
     _bode_overlay(out, "reference",
                   "7-layer massless tree (k = 2, b = 1): healthy, first spring at 10 %, first "
                   "damper at 10 %; exact response at the 25 identification frequencies (markers) "

@@ -40,7 +40,7 @@ __all__ = ["finite_tree_admittance", "SineRun", "sine_run", "local_order", "part
            "part_tree", "LADDER_K", "LADDER_B", "TREE_K", "TREE_B"]
 
 LADDER_K, LADDER_B = 20.0, 1.0
-"""Ladder of the sinusoidal experiment (the dissertation's constants are not in DESIGN.md; with
+"""Ladder of the sinusoidal experiment (the dissertation's constants are not available here; with
 these the phase at 20π rad/s corresponds to order ≈ 0.84, close to the quoted 0.85)."""
 
 TREE_K, TREE_B = 1.0, 1.0
@@ -195,7 +195,7 @@ def part_ladder(out: PartWriter) -> None:
                       "frequency below which the finite length shows.")
 
     out.paragraph(
-        "Sinusoidal drive. DESIGN.md does not give the constants of the dissertation's "
+        "Sinusoidal drive. We do not have the constants of the dissertation's "
         f"1000-layer ladder; we use k = {LADDER_K:g} N/m, b = {LADDER_B:g} N·s/m, massless, for "
         "which the phase at 20π rad/s corresponds to order 0.84, next to the quoted 0.85 (the "
         "chapter-4 ladder, k = 100, would give 0.67 there; see the last figure). The model gain "

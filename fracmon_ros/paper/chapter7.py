@@ -1,7 +1,7 @@
 """Beyond the dissertation (its §7.2 outlook): order spectrum, localisation, detection rates.
 
 The dissertation detects that the order moved; these parts show what the project adds on top
-(issue 6): where in the band the order moved (order spectrum), which component and how badly
+of it: where in the band the order moved (order spectrum), which component and how badly
 (localisation by fitting the network model), and how reliably a shift is detected against the
 noise (ROC).  Noise is the frequency-domain model of
 :mod:`fracmon_ros.core.identification.uncertainty`:

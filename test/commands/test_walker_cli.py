@@ -1,4 +1,4 @@
-"""``fracmon walker-study`` through the real console entry point (issue 4)."""
+"""``fracmon walker-study`` through the real console entry point."""
 
 import json
 import subprocess

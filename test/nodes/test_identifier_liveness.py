@@ -1,4 +1,4 @@
-"""The identifier node stays live and honest under attack (issue 9): real processes.
+"""The identifier node stays live and honest under attack: real processes.
 
 A huge valid block, absurd amplitudes, sequence glitches, a second identifier in the namespace,
 SIGINT while it works. Each test feeds one identifier from ``helpers/garbage_source.py

@@ -11,7 +11,7 @@ import pytest
 from fracmon_ros.core.walker import DISTURBANCE_STATE, make_controller, simulate_walker
 from fracmon_ros.core.walker.stream import WalkerStream, initial_walker_state
 
-ORBIT_STEP = 0.4445  # m, PD's periodic gait on flat ground (DESIGN.md)
+ORBIT_STEP = 0.4445  # m, PD's periodic gait on flat ground (docs/science.md#walker)
 # ∫|h| per step is a quadrature state of ~1e-4 (h stays near the constraint), so its error
 # control is atol = 1e-10 per solver step, and each zero of h is a kink of |h| that DOP853's
 # error estimate does not see.  The block run restarts the solver at every block boundary, so

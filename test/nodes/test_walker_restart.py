@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import pytest
 
-ORBIT_STEP = 0.4445  # m, PD's periodic gait on flat ground (DESIGN.md)
+ORBIT_STEP = 0.4445  # m, PD's periodic gait on flat ground (docs/science.md#walker)
 BLOCK = 50  # walker_sim's default block_size
 
 

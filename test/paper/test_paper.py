@@ -15,7 +15,7 @@ from fracmon_ros.paper import PARTS, chapter3, chapter4, chapter5, part_names, r
 from fracmon_ros.paper.lti import mechanical_state_space, rewire_ground, simulate
 from fracmon_ros.paper.report import Progress
 
-# ------------------------------------------------------------- DESIGN.md reference results
+# ---------------------------------------------------------- dissertation reference results
 
 
 @pytest.mark.parametrize("case", chapter4.tree_reference_cases(), ids=lambda c: c.label)

@@ -14,7 +14,7 @@ for any useful fit) and fit the non-negative denominator coefficients ``d_k`` �
 models, without the flat direction.  Optional further numerator orders ``β_j`` add ``n_j s^{β_j}``
 (``n_j ≥ 0``).
 
-Conditioning (DESIGN.md §1): the columns ``(jω)^α`` span many decades when the band is far from
+Conditioning (docs/science.md): the columns ``(jω)^α`` span many decades when the band is far from
 1 rad/s, and plain SQP then lands in different local minima on float rounding alone.  We therefore
 fit in the normalised frequency ``ŝ = s/ω₀`` (ω₀ = geometric centre of the band; coefficients map
 back as ``d_k = d̂_k ω₀^(−α_k)``), start from single-order models matched in gain at ω₀ (the

@@ -17,7 +17,7 @@ complex noise of variance ``4σ²/(N P)``, hence
 
 For a flat output spectrum (``u_k = 1``, amplitudes ∝ 1/|G|) this is ``10^(−SNR/20)·sqrt(K/(NP))``:
 the ``N/K`` processing gain of a periodic excitation.  The reference measurement
-(DESIGN.md §1: 25 lines, period 154.7 s, sampled at 100 Hz, one period) has ``N = 15470``, so
+(docs/science.md#frf-estimation: 25 lines, period 154.7 s, 100 Hz, one period) has ``N = 15470``, so
 40 dB gives ``σ = 4.0e−4`` per line.  (A stricter convention without the processing gain, "per-line
 SNR", is ``samples_per_period = lines``, ``periods = 1``: σ = 10^(−SNR/20)/√2 ≈ 0.7 % at 40 dB.)
 
@@ -100,7 +100,7 @@ __all__ = [
 ]
 
 REFERENCE_SAMPLES_PER_PERIOD = 15470
-"""Samples per period of the reference multisine: 154.7 s at 100 Hz (DESIGN.md §1)."""
+"""Samples per period of the reference multisine: 154.7 s at 100 Hz (docs/science.md)."""
 
 _ACTIVE = 1e-9  # as identification.ACTIVE_THRESHOLD
 

@@ -50,7 +50,8 @@ A run of ``clock_restart_blocks`` contiguous blocks, all "backwards" or "duplica
 excitation's sample clock restarted (e.g. a restarted sweep_excitation): the stream
 resynchronises to it, transient discarded.
 
-Per estimate, beyond the grid fit (issue 6; each part switchable in :class:`MonitorConfig`):
+Per estimate, beyond the grid fit (each part switchable in :class:`MonitorConfig`;
+docs/science.md#online-monitoring):
 
 * **confidence intervals** of the dominant, share-weighted mean and continuous orders, by the
   parametric bootstrap of :func:`~fracmon_ros.core.identification.uncertainty.order_confidence`

@@ -1,4 +1,4 @@
-"""Two-link walker with PD and PD^q virtual-constraint control (dissertation ch. 6; DESIGN.md §1).
+"""Two-link walker with PD and PD^q virtual-constraint control (dissertation ch. 6).
 
 Modules: :mod:`.dynamics` (model, energy, momenta, heel strike), :mod:`.control`
 (virtual constraint, feedback linearisation, controllers), :mod:`.simulate`

@@ -1,7 +1,7 @@
 """Virtual constraint, feedback linearisation and the PD / PD^q walker controllers.
 
 Leyden, *System Monitoring by Tracking Fractional Order* (dissertation, 2018),
-ch. 6; DESIGN.md §1 ("Walker (ch. 6)").
+ch. 6; docs/science.md#walker.
 
 Virtual constraint.  The output to be zeroed is
 
@@ -22,7 +22,7 @@ Feedback linearisation.  With ``H = [1, −z'(θ2)]`` and
     L_f²h = H D⁻¹(−C θ̇ − G) − z''(θ2) θ̇2²,   L_g L_f h = H D⁻¹ B,
 
 and ``u = (v − L_f²h) / L_g L_f h`` gives ``ḧ = v``.  It fails where
-``L_g L_f h`` reaches 0 (the disturbance case's failure mode, DESIGN.md).
+``L_g L_f h`` reaches 0 (the disturbance case's failure mode at low gains).
 
 Controllers on ``ḧ = v``:
 
@@ -35,7 +35,7 @@ Controllers on ``ḧ = v``:
   ``D¹h = ḣ``), so it *is* PD, with no states.
 
 Conventions for the controller state (the dissertation leaves them open; the
-PD^q outcome depends on them, DESIGN.md):
+PD^q outcome depends on them, docs/science.md#walker):
 
 * ``init`` — the state at t = 0: ``"zero_v"`` (default) chooses the
   minimum-norm ``x(0)`` with ``v(0) = 0``; ``"pd_v"`` chooses it so that
@@ -90,9 +90,9 @@ ResetMode = Literal["continuous_v", "continuous_state", "reinit"]
 _INIT_MODES: tuple[str, ...] = ("zero_v", "pd_v", "zero_state")
 _RESET_MODES: tuple[str, ...] = ("continuous_v", "continuous_state", "reinit")
 
-#: Coefficients of z(θ2) in ascending powers of θ2 (dissertation ch. 6; DESIGN.md).
+#: Coefficients of z(θ2) in ascending powers of θ2 (dissertation ch. 6).
 Z_COEFFS: tuple[float, ...] = (0.469, 3.06, -17.9, -21.0, 170.0)
-#: Default gains: they walk the nominal gait and recover the disturbance case (DESIGN.md).
+#: Default gains: they walk the nominal gait and recover the disturbance case (docs/science.md).
 DEFAULT_KP: float = 400.0
 DEFAULT_KD: float = 60.0
 

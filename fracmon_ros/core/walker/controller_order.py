@@ -1,9 +1,9 @@
 """Identify the order of the walker's PD^q controller from sampled h → v data.
 
-Issue 4: "run on the controller's h→v relation, the identifier recovers the controller
-order q".  The walker's gait alone is a poor excitation (one dominant step frequency), so
-the check drives the controller itself, the very realisation the walker integrates
-(:class:`.control.FractionalPDController`: ``ẋ = A x + B h``, ``y = C x + D h ≈ D^q h``,
+Run on the controller's h→v relation, the identifier recovers the controller order q
+(docs/science.md#controller-probe).  The walker's gait alone is a poor excitation (one dominant
+step frequency), so the check drives the controller itself, the very realisation the walker
+integrates (:class:`.control.FractionalPDController`: ``ẋ = A x + B h``, ``y = C x + D h ≈ D^q h``,
 ``v = −(K_D y + K_P h)``), with a periodic multisine ``h(t)`` around the Padé point ``s0``
 and identifies the fractional model of chapter 4 from the samples:
 

@@ -2,7 +2,7 @@
 
 Model of Leyden, *System Monitoring by Tracking Fractional Order* (dissertation,
 Notre Dame 2018), ch. 6, with the matrices and the impact map as checked in
-DESIGN.md §1 ("Walker (ch. 6)").
+docs/science.md#walker.
 
 Coordinates: ``θ2`` is the stance leg's angle from the vertical (hip at
 ``l·(sin θ2, cos θ2)`` with the stance foot at the origin, ``x`` forward, ``y`` up),
@@ -82,7 +82,7 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class WalkerParams:
-    """Physical parameters of the two-link walker (dissertation ch. 6; DESIGN.md §1).
+    """Physical parameters of the two-link walker (dissertation ch. 6).
 
     Attributes:
         l: leg length [m] (1 m).

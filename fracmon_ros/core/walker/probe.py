@@ -1,8 +1,8 @@
 """Controller probe: the walker's PD^q controller driven by a multisine on ``h``, in blocks.
 
-The pure core of ``walker_sim``'s ``mode: controller_probe`` (issue 4: "run on the controller's
-h→v relation, the identifier recovers the controller order q").  The walking gait is a poor
-excitation (one step frequency), so the probe drives the controller itself — the very
+The pure core of ``walker_sim``'s ``mode: controller_probe`` (docs/science.md#controller-probe:
+on the controller's h→v relation the identifier recovers the controller order q).  The walking
+gait is a poor excitation (one step frequency), so the probe drives the controller itself — the very
 state-space realisation the walker integrates (:class:`.control.FractionalPDController`:
 ``ẋ = A x + B h``, ``y = C x + D h ≈ D^q h``, ``v = −(K_D y + K_P h)``) — with a periodic
 multisine ``h(t)`` about the Padé point ``s0``, and hands out the samples block by block, the

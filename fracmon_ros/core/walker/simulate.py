@@ -1,7 +1,7 @@
 """Event-accurate hybrid simulation of the controlled walker, per-step records, periodic gait.
 
 Leyden, *System Monitoring by Tracking Fractional Order* (dissertation, 2018),
-ch. 6; DESIGN.md §1 ("Walker (ch. 6)").
+ch. 6; docs/science.md#walker.
 
 Between heel strikes the closed loop is the ODE (see :mod:`.dynamics` and
 :mod:`.control`)
@@ -66,9 +66,9 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Start state ``[θ1, θ2, θ̇1, θ̇2]`` of the dissertation's test case (ch. 6; DESIGN.md).
+#: Start state ``[θ1, θ2, θ̇1, θ̇2]`` of the dissertation's test case (ch. 6).
 NOMINAL_STATE: tuple[float, float, float, float] = (-0.25, -0.15, 2.1, 0.46)
-#: The same state disturbed to ``θ̇2 = 4.2 rad/s`` (DESIGN.md §1).
+#: The same state disturbed to ``θ̇2 = 4.2 rad/s`` (ch. 6).
 DISTURBANCE_STATE: tuple[float, float, float, float] = (-0.25, -0.15, 2.1, 4.2)
 
 

@@ -2,7 +2,7 @@
 
 Leyden, *System Monitoring by Tracking Fractional Order* (dissertation, 2018),
 ch. 6 (reported: q = 0.93 best, 24 % less ``∫|h|`` than PD; with 32 % less K_P
-and 16 % less K_D PD^q matches PD's ``∫|h|`` with less hip torque); DESIGN.md §1.
+and 16 % less K_D PD^q matches PD's ``∫|h|`` with less hip torque); docs/science.md#walker.
 
 Procedure (:func:`run_walker_study`):
 
@@ -49,7 +49,7 @@ __all__ = [
     "write_walker_study_outputs",
 ]
 
-#: q = 0.90 … 1.00 in steps of 0.01 (issue 4).
+#: q = 0.90 … 1.00 in steps of 0.01.
 DEFAULT_Q_VALUES: tuple[float, ...] = tuple(round(0.90 + 0.01 * i, 2) for i in range(11))
 
 CONVENTIONS = (

@@ -60,7 +60,7 @@ def test_grid_of_factors_has_the_same_values(tree_set):
 
 
 def test_critical_single_damage_at_40_db_is_found(tree_set):
-    """Issue 6 target: true component in the top three in ≥ 90 % of seeded trials, factor within
+    """Target: true component in the top three in ≥ 90 % of seeded trials, factor within
     20 % — every critical component, factors 0.5 and two log-uniform draws in [0.05, 0.5]."""
     sigma = line_noise_std(40.0, TREE_W.size)
     rng = np.random.default_rng(20240601)

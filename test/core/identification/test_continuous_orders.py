@@ -17,7 +17,7 @@ TREE_W = 10 ** np.linspace(-0.8, 1.6, 25)
 
 
 def test_stiff_first_spring_gives_about_0_59():
-    """Issue 6: spring:1:1 = 100 on the 7-layer tree, 25 lines 10^-0.8…10^1.6 → ≈ 0.59
+    """spring:1:1 = 100 on the 7-layer tree, 25 lines 10^-0.8…10^1.6 → ≈ 0.59
     (the dissertation's value on a 0.01 grid), here without any grid."""
     g = tree_compliance(TreeSpec(7, damage=("spring:1:1=100",)), TREE_W)
     grid = fit_fractional_model(TREE_W, g)

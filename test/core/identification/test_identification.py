@@ -1,4 +1,4 @@
-"""Fractional-order identification: the dissertation's reference results (DESIGN.md §1)."""
+"""Fractional-order identification: the dissertation's reference results (docs/science.md)."""
 
 import numpy as np
 import pytest

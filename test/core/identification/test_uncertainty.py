@@ -1,4 +1,4 @@
-"""Order uncertainty: noise model, fast refits, bootstrap coverage, alert design (issue 6)."""
+"""Order uncertainty: noise model, fast refits, bootstrap coverage, alert design."""
 
 import math
 
@@ -104,7 +104,7 @@ def test_confidence_interval_coverage():
 
 
 def test_false_alarms_in_1000_healthy_estimates():
-    """Issue 6 target: fewer than one false alarm in 1000 healthy estimates at 40 dB (design
+    """Target: fewer than one false alarm in 1000 healthy estimates at 40 dB (design
     1e-4 per estimate).  Estimates by the fast warm-started refits (equal to the full fit,
     test above)."""
     g = tree_compliance(TreeSpec(7), TREE_W)
@@ -131,7 +131,7 @@ def test_false_alarms_in_1000_healthy_estimates():
 
 
 def test_detection_of_half_strength_first_spring_and_damper():
-    """Issue 6 target: k₁₁ ≤ 0.5k or b₁₁ ≤ 0.5b detected in ≥ 99 % of trials within two
+    """Target: k₁₁ ≤ 0.5k or b₁₁ ≤ 0.5b detected in ≥ 99 % of trials within two
     estimates (two excitation periods) at 40 dB."""
     table = roc_table(snr_db=(40.0,), factors=(0.5, 0.1), trials=100, n_boot=50, rng=6)
     for row in table.rows:

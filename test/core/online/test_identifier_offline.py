@@ -309,7 +309,7 @@ def test_ladder_signatures_name_spring_loss():
     assert DamageDetector(base, signatures=sigs).assess(est[1]).kind_name == "stiffness_loss"
 
 
-# -- bounded lag, absurd data, sequence glitches (issue 9) -------------------------------------
+# -- bounded lag, absurd data, sequence glitches ----------------------------------------------
 def test_skipping_stale_windows_keeps_the_detection(plan, healthy_run):
     """A consumer that falls behind ingests every block but estimates only the newest window:
     the skips are counted, each estimate says how many it follows, and the spring damage is

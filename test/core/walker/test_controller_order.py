@@ -1,4 +1,4 @@
-"""The identifier recovers the walker controller's order q from sampled h → v data (issue 4)."""
+"""The identifier recovers the walker controller's order q from sampled h → v data."""
 
 import math
 

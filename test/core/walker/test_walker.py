@@ -1,4 +1,4 @@
-"""Tests of the two-link walker core (dissertation ch. 6; DESIGN.md §1 "Walker"; issue 4)."""
+"""Tests of the two-link walker core (dissertation ch. 6; docs/science.md#walker)."""
 
 from __future__ import annotations
 
@@ -261,7 +261,7 @@ def pd_disturbance() -> object:
 
 
 def test_periodic_gait_fixed_point(gait: object) -> None:
-    """Poincaré-map root (own Newton/hybr solve) matches DESIGN.md's fixed point."""
+    """Poincaré-map root (own Newton/hybr solve) matches docs/science.md#walker."""
     fp = gait
     th2, w1, w2 = fp.section_state  # type: ignore[attr-defined]
     assert fp.residual < 1e-9  # type: ignore[attr-defined]
@@ -309,7 +309,7 @@ def test_disturbance_case_recovers_under_pd(pd_disturbance: object, gait: object
 
 
 def test_disturbance_case_fails_with_low_gains() -> None:
-    """DESIGN.md: the push needs high gains; at (200, 30) the decoupling term vanishes."""
+    """The push needs high gains; at (200, 30) the decoupling term vanishes."""
     run = simulate_walker(DISTURBANCE_STATE, PDController(200.0, 30.0), P, n_steps=10)
     assert run.status == "singular" and run.n_steps < 10
 
@@ -400,7 +400,7 @@ def test_continuous_v_through_impacts() -> None:
 
 
 def test_walker_study_small_sweep(tmp_path: object) -> None:
-    """Sweep q ∈ {0.94, 0.96, 0.97, 1} at (400, 60); DESIGN.md: 26–37 % less ∫|h| for 0.94…0.97."""
+    """Sweep q ∈ {0.94, 0.96, 0.97, 1} at (400, 60); expected 26–37 % less ∫|h| for 0.94…0.97."""
     res = run_walker_study(
         q_values=(0.94, 0.96, 0.97, 1.0), kd_step=0.04, rp_tol=0.02, max_reduction=0.4
     )

@@ -1,7 +1,7 @@
 """``walker_sim`` in ``mode: controller_probe``: the identifier recovers the controller order q.
 
-Issue 4: "sample blocks (torque as force, h as displacement) that the identifier can consume: run
-on the controller's h→v relation, the identifier recovers the controller order q within 0.05".
+The goal: sample blocks (torque as force, h as displacement) that the identifier can consume; run
+on the controller's h→v relation, the identifier recovers the controller order q within 0.05.
 The probe drives the walker's PD^q controller alone with a multisine on h and publishes the
 plan and blocks with force = the controller's D^q h estimate (``X/F = 1/R_n ≈ s^−q``).
 
