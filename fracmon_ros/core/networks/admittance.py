@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["series", "element_admittance", "check_network_constants", "per_node"]
 
 
@@ -41,7 +43,7 @@ def element_admittance(element: str, constant: float, s: np.ndarray) -> np.ndarr
         return np.full(s.shape, constant, dtype=complex)
     if element == "damper":
         return constant * s
-    raise ValueError(f"element {element!r} is not 'spring' or 'damper'")
+    raise ConfigurationError(f"element {element!r} is not 'spring' or 'damper'")
 
 
 def per_node(values: float | np.ndarray, count: int, what: str) -> np.ndarray:
@@ -49,16 +51,16 @@ def per_node(values: float | np.ndarray, count: int, what: str) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     arr = np.full(count, float(arr)) if arr.ndim == 0 else arr
     if arr.shape != (count,):
-        raise ValueError(f"{what} must be one number or {count} numbers, got {arr.size}")
+        raise ConfigurationError(f"{what} must be one number or {count} numbers, got {arr.size}")
     if np.any(~np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{what} must be finite and non-negative")
+        raise ConfigurationError(f"{what} must be finite and non-negative")
     return arr
 
 
 def check_network_constants(size_label: str, size: int, k: float, b: float) -> None:
     """Validate a builder's size (whole, ≥ 1) and nominal constants (finite, > 0)."""
     if int(size) != size or size < 1:
-        raise ValueError(f"{size_label} = {size} must be a whole number ≥ 1")
+        raise ConfigurationError(f"{size_label} = {size} must be a whole number ≥ 1")
     for label, value in (("k", k), ("b", b)):
         if not np.isfinite(value) or value <= 0:
-            raise ValueError(f"{label} = {value} must be finite and positive")
+            raise ConfigurationError(f"{label} = {value} must be finite and positive")

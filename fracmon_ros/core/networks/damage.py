@@ -16,6 +16,8 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["Damage", "damage_map", "merge_damages", "parse_damage", "parse_damages"]
 
 _ELEMENTS = ("spring", "damper")
@@ -39,35 +41,38 @@ class Damage:
 
 
 def parse_damage(spec: str) -> Damage:
-    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string; raise ValueError saying what is wrong."""
+    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string; raise ConfigurationError saying what is wrong."""
     text = spec.strip()
     if "[" in text or "]" in text:
-        raise ValueError(f"damage {spec!r}: brackets are not part of the damage syntax; give "
-                         "several damages comma-separated (spring:1:1=0.1,damper:2:1=0.5) or as "
-                         "a list of strings (a YAML list such as [spring:1:1=0.1] is one for "
-                         "fracmon param set and ros2 param set)")
+        raise ConfigurationError(
+            f"damage {spec!r}: brackets are not part of the damage syntax; give "
+            "several damages comma-separated (spring:1:1=0.1,damper:2:1=0.5) or as "
+            "a list of strings (a YAML list such as [spring:1:1=0.1] is one for "
+            "fracmon param set and ros2 param set)")
     if "=" not in text:
-        raise ValueError(f"damage {spec!r}: expected ELEMENT:ADDRESS=FACTOR, "
-                         "e.g. spring:1:1=0.1 (tree) or damper:25=5 (ladder)")
+        raise ConfigurationError(f"damage {spec!r}: expected ELEMENT:ADDRESS=FACTOR, "
+                                 "e.g. spring:1:1=0.1 (tree) or damper:25=5 (ladder)")
     target, _, factor_text = text.partition("=")
     parts = target.strip().split(":")
     element = parts[0].strip().lower()
     if element not in _ELEMENTS:
-        raise ValueError(f"damage {spec!r}: unknown element {parts[0]!r}, "
-                         f"use one of {', '.join(_ELEMENTS)}")
+        raise ConfigurationError(f"damage {spec!r}: unknown element {parts[0]!r}, "
+                                 f"use one of {', '.join(_ELEMENTS)}")
     if len(parts) < 2:
-        raise ValueError(f"damage {spec!r}: missing address after {element!r}")
+        raise ConfigurationError(f"damage {spec!r}: missing address after {element!r}")
     try:
         address = tuple(int(p) for p in parts[1:])
     except ValueError:
-        raise ValueError(f"damage {spec!r}: address {':'.join(parts[1:])!r} must be "
-                         "whole numbers") from None
+        raise ConfigurationError(f"damage {spec!r}: address {':'.join(parts[1:])!r} must be "
+                                 "whole numbers") from None
     try:
         factor = float(factor_text)
     except ValueError:
-        raise ValueError(f"damage {spec!r}: factor {factor_text!r} is not a number") from None
+        raise ConfigurationError(
+            f"damage {spec!r}: factor {factor_text!r} is not a number") from None
     if math.isnan(factor) or factor < 0:
-        raise ValueError(f"damage {spec!r}: factor must be ≥ 0 (0 removes, inf makes rigid)")
+        raise ConfigurationError(
+            f"damage {spec!r}: factor must be ≥ 0 (0 removes, inf makes rigid)")
     return Damage(element, address, factor)
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.networks.admittance import (
     check_network_constants,
     element_admittance,
@@ -47,10 +48,11 @@ class LadderSpec:
         object.__setattr__(self, "damage", tuple(parse_damages(self.damage)))
         for d in self.damage:
             if len(d.address) != 1:
-                raise ValueError(f"damage {d}: a ladder component is {d.element}:P")
+                raise ConfigurationError(f"damage {d}: a ladder component is {d.element}:P")
             top = self.vehicles - 1 if d.element == "spring" else self.vehicles
             if not 1 <= d.address[0] <= top:
-                raise ValueError(f"damage {d}: {d.element} {d.address[0]} is outside 1…{top}")
+                raise ConfigurationError(
+                    f"damage {d}: {d.element} {d.address[0]} is outside 1…{top}")
 
     @property
     def vehicle_masses(self) -> np.ndarray:
@@ -79,8 +81,8 @@ def ladder_network(spec: LadderSpec) -> Network:
         branches.append(Branch(p - 1, GROUND, "damper", c=spec.b * spec.factor("damper", p),
                                name=f"damper:{p}"))
     if any(np.isinf(br.k) or np.isinf(br.c) for br in branches):
-        raise ValueError("a rigid (factor inf) component has no finite network matrix; "
-                         "use ladder_compliance for it")
+        raise ConfigurationError("a rigid (factor inf) component has no finite network matrix; "
+                                 "use ladder_compliance for it")
     return Network(masses=spec.vehicle_masses, branches=branches, input_node=0,
                    name=f"ladder{spec.vehicles}")
 

@@ -25,6 +25,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.networks.admittance import series
 
 __all__ = ["ladder_limit_admittance", "ladder_input_admittance_limit", "tree_limit_admittance",
@@ -120,7 +121,7 @@ def half_order_band_widths(max_layers: int = 100, k: float = 2.0, b: float = 1.0
     size at once.  Returns ``layers``, ``low``, ``high`` (band edges, log10 rad/s) and ``width``.
     """
     if max_layers < 1:
-        raise ValueError(f"max_layers = {max_layers} must be ≥ 1")
+        raise ConfigurationError(f"max_layers = {max_layers} must be ≥ 1")
     centre = np.log10(k / b)
     if decades is None:
         half = 3.0 + 0.35 * max_layers  # the band grows ~n·log10(2)/2 each side; keep margin

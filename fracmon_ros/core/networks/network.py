@@ -22,6 +22,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["GROUND", "Branch", "Network"]
 
 GROUND = -1
@@ -52,17 +54,18 @@ class Branch:
     def __post_init__(self) -> None:
         label = self.name or str((self.a, self.b))
         if self.kind not in _KINDS:
-            raise ValueError(f"branch {self.name or (self.a, self.b)}: kind {self.kind!r} "
-                             f"is not one of {', '.join(_KINDS)}")
+            raise ConfigurationError(f"branch {self.name or (self.a, self.b)}: kind {self.kind!r} "
+                                     f"is not one of {', '.join(_KINDS)}")
         if self.a == self.b:
-            raise ValueError(f"branch {label} joins node {self.a} to itself")
+            raise ConfigurationError(f"branch {label} joins node {self.a} to itself")
         if self.kind == "admittance" and self.admittance is None:
-            raise ValueError(f"branch {self.name or (self.a, self.b)}: kind 'admittance' needs an "
-                             "admittance function")
+            raise ConfigurationError(
+                f"branch {self.name or (self.a, self.b)}: kind 'admittance' needs an "
+                "admittance function")
         for const, value in (("k", self.k), ("c", self.c)):
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"branch {label}: {const} = {value} must be finite and "
-                                 "non-negative")
+                raise ConfigurationError(f"branch {label}: {const} = {value} must be finite and "
+                                         "non-negative")
 
     def value(self, s: np.ndarray) -> np.ndarray:
         """Admittance ``Y(s)`` of this branch at the complex frequencies ``s``."""
@@ -88,17 +91,17 @@ class Network:
     def __post_init__(self) -> None:
         self.masses = np.asarray(self.masses, dtype=float)
         if self.masses.ndim != 1 or self.masses.size == 0:
-            raise ValueError("masses must be a non-empty 1-D array, one entry per node")
+            raise ConfigurationError("masses must be a non-empty 1-D array, one entry per node")
         if np.any(~np.isfinite(self.masses)) or np.any(self.masses < 0):
-            raise ValueError("masses must be finite and non-negative")
+            raise ConfigurationError("masses must be finite and non-negative")
         n = self.n_nodes
         if not 0 <= self.input_node < n:
-            raise ValueError(f"input_node {self.input_node} is outside 0…{n - 1}")
+            raise ConfigurationError(f"input_node {self.input_node} is outside 0…{n - 1}")
         for br in self.branches:
             for end in (br.a, br.b):
                 if end != GROUND and not 0 <= end < n:
-                    raise ValueError(f"branch {br.name or (br.a, br.b)} names node {end}, "
-                                     f"valid nodes are 0…{n - 1} and GROUND")
+                    raise ConfigurationError(f"branch {br.name or (br.a, br.b)} names node {end}, "
+                                             f"valid nodes are 0…{n - 1} and GROUND")
 
     @property
     def n_nodes(self) -> int:
@@ -138,8 +141,9 @@ class Network:
     def _require_lumped(self) -> None:
         general = [br.name or str((br.a, br.b)) for br in self.branches if br.kind == "admittance"]
         if general:
-            raise ValueError(f"branches {general} are general admittances; mass, damping and "
-                             "stiffness matrices exist only for spring/damper networks")
+            raise ConfigurationError(
+                f"branches {general} are general admittances; mass, damping and "
+                "stiffness matrices exist only for spring/damper networks")
 
     def admittance_matrix(self, s: complex) -> sp.csc_matrix:
         """Nodal admittance matrix 𝒴(s) of eq. (1) at one complex frequency."""
@@ -168,7 +172,7 @@ class Network:
             elif method == "dense":
                 x = np.linalg.solve(mat.toarray(), rhs)
             else:
-                raise ValueError(f"method {method!r} is not 'sparse' or 'dense'")
+                raise ConfigurationError(f"method {method!r} is not 'sparse' or 'dense'")
             out[idx] = x[self.input_node]
         return out
 

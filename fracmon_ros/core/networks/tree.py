@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.networks.admittance import (
     check_network_constants,
     element_admittance,
@@ -73,13 +74,13 @@ class TreeSpec:
 
 def _check_tree_address(d: Damage, layers: int) -> None:
     if len(d.address) != 2:
-        raise ValueError(f"damage {d}: a tree component is {d.element}:LAYER:INDEX")
+        raise ConfigurationError(f"damage {d}: a tree component is {d.element}:LAYER:INDEX")
     layer, index = d.address
     if not 1 <= layer <= layers:
-        raise ValueError(f"damage {d}: layer {layer} is outside 1…{layers}")
+        raise ConfigurationError(f"damage {d}: layer {layer} is outside 1…{layers}")
     if not 1 <= index <= 2 ** (layer - 1):
-        raise ValueError(f"damage {d}: index {index} is outside 1…{2 ** (layer - 1)} "
-                         f"for layer {layer}")
+        raise ConfigurationError(f"damage {d}: index {index} is outside 1…{2 ** (layer - 1)} "
+                                 f"for layer {layer}")
 
 
 def tree_node_id(layer: int, index: int) -> int:
@@ -111,8 +112,8 @@ def tree_network(spec: TreeSpec) -> Network:
             branches.append(Branch(parent, lower, "damper", c=spec.constant("damper", layer, index),
                                    name=f"damper:{layer}:{index}"))
     if any(np.isinf(br.k) or np.isinf(br.c) for br in branches):
-        raise ValueError("a rigid (factor inf) component has no finite network matrix; "
-                         "use tree_compliance for it")
+        raise ConfigurationError("a rigid (factor inf) component has no finite network matrix; "
+                                 "use tree_compliance for it")
     return Network(masses=masses, branches=branches, input_node=0, name=f"tree{spec.layers}")
 
 
