@@ -41,7 +41,7 @@ class Damage:
 
 
 def parse_damage(spec: str) -> Damage:
-    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string; raise ConfigurationError saying what is wrong."""
+    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string (ConfigurationError naming the fault)."""
     text = spec.strip()
     if "[" in text or "]" in text:
         raise ConfigurationError(
