@@ -2,8 +2,9 @@
 
 See :mod:`.runner` for the part list and the runner, :mod:`.report` for the Markdown/figure
 plumbing and the ``@part`` registration,
-:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` for the parts, :mod:`.baselines` for the
-comparison methods and :mod:`.lti` for the exact time-domain simulation with base motion.
+:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` for the parts and :mod:`.baselines` for the
+comparison methods; the time-domain runs use the core simulator
+(:mod:`fracmon_ros.core.simulation`).
 """
 
 from .runner import PARTS, get_part, part_names, run_report

@@ -13,8 +13,9 @@ input node through the tree's admittance ``Y(s) ≈ √(kb) s^½``.  We therefor
 (the last layer of robots holding one payload), prescribe the input node's motion ``x₁₁(t)``
 (acceleration 1 on [0, 1), −1 on [1, 2), 0 after) and compare the end mass's displacement with
 the model.  Intermediate nodes (layers 2 … n) may carry mass; the model neglects it.  The full
-network is simulated exactly (:mod:`.lti`, zero-order hold on the acceleration, exact here because
-its steps fall on samples); the model is stepped by Grünwald–Letnikov
+network is simulated exactly (:mod:`~fracmon_ros.core.simulation.simulator` with the input node's
+acceleration as input, zero-order hold, exact here because its steps fall on samples); the
+model is stepped by Grünwald–Letnikov
 (:func:`~fracmon_ros.core.fractional.models.solve_fractional_model`).
 """
 
@@ -34,16 +35,17 @@ from fracmon_ros.core.fractional.models import (
 )
 from fracmon_ros.core.networks.admittance import element_admittance, series
 from fracmon_ros.core.networks.limits import half_order_band, half_order_band_widths
+from fracmon_ros.core.networks.network import rewire_ground
 from fracmon_ros.core.networks.tree import (
     TreeSpec,
     critical_components,
     tree_compliance,
     tree_network,
 )
+from fracmon_ros.core.simulation.simulator import simulate
 
 from .baselines import order_text
 from .chapter4 import TREE_BAND, identify, tree_case
-from .lti import mechanical_state_space, rewire_ground, simulate
 from .report import PartWriter, bode_axes, bode_grid, db, fmt, part, phase_deg, plt
 
 __all__ = ["TREE_BAND", "tree_band_table", "band_width_fit", "RootMotionRun",
@@ -253,10 +255,9 @@ def root_motion_run(spec: TreeSpec, end_mass: float, order: float = 0.5,
         gain = (half_order_tree_model_gain(spec.k, spec.b) if order == 0.5 and not spec.damage
                 else damaged_model_gain(spec))
     net = rewire_ground(tree_network(spec), end_mass)
-    ss = mechanical_state_space(net, output_node=net.n_nodes - 1, prescribed_node=0)
     t = np.arange(int(round(t_end / dt)) + 1) * dt
     acc, disp = root_acceleration_test_input(t)
-    tree = simulate(ss, acc, dt, hold="zoh")
+    tree = simulate(net, acc, dt, hold="zoh", outputs=[net.n_nodes - 1], drive="acceleration")[:, 0]
     model = solve_fractional_model(disp, dt, order, gain, end_mass)
     return RootMotionRun(label or f"{spec.layers} layers", spec, end_mass, order, gain, t, disp,
                          tree, model)

@@ -5,8 +5,8 @@ ladder driven at 20π and π/2 rad/s against fractional models) and ``ch5-tree``
 against ``(Y1 Y2)^½``; a 5-layer tree driven at π/2 and 20π rad/s).
 
 Sinusoidal experiments.  A force ``F = sin(ω_d t)`` acts on the input node from rest.  The full
-network is simulated exactly (:mod:`.lti`, first-order hold — exact to O(Δt²) for a sine); the
-fractional model ``g D^q x = F`` is stepped by Grünwald–Letnikov
+network is simulated exactly (:mod:`~fracmon_ros.core.simulation.simulator`, first-order hold —
+exact to O(Δt²) for a sine); the fractional model ``g D^q x = F`` is stepped by Grünwald–Letnikov
 (:func:`~fracmon_ros.core.fractional.models.solve_fractional_force_model` with no mass).  The
 model gain is ``g = 1/(|G(jω_d)| ω_d^q)``, so that the model has the magnitude the network's
 frequency response shows at the drive frequency ("magnitudes attenuated as the frequency
@@ -31,9 +31,9 @@ from fracmon_ros.core.networks.limits import (
 )
 from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.simulation.simulator import simulate
 
 from .baselines import order_text
-from .lti import mechanical_state_space, simulate
 from .report import PartWriter, bode_grid, db, fmt, part, phase_deg, plt
 
 __all__ = ["finite_tree_admittance", "SineRun", "sine_run", "local_order", "part_ladder",
@@ -108,9 +108,7 @@ def sine_run(network: Network, g_drive: complex, omega: float, orders: Sequence[
     dt = 2 * np.pi / omega / samples_per_period
     t = np.arange(int(round(periods * samples_per_period)) + 1) * dt
     force = np.sin(omega * t)
-    ss = mechanical_state_space(network, output_node=network.input_node,
-                                force_node=network.input_node)
-    x = simulate(ss, force, dt, hold="foh")
+    x = simulate(network, force, dt, hold="foh")
     gains = {float(q): 1.0 / (abs(g_drive) * omega**q) for q in orders}
     models = {q: solve_fractional_force_model(force, dt, q, gain, 0.0)
               for q, gain in gains.items()}

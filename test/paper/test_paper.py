@@ -9,10 +9,8 @@ import numpy as np
 import pytest
 
 from fracmon_ros.core.fractional.models import root_acceleration_test_input
-from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.paper import PARTS, chapter3, chapter4, chapter5, part_names, run_report
-from fracmon_ros.paper.lti import mechanical_state_space, rewire_ground, simulate
 from fracmon_ros.paper.report import Progress
 
 # ---------------------------------------------------------- dissertation reference results
@@ -74,55 +72,6 @@ def test_band_width_power_law():
 # ------------------------------------------------------------------- time-domain machinery
 
 
-def test_base_motion_of_a_one_layer_tree_matches_its_ode():
-    # root driven by x11 = sin t: m ẍ + b ẋ + k x = b u̇ + k u has the steady state H(jω) u
-    k, b, m = 2.0, 1.0, 1.0
-    net = rewire_ground(tree_network(TreeSpec(1, k, b)), m)
-    ss = mechanical_state_space(net, output_node=1, prescribed_node=0)
-    for w in (0.3, 1.0, 4.0):
-        s = 1j * w
-        h = ss.c @ np.linalg.solve(s * np.eye(ss.order) - ss.A, ss.B) * s**2
-        assert h == pytest.approx((b * s + k) / (m * s**2 + b * s + k), rel=1e-12)
-
-
-def test_base_motion_frequency_response_of_a_massless_tree():
-    spec = TreeSpec(7, 2.0, 1.0)
-    net = rewire_ground(tree_network(spec), 1.0)
-    ss = mechanical_state_space(net, output_node=net.n_nodes - 1, prescribed_node=0)
-    w = 0.7
-    y = 1 / tree_compliance(spec, w)
-    h = ss.c @ np.linalg.solve(1j * w * np.eye(ss.order) - ss.A, ss.B) * (1j * w) ** 2
-    assert h == pytest.approx(y / (-(w**2) + y), rel=1e-10)
-
-
-def test_force_driven_state_space_and_both_solvers():
-    spec = TreeSpec(4, 1.0, 1.0)
-    ss = mechanical_state_space(tree_network(spec), output_node=0, force_node=0)
-    w = 2.0
-    h = ss.c @ np.linalg.solve(1j * w * np.eye(ss.order) - ss.A, ss.B)
-    assert h == pytest.approx(tree_compliance(spec, w), rel=1e-10)
-    dt = 0.01
-    f = np.sin(1.3 * np.arange(2000) * dt)
-    for hold in ("zoh", "foh"):
-        a = simulate(ss, f, dt, hold, method="modal")
-        e = simulate(ss, f, dt, hold, method="expm")
-        np.testing.assert_allclose(a, e, atol=1e-10 * np.abs(e).max())
-
-
-def test_ladder_modal_simulation_matches_the_frequency_response():
-    spec = LadderSpec(50, 20.0, 1.0)
-    ss = mechanical_state_space(ladder_network(spec), output_node=0, force_node=0)
-    omega, dt = 2.0, 0.002
-    t = np.arange(40000) * dt
-    x = simulate(ss, np.sin(omega * t), dt, "foh")
-    g = ladder_compliance(spec, omega)
-    tail = t > 60
-    # past the transient, x ≈ |G| sin(ωt + ∠G) plus the slow drift of the free uniform mode
-    fit = np.linalg.lstsq(np.column_stack([np.sin(omega * t[tail]), np.cos(omega * t[tail]),
-                                           np.ones(tail.sum())]), x[tail], rcond=None)[0]
-    assert complex(fit[0], fit[1]) == pytest.approx(g, rel=2e-3)
-
-
 def test_root_motion_run_healthy_tree_follows_the_half_order_model():
     run = chapter3.root_motion_run(TreeSpec(7, 2.0, 1.0), 1.0, t_end=10.0, dt=0.005)
     _, disp = root_acceleration_test_input(run.t)
@@ -132,16 +81,6 @@ def test_root_motion_run_healthy_tree_follows_the_half_order_model():
     heavy = chapter3.root_motion_run(TreeSpec(7, 2.0, 1.0, [0.0] + [0.05] * 6), 1.0,
                                      t_end=10.0, dt=0.005)
     assert heavy.rms_error > 10 * run.rms_error
-
-
-def test_state_space_errors():
-    net = tree_network(TreeSpec(2))
-    with pytest.raises(ValueError, match="exactly one"):
-        mechanical_state_space(net, output_node=0)
-    with pytest.raises(ValueError, match="not a node"):
-        mechanical_state_space(net, output_node=99, force_node=0)
-    with pytest.raises(ValueError, match="hold"):
-        simulate(mechanical_state_space(net, 0, force_node=0), [0.0, 1.0], 0.1, "cubic")
 
 
 def test_infinite_and_finite_tree_admittances():
@@ -250,13 +189,3 @@ def test_cli_progress_for_one_part(tmp_path):
     assert "[ 1/1] ch3-band" in proc.stderr and "done in" in proc.stderr
     assert (tmp_path / "report.md").exists()
     assert (tmp_path / "figures" / "ch3-band-width.png").stat().st_size > 1000
-
-
-def test_massless_node_without_damper_path_is_rejected():
-    from fracmon_ros.core.networks.network import GROUND, Branch, Network
-
-    net = Network(masses=np.array([1.0, 0.0]),
-                  branches=[Branch(0, 1, "spring", k=1.0), Branch(1, GROUND, "spring", k=1.0),
-                            Branch(0, GROUND, "damper", c=1.0)], input_node=0)
-    with pytest.raises(ValueError, match="damper path"):
-        mechanical_state_space(net, output_node=0, force_node=0)

@@ -33,6 +33,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.signal import fftconvolve
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
 __all__ = ["GLMethod", "causal_convolve", "gl_derivative", "gl_weights"]
 
 GLMethod = Literal["fft", "direct"]
@@ -44,16 +46,16 @@ def _check_order(q: float, name: str = "q") -> float:
     try:
         qf = float(q)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {q!r}") from None
+        raise ConfigurationError(f"{name} must be a real number, got {q!r}") from None
     if not math.isfinite(qf):
-        raise ValueError(f"{name} must be finite, got {q!r}")
+        raise ConfigurationError(f"{name} must be finite, got {q!r}")
     return qf
 
 
 def _check_method(method: str) -> str:
     """Raise ValueError unless ``method`` is one of the supported evaluation methods."""
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ConfigurationError(f"method must be one of {_METHODS}, got {method!r}")
     return method
 
 
@@ -79,9 +81,9 @@ def gl_weights(q: float, n: int) -> npt.NDArray[np.float64]:
     """
     qf = _check_order(q)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise ValueError(f"n must be an integer number of weights, got {n!r}")
+        raise ConfigurationError(f"n must be an integer number of weights, got {n!r}")
     if n < 0:
-        raise ValueError(f"n must be >= 0 (number of weights), got {n}")
+        raise ConfigurationError(f"n must be >= 0 (number of weights), got {n}")
     w = np.empty(int(n), dtype=np.float64)
     if n == 0:
         return w
@@ -110,13 +112,13 @@ def causal_convolve(
     h_arr = np.asarray(h, dtype=np.float64)
     f_arr = np.asarray(f, dtype=np.float64)
     if h_arr.ndim != 1:
-        raise ValueError(f"h must be 1-D, got shape {h_arr.shape}")
+        raise InputDataError(f"h must be 1-D, got shape {h_arr.shape}")
     if f_arr.ndim == 0:
-        raise ValueError("f must be at least 1-D (a sampled signal), got a scalar")
+        raise InputDataError("f must be at least 1-D (a sampled signal), got a scalar")
     f_arr = np.moveaxis(f_arr, axis, -1)
     n = f_arr.shape[-1]
     if h_arr.shape[0] < n:
-        raise ValueError(
+        raise InputDataError(
             f"h has {h_arr.shape[0]} entries but f has {n} samples along axis {axis}"
         )
     h_arr = h_arr[:n]
@@ -174,15 +176,15 @@ def gl_derivative(
     _check_method(method)
     dtf = float(dt)
     if not (math.isfinite(dtf) and dtf > 0.0):
-        raise ValueError(f"dt must be a finite positive sample interval, got {dt!r}")
+        raise ConfigurationError(f"dt must be a finite positive sample interval, got {dt!r}")
     f_arr = np.asarray(f, dtype=np.float64)
     if f_arr.ndim == 0:
-        raise ValueError("f must be at least 1-D (a sampled signal), got a scalar")
+        raise InputDataError("f must be at least 1-D (a sampled signal), got a scalar")
     if not np.all(np.isfinite(f_arr)):
-        raise ValueError("f contains non-finite values (nan or inf)")
+        raise InputDataError("f contains non-finite values (nan or inf)")
     try:
         n = f_arr.shape[axis]
     except IndexError:
-        raise ValueError(f"axis {axis} is out of range for f of shape {f_arr.shape}") from None
+        raise InputDataError(f"axis {axis} is out of range for f of shape {f_arr.shape}") from None
     w = gl_weights(qf, n)
     return causal_convolve(w, f_arr, method=method, axis=axis) * dtf ** (-qf)

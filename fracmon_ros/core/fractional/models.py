@@ -66,6 +66,7 @@ import numpy.typing as npt
 from scipy.linalg import solve_triangular, toeplitz
 from scipy.signal import fftconvolve
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.fractional.grunwald import causal_convolve, gl_weights
 
 __all__ = [
@@ -105,16 +106,16 @@ class RootAccelerationInput(NamedTuple):
 
 def _check_method(method: str) -> None:
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ConfigurationError(f"method must be one of {_METHODS}, got {method!r}")
 
 
 def _check_positive(value: float, name: str) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+        raise ConfigurationError(f"{name} must be a real number, got {value!r}") from None
     if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        raise ConfigurationError(f"{name} must be finite and > 0, got {value!r}")
     return v
 
 
@@ -122,18 +123,18 @@ def _check_nonnegative(value: float, name: str) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+        raise ConfigurationError(f"{name} must be a real number, got {value!r}") from None
     if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        raise ConfigurationError(f"{name} must be finite and >= 0, got {value!r}")
     return v
 
 
 def _check_signal(x: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
     arr = np.asarray(x, dtype=np.float64)
     if arr.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D array of samples, got shape {arr.shape}")
+        raise InputDataError(f"{name} must be a 1-D array of samples, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains non-finite values (nan or inf)")
+        raise InputDataError(f"{name} contains non-finite values (nan or inf)")
     return arr
 
 
@@ -199,11 +200,12 @@ def solve_lower_toeplitz(
     r_arr = _check_signal(r, "r")
     n = r_arr.size
     if a_arr.ndim != 1 or a_arr.size == 0:
-        raise ValueError(f"a must be a non-empty 1-D coefficient array, got shape {a_arr.shape}")
+        raise InputDataError(
+            f"a must be a non-empty 1-D coefficient array, got shape {a_arr.shape}")
     if not np.all(np.isfinite(a_arr)):
-        raise ValueError("a contains non-finite values (nan or inf)")
+        raise InputDataError("a contains non-finite values (nan or inf)")
     if a_arr[0] == 0.0:
-        raise ValueError("a[0] must be non-zero: the Toeplitz matrix T is singular otherwise")
+        raise InputDataError("a[0] must be non-zero: the Toeplitz matrix T is singular otherwise")
     if n == 0:
         return np.empty(0, dtype=np.float64)
     if a_arr.size < n:
@@ -286,7 +288,7 @@ def solve_fractional_force_model(
     gain = _check_nonnegative(gain, "gain")
     mass = _check_nonnegative(mass, "mass")
     if gain == 0.0 and mass == 0.0:
-        raise ValueError("mass and gain are both 0: the model 0 = f has no solution x")
+        raise ConfigurationError("mass and gain are both 0: the model 0 = f has no solution x")
     a = model_symbol(f_arr.size, dt, q, gain, mass)
     return solve_lower_toeplitz(a, f_arr, method=method)
 
@@ -367,7 +369,7 @@ def root_acceleration_test_input(t: npt.ArrayLike) -> RootAccelerationInput:
     """
     t_arr = np.asarray(t, dtype=np.float64)
     if not np.all(np.isfinite(t_arr)):
-        raise ValueError("t contains non-finite values (nan or inf)")
+        raise InputDataError("t contains non-finite values (nan or inf)")
     acc = np.where((t_arr >= 0.0) & (t_arr < 1.0), 1.0, 0.0) - np.where(
         (t_arr >= 1.0) & (t_arr < 2.0), 1.0, 0.0
     )
@@ -387,7 +389,7 @@ def root_acceleration_test_velocity(t: npt.ArrayLike) -> npt.NDArray[np.float64]
     """
     t_arr = np.asarray(t, dtype=np.float64)
     if not np.all(np.isfinite(t_arr)):
-        raise ValueError("t contains non-finite values (nan or inf)")
+        raise InputDataError("t contains non-finite values (nan or inf)")
     return np.select(
         [t_arr < 0.0, t_arr < 1.0, t_arr < 2.0],
         [np.zeros_like(t_arr), t_arr, 2.0 - t_arr],

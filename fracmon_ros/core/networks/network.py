@@ -24,7 +24,7 @@ from scipy.sparse.linalg import spsolve
 
 from fracmon_ros.core.errors import ConfigurationError
 
-__all__ = ["GROUND", "Branch", "Network"]
+__all__ = ["GROUND", "Branch", "Network", "rewire_ground"]
 
 GROUND = -1
 """Node index of the (immobile) ground reference."""
@@ -175,6 +175,21 @@ class Network:
                 raise ConfigurationError(f"method {method!r} is not 'sparse' or 'dense'")
             out[idx] = x[self.input_node]
         return out
+
+
+def rewire_ground(network: Network, node_mass: float, name: str = "") -> Network:
+    """The network with every branch to :data:`GROUND` ending on one new node of ``node_mass``.
+
+    For the tree this turns the last layer's ground into a single rigid end mass: the tree is
+    then the two-terminal element between its input node and that mass.
+    """
+    if not np.isfinite(node_mass) or node_mass < 0:
+        raise ConfigurationError(f"node_mass = {node_mass} must be finite and non-negative")
+    new = network.n_nodes
+    branches = [Branch(br.a if br.a != GROUND else new, br.b if br.b != GROUND else new,
+                       br.kind, br.k, br.c, br.admittance, br.name) for br in network.branches]
+    return Network(masses=np.append(network.masses, node_mass), branches=branches,
+                   input_node=network.input_node, name=name or f"{network.name}+end")
 
 
 def _stamp(rows: list[int], cols: list[int], vals: list, a: int, b: int, w: complex) -> None:

@@ -45,6 +45,7 @@ from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.simulation.state_space import (
     DiscreteStateSpace,
     DiscretizationMethod,
+    Drive,
     Hold,
     StateSpace,
     check_dt,
@@ -287,7 +288,9 @@ class NetworkSimulator:
     half-sample delay against ``G(jω)``) or ``"zoh"`` (force constant over each sample period);
     ``outputs``: None for the input node's displacement (``step_block`` returns shape ``(N,)``),
     or ``"all"`` / a sequence of node indices (shape ``(N, n_outputs)``).  ``initial_state``:
-    the state at the first sample (default: rest).  ``method``: see
+    the state at the first sample (default: rest).  ``drive``: ``"force"`` (blocks are forces at
+    the input node) or ``"acceleration"`` (blocks are the input node's prescribed acceleration,
+    :func:`~fracmon_ros.core.simulation.state_space.network_state_space`).  ``method``: see
     :func:`~fracmon_ros.core.simulation.state_space.discretize`; ``chunk`` overrides the block
     solver's
     chunk length.
@@ -301,10 +304,12 @@ class NetworkSimulator:
     def __init__(self, network: Network, dt: float, hold: Hold = "foh",
                  outputs: Sequence[int] | str | None = None,
                  initial_state: npt.ArrayLike | None = None,
-                 method: DiscretizationMethod = "auto", chunk: int | None = None) -> None:
+                 method: DiscretizationMethod = "auto", chunk: int | None = None,
+                 drive: Drive = "force") -> None:
         self._dt = check_dt(dt)
         self._hold = check_hold(hold)
         self._outputs = outputs
+        self._drive: Drive = drive
         self._method: DiscretizationMethod = method
         self._chunk = chunk
         self._network = network
@@ -317,7 +322,7 @@ class NetworkSimulator:
             self.state = initial_state
 
     def _propagator(self, network: Network) -> BlockPropagator:
-        ss = network_state_space(network, self._outputs)
+        ss = network_state_space(network, self._outputs, self._drive)
         return BlockPropagator(ss, self._dt, self._hold, self._method, self._chunk)
 
     # --- properties --------------------------------------------------------------------------
@@ -452,12 +457,13 @@ class NetworkSimulator:
 def simulate(network: Network, force: npt.ArrayLike, dt: float, hold: Hold = "foh",
              outputs: Sequence[int] | str | None = None,
              initial_state: npt.ArrayLike | None = None,
-             method: DiscretizationMethod = "auto") -> FloatArray:
-    """Displacement response of ``network`` to the force samples ``force`` (one block).
+             method: DiscretizationMethod = "auto", drive: Drive = "force") -> FloatArray:
+    """Displacement response of ``network`` to the input samples ``force`` (one block).
 
     ``initial_state`` is the state at the first sample (default rest); otherwise as
-    :class:`NetworkSimulator`.
+    :class:`NetworkSimulator` (``drive="acceleration"``: ``force`` is the input node's
+    prescribed acceleration).
     """
     sim = NetworkSimulator(network, dt, hold=hold, outputs=outputs, initial_state=initial_state,
-                           method=method)
+                           method=method, drive=drive)
     return sim.step_block(force)

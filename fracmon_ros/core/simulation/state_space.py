@@ -58,6 +58,15 @@ function acts on the eigenvalues; otherwise (defective or ill-conditioned eigenv
 
     expm([[AΔt, BΔt, 0], [0, 0, 1], [0, 0, 0]]) = [[Φ, Δt φ₁(AΔt)B, Δt φ₂(AΔt)B], …].         (6)
 
+**Prescribed motion of the input node** (``drive="acceleration"``, e.g. a base excitation).  The
+input node's displacement ``u`` and velocity ``u̇`` become states driven by its acceleration
+``w = ü``: the node is treated like a node with mass (so dampers to it anchor massless nodes) and
+its row of (1) is replaced by ``v̇_in = w``; the force vector ``e_in f`` is zero.  The other rows
+then see the prescribed motion as the force ``−C_FP u̇ − K_FP u``.  A piecewise constant
+acceleration is reproduced exactly by a zero-order hold whose steps fall on samples.  ``A`` has the
+Jordan block of ``ü = w``, so its eigenvector basis is ill-conditioned and ``"auto"`` falls back
+to the matrix exponential (6).
+
 Zero-order hold delays the response by half a sample against ``G(jω)`` (it biases frequency
 response estimates); the triangle hold does not, which is why it is the default for simulation.
 """
@@ -78,6 +87,7 @@ from fracmon_ros.core.networks.network import GROUND, Network
 
 __all__ = [
     "Hold",
+    "Drive",
     "DiscretizationMethod",
     "NodeMap",
     "StateSpace",
@@ -95,11 +105,13 @@ __all__ = [
 ]
 
 Hold = Literal["zoh", "foh"]
+Drive = Literal["force", "acceleration"]
 DiscretizationMethod = Literal["auto", "modal", "expm"]
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
 
 _HOLDS: tuple[str, ...] = ("zoh", "foh")
+_DRIVES: tuple[str, ...] = ("force", "acceleration")
 _METHODS: tuple[str, ...] = ("auto", "modal", "expm")
 _MAX_EIGVEC_COND = 1e8
 """Above this condition number of the (column-normalised) eigenvector matrix the modal form is
@@ -160,7 +172,8 @@ class StateSpace:
     """Continuous LTI model (2) ``ż = A z + B f``, ``y = C z + D f`` of a network.
 
     ``A`` (n × n), ``B`` (n × 1), ``C`` (n_out × n), ``D`` (n_out × 1) are dense arrays; the input
-    is the force (N) at the network's input node, output ``j`` the displacement (m) of node
+    is the force (N) at the network's input node (or, built with ``drive="acceleration"``, its
+    prescribed acceleration in m/s²), output ``j`` the displacement (m) of node
     ``output_nodes[j]``.  ``state_names`` describes each state: ``"x[i]"`` displacement and
     ``"v[i]"`` velocity of node ``i``, ``"p[i,j,…]#k"`` the ``k``-th zero-mean coordinate of a
     floating group of massless nodes.  ``symmetric_pencil`` is ``(K_q, C_q)`` when the network has
@@ -270,25 +283,33 @@ def _zero_mean_basis(size: int) -> FloatArray:
 
 
 def network_state_space(
-    network: Network, outputs: Sequence[int] | str | None = None
+    network: Network, outputs: Sequence[int] | str | None = None, drive: Drive = "force"
 ) -> StateSpace:
-    """State-space model (2) of ``network``: force at its input node → displacement(s).
+    """State-space model (2) of ``network``: input at its input node → displacement(s).
 
     ``outputs``: None (the input node, the compliance ``G(s)``), ``"all"`` (every node, in node
-    order) or a sequence of node indices.  Massless nodes are handled by eliminating the index-1
-    algebraic part (3); raises ValueError if a group of massless nodes is held by nothing (the
-    network has no unique response) or a branch is a general admittance.
+    order) or a sequence of node indices.  ``drive``: ``"force"`` (the input is the force at the
+    input node) or ``"acceleration"`` (the input node's motion is prescribed, the input is its
+    acceleration).  Massless nodes are handled by eliminating the index-1 algebraic part (3);
+    raises ValueError if a group of massless nodes is held by nothing (the network has no unique
+    response) or a branch is a general admittance.
     """
+    if drive not in _DRIVES:
+        raise ValueError(f"drive must be one of {_DRIVES}, got {drive!r}")
     n = network.n_nodes
     out_nodes = _resolve_outputs(network, outputs)
     masses = network.masses
     K = network.stiffness_matrix().toarray()
     Cd = network.damping_matrix().toarray()
     e_in = np.zeros(n)
-    e_in[network.input_node] = 1.0
+    carries_state = masses > 0  # displacement and velocity are states
+    if drive == "force":
+        e_in[network.input_node] = 1.0
+    else:
+        carries_state[network.input_node] = True
 
-    mass_nodes = np.flatnonzero(masses > 0)
-    massless = np.flatnonzero(masses == 0)
+    mass_nodes = np.flatnonzero(carries_state)
+    massless = np.flatnonzero(~carries_state)
     pos = np.full(n, -1)
     pos[massless] = np.arange(massless.size)
 
@@ -299,7 +320,7 @@ def network_state_space(
     for br in network.branches:
         if br.c <= 0:
             continue
-        ends = [e for e in (br.a, br.b) if e != GROUND and masses[e] == 0]
+        ends = [e for e in (br.a, br.b) if e != GROUND and not carries_state[e]]
         if len(ends) == 2:
             rows.append(int(pos[ends[0]]))
             cols.append(int(pos[ends[1]]))
@@ -381,6 +402,12 @@ def network_state_space(
     F[iv, iv] = -Cq[iM, iM]
     G[ip] = bq[ip]
     G[iv] = bq[iM]
+    if drive == "acceleration":  # v̇_in = w replaces the input node's row of (1)
+        row = n_cfg + int(np.flatnonzero(mass_nodes == network.input_node)[0])
+        E[row] = 0.0
+        E[row, row] = 1.0
+        F[row] = 0.0
+        G[row] = 1.0
     if n_st:
         A = np.linalg.solve(E, F)
         B = np.linalg.solve(E, G)

@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
-from fracmon_ros.core.networks.network import GROUND, Branch, Network
+from fracmon_ros.core.networks.network import GROUND, Branch, Network, rewire_ground
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.simulation.simulator import NetworkSimulator, simulate
 from fracmon_ros.core.simulation.state_space import (
@@ -531,3 +531,98 @@ def test_simulator_rejects_bad_inputs() -> None:
     with pytest.raises(ValueError, match="dt"):
         simulate(net, [1.0], -0.01)
     assert simulate(net, [], 0.01).shape == (0,)
+
+
+# ------------------------------------------------------------ prescribed input-node motion
+
+
+def test_base_motion_of_a_one_layer_tree_matches_its_ode() -> None:
+    # root driven by x11 = sin t: m ẍ + b ẋ + k x = b u̇ + k u has the steady state H(jω) u
+    k, b, m = 2.0, 1.0, 1.0
+    net = rewire_ground(tree_network(TreeSpec(1, k, b)), m)
+    ss = network_state_space(net, outputs=[1], drive="acceleration")
+    for w in (0.3, 1.0, 4.0):
+        s = 1j * w
+        h = ss.transfer(w)[0, 0] * s**2
+        assert h == pytest.approx((b * s + k) / (m * s**2 + b * s + k), rel=1e-12)
+
+
+def test_base_motion_frequency_response_of_a_massless_tree() -> None:
+    spec = TreeSpec(7, 2.0, 1.0)
+    net = rewire_ground(tree_network(spec), 1.0)
+    ss = network_state_space(net, outputs=[net.n_nodes - 1], drive="acceleration")
+    w = 0.7
+    y = 1 / tree_compliance(spec, w)
+    h = ss.transfer(w)[0, 0] * (1j * w) ** 2
+    assert h == pytest.approx(y / (-(w**2) + y), rel=1e-10)
+
+
+@pytest.mark.parametrize("masses", [[0.0] * 6, [0, 0, 0, 0, 0.3, 0], [0.1, 0, 0, 0, 0, 0.2]])
+def test_base_motion_of_condensed_nodes_matches_nodal_solve(masses: list[float]) -> None:
+    # prescribed x_0 = u: the free nodes solve 𝒴_FF x_F = −𝒴_F0 u, and x_0 = u = ü / s²
+    net = _mixed_network(masses)
+    ss = network_state_space(net, outputs="all", drive="acceleration")
+    w = np.logspace(-2, 2, 9)
+    expected = np.empty((w.size, net.n_nodes), dtype=complex)
+    for i, wi in enumerate(w):
+        y = net.admittance_matrix(1j * wi).toarray()
+        expected[i, 0] = 1.0
+        expected[i, 1:] = -np.linalg.solve(y[1:, 1:], y[1:, 0])
+    expected /= (1j * w[:, None]) ** 2
+    np.testing.assert_allclose(ss.transfer(w), expected, rtol=1e-9, atol=1e-14)
+    assert "x[0]" in ss.state_names and "v[0]" in ss.state_names
+
+
+def test_base_motion_simulation_matches_solve_ivp() -> None:
+    # ZOH on a piecewise constant acceleration is exact; both discretisations agree
+    net = rewire_ground(tree_network(TreeSpec(3, 2.0, 1.0)), 0.5)
+    out = net.n_nodes - 1
+    dt = 0.01
+    acc = np.where(np.arange(600) < 100, 1.0, np.where(np.arange(600) < 200, -1.0, 0.0))
+    ss = network_state_space(net, outputs=[out], drive="acceleration")
+    ref = np.empty(acc.size)
+    z = np.zeros(ss.n_states)
+    for i in range(acc.size):
+        ref[i] = ss.C[0] @ z
+        sol = solve_ivp(lambda _t, x, a=acc[i]: ss.A @ x + ss.B[:, 0] * a, (0, dt), z,
+                        method="DOP853", rtol=1e-12, atol=1e-14)
+        z = sol.y[:, -1]
+    for method in ("auto", "expm"):
+        y = simulate(net, acc, dt, hold="zoh", outputs=[out], drive="acceleration",
+                     method=method)[:, 0]  # type: ignore[arg-type]
+        np.testing.assert_allclose(y, ref, atol=1e-9 * np.abs(ref).max())
+
+
+def test_force_driven_tree_modal_and_expm_agree() -> None:
+    spec = TreeSpec(4, 1.0, 1.0)
+    ss = network_state_space(tree_network(spec))
+    assert ss.transfer(2.0)[0, 0] == pytest.approx(tree_compliance(spec, 2.0), rel=1e-10)
+    dt = 0.01
+    f = np.sin(1.3 * np.arange(2000) * dt)
+    for hold in ("zoh", "foh"):
+        a = simulate(tree_network(spec), f, dt, hold, method="modal")  # type: ignore[arg-type]
+        e = simulate(tree_network(spec), f, dt, hold, method="expm")  # type: ignore[arg-type]
+        np.testing.assert_allclose(a, e, atol=1e-10 * np.abs(e).max())
+
+
+def test_ladder_modal_simulation_matches_the_frequency_response() -> None:
+    spec = LadderSpec(50, 20.0, 1.0)
+    omega, dt = 2.0, 0.002
+    t = np.arange(40000) * dt
+    x = simulate(ladder_network(spec), np.sin(omega * t), dt, "foh")
+    g = ladder_compliance(spec, omega)
+    tail = t > 60
+    # past the transient, x ≈ |G| sin(ωt + ∠G) plus the slow drift of the free uniform mode
+    fit = np.linalg.lstsq(np.column_stack([np.sin(omega * t[tail]), np.cos(omega * t[tail]),
+                                           np.ones(tail.sum())]), x[tail], rcond=None)[0]
+    assert complex(fit[0], fit[1]) == pytest.approx(g, rel=2e-3)
+
+
+def test_bad_drive_is_rejected() -> None:
+    net = tree_network(TreeSpec(2))
+    with pytest.raises(ValueError, match="drive"):
+        network_state_space(net, drive="velocity")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="drive"):
+        simulate(net, [0.0, 1.0], 0.1, drive="velocity")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="node_mass"):
+        rewire_ground(net, -1.0)
