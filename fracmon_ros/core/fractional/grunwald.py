@@ -42,7 +42,7 @@ _METHODS: tuple[str, ...] = ("fft", "direct")
 
 
 def _check_order(q: float, name: str = "q") -> float:
-    """Return ``q`` as a float, or raise ValueError if it is not a finite real number."""
+    """Return ``q`` as a float, or raise ConfigurationError if it is not a finite real number."""
     try:
         qf = float(q)
     except (TypeError, ValueError):
@@ -53,7 +53,7 @@ def _check_order(q: float, name: str = "q") -> float:
 
 
 def _check_method(method: str) -> str:
-    """Raise ValueError unless ``method`` is one of the supported evaluation methods."""
+    """Raise ConfigurationError unless ``method`` is one of the supported evaluation methods."""
     if method not in _METHODS:
         raise ConfigurationError(f"method must be one of {_METHODS}, got {method!r}")
     return method

@@ -38,6 +38,8 @@ import numpy.typing as npt
 from scipy.interpolate import pade
 from scipy.signal import tf2ss
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError, NumericalError
+
 __all__ = [
     "pade_fractional_power",
     "pade_frequency_response",
@@ -50,24 +52,25 @@ def _check_args(q: float, order: int, s0: float) -> tuple[float, int, float]:
     try:
         qf = float(q)
     except (TypeError, ValueError):
-        raise ValueError(f"q must be a real number, got {q!r}") from None
+        raise ConfigurationError(f"q must be a real number, got {q!r}") from None
     if not math.isfinite(qf):
-        raise ValueError(f"q must be finite, got {q!r}")
+        raise ConfigurationError(f"q must be finite, got {q!r}")
     if qf == round(qf):
-        raise ValueError(
+        raise ConfigurationError(
             f"q = {q!r} is an integer: s^q is a polynomial and its [n/n] Padé "
             "approximant is degenerate; use s^q directly"
         )
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)):
-        raise ValueError(f"order must be an integer, got {order!r}")
+        raise ConfigurationError(f"order must be an integer, got {order!r}")
     if order < 1:
-        raise ValueError(f"order must be >= 1 (degree of numerator and denominator), got {order}")
+        raise ConfigurationError(
+            f"order must be >= 1 (degree of numerator and denominator), got {order}")
     try:
         s0f = float(s0)
     except (TypeError, ValueError):
-        raise ValueError(f"s0 must be a real number, got {s0!r}") from None
+        raise ConfigurationError(f"s0 must be a real number, got {s0!r}") from None
     if not (math.isfinite(s0f) and s0f > 0.0):
-        raise ValueError(f"s0 must be a finite expansion point > 0, got {s0!r}")
+        raise ConfigurationError(f"s0 must be a finite expansion point > 0, got {s0!r}")
     return qf, int(order), s0f
 
 
@@ -107,7 +110,7 @@ def pade_fractional_power(
     num = np.atleast_1d(p_y(y_of_s).coeffs).astype(np.float64)
     den = np.atleast_1d(q_y(y_of_s).coeffs).astype(np.float64)
     if num.size != n + 1 or den.size != n + 1 or den[0] == 0.0:
-        raise ValueError(
+        raise NumericalError(
             f"Padé approximant of s^{qf} of order {n} about s0 = {s0f} is degenerate "
             f"(numerator degree {num.size - 1}, denominator degree {den.size - 1})"
         )
@@ -157,7 +160,7 @@ def pade_frequency_response(
     """
     w_arr = np.asarray(w, dtype=np.float64)
     if not np.all(np.isfinite(w_arr)):
-        raise ValueError("w contains non-finite frequencies (nan or inf)")
+        raise InputDataError("w contains non-finite frequencies (nan or inf)")
     num, den = pade_fractional_power(q, order, s0)
     s = 1j * w_arr
     return np.polyval(num, s) / np.polyval(den, s)
