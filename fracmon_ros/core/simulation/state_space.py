@@ -470,7 +470,7 @@ def phi_functions(z: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     Taylor series ``φ₁ = Σ z^k/(k+1)!``, ``φ₂ = Σ z^k/(k+2)!`` for ``|z| < 0.5`` (30 terms, error
     below 1e-40), closed forms with ``expm1`` elsewhere.  The switch point is set by accuracy:
     ``(e^z − 1 − z)/z²`` subtracts ``z`` from ``expm1(z) ≈ z`` and so loses about
-    ``log₁₀(2/|z|)`` digits to cancellation (6 at ``|z| = 1e-5``), while at ``|z| ≥ 0.5`` the loss
+    ``log₁₀(2/|z|)`` digits to cancellation (5 at ``|z| = 1e-5``), while at ``|z| ≥ 0.5`` the loss
     is under one digit; the series is accurate to rounding on the whole disc ``|z| < 0.5``.
     """
     z = np.asarray(z)
