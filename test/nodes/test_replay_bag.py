@@ -282,7 +282,9 @@ def test_offline_replay_matches_recorded_in_other_arithmetic(replay, tmp_path):
 
     out = tmp_path / "replay.json"
     proc = subprocess.run([PYTHON, __file__, str(BAG), str(out)],
-                          env={**os.environ, **_other_arithmetic()}, capture_output=True,
+                          env={**os.environ, **_other_arithmetic(),
+                               "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+                          capture_output=True,
                           text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     data = json.loads(out.read_text(encoding="utf-8"))
