@@ -177,7 +177,10 @@ GRAPH_FIXTURES = frozenset({"ros_env", "spawn", "run", "observer"})
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "graph: starts ROS 2 node processes or commands "
-                            "(deselect with -m 'not graph' for the quick unit run)")
+                            "(deselected by the quick unit run, `make quick`)")
+    config.addinivalue_line("markers", "slow: an offline test that needs several seconds by "
+                            "nature (statistical coverage, whole recordings, studies); "
+                            "deselected by the quick unit run, `make quick`")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
