@@ -37,7 +37,8 @@ import numpy as np
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
-from fracmon_ros.core.diagnosis.detection import KIND_NAMES, Baseline, model_signatures
+from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
+from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
 from fracmon_ros.core.identification.fit import order_grid
 from fracmon_ros.core.online.monitor import REJECT_REASONS, MonitorConfig, OrderMonitor
 

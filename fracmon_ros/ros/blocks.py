@@ -24,7 +24,7 @@ from builtin_interfaces.msg import Time
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from fracmon_ros.core.diagnosis.detection import Alert
+from fracmon_ros.core.diagnosis.alerts import Alert
 from fracmon_ros.core.identification.order_spectrum import order_spectrum, unwrapped_phase
 from fracmon_ros.core.online.monitor import Block, EstimateResult
 

@@ -82,7 +82,7 @@ class Replay:
     estimates: list = field(default_factory=list)
     """:class:`~fracmon_ros.core.online.monitor.EstimateResult` of the offline monitor, in order."""
     alerts: list = field(default_factory=list)
-    """:class:`~fracmon_ros.core.diagnosis.detection.Alert` of the offline monitor, in order."""
+    """:class:`~fracmon_ros.core.diagnosis.alerts.Alert` of the offline monitor, in order."""
     network: str = ""
     recorded_estimates: list = field(default_factory=list)
     """``OrderEstimate`` messages of the bag (log-time order)."""

@@ -39,38 +39,37 @@ Everything here is plain Python/numpy; the identifier node calls exactly these f
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
-from collections.abc import Iterable, Sequence
+from collections import Counter
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fracmon_ros.core.diagnosis.alerts import (
+    KIND_DAMPING_INCREASE,
+    KIND_DAMPING_LOSS,
+    KIND_NAMES,
+    KIND_STIFFENING,
+    KIND_STIFFNESS_LOSS,
+    KIND_UNKNOWN,
+    Alert,
+    make_alert,
+)
+
+if TYPE_CHECKING:
+    from fracmon_ros.core.diagnosis.localization import Localization
+
 __all__ = [
-    "KIND_UNKNOWN", "KIND_STIFFNESS_LOSS", "KIND_DAMPING_LOSS", "KIND_STIFFENING",
-    "KIND_DAMPING_INCREASE", "KIND_NAMES", "LEVEL_OK", "LEVEL_WARN", "LEVEL_ERROR",
-    "Estimate", "Baseline", "BaselineLearner", "Assessment", "Alert", "DetectorUpdate",
-    "DamageDetector", "classify_damage", "magnitude_shift_db", "severity_of", "make_alert",
-    "Signature", "model_signatures",
+    "Estimate", "Baseline", "BaselineLearner", "Assessment", "DetectorUpdate",
+    "DamageDetector", "classify_damage", "classify_localization", "magnitude_shift_db",
+    "severity_of", "Signature", "model_signatures",
 ]
 
-KIND_UNKNOWN = 0
-KIND_STIFFNESS_LOSS = 1
-KIND_DAMPING_LOSS = 2
-KIND_STIFFENING = 3
-KIND_DAMPING_INCREASE = 4
-KIND_NAMES = {
-    KIND_UNKNOWN: "unknown",
-    KIND_STIFFNESS_LOSS: "stiffness_loss",
-    KIND_DAMPING_LOSS: "damping_loss",
-    KIND_STIFFENING: "stiffening",
-    KIND_DAMPING_INCREASE: "damping_increase",
-}
-"""Kind codes (the constants of ``fracmon_msgs/DamageAlert``) and their names."""
-
-LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
-"""Alert levels, the values of ``diagnostic_msgs/DiagnosticStatus``."""
 
 BASELINE_FORMAT = "fracmon-baseline/1"
 
@@ -344,6 +343,39 @@ def classify_damage(order_shift: float, magnitude_shift_db: float,
     return KIND_STIFFENING if order_shift > 0 else KIND_DAMPING_INCREASE
 
 
+def classify_localization(loc: Localization | None, share: float = 0.9,
+                          evidence: float = 9.0) -> int | None:
+    """The kind a decisive localisation names, or None.
+
+    The second classification, beside :func:`classify_damage`'s signs of the shifts: every
+    candidate names a kind by its element and the direction of its factor (a spring below 1:
+    stiffness loss, above: stiffening; a damper: damping loss / increase); the kind whose
+    candidates hold at least ``share`` of the likelihood wins — provided the data show a clear
+    damage (``χ²_healthy − χ²_best ≥ evidence``; 9: 3 σ for one parameter) and the best candidate
+    is identifiable from this sensor.  This fits the network model itself, so it holds where the
+    shift signatures do not: on a window that straddles the change (on the ladder the signs
+    called the first spring's loss a damping loss there), and for mild damage.
+    """
+    if loc is None or loc.evidence < evidence:
+        return None
+    if not any(i.component == loc.best.component and i.identifiable
+               for i in loc.identifiability):
+        return None
+    weights: Counter[int] = Counter()
+    for c in loc.candidates:
+        if c.factor == 1.0:
+            continue
+        weaker = c.factor < 1.0
+        if c.component.startswith("spring"):
+            weights[KIND_STIFFNESS_LOSS if weaker else KIND_STIFFENING] += c.likelihood
+        elif c.component.startswith("damper"):
+            weights[KIND_DAMPING_LOSS if weaker else KIND_DAMPING_INCREASE] += c.likelihood
+    if not weights:
+        return None
+    kind, weight = weights.most_common(1)[0]
+    return kind if weight >= share else None
+
+
 def severity_of(dominant_shift: float, mean_shift: float, magnitude_shift: float) -> float:
     """Severity 0 … 1: ``min(1, max(|Δq_dom|, |Δq_mean|)/0.5 + |ΔdB|/12)``.
 
@@ -382,54 +414,6 @@ class Assessment:
 
 
 @dataclass(frozen=True)
-class Alert:
-    """Content of a ``fracmon_msgs/DamageAlert``."""
-
-    level: int
-    kind: int
-    kind_name: str
-    baseline_order: float
-    current_order: float
-    order_shift: float
-    mean_order_shift: float
-    magnitude_shift_db: float
-    severity: float
-    detection_sample_time: float
-    sample_time: float
-    message: str
-    suspected_components: tuple[str, ...] = ()
-    estimated_factors: tuple[float, ...] = ()
-    likelihoods: tuple[float, ...] = ()
-
-    def as_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
-
-
-def make_alert(assessment: Assessment, baseline: Baseline, onset_time: float,
-               network: str = "", cleared: bool = False) -> Alert:
-    """The alert for a detection (or, with ``cleared``, for the return to the baseline)."""
-    a = assessment
-    if cleared:
-        level, kind = LEVEL_OK, KIND_UNKNOWN
-        text = (f"{network + ': ' if network else ''}order back to baseline "
-                f"{baseline.dominant_order:.3g} (dominant {a.dominant_order:.3g}, mean order "
-                f"{a.mean_order:.3f}) at t = {a.sample_time:.1f} s")
-    else:
-        level = LEVEL_ERROR if a.severity >= 0.5 else LEVEL_WARN
-        kind = a.kind
-        what = KIND_NAMES[kind].replace("_", " ")
-        text = (f"{network + ': ' if network else ''}{what} suspected: dominant order "
-                f"{baseline.dominant_order:.3g} -> {a.dominant_order:.3g} "
-                f"(shift {a.dominant_shift:+.3f}), mean order {baseline.mean_order:.3f} -> "
-                f"{a.mean_order:.3f} ({a.mean_shift:+.3f}), |G| {a.magnitude_shift_db:+.2f} dB, "
-                f"severity {a.severity:.2f}; first seen at t = {onset_time:.1f} s, confirmed at "
-                f"t = {a.sample_time:.1f} s")
-    return Alert(level, kind, KIND_NAMES[kind], baseline.dominant_order, a.dominant_order,
-                 a.dominant_shift, a.mean_shift, a.magnitude_shift_db, a.severity,
-                 float(onset_time), a.sample_time, text)
-
-
-@dataclass(frozen=True)
 class DetectorUpdate:
     """Result of :meth:`DamageDetector.update`."""
 
@@ -453,7 +437,8 @@ class DamageDetector:
     def __init__(self, baseline: Baseline, dominant_threshold: float = 0.1,
                  mean_threshold: float = 0.05, n_sigma: float = 4.0, debounce: int = 2,
                  clear_ratio: float = 0.5, magnitude_deadband_db: float = 0.5,
-                 network: str = "", signatures: Sequence[Signature] | None = None) -> None:
+                 network: str = "", signatures: Sequence[Signature] | None = None,
+                 alert_ids: Iterator[int] | None = None) -> None:
         if dominant_threshold <= 0 or mean_threshold <= 0:
             raise ValueError("detection thresholds must be positive")
         if debounce < 1:
@@ -471,6 +456,8 @@ class DamageDetector:
         self.magnitude_deadband_db = float(magnitude_deadband_db)
         self.network = network
         self.signatures = list(signatures) if signatures else None
+        self.alert_ids = itertools.count(1) if alert_ids is None else alert_ids
+        """Numbers of the alerts (shared with the monitor that also publishes updates)."""
         self.active = False
         self.streak: list[Assessment] = []
         self.detections = 0
@@ -520,7 +507,8 @@ class DamageDetector:
         self.active = not self.active
         if self.active:
             self.detections += 1
-        alert = make_alert(a, self.baseline, onset, self.network, cleared=not self.active)
+        alert = make_alert(a, self.baseline, onset, next(self.alert_ids), self.network,
+                           cleared=not self.active)
         return DetectorUpdate(a, self.active, "detected" if self.active else "cleared", alert)
 
     def reset(self, baseline: Baseline | None = None) -> None:

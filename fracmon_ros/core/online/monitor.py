@@ -91,24 +91,25 @@ sample-time results are the same, only later in wall time.
 
 from __future__ import annotations
 
-import dataclasses
+import itertools
 import math
 import time
 from collections import Counter, deque
-from collections.abc import Collection, Generator
+from collections.abc import Collection, Generator, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from fracmon_ros.core.diagnosis.alerts import Alert, make_alert
 from fracmon_ros.core.diagnosis.detection import (
-    Alert,
     Assessment,
     Baseline,
     BaselineLearner,
     DamageDetector,
+    DetectorUpdate,
     Estimate,
     Signature,
-    make_alert,
+    classify_localization,
 )
 from fracmon_ros.core.diagnosis.localization import (
     CandidateSet,
@@ -299,6 +300,8 @@ class OrderMonitor:
                  baseline: Baseline | None = None) -> None:
         self.config = config or MonitorConfig()
         self.signatures: list[Signature] | None = None
+        self.alert_ids: Iterator[int] = itertools.count(1)
+        """Numbers of this monitor's alerts (its detectors' and its updates)."""
         if self.config.hops < 1:
             raise ValueError(f"hops = {self.config.hops} must be ≥ 1")
         self.plan: Multisine | None = None
@@ -340,8 +343,9 @@ class OrderMonitor:
         self.learning_confidence: list[tuple[OrderConfidence, int, int]] = []
         self.baseline_confidence = self._confidence_of(baseline)
         """Pooled :class:`~.uncertainty.OrderConfidence` of the baseline (None: no shift test)."""
-        self.pending_update: dict | None = None
-        """A detection whose localisation waits for a window entirely after the change."""
+        self.pending_update: tuple[int, Alert] | None = None
+        """A preliminary alert waiting for a window entirely after the change: (last sample
+        index of the window where the change was first seen, the alert)."""
         self.last_localization: Localization | None = None
 
     def replay_early(self) -> list[PushResult]:
@@ -356,7 +360,7 @@ class OrderMonitor:
         c = self.config
         return DamageDetector(baseline, c.dominant_threshold, c.mean_threshold, c.n_sigma,
                               c.debounce, c.clear_ratio, c.magnitude_deadband_db, c.network,
-                              self.signatures)
+                              self.signatures, alert_ids=self.alert_ids)
 
     def set_signatures(self, signatures) -> None:
         """Classify with these model signatures (:func:`~.diagnosis.model_signatures`); None
@@ -790,38 +794,38 @@ class OrderMonitor:
         self.last_localization = loc
         return loc
 
-    def _localized_alert(self, update, result: EstimateResult, w, g, sm, sp,
+    def _localized_alert(self, update: DetectorUpdate, result: EstimateResult, w, g, sm, sp,
                          start: int) -> Alert | None:
-        """The detector's alert with the localisation; or the update of a preliminary one."""
+        """The detector's alert with the shift test and the localisation; or the update of a
+        preliminary one (a window lying entirely after the window where the change was first
+        seen, localised again)."""
         alert = update.alert
         if update.event == "cleared":
             self.pending_update = None
             self.last_localization = None
+        window = (self.plan_start_time + start * self.plan.sample_period, result.sample_time)
         if update.event == "detected":
             onset_end = int(round((alert.detection_sample_time - self.plan_start_time)
                                   / self.plan.sample_period))
-            final = start > onset_end  # the window lies after the window where it was seen
             loc = self._localize(w, g, sm, sp)
             result.localization = loc
-            alert = _with_kind(_with_shift(alert, result.shift), _kind_of(loc))
-            self.pending_update = None if final or loc is None else {
-                "onset_end": onset_end, "onset": alert.detection_sample_time,
-                "kind": alert.kind}
-            return _with_localization(alert, loc, preliminary=not final)
-        pending = self.pending_update
-        if (alert is None and pending is not None and self.detector.active
-                and start > pending["onset_end"]):
+            alert = _classified(alert.with_shift_test(result.shift), loc).with_localization(
+                loc, window, preliminary=start <= onset_end)
+            self.pending_update = (onset_end, alert) if alert.preliminary else None
+            return alert
+        if (alert is None and self.pending_update is not None and self.detector.active
+                and start > self.pending_update[0]):
+            earlier = self.pending_update[1]
             self.pending_update = None
             loc = self._localize(w, g, sm, sp)
             result.localization = loc
             if loc is None:
                 return None
-            fresh = make_alert(update.assessment, self.detector.baseline, pending["onset"],
-                               self.config.network)
-            kind = _kind_of(loc)
-            fresh = _with_kind(_with_shift(fresh, result.shift),
-                               pending["kind"] if kind is None else kind)
-            return _with_localization(fresh, loc, preliminary=False, update=True)
+            fresh = make_alert(update.assessment, self.detector.baseline,
+                               earlier.detection_sample_time, next(self.alert_ids),
+                               self.config.network, update_of=earlier.alert_id)
+            return _classified(fresh.with_shift_test(result.shift), loc, earlier
+                               ).with_localization(loc, window, preliminary=False)
         return alert
 
     # -- state for diagnostics -----------------------------------------------------------------
@@ -880,88 +884,13 @@ def _order_text(q: float) -> str:
     return f"{q:.4g}"
 
 
-def _kind_of(loc, share: float = 0.9, evidence: float = 9.0) -> int | None:
-    """The kind a decisive localisation names, or None.
-
-    Every candidate names a kind by its element and the direction of its factor (a spring below
-    1: stiffness loss, above: stiffening; a damper: damping loss / increase); the kind whose
-    candidates hold at least ``share`` of the likelihood wins — provided the data show a clear
-    damage (``χ²_healthy − χ²_best ≥ evidence``) and the best candidate is identifiable from
-    this sensor.  This fits the network model itself, so it holds where the shift signatures do
-    not: on a window that straddles the change, and for mild damage.
-    """
-    from fracmon_ros.core.diagnosis.detection import (
-        KIND_DAMPING_INCREASE,
-        KIND_DAMPING_LOSS,
-        KIND_STIFFENING,
-        KIND_STIFFNESS_LOSS,
-    )
-
-    if loc is None or loc.evidence < evidence:
-        return None
-    if not any(i.component == loc.best.component and i.identifiable
-               for i in loc.identifiability):
-        return None
-    weights: Counter[int] = Counter()
-    for c in loc.candidates:
-        if c.factor == 1.0:
-            continue
-        weaker = c.factor < 1.0
-        if c.component.startswith("spring"):
-            weights[KIND_STIFFNESS_LOSS if weaker else KIND_STIFFENING] += c.likelihood
-        elif c.component.startswith("damper"):
-            weights[KIND_DAMPING_LOSS if weaker else KIND_DAMPING_INCREASE] += c.likelihood
-    if not weights:
-        return None
-    kind, weight = weights.most_common(1)[0]
-    return kind if weight >= share else None
-
-
-def _with_kind(alert: Alert, kind: int | None) -> Alert:
-    """``alert`` with the kind the localisation names (if any, and if it differs)."""
-    if kind is None or kind == alert.kind or alert.level == 0:
-        return alert
-    from fracmon_ros.core.diagnosis.detection import KIND_NAMES
-
-    old = KIND_NAMES[alert.kind].replace("_", " ")
-    new = KIND_NAMES[kind].replace("_", " ")
-    text = alert.message.replace(f"{old} suspected", f"{new} suspected", 1)
-    return dataclasses.replace(alert, kind=kind, kind_name=KIND_NAMES[kind],
-                               message=f"{text}; kind from the localisation (the shifts alone "
-                                       f"suggested {old})")
-
-
-def _with_shift(alert: Alert | None, shift) -> Alert | None:
-    """Add the continuous-order shift test's numbers to a detection's text."""
-    if alert is None or shift is None or alert.level == 0:
-        return alert
-    parts = []
-    for name in ("continuous", "mean"):
-        st = shift.statistics.get(name)
-        if st is not None:
-            parts.append(f"{name} order shift {st['delta']:+.4f} "
-                         f"({'beyond' if st['shifted'] else 'within'} ±{st['threshold']:.4f})")
-    if not parts:
-        return alert
-    return dataclasses.replace(alert, message=alert.message + "; uncertainty test: "
-                               + ", ".join(parts) + (" -> shifted" if shift.shifted else ""))
-
-
-def _with_localization(alert: Alert, loc, preliminary: bool, update: bool = False) -> Alert:
-    """``alert`` carrying the top three candidates of ``loc`` (and its notes in the text)."""
-    if loc is None:
-        return alert
-    top = loc.top(3)
-    where = ("from a window that straddles the change (preliminary: the factor lies between "
-             "the old and the new value)" if preliminary
-             else "from the first window entirely after the change" if update
-             else "from a window after the change")
-    text = (f"{'update: ' if update else ''}{alert.message}; suspected (localisation {where}): "
-            + ", ".join(f"{c.component} x{c.factor:.3g} (likelihood {c.likelihood:.2f})"
-                        for c in top))
-    if loc.notes:
-        text += "; " + "; ".join(loc.notes)
-    return dataclasses.replace(
-        alert, message=text, suspected_components=tuple(c.component for c in top),
-        estimated_factors=tuple(float(c.factor) for c in top),
-        likelihoods=tuple(float(c.likelihood) for c in top))
+def _classified(alert: Alert, loc: Localization | None, earlier: Alert | None = None) -> Alert:
+    """``alert`` with the kind a decisive localisation names
+    (:func:`~fracmon_ros.core.diagnosis.detection.classify_localization`); else, for an update,
+    the kind of the alert it refines; else its own (the order signature's)."""
+    kind = classify_localization(loc)
+    if kind is not None:
+        return alert.with_kind(kind, "localization")
+    if earlier is not None:
+        return alert.with_kind(earlier.kind, earlier.classification_source)
+    return alert

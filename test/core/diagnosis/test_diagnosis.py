@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from fracmon_ros.core.diagnosis.detection import (
+from fracmon_ros.core.diagnosis.alerts import (
     KIND_DAMPING_INCREASE,
     KIND_DAMPING_LOSS,
     KIND_STIFFENING,
@@ -16,6 +16,8 @@ from fracmon_ros.core.diagnosis.detection import (
     KIND_UNKNOWN,
     LEVEL_ERROR,
     LEVEL_OK,
+)
+from fracmon_ros.core.diagnosis.detection import (
     Baseline,
     BaselineLearner,
     DamageDetector,

@@ -1,0 +1,217 @@
+"""Damage alerts: what a detection (or the return to the baseline) reports, with its provenance.
+
+An :class:`Alert` is the content of a ``fracmon_msgs/DamageAlert``.  Where it comes from is in
+fields, not in prose:
+
+``alert_id``               its number, unique per monitor (or detector), counting from 1;
+``update_of``              0 for a new alert, else the ``alert_id`` of the alert it refines (the
+                           same detection, localised again from a later window);
+``preliminary``            the localisation comes from a window that straddles the change (a
+                           mixture of the old and the new response: the right component, but a
+                           factor between the two), so an update follows;
+``localization_window``    first and last sample time of the window the localisation was made
+                           from (NaN, NaN without localisation);
+``classification_source``  where ``kind`` comes from: ``"order_signature"`` — the signs of the
+                           order and magnitude shifts
+                           (:func:`~fracmon_ros.core.diagnosis.detection.classify_damage`);
+                           ``"localization"`` — the kind the localisation names
+                           (:func:`~fracmon_ros.core.diagnosis.detection.classify_localization`);
+                           ``"none"`` — a return to the baseline names no kind.
+
+Its text (:attr:`Alert.message`, logged and published) is made from the fields by
+:func:`alert_text` alone, so text and fields cannot disagree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, NamedTuple
+
+if TYPE_CHECKING:
+    from fracmon_ros.core.diagnosis.detection import Assessment, Baseline
+    from fracmon_ros.core.diagnosis.localization import Localization
+    from fracmon_ros.core.identification.uncertainty import ShiftDecision
+
+__all__ = [
+    "KIND_UNKNOWN", "KIND_STIFFNESS_LOSS", "KIND_DAMPING_LOSS", "KIND_STIFFENING",
+    "KIND_DAMPING_INCREASE", "KIND_NAMES", "LEVEL_OK", "LEVEL_WARN", "LEVEL_ERROR",
+    "ClassificationSource", "ShiftStatistic", "Alert", "make_alert", "alert_text",
+]
+
+KIND_UNKNOWN = 0
+KIND_STIFFNESS_LOSS = 1
+KIND_DAMPING_LOSS = 2
+KIND_STIFFENING = 3
+KIND_DAMPING_INCREASE = 4
+KIND_NAMES = {
+    KIND_UNKNOWN: "unknown",
+    KIND_STIFFNESS_LOSS: "stiffness_loss",
+    KIND_DAMPING_LOSS: "damping_loss",
+    KIND_STIFFENING: "stiffening",
+    KIND_DAMPING_INCREASE: "damping_increase",
+}
+"""Kind codes (the constants of ``fracmon_msgs/DamageAlert``) and their names."""
+
+LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
+"""Alert levels, the values of ``diagnostic_msgs/DiagnosticStatus``."""
+
+ClassificationSource = Literal["none", "order_signature", "localization"]
+"""Where an alert's kind comes from (see the module docstring)."""
+
+NAN_WINDOW = (math.nan, math.nan)
+
+
+class ShiftStatistic(NamedTuple):
+    """One statistic of the uncertainty-based shift test
+    (:func:`~fracmon_ros.core.identification.uncertainty.shift_test`)."""
+
+    name: str
+    """``"continuous"`` or ``"mean"`` (order)."""
+    delta: float
+    """Its shift against the baseline."""
+    threshold: float
+    """The shift it may have without being called shifted (±)."""
+    beyond: bool
+
+
+@dataclass(frozen=True)
+class Alert:
+    """Content of a ``fracmon_msgs/DamageAlert``; the provenance fields are those of the module
+    docstring."""
+
+    level: int
+    kind: int
+    baseline_order: float
+    """Dominant order of the baseline."""
+    current_order: float
+    """Dominant order of the estimate that raised the alert."""
+    order_shift: float
+    """``current_order − baseline_order``."""
+    baseline_mean_order: float
+    current_mean_order: float
+    mean_order_shift: float
+    magnitude_shift_db: float
+    severity: float
+    detection_sample_time: float
+    """Sample time of the estimate where the change was first seen (s)."""
+    sample_time: float
+    """Sample time of the estimate that raised this alert (s)."""
+    alert_id: int
+    update_of: int = 0
+    network: str = ""
+    order_signature_kind: int = KIND_UNKNOWN
+    """The kind the order and magnitude shifts give (``kind`` unless the localisation named
+    another)."""
+    classification_source: ClassificationSource = "none"
+    shift_statistics: tuple[ShiftStatistic, ...] = ()
+    shifted: bool = False
+    """The verdict of the shift test (meaningful with ``shift_statistics``)."""
+    suspected_components: tuple[str, ...] = ()
+    estimated_factors: tuple[float, ...] = ()
+    likelihoods: tuple[float, ...] = ()
+    localization_window: tuple[float, float] = NAN_WINDOW
+    localization_notes: tuple[str, ...] = ()
+    preliminary: bool = False
+
+    @property
+    def kind_name(self) -> str:
+        return KIND_NAMES[self.kind]
+
+    @property
+    def localized(self) -> bool:
+        """The alert carries a localisation."""
+        return math.isfinite(self.localization_window[0])
+
+    @property
+    def message(self) -> str:
+        """The human-readable text (:func:`alert_text`)."""
+        return alert_text(self)
+
+    def with_shift_test(self, shift: ShiftDecision | None) -> Alert:
+        """With the continuous- and mean-order statistics of the shift test (a detection only;
+        None: unchanged)."""
+        if shift is None or self.level == LEVEL_OK:
+            return self
+        stats = tuple(ShiftStatistic(name, float(st["delta"]), float(st["threshold"]),
+                                     bool(st["shifted"]))
+                      for name in ("continuous", "mean")
+                      if (st := shift.statistics.get(name)) is not None)
+        return dataclasses.replace(self, shift_statistics=stats, shifted=bool(shift.shifted))
+
+    def with_kind(self, kind: int, source: ClassificationSource) -> Alert:
+        """Classified as ``kind`` by ``source`` (a detection only)."""
+        if self.level == LEVEL_OK:
+            return self
+        return dataclasses.replace(self, kind=kind, classification_source=source)
+
+    def with_localization(self, loc: Localization | None, window: tuple[float, float],
+                          preliminary: bool) -> Alert:
+        """Carrying the top three candidates of ``loc``, made from the window whose first and
+        last sample times are ``window`` (None: unchanged)."""
+        if loc is None:
+            return self
+        top = loc.top(3)
+        return dataclasses.replace(
+            self, suspected_components=tuple(c.component for c in top),
+            estimated_factors=tuple(float(c.factor) for c in top),
+            likelihoods=tuple(float(c.likelihood) for c in top),
+            localization_window=(float(window[0]), float(window[1])),
+            localization_notes=tuple(loc.notes), preliminary=bool(preliminary))
+
+
+def make_alert(assessment: Assessment, baseline: Baseline, onset_time: float, alert_id: int,
+               network: str = "", cleared: bool = False, update_of: int = 0) -> Alert:
+    """The alert for a detection (or, with ``cleared``, for the return to the baseline), kind
+    from the assessment's order signature; level ERROR from severity 0.5 on, else WARN."""
+    a = assessment
+    if cleared:
+        level, kind, source = LEVEL_OK, KIND_UNKNOWN, "none"
+    else:
+        level = LEVEL_ERROR if a.severity >= 0.5 else LEVEL_WARN
+        kind, source = a.kind, "order_signature"
+    return Alert(level, kind, baseline.dominant_order, a.dominant_order, a.dominant_shift,
+                 baseline.mean_order, a.mean_order, a.mean_shift, a.magnitude_shift_db,
+                 a.severity, float(onset_time), a.sample_time, int(alert_id), int(update_of),
+                 network, kind, source)
+
+
+def _words(kind: int) -> str:
+    return KIND_NAMES[kind].replace("_", " ")
+
+
+def alert_text(alert: Alert) -> str:
+    """The alert's text, from its fields: what changed and how much; the shift test's numbers;
+    that the localisation named the kind; the localisation's candidates, where its window lies
+    and its notes.  An update starts ``update:``."""
+    a = alert
+    head = f"{a.network}: " if a.network else ""
+    if a.level == LEVEL_OK:
+        return (f"{head}order back to baseline {a.baseline_order:.3g} (dominant "
+                f"{a.current_order:.3g}, mean order {a.current_mean_order:.3f}) at "
+                f"t = {a.sample_time:.1f} s")
+    parts = [f"{'update: ' if a.update_of else ''}{head}{_words(a.kind)} suspected: dominant "
+             f"order {a.baseline_order:.3g} -> {a.current_order:.3g} (shift "
+             f"{a.order_shift:+.3f}), mean order {a.baseline_mean_order:.3f} -> "
+             f"{a.current_mean_order:.3f} ({a.mean_order_shift:+.3f}), |G| "
+             f"{a.magnitude_shift_db:+.2f} dB, severity {a.severity:.2f}; first seen at "
+             f"t = {a.detection_sample_time:.1f} s, confirmed at t = {a.sample_time:.1f} s"]
+    if a.shift_statistics:
+        parts.append("uncertainty test: " + ", ".join(
+            f"{s.name} order shift {s.delta:+.4f} ({'beyond' if s.beyond else 'within'} "
+            f"±{s.threshold:.4f})" for s in a.shift_statistics)
+            + (" -> shifted" if a.shifted else ""))
+    if a.classification_source == "localization" and a.kind != a.order_signature_kind:
+        parts.append(f"kind from the localisation (the shifts alone suggested "
+                     f"{_words(a.order_signature_kind)})")
+    if a.localized:
+        where = ("from a window that straddles the change (preliminary: the factor lies "
+                 "between the old and the new value)" if a.preliminary
+                 else "from the first window entirely after the change" if a.update_of
+                 else "from a window after the change")
+        parts.append(f"suspected (localisation {where}): " + ", ".join(
+            f"{c} x{f:.3g} (likelihood {p:.2f})" for c, f, p in zip(
+                a.suspected_components, a.estimated_factors, a.likelihoods, strict=True)))
+        parts += a.localization_notes
+    return "; ".join(parts)
