@@ -38,6 +38,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fracmon_ros.core.identification.formatting import format_order
+
 from .processes import NodeProcess, config_dir, node_command
 
 __all__ = ["SCENARIOS", "Scenario", "register", "run", "config_dir", "write_overrides"]
@@ -135,14 +137,6 @@ class _Watch:
     alert_wall: float | None = None
     identifier: dict = field(default_factory=dict)
     """Key-values of the identifier's last ``/diagnostics`` status."""
-
-
-def _fmt_order(q: float) -> str:
-    from fractions import Fraction
-
-    f = Fraction(q).limit_denominator(12)
-    return f"{f.numerator}/{f.denominator}" if abs(float(f) - q) < 1e-9 and f.denominator > 1 \
-        else f"{q:.3g}"
 
 
 def _suspects(msg) -> str:
@@ -247,7 +241,7 @@ def run(args: argparse.Namespace) -> int:
         tag = ""
         if len(watch.estimates) <= n_baseline:
             tag = f"  [baseline {len(watch.estimates)}/{n_baseline}]"
-        say(f"  t = {t:9.1f} s  order {_fmt_order(msg.dominant_order):>5}  mean "
+        say(f"  t = {t:9.1f} s  order {format_order(msg.dominant_order, digits=3):>5}  mean "
             f"{msg.mean_order:.3f}  J {msg.cost_j:6.3f}  {msg.model}{tag}")
 
     def on_alert(msg: DamageAlert) -> None:
@@ -334,7 +328,7 @@ def run(args: argparse.Namespace) -> int:
         baseline_order = sum(baseline) / len(baseline)
         baseline_time = from_time(watch.estimates[n_baseline - 1].header.stamp)
         period = watch.plan_period
-        say(f"  baseline: dominant order {_fmt_order(baseline_order)} at t = "
+        say(f"  baseline: dominant order {format_order(baseline_order, digits=3)} at t = "
             f"{baseline_time:.1f} s (excitation period {period:.6g} s)")
         if damage:
             def caught_up() -> bool:
@@ -452,13 +446,13 @@ def run(args: argparse.Namespace) -> int:
         print()
         print(f"summary ({args.scenario}): {outcome}")
         if summary["baseline_order"] is not None:
-            print(f"  baseline order      {_fmt_order(summary['baseline_order'])}")
+            print(f"  baseline order      {format_order(summary['baseline_order'], digits=3)}")
         if damage:
             at = "n/a" if watch.applied_at is None else f"{watch.applied_at:.1f} s"
             print(f"  damage              {', '.join(damage)} applied at sample time {at}")
         for a, msg in zip(summary["alerts"], alerts, strict=True):
             print(f"  {'update' if a['update'] else 'alert':<20}{a['kind']} at t = "
-                  f"{a['sample_time']:.1f} s, order {_fmt_order(a['order'])}, |G| "
+                  f"{a['sample_time']:.1f} s, order {format_order(a['order'], digits=3)}, |G| "
                   f"{a['magnitude_shift_db']:+.2f} dB, severity {a['severity']:.2f}")
             if a["suspected_components"]:
                 print(f"  {'':<20}suspected {_suspects(msg)}")

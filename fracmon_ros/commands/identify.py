@@ -8,12 +8,11 @@ import math
 
 import numpy as np
 
-from fracmon_ros.core.identification.fit import (
-    FitResult,
-    fit_fractional_model,
+from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model, order_grid
+from fracmon_ros.core.identification.formatting import (
+    MODEL_DENOMINATOR,
     format_order,
     format_transfer_function,
-    order_grid,
 )
 
 from ..errors import UsageError
@@ -99,13 +98,13 @@ def run_identify(args: argparse.Namespace) -> int:
           f"{w.size} frequencies")
     print(f"model     {format_transfer_function(fit)}")
     print(f"J         {fit.J:.4f}")
-    print(f"dominant  {', '.join(format_order(a) for a in fit.dominant_orders)}   "
-          f"(share-weighted mean order {fit.mean_order:.3f})")
+    dominant = ", ".join(format_order(a, MODEL_DENOMINATOR, 6) for a in fit.dominant_orders)
+    print(f"dominant  {dominant}   (share-weighted mean order {fit.mean_order:.3f})")
     print()
     print(f"{'order':>8}  {'coefficient':>12}  {'share':>7}")
     for alpha, c, share in zip(fit.orders, fit.coefficients, fit.shares, strict=True):
         if c > 0:
-            print(f"{format_order(alpha):>8}  {c:12.5g}  {share:7.1%}")
+            print(f"{format_order(alpha, MODEL_DENOMINATOR, 6):>8}  {c:12.5g}  {share:7.1%}")
     return 0
 
 

@@ -58,7 +58,7 @@ methods may return negative coefficients), dominant order(s) = largest share and
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from fractions import Fraction
 
 import numpy as np
@@ -72,75 +72,28 @@ from fracmon_ros.core.identification.fit import (
     order_grid,
     parse_order,
 )
+from fracmon_ros.core.identification.formatting import TABLE_DENOMINATOR, format_transfer_function
 
 __all__ = ["LinearFit", "levy_fit", "vinagre_fit", "vinagre_weights", "minimax_lp_fit",
            "integer_order_fit", "from_fit_result", "commensurate_orders", "METHODS",
-           "order_text", "model_text", "normalised_dominant"]
+           "normalised_dominant"]
 
 METHODS = ("ours", "levy", "vinagre", "minimax", "integer")
 """Method keys in the order the comparison tables show them."""
 
 
 @dataclass
-class LinearFit:
-    """A fitted model ``N(s)/D(s)`` of eq. (1) with its J (eq. 2) and dominant order(s)."""
+class LinearFit(FitResult):
+    """A comparison method's fit of eq. (1): a
+    :class:`~fracmon_ros.core.identification.fit.FitResult` that also names its ``method`` (the
+    chapter-4 tables are keyed by it).  The linear methods do not normalise the frequency, so
+    their ``omega0`` is 1 and their shares are the coefficients' sizes at 1 rad/s."""
 
-    method: str
-    orders: np.ndarray
-    coefficients: np.ndarray
-    numerator_orders: np.ndarray
-    numerator_coefficients: np.ndarray
-    J: float
-    shares: np.ndarray
-    dominant_order: float
-    dominant_orders: list[float]
-    extra: dict = field(default_factory=dict)
-
-    def evaluate(self, w: np.ndarray) -> np.ndarray:
-        """The model at ``s = jω``."""
-        s = 1j * np.asarray(w, dtype=float)
-        num = np.power.outer(s, self.numerator_orders) @ self.numerator_coefficients
-        den = np.power.outer(s, self.orders) @ self.coefficients
-        return num / den
+    method: str = ""
 
     def transfer_function(self) -> str:
-        """The model as text, e.g. ``562 / (s^(11/6) + … + 10)`` (:func:`model_text`)."""
-        return model_text(self.orders, self.coefficients, self.numerator_orders,
-                          self.numerator_coefficients)
-
-
-def order_text(alpha: float) -> str:
-    """An order as a fraction with denominator ≤ 12 when it is one (``2/3``), else a decimal
-    (``0.22`` — orders of the 0.01 grid)."""
-    frac = Fraction(float(alpha)).limit_denominator(12)
-    if abs(float(frac) - float(alpha)) < 1e-9:
-        return str(frac.numerator) if frac.denominator == 1 else \
-            f"{frac.numerator}/{frac.denominator}"
-    return f"{float(alpha):.4g}"
-
-
-def _poly(orders: np.ndarray, coefficients: np.ndarray) -> tuple[str, int]:
-    terms: list[str] = []
-    for alpha, c in sorted(zip(orders, coefficients, strict=True), key=lambda t: -t[0]):
-        if c == 0:
-            continue
-        mag = f"{abs(c):.4g}"
-        if alpha == 0:
-            body = mag
-        else:
-            power = "s" if alpha == 1 else f"s^({order_text(float(alpha))})"
-            body = power if mag == "1" else f"{mag} {power}"
-        sign = "-" if c < 0 else "+"
-        terms.append(f"{sign} {body}" if terms else (f"-{body}" if c < 0 else body))
-    return (" ".join(terms) if terms else "0"), len(terms)
-
-
-def model_text(orders: np.ndarray, coefficients: np.ndarray, numerator_orders: np.ndarray,
-               numerator_coefficients: np.ndarray) -> str:
-    """``N(s) / (D(s))`` with 4 significant digits, highest order first, zero terms omitted."""
-    num, count = _poly(np.asarray(numerator_orders), np.asarray(numerator_coefficients))
-    den, _ = _poly(np.asarray(orders), np.asarray(coefficients))
-    return f"{f'({num})' if count > 1 else num} / ({den})"
+        """The model as text in the tables' style, e.g. ``562 / (s^(11/6) + … + 10)``."""
+        return format_transfer_function(self, TABLE_DENOMINATOR, 4)
 
 
 def normalised_dominant(orders: np.ndarray, coefficients: np.ndarray, omega0: float,
@@ -171,9 +124,11 @@ def _summarise(method: str, orders: np.ndarray, den: np.ndarray, num_orders: np.
     top = float(shares.max())
     ranked = [int(i) for i in np.argsort(-shares, kind="stable") if shares[i] >= tie_ratio * top]
     fit = LinearFit(method=method, orders=np.asarray(orders, float), coefficients=den,
-                    numerator_orders=np.asarray(num_orders, float), numerator_coefficients=num,
-                    J=0.0, shares=shares, dominant_order=float(orders[ranked[0]]),
-                    dominant_orders=[float(orders[i]) for i in ranked], extra=extra or {})
+                    numerator=float(num[0]), numerator_orders=np.asarray(num_orders, float),
+                    numerator_coefficients=num, J=0.0, shares=shares,
+                    dominant_order=float(orders[ranked[0]]),
+                    dominant_orders=[float(orders[i]) for i in ranked], frequencies=w,
+                    response=g, omega0=1.0, extra=extra or {})
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         model = fit.evaluate(w)
     fit.J = cost_j(model, g) if np.all(np.isfinite(model)) else float("inf")
@@ -292,14 +247,8 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
 
 
 def from_fit_result(fit: FitResult, method: str = "ours") -> LinearFit:
-    """Our :class:`~fracmon_ros.core.identification.fit.FitResult` in the common record."""
-    present = fit.coefficients > 0
-    return LinearFit(method=method, orders=fit.orders, coefficients=fit.coefficients,
-                     numerator_orders=fit.numerator_orders,
-                     numerator_coefficients=fit.numerator_coefficients, J=fit.J,
-                     shares=fit.shares, dominant_order=fit.dominant_order,
-                     dominant_orders=list(fit.dominant_orders),
-                     extra={"present_orders": fit.orders[present].tolist()})
+    """Our :class:`~fracmon_ros.core.identification.fit.FitResult` named by ``method``."""
+    return LinearFit(**{f.name: getattr(fit, f.name) for f in fields(FitResult)}, method=method)
 
 
 def integer_order_fit(w: np.ndarray, g: np.ndarray, max_order: int = 4,

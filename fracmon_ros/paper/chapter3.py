@@ -33,6 +33,7 @@ from fracmon_ros.core.fractional.models import (
     root_acceleration_test_input,
     solve_fractional_model,
 )
+from fracmon_ros.core.identification.formatting import format_order
 from fracmon_ros.core.networks.admittance import element_admittance, series
 from fracmon_ros.core.networks.limits import half_order_band, half_order_band_widths
 from fracmon_ros.core.networks.network import rewire_ground
@@ -44,7 +45,6 @@ from fracmon_ros.core.networks.tree import (
 )
 from fracmon_ros.core.simulation.simulator import simulate
 
-from .baselines import order_text
 from .chapter4 import TREE_BAND, identify, tree_case
 from .report import PartWriter, bode_axes, bode_grid, db, fmt, part, phase_deg, plt
 
@@ -376,7 +376,7 @@ def part_damage(out: PartWriter) -> None:
         ax.mag.plot(w, db(g), color=col, label=label)
         ax.phase.plot(w, ph, color=col, label=label)
         ax.phase.axhline(-90 * q, color=col, ls=":", lw=0.8)
-        rows.append([label, order_text(q), fmt(-90 * q, 3), fmt(float(np.mean(ph[in_band])), 3),
+        rows.append([label, format_order(q), fmt(-90 * q, 3), fmt(float(np.mean(ph[in_band])), 3),
                      fmt(float(ph[np.argmin(np.abs(w - 1.0))]), 3),
                      fmt(damaged_model_gain(spec), 4)])
     for a in (ax.mag, ax.phase):
@@ -400,14 +400,14 @@ def part_damage(out: PartWriter) -> None:
         healthy = root_motion_run(TreeSpec(n, k, b), 1.0, t_end=T_END, dt=DT)
         a.plot(run.t, run.tree, "k", lw=1.5, label=f"tree, {label}")
         a.plot(run.t, run.model, "tab:red", ls="--",
-               label=f"order {order_text(q)} model, M = {run.gain:.3f}")
+               label=f"order {format_order(q)} model, M = {run.gain:.3f}")
         a.plot(half.t, half.model, "tab:blue", ls=":", label="order 1/2 model, √(kb)")
         a.plot(healthy.t, healthy.tree, color="0.6", lw=1.0, label="healthy tree")
         a.set_title(f"{label}", fontsize=9)
         a.set_xlabel("t (s)")
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7, loc="lower right")
-        trows.append([label, order_text(q), fmt(run.gain, 4), fmt(run.rms_error, 3),
+        trows.append([label, format_order(q), fmt(run.gain, 4), fmt(run.rms_error, 3),
                       fmt(half.rms_error, 3)])
         out.step(len(trows), 2, label)
     axes[0].set_ylabel("end-mass displacement (m)")
@@ -560,7 +560,7 @@ def part_progression(out: PartWriter) -> None:
         "damaged layer; 25 frequencies 10^−0.8 … 10^1.6 rad/s, orders 0 … 13/6 in steps of 1/6."))
     out.table(["component", "dominant order(s)", "mean order", "J", "phase at k/b (deg)",
                "|G| at k/b (dB)"],
-              [[r["component"], ", ".join(order_text(a) for a in r["dominant"]),
+              [[r["component"], ", ".join(format_order(a) for a in r["dominant"]),
                 fmt(r["mean_order"], 3), fmt(r["J"], 4), fmt(r["phase_centre"], 3),
                 fmt(r["gain_centre_db"], 3)] for r in rows],
               caption="Damage progression along the critical components (factor 0.1).")

@@ -20,6 +20,11 @@ from functools import lru_cache
 import numpy as np
 
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
+from fracmon_ros.core.identification.formatting import (
+    TABLE_DENOMINATOR,
+    format_order,
+    format_transfer_function,
+)
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
 
@@ -30,9 +35,7 @@ from .baselines import (
     integer_order_fit,
     levy_fit,
     minimax_lp_fit,
-    model_text,
     normalised_dominant,
-    order_text,
     vinagre_fit,
 )
 from .report import PartWriter, bode_axes, db, fmt, part, phase_deg, plt
@@ -163,8 +166,7 @@ def identify(case: Case, resolution: str = "1/6", max_order: str | None = None) 
 
 def tf_text(fit: FitResult) -> str:
     """Our fit written as ``N / (D)`` (orders of the 0.01 grid as decimals)."""
-    return model_text(fit.orders, fit.coefficients, fit.numerator_orders,
-                      fit.numerator_coefficients)
+    return format_transfer_function(fit, TABLE_DENOMINATOR, 4)
 
 
 @lru_cache(maxsize=256)
@@ -180,7 +182,7 @@ def compare(case: Case) -> dict[str, LinearFit]:
 
 def orders_text(orders: Sequence[float]) -> str:
     """Dominant orders as ``1/2`` or ``0.22, 0.23``."""
-    return ", ".join(order_text(float(a)) for a in orders)
+    return ", ".join(format_order(float(a)) for a in orders)
 
 
 def ladder_setting_cases() -> list[Case]:
@@ -463,7 +465,7 @@ def part_shares(out: PartWriter) -> None:
             if shares[:, j].max() < 0.005:
                 continue
             ax.bar(x, shares[:, j], bottom=bottom, color=cmap(j % 20), width=0.8,
-                   label=order_text(float(alpha)))
+                   label=format_order(float(alpha)))
             bottom += shares[:, j]
         ax.set_ylabel("coefficient share")
         ax.set_title(f"first {element}: {'k_d/k' if element == 'spring' else 'b_d/b'} "

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fracmon_ros.core.fractional.models import solve_fractional_force_model
+from fracmon_ros.core.identification.formatting import format_order
 from fracmon_ros.core.networks.admittance import series
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
 from fracmon_ros.core.networks.limits import (
@@ -33,7 +34,6 @@ from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.simulation.simulator import simulate
 
-from .baselines import order_text
 from .report import PartWriter, bode_grid, db, fmt, part, phase_deg, plt
 
 __all__ = ["finite_tree_admittance", "SineRun", "sine_run", "local_order", "part_ladder",
@@ -134,8 +134,8 @@ def _sine_experiments(out: PartWriter, network: Network,
         for j, q in enumerate(run.models):
             tag = " (phase-implied)" if j == len(run.models) - 1 else ""
             ax.plot(run.t, run.models[q], ls=("--", ":", "-.")[j % 3], lw=1.2,
-                    label=f"order {order_text(q)}{tag}, RMS err {errs[q]:.1%}")
-            trows.append([f"{omega:.4g}", f"{order_text(q)}{tag}", fmt(run.gains[q], 4),
+                    label=f"order {format_order(q)}{tag}, RMS err {errs[q]:.1%}")
+            trows.append([f"{omega:.4g}", f"{format_order(q)}{tag}", fmt(run.gains[q], 4),
                           fmt(errs[q], 3), fmt(osc[q], 3)])
         ax.set_title(f"F = sin({omega:.4g} t): |G| = {abs(g_d):.3g} m/N, "
                      f"∠G = {np.degrees(np.angle(g_d)):.1f}°", fontsize=9)

@@ -11,9 +11,7 @@ from fracmon_ros.paper.baselines import (
     integer_order_fit,
     levy_fit,
     minimax_lp_fit,
-    model_text,
     normalised_dominant,
-    order_text,
     vinagre_fit,
     vinagre_weights,
 )
@@ -88,11 +86,10 @@ def test_our_record_and_the_integer_fit_scale_with_the_data():
                                100.0 * base.numerator_coefficients, rtol=1e-6)
 
 
-def test_formatting_and_normalised_dominant():
-    assert order_text(2 / 3) == "2/3" and order_text(0.22) == "0.22" and order_text(1.0) == "1"
-    text = model_text(np.array([0, 0.5, 1.5]), np.array([2.0, -6.0, 1.0]), np.array([0.0]),
-                      np.array([4.0]))
-    assert text == "4 / (s^(3/2) - 6 s^(1/2) + 2)"
+def test_record_text_and_normalised_dominant():
+    w = 10 ** np.arange(-0.8, 1.6001, 0.1)
+    record = from_fit_result(fit_fractional_model(w, tree_compliance(TreeSpec(7), w)))
+    assert record.method == "ours" and record.transfer_function().startswith("561.7 / (s^(11/6) +")
     # at ω0 = 100 the s^(3/2) term (1000) outweighs 6 s^(1/2) (60)
     assert normalised_dominant(np.array([0, 0.5, 1.5]), np.array([2.0, 6.0, 1.0]), 100.0) == [1.5]
 

@@ -35,8 +35,9 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import approx_fprime, minimize
 
+from fracmon_ros.core.identification.formatting import format_transfer_function
+
 __all__ = ["FitResult", "order_grid", "parse_order", "fit_fractional_model", "cost_j",
-           "format_transfer_function", "format_order",
            "check_frequency_response"]
 
 _BAD_COST = 1e6
@@ -403,32 +404,3 @@ def _result(theta: np.ndarray, grid: np.ndarray, num_orders: np.ndarray, omega0:
     fit.J = cost_j(fit.evaluate(w), g)
     return fit
 
-
-def format_order(alpha: float) -> str:
-    """An order as a small fraction where it is one (``2/3``), else as a decimal."""
-    frac = Fraction(alpha).limit_denominator(100)
-    if abs(float(frac) - alpha) > 1e-9:
-        return f"{alpha:g}"
-    return str(frac.numerator) if frac.denominator == 1 else f"{frac.numerator}/{frac.denominator}"
-
-
-def _format_poly(orders: np.ndarray, coefficients: np.ndarray) -> str:
-    terms = []
-    for alpha, c in sorted(zip(orders, coefficients, strict=True), key=lambda t: -t[0]):
-        if c <= 0:
-            continue
-        coef = f"{c:.4g}"
-        if alpha == 0:
-            terms.append(coef)
-            continue
-        power = "s" if alpha == 1 else f"s^({format_order(alpha)})"
-        terms.append(power if coef == "1" else f"{coef} {power}")
-    return " + ".join(terms) if terms else "0"
-
-
-def format_transfer_function(fit: FitResult) -> str:
-    """The fitted model written as in the dissertation, e.g. ``562 / (s^(11/6) + … + 10)``."""
-    num = _format_poly(fit.numerator_orders, fit.numerator_coefficients)
-    if fit.numerator_orders.size > 1 and np.count_nonzero(fit.numerator_coefficients) > 1:
-        num = f"({num})"
-    return f"{num} / ({_format_poly(fit.orders, fit.coefficients)})"

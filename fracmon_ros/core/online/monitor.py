@@ -118,11 +118,8 @@ from fracmon_ros.core.diagnosis.localization import (
     localize,
 )
 from fracmon_ros.core.identification.auto_band import BandChoice, band_search
-from fracmon_ros.core.identification.fit import (
-    FitResult,
-    fit_fractional_model,
-    format_transfer_function,
-)
+from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
+from fracmon_ros.core.identification.formatting import format_order, format_transfer_function
 from fracmon_ros.core.identification.order_spectrum import OrderSpectrum, order_spectrum
 from fracmon_ros.core.identification.uncertainty import (
     OrderConfidence,
@@ -685,7 +682,7 @@ class OrderMonitor:
         model = format_transfer_function(fit)
         if self.band is not None:
             model += f"  [auto band {_band(self.band.frequencies)}: order " \
-                     f"{_order_text(self.band.fit.dominant_order)}]"
+                     f"{format_order(self.band.fit.dominant_order)}]"
         result = EstimateResult(fit, frf, est, start, end - 1, t_end, int(frf.periods), model,
                                 self.detector is not None, confidence=conf, spectrum=spectrum,
                                 band=self.band)
@@ -873,15 +870,6 @@ def _spectrum(w, g, sm, sp) -> OrderSpectrum | None:
         return order_spectrum(w, g, sm, sp)
     except ValueError:
         return None
-
-
-def _order_text(q: float) -> str:
-    from fractions import Fraction
-
-    f = Fraction(float(q)).limit_denominator(12)
-    if abs(float(f) - q) < 1e-9 and f.denominator > 1:
-        return f"{f.numerator}/{f.denominator}"
-    return f"{q:.4g}"
 
 
 def _classified(alert: Alert, loc: Localization | None, earlier: Alert | None = None) -> Alert:
