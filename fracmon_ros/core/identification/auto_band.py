@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
 
 __all__ = ["BandChoice", "WindowScore", "choose_band", "band_search", "band_windows"]
@@ -80,9 +81,9 @@ def band_windows(w: np.ndarray, min_lines: int = 8, min_decades: float = 1.0,
     ``min_lines`` long and span at least ``min_decades`` (the full band always included)."""
     n = w.size
     if n < 2:
-        raise ValueError("need at least two lines")
+        raise InputDataError("need at least two lines")
     if min_lines < 2 or edge_step < 1:
-        raise ValueError(f"min_lines {min_lines} must be ≥ 2 and edge_step {edge_step} ≥ 1")
+        raise ConfigurationError(f"min_lines {min_lines} must be ≥ 2 and edge_step {edge_step} ≥ 1")
     span = np.log10(w)
     out = []
     starts = list(range(0, n, edge_step))
@@ -126,19 +127,19 @@ def band_search(w: np.ndarray, g: np.ndarray, excited: np.ndarray | None = None,
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     if w.ndim != 1 or w.shape != g.shape:
-        raise ValueError("frequencies and response must be 1-D and the same length")
+        raise InputDataError("frequencies and response must be 1-D and the same length")
     mask = np.ones(w.shape, bool) if excited is None else np.asarray(excited, bool)
     if mask.shape != w.shape:
-        raise ValueError("excited must be one flag per line")
+        raise InputDataError("excited must be one flag per line")
     if coherence is not None:
         coh = np.asarray(coherence, float)
         if coh.shape != w.shape:
-            raise ValueError("coherence must be one value per line")
+            raise InputDataError("coherence must be one value per line")
         mask = mask & (coh >= min_coherence)
     mask = mask & np.isfinite(g) & (g != 0)
     idx = np.flatnonzero(mask)
     if idx.size < 2:
-        raise ValueError("fewer than two excited lines: no band to choose")
+        raise InputDataError("fewer than two excited lines: no band to choose")
     idx = idx[np.argsort(w[idx])]
     we, ge = w[idx], g[idx]
     fitter = fit or fit_fractional_model

@@ -40,6 +40,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
 __all__ = ["ContinuousModel", "ContinuousFit", "fit_continuous_orders", "fit_continuous_model"]
 
 _LOG_BOUND = 60.0
@@ -111,7 +113,7 @@ class ContinuousFit:
         for m in self.models:
             if m.terms == terms:
                 return m
-        raise ValueError(f"no {terms}-term model was fitted")
+        raise ConfigurationError(f"no {terms}-term model was fitted")
 
     def as_dict(self) -> dict:
         return {"selected_terms": self.terms, "dominant_order": self.dominant_order,
@@ -157,7 +159,7 @@ def _weights(g: np.ndarray, std: np.ndarray | float | None, name: str) -> np.nda
         return np.ones(g.shape)
     arr = np.broadcast_to(np.asarray(std, dtype=float), g.shape)
     if np.any(~np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and positive at every line")
+        raise InputDataError(f"{name} must be finite and positive at every line")
     return 1.0 / arr
 
 
@@ -212,19 +214,19 @@ def fit_continuous_model(w: np.ndarray, g: np.ndarray, terms: int,
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     if w.ndim != 1 or w.shape != g.shape or w.size < 2 * terms + 3:
-        raise ValueError(f"need matching 1-D frequencies and response with at least "
-                         f"{2 * terms + 3} lines for a {terms}-term model")
+        raise InputDataError(f"need matching 1-D frequencies and response with at least "
+                             f"{2 * terms + 3} lines for a {terms}-term model")
     if terms < 1:
-        raise ValueError(f"terms {terms} must be ≥ 1")
+        raise ConfigurationError(f"terms {terms} must be ≥ 1")
     if scale not in ("known", "estimated"):
-        raise ValueError(f"scale {scale!r} is not 'known' or 'estimated'")
+        raise ConfigurationError(f"scale {scale!r} is not 'known' or 'estimated'")
     omega0 = float(np.exp(np.mean(np.log(w))))
     res = _Residuals(w / omega0, g, _weights(g, magnitude_std, "magnitude_std"),
                      _weights(g, phase_std, "phase_std"), terms)
     n_res = 2 * w.size
     if initial is not None:
         if initial.terms != terms or not np.isclose(initial.omega0, omega0):
-            raise ValueError("initial model has other terms or another band centre")
+            raise ConfigurationError("initial model has other terms or another band centre")
         theta, chi2 = _solve(res, initial.params, max_order, max_nfev)
         return _model(theta, chi2, terms, omega0, n_res, scale)
     gain = float(np.exp(np.interp(0.0, np.log(w / omega0), np.log(np.abs(g)))))
@@ -235,7 +237,7 @@ def fit_continuous_model(w: np.ndarray, g: np.ndarray, terms: int,
     best: tuple[np.ndarray, float] | None = None
     for alphas in starts:
         if len(alphas) != terms:
-            raise ValueError(f"start {alphas} does not have {terms} orders")
+            raise ConfigurationError(f"start {alphas} does not have {terms} orders")
         theta, chi2 = _solve(res, _start(res, alphas, gain), max_order, max_nfev)
         if best is None or chi2 < best[1]:
             best = (theta, chi2)
@@ -276,7 +278,7 @@ def fit_continuous_orders(w: np.ndarray, g: np.ndarray,
     for bootstrap replicates.  Without noise levels, all lines weigh equally.
     """
     if criterion not in ("aic", "bic"):
-        raise ValueError(f"criterion {criterion!r} is not 'aic' or 'bic'")
+        raise ConfigurationError(f"criterion {criterion!r} is not 'aic' or 'bic'")
     terms = tuple(sorted(set(int(t) for t in terms)))
     warm = {m.terms: m for m in (initial or ())}
     models = []

@@ -35,6 +35,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import approx_fprime, minimize
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.formatting import format_transfer_function
 
 __all__ = ["FitResult", "order_grid", "parse_order", "fit_fractional_model", "cost_j",
@@ -53,7 +54,8 @@ def parse_order(value: str | float | Fraction) -> Fraction:
     try:
         frac = Fraction(str(value).strip())
     except (ValueError, ZeroDivisionError):
-        raise ValueError(f"order {value!r} is not a number or a fraction like 1/6") from None
+        raise ConfigurationError(
+            f"order {value!r} is not a number or a fraction like 1/6") from None
     return frac.limit_denominator(10**6) if isinstance(value, float) else frac
 
 
@@ -67,13 +69,13 @@ def order_grid(resolution: str | float | Fraction = Fraction(1, 6),
     res = parse_order(resolution)
     top = parse_order(max_order)
     if res <= 0:
-        raise ValueError(f"resolution {resolution} must be positive")
+        raise ConfigurationError(f"resolution {resolution} must be positive")
     if top <= 0:
-        raise ValueError(f"max order {max_order} must be positive")
+        raise ConfigurationError(f"max order {max_order} must be positive")
     steps = top / res
     if steps.denominator != 1:
-        raise ValueError(f"resolution {resolution} does not divide the range 0…{max_order} "
-                         f"({float(steps):g} steps); pick a resolution r with max/r whole")
+        raise ConfigurationError(f"resolution {resolution} does not divide the range 0…{max_order} "
+                                 f"({float(steps):g} steps); pick a resolution r with max/r whole")
     return np.array([float(i * res) for i in range(int(steps) + 1)])
 
 
@@ -134,19 +136,19 @@ def check_frequency_response(w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, 
     """Validate frequency-response data and return it sorted by frequency.
 
     1-D arrays of the same length, at least two points, ω finite and > 0 (rad/s), G finite and
-    non-zero; a ValueError says which condition failed.
+    non-zero; an InputDataError says which condition failed.
     """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     if w.ndim != 1 or w.shape != g.shape:
-        raise ValueError(f"frequencies ({w.shape}) and response ({g.shape}) must be 1-D and "
-                         "the same length")
+        raise InputDataError(f"frequencies ({w.shape}) and response ({g.shape}) must be 1-D and "
+                             "the same length")
     if w.size < 2:
-        raise ValueError("need at least two frequencies")
+        raise InputDataError("need at least two frequencies")
     if np.any(~np.isfinite(w)) or np.any(w <= 0):
-        raise ValueError("frequencies must be finite and positive (rad/s)")
+        raise InputDataError("frequencies must be finite and positive (rad/s)")
     if np.any(~np.isfinite(g)) or np.any(g == 0):
-        raise ValueError("response must be finite and non-zero at every frequency")
+        raise InputDataError("response must be finite and non-zero at every frequency")
     order = np.argsort(w)
     return w[order], g[order]
 
@@ -262,11 +264,11 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
     """
     w, g = check_frequency_response(w, g)
     if gradient not in ("analytic", "numeric"):
-        raise ValueError(f"gradient {gradient!r} is not 'analytic' or 'numeric'")
+        raise ConfigurationError(f"gradient {gradient!r} is not 'analytic' or 'numeric'")
     grid = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
     num_orders = np.asarray(numerator_orders, dtype=float)
     if num_orders.size == 0 or num_orders[0] != 0.0 or np.any(np.diff(num_orders) <= 0):
-        raise ValueError("numerator_orders must start at 0 and increase")
+        raise ConfigurationError("numerator_orders must start at 0 and increase")
 
     omega0 = float(np.exp(np.mean(np.log(w)))) if normalise else 1.0
     w_hat = w / omega0
@@ -403,4 +405,3 @@ def _result(theta: np.ndarray, grid: np.ndarray, num_orders: np.ndarray, omega0:
                     starts=starts)
     fit.J = cost_j(fit.evaluate(w), g)
     return fit
-

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
 __all__ = ["OrderSpectrum", "order_spectrum", "unwrapped_phase", "moved_band", "MovedBand",
            "plot_order_spectrum"]
 
@@ -77,13 +79,13 @@ def order_spectrum(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | flo
     w = np.atleast_1d(np.asarray(w, dtype=float))
     g = np.atleast_1d(np.asarray(g, dtype=complex))
     if w.ndim != 1 or w.shape != g.shape:
-        raise ValueError("frequencies and response must be 1-D and the same length")
+        raise InputDataError("frequencies and response must be 1-D and the same length")
     if np.any(~np.isfinite(w)) or np.any(w <= 0) or np.any(~np.isfinite(g)) or np.any(g == 0):
-        raise ValueError("frequencies must be positive and the response finite and non-zero")
+        raise InputDataError("frequencies must be positive and the response finite and non-zero")
     order = np.argsort(w)
     w, g = w[order], g[order]
     if np.any(np.diff(w) == 0):
-        raise ValueError("frequencies must be distinct")
+        raise InputDataError("frequencies must be distinct")
     phase_order = -unwrapped_phase(g) / (np.pi / 2)
     if w.size >= 2:
         x = np.log(w)
@@ -131,9 +133,9 @@ def moved_band(baseline: OrderSpectrum, current: OrderSpectrum, n_sigma: float =
     from the baseline by more than ``max(tolerance, n_sigma·sqrt(σ_b² + σ²))``."""
     if baseline.frequencies.shape != current.frequencies.shape or not np.allclose(
             baseline.frequencies, current.frequencies):
-        raise ValueError("baseline and current order spectra are on different lines")
+        raise InputDataError("baseline and current order spectra are on different lines")
     if use not in ("phase", "slope", "both"):
-        raise ValueError(f"use {use!r} is not 'phase', 'slope' or 'both'")
+        raise ConfigurationError(f"use {use!r} is not 'phase', 'slope' or 'both'")
 
     def flags(a: np.ndarray, b: np.ndarray, sa: np.ndarray, sb: np.ndarray) -> np.ndarray:
         se = np.sqrt(np.nan_to_num(sa) ** 2 + np.nan_to_num(sb) ** 2)
@@ -162,7 +164,7 @@ def plot_order_spectrum(spectra: Sequence[tuple[str, OrderSpectrum]], path: str 
     import matplotlib.pyplot as plt
 
     if not spectra:
-        raise ValueError("nothing to plot: give at least one (label, spectrum)")
+        raise InputDataError("nothing to plot: give at least one (label, spectrum)")
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, (label, sp) in enumerate(spectra):
         color = f"C{i % 10}"

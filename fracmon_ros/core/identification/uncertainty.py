@@ -81,6 +81,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import norm
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.continuous import ContinuousFit, fit_continuous_orders
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model, order_grid
 
@@ -115,13 +116,14 @@ def line_noise_std(snr_db: float, lines: int,
     """
     snr = float(snr_db)
     if not math.isfinite(snr):
-        raise ValueError(f"SNR {snr_db} dB must be finite (the likelihood needs a noise level)")
+        raise ConfigurationError(
+            f"SNR {snr_db} dB must be finite (the likelihood needs a noise level)")
     if int(lines) < 1 or int(samples_per_period) < 2 * int(lines) or int(periods) < 1:
-        raise ValueError(f"need lines ≥ 1, samples_per_period ≥ 2·lines and periods ≥ 1 "
-                         f"(got {lines}, {samples_per_period}, {periods})")
+        raise ConfigurationError(f"need lines ≥ 1, samples_per_period ≥ 2·lines and periods ≥ 1 "
+                                 f"(got {lines}, {samples_per_period}, {periods})")
     u = np.ones(int(lines)) if output_weights is None else np.asarray(output_weights, float)
     if u.shape != (int(lines),) or np.any(u <= 0) or np.any(~np.isfinite(u)):
-        raise ValueError("output_weights must be one positive number per line")
+        raise ConfigurationError("output_weights must be one positive number per line")
     return (10.0 ** (-snr / 20.0) * math.sqrt(float(np.sum(u**2)))
             / (u * math.sqrt(int(samples_per_period) * int(periods))))
 
@@ -163,7 +165,7 @@ class GridRefit:
                  tie_ratio: float = 0.8, max_iter: int = 500) -> None:
         w = np.asarray(w, dtype=float)
         if w.ndim != 1 or np.any(np.diff(w) <= 0):
-            raise ValueError("GridRefit needs strictly increasing frequencies")
+            raise InputDataError("GridRefit needs strictly increasing frequencies")
         self.w = w
         self.orders = order_grid(resolution, max_order) if orders is None else np.asarray(
             orders, dtype=float)
@@ -178,7 +180,7 @@ class GridRefit:
         """The normalised coefficients ``θ̂`` of a :class:`FitResult` on the same grid."""
         if fit.numerator_orders.size != 1 or not np.array_equal(fit.orders, self.orders) \
                 or not np.isclose(fit.omega0, self.omega0):
-            raise ValueError("the fit has another grid, band or numerator than this refitter")
+            raise InputDataError("the fit has another grid, band or numerator than this refitter")
         return fit.coefficients / fit.numerator * self.omega0 ** self.orders
 
     def _cost(self, theta: np.ndarray, g: np.ndarray, inv: np.ndarray) -> tuple[float, np.ndarray]:
@@ -273,9 +275,9 @@ class OrderConfidence:
                 continuous_ci=_pair(data.get("continuous_ci", (math.nan, math.nan))),
                 continuous_std=float(data.get("continuous_std", math.nan)))
         except KeyError as exc:
-            raise ValueError(f"order confidence: missing field {exc.args[0]!r}") from None
+            raise InputDataError(f"order confidence: missing field {exc.args[0]!r}") from None
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"order confidence: bad field value ({exc})") from None
+            raise InputDataError(f"order confidence: bad field value ({exc})") from None
 
 
 def _pair(values) -> tuple[float, float]:
@@ -325,23 +327,23 @@ def order_confidence(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | f
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     if w.ndim != 1 or w.shape != g.shape:
-        raise ValueError("frequencies and response must be 1-D and the same length")
+        raise InputDataError("frequencies and response must be 1-D and the same length")
     if not 0 < level < 1:
-        raise ValueError(f"level {level} must be in (0, 1)")
+        raise ConfigurationError(f"level {level} must be in (0, 1)")
     if method not in ("normal", "basic", "percentile"):
-        raise ValueError(f"method {method!r} is not 'normal', 'basic' or 'percentile'")
+        raise ConfigurationError(f"method {method!r} is not 'normal', 'basic' or 'percentile'")
     if int(n_boot) < 10:
-        raise ValueError(f"n_boot {n_boot} must be ≥ 10")
+        raise ConfigurationError(f"n_boot {n_boot} must be ≥ 10")
     sm = np.broadcast_to(np.asarray(magnitude_std, float), g.shape)
     sp = np.broadcast_to(np.asarray(phase_std, float), g.shape)
     if np.any(~np.isfinite(sm)) or np.any(sm < 0) or np.any(~np.isfinite(sp)) or np.any(sp < 0):
-        raise ValueError("magnitude_std and phase_std must be finite and ≥ 0")
+        raise InputDataError("magnitude_std and phase_std must be finite and ≥ 0")
     order = np.argsort(w)
     w, g, sm, sp = w[order], g[order], sm[order], sp[order]
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     if continuous_weights not in ("uniform", "measured"):
-        raise ValueError(f"continuous_weights {continuous_weights!r} is not 'uniform' or "
-                         "'measured'")
+        raise ConfigurationError(f"continuous_weights {continuous_weights!r} is not 'uniform' or "
+                                 "'measured'")
     if continuous_weights == "uniform":
         weights: tuple = (None, None)
     else:
@@ -417,13 +419,13 @@ class ShiftDecision:
 def shift_threshold(false_alarm: float = 1e-4, statistics: int = 2) -> float:
     """``z_a = Φ⁻¹(1 − α/(2m))`` of eq. (2): two-sided, Bonferroni over ``m`` statistics."""
     if not 0 < false_alarm < 1:
-        raise ValueError(f"false_alarm {false_alarm} must be in (0, 1)")
+        raise ConfigurationError(f"false_alarm {false_alarm} must be in (0, 1)")
     return float(norm.isf(false_alarm / (2 * max(1, int(statistics)))))
 
 
 def _baseline_z(baseline_miss: float) -> float:
     if not 0 < baseline_miss < 1:
-        raise ValueError(f"baseline_miss {baseline_miss} must be in (0, 1)")
+        raise ConfigurationError(f"baseline_miss {baseline_miss} must be in (0, 1)")
     return float(norm.isf(baseline_miss / 2))
 
 
@@ -444,7 +446,8 @@ def shift_test(baseline: OrderConfidence, estimate: OrderConfidence | Mapping[st
     """
     unknown = set(statistics) - {"dominant", *_CONTINUOUS_STATS}
     if unknown:
-        raise ValueError(f"unknown statistics {sorted(unknown)}; use dominant, mean, continuous")
+        raise ConfigurationError(
+            f"unknown statistics {sorted(unknown)}; use dominant, mean, continuous")
 
     def get(name: str) -> float:
         if isinstance(estimate, OrderConfidence):
@@ -520,7 +523,7 @@ def pool_confidence(confidences: Sequence[OrderConfidence],
     """
     items = list(confidences)
     if not items:
-        raise ValueError("nothing to pool")
+        raise InputDataError("nothing to pool")
     m = len(items)
     m_eff = float(m if effective is None else min(max(float(effective), 1.0), m))
     inflate = math.sqrt(m / m_eff)
