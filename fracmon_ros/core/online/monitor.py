@@ -5,36 +5,10 @@ The ``identifier`` node is a thin shell around :class:`OrderMonitor`: it turns e
 back (order estimates, damage alerts) and the counters on ``/diagnostics``.  Offline tests and
 the bag replay call the very same methods.
 
-Block checks (each rejected block is counted under its reason and skipped; the stream stays in
-sync, so the estimates stay right):
-
-``non_finite``     NaN or infinite force or displacement;
-``length``         force and displacement of different lengths, or empty;
-``sample_period``  non-positive or non-finite sample period, or not the plan's;
-``duplicate``      a block starting at a sample index already received;
-``backwards``      a block starting before the next expected sample (time going backwards);
-``no_plan``        a block before any excitation plan arrived, when more than ``early_blocks``
-                   such blocks are waiting (up to that many are kept and replayed by
-                   :meth:`OrderMonitor.replay_early` once the plan is there: plan and blocks
-                   travel on different topics, so the first blocks may overtake the plan);
-``too_long``       more than ``max_block_samples`` samples (default 2²⁰ = 1 048 576, 8 MiB
-                   per channel): a producer that sends that much at once is broken, and
-                   streaming it would take seconds of uninterruptible work;
-``implausible``    an amplitude no physical sensor of this stream produces: a peak above
-                   ``absolute_limit`` (1e100), or — once ``plausibility_blocks`` blocks set the
-                   running level — a peak ``plausibility_ratio`` (10⁴, 80 dB) above the median
-                   peak of the last accepted blocks (a 1e300 displacement, a 10⁶ spike).  The
-                   level adapts: ``plausibility_blocks`` contiguous blocks, all at one new level,
-                   are taken as a real change of level (e.g. a new excitation amplitude).
-
-A *gap* (a block starting after the next expected sample: blocks were lost) is not an error of
-the block: the stream is resynchronised at the new block (the FRF window restarts there) and the
-gap is counted.  A restarted producer may have restarted the physical simulation, so the window
-restarts with the transient discarded again.  A producer restarted when its ``sequence`` starts
-again from a lower value *and* either its sample index does not continue the stream or the next
-block continues the new sequence; one block whose sequence is off while its samples continue the
-stream, followed by a block that continues the old sequence, is a *sequence glitch* (counted,
-data kept).
+Block checks and stream synchronisation (rejections, gaps, producer and sample-clock restarts,
+changes of level) are :class:`~fracmon_ros.core.online.block_guard.BlockGuard`'s; the monitor
+restarts the FRF windows at a restart, with the transient discarded again, and resumes them
+at a block after a gap.
 
 **Bounded lag.**  :meth:`OrderMonitor.push` = :meth:`~OrderMonitor.ingest` (checks, streaming
 FRF: cheap, linear in the samples) + :meth:`~OrderMonitor.estimate` (the fit and its
@@ -46,9 +20,6 @@ Skipping never hides a change: the newest window shows it first, and the detecto
 counts the estimates made.  Offline (``push``) nothing is skipped; ``estimate(ends=...)``
 estimates exactly the windows a live run did (from its recorded ``window_end_index``), so a
 replay of a run that skipped gives its results again.
-A run of ``clock_restart_blocks`` contiguous blocks, all "backwards" or "duplicate", means the
-excitation's sample clock restarted (e.g. a restarted sweep_excitation): the stream
-resynchronises to it, transient discarded.
 
 Per estimate, beyond the grid fit (each part switchable in :class:`MonitorConfig`;
 docs/science.md#online-monitoring):
@@ -92,7 +63,6 @@ sample-time results are the same, only later in wall time.
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from collections import Counter, deque
 from collections.abc import Collection, Generator, Iterator
@@ -132,34 +102,15 @@ from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.measurement.frf import FrequencyResponse, StreamingMultisineFRF
 from fracmon_ros.core.networks.ladder import LadderSpec
 from fracmon_ros.core.networks.tree import TreeSpec
+from fracmon_ros.core.online.block_guard import REJECT_REASONS, Block, BlockGuard, GuardLimits
 
 __all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
            "REJECT_REASONS"]
 
-REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwards", "no_plan",
-                  "too_long", "implausible")
-
-
 @dataclass
-class Block:
-    """One received sample block (see ``fracmon_msgs/SampleBlock``)."""
-
-    first_index: int
-    sample_period: float
-    force: np.ndarray
-    displacement: np.ndarray
-    stamp: float = float("nan")
-    sequence: int = -1
-    source: str = ""
-
-    @property
-    def count(self) -> int:
-        return int(np.size(self.force))
-
-
-@dataclass
-class MonitorConfig:
-    """Parameters of the identifier (the node's ROS parameters of the same names)."""
+class MonitorConfig(GuardLimits):
+    """Parameters of the identifier (the node's ROS parameters of the same names); the limits of
+    the block checks are :class:`~.block_guard.GuardLimits`'."""
 
     discard_periods: float = 1.0
     """Periods discarded after a (re)start: after half a period the transient still biases the
@@ -179,18 +130,6 @@ class MonitorConfig:
     debounce: int = 2
     clear_ratio: float = 0.5
     magnitude_deadband_db: float = 0.5
-    clock_restart_blocks: int = 5
-    early_blocks: int = 256
-    """Blocks kept while no plan has arrived yet (replayed once it has)."""
-    max_block_samples: int = 1 << 20
-    """Longest block accepted (samples); longer ones are rejected as ``too_long``."""
-    absolute_limit: float = 1e100
-    """A force or displacement beyond this magnitude is ``implausible`` in any unit."""
-    plausibility_ratio: float = 1e4
-    """A block whose peak exceeds the running median peak by this factor is ``implausible``."""
-    plausibility_blocks: int = 8
-    """Accepted blocks before the running level is trusted; also the run of contiguous blocks
-    at a new level that is taken as a real change of level."""
     max_queued_windows: int = 64
     """Completed windows kept for :meth:`OrderMonitor.estimate`; older ones are skipped."""
     network: str = ""
@@ -295,6 +234,9 @@ class OrderMonitor:
 
     def __init__(self, config: MonitorConfig | None = None,
                  baseline: Baseline | None = None) -> None:
+        self.counters: Counter[str] = Counter()
+        self.guard = BlockGuard(config, self.counters)
+        """Block checks and stream position; its limits are the config's."""
         self.config = config or MonitorConfig()
         self.signatures: list[Signature] | None = None
         self.alert_ids: Iterator[int] = itertools.count(1)
@@ -306,30 +248,18 @@ class OrderMonitor:
         self.plan_start_time = 0.0
         self.streams: list[StreamingMultisineFRF] = []
         self.offsets: list[int] = []
-        self.counters: Counter[str] = Counter()
         self.fixed_baseline = baseline is not None
         self.baseline: Baseline | None = baseline
         self.learner = BaselineLearner(self.config.baseline_estimates, self.config.network)
         self.detector: DamageDetector | None = (self._detector(baseline)
                                                 if baseline is not None else None)
-        self.expected_index: int | None = None
-        self.recent_starts: deque[int] = deque(maxlen=64)
-        self.last_sequence: dict[str, int] = {}
-        self.sequence_suspect: dict[str, tuple[int, int]] = {}
-        """Per source: (old sequence, odd sequence) of a block whose sequence broke while its
-        samples continued the stream; the next block tells a glitch from a restart."""
-        self.backwards_run: list[Block] = []
         self.windows: deque[tuple[int, FrequencyResponse]] = deque()
         """Completed windows ``(end index, FrequencyResponse)`` not estimated yet."""
-        self.peaks: deque[tuple[float, float]] = deque(maxlen=32)
-        """Peak |force| and |displacement| of the last accepted blocks (plausibility level)."""
-        self.implausible_run: list[Block] = []
         self.skipped_pending = 0
         """Windows skipped since the last estimate (reported with the next one)."""
         self.last_estimate: EstimateResult | None = None
         self.last_alert: Alert | None = None
         self.last_block_stamp = float("nan")
-        self.early: list[Block] = []
         self.band: BandChoice | None = None
         """The automatic band of the current plan."""
         self._band_tried = False
@@ -349,8 +279,21 @@ class OrderMonitor:
         """Push the blocks that arrived before the plan (call after :meth:`set_plan`)."""
         if self.plan is None:
             return []
-        early, self.early = self.early, []
-        return [self.push(block) for block in early]
+        return [self.push(block) for block in self.guard.take_early()]
+
+    @property
+    def config(self) -> MonitorConfig:
+        return self._config
+
+    @config.setter
+    def config(self, config: MonitorConfig) -> None:
+        self._config = config
+        self.guard.limits = config
+
+    @property
+    def expected_index(self) -> int | None:
+        """Sample index the next block should start at (None: not known)."""
+        return self.guard.expected_index
 
     # -- set-up --------------------------------------------------------------------------------
     def _detector(self, baseline: Baseline) -> DamageDetector:
@@ -391,11 +334,7 @@ class OrderMonitor:
             self._band_search = None
         self.plan, self.plan_id, self.plan_start_time = plan, plan_id, float(start_time)
         self._build_streams(0)
-        self.expected_index = None
-        self.recent_starts.clear()
-        self.backwards_run = []
-        self.last_sequence.clear()
-        self.sequence_suspect.clear()
+        self.guard.start(plan.sample_period)
         self.windows.clear()
         self.counters["plans"] += 1
         return True
@@ -424,71 +363,6 @@ class OrderMonitor:
         return OrderConfidence.from_dict(baseline.confidence)
 
     # -- per block -----------------------------------------------------------------------------
-    def check(self, block: Block) -> tuple[str | None, str]:
-        """Why ``block`` must be skipped ``(reason, message)``, or ``(None, "")``."""
-        f = np.asarray(block.force, float)
-        x = np.asarray(block.displacement, float)
-        if f.ndim != 1 or f.shape != x.shape or f.size == 0:
-            return "length", (f"block at index {block.first_index}: {f.size} forces and "
-                              f"{x.size} displacements")
-        if f.size > self.config.max_block_samples:
-            return "too_long", (f"block at index {block.first_index}: {f.size} samples, more "
-                                f"than the {self.config.max_block_samples} accepted at once")
-        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(x))):
-            bad = int(np.sum(~np.isfinite(f)) + np.sum(~np.isfinite(x)))
-            return "non_finite", (f"block at index {block.first_index}: {bad} NaN/inf "
-                                  "samples")
-        dt = block.sample_period
-        if not (math.isfinite(dt) and dt > 0):
-            return "sample_period", f"block at index {block.first_index}: sample period {dt}"
-        if self.plan is None:
-            return "no_plan", "no excitation plan received yet"
-        if abs(dt - self.plan.sample_period) > 1e-9 * self.plan.sample_period:
-            return "sample_period", (f"block at index {block.first_index}: sample period {dt} "
-                                     f"s is not the plan's {self.plan.sample_period} s")
-        if block.first_index < 0:
-            return "backwards", f"negative sample index {block.first_index}"
-        if self.expected_index is not None and block.first_index < self.expected_index:
-            if block.first_index in self.recent_starts:
-                return "duplicate", f"block at index {block.first_index} received twice"
-            return "backwards", (f"block at index {block.first_index} starts before the next "
-                                 f"expected index {self.expected_index} (time went backwards)")
-        why = self._implausible(f, x)
-        if why:
-            return "implausible", f"block at index {block.first_index}: {why}"
-        return None, ""
-
-    def _implausible(self, f: np.ndarray, x: np.ndarray) -> str:
-        """Why the amplitudes of a block cannot be measurements of this stream, or ``""``."""
-        c = self.config
-        peaks = (float(np.max(np.abs(f))), float(np.max(np.abs(x))))
-        for name, peak in zip(("force", "displacement"), peaks, strict=True):
-            if peak > c.absolute_limit:
-                return f"{name} peak {peak:.3g} beyond {c.absolute_limit:.3g}"
-        if len(self.peaks) < c.plausibility_blocks:
-            return ""
-        for k, (name, peak) in enumerate(zip(("force", "displacement"), peaks, strict=True)):
-            level = float(np.median([p[k] for p in self.peaks]))
-            if peak > c.plausibility_ratio * level:
-                return (f"{name} peak {peak:.3g} is {peak / level:.3g}× the running level "
-                        f"{level:.3g} (limit {c.plausibility_ratio:.3g}×)")
-        return ""
-
-    def _level_changed(self, block: Block) -> bool:
-        """``plausibility_blocks`` contiguous implausible blocks at one level: a new level."""
-        run = self.implausible_run
-        if not _extend_run(run, block, self.config.plausibility_blocks):
-            return False
-        peaks = np.array([[np.max(np.abs(b.force)), np.max(np.abs(b.displacement))]
-                          for b in run])
-        if np.any(peaks.max(axis=0) > self.config.plausibility_ratio * peaks.min(axis=0)) or \
-                np.any(peaks > self.config.absolute_limit):
-            return False
-        self.counters["level_changes"] += 1
-        self.peaks.clear()
-        self.implausible_run = []
-        return True
-
     def push(self, block: Block) -> PushResult:
         """Ingest one block and estimate every window it completed (nothing skipped)."""
         out = self.ingest(block)
@@ -497,50 +371,24 @@ class OrderMonitor:
         return out
 
     def ingest(self, block: Block) -> PushResult:
-        """Check one block and feed it to the FRF streams; the windows it completes are queued
-        for :meth:`estimate`.  See the module docstring for what is rejected."""
-        reason, message = self.check(block)
-        out = PushResult()
-        if reason == "no_plan" and len(self.early) < self.config.early_blocks:
-            self.early.append(block)
-            self.counters["early_blocks"] += 1
-            return PushResult(deferred=True, message=message)
-        if reason in ("backwards", "duplicate") and self._clock_restarted(block):
-            reason, message = None, ""
-            out.events.append(f"sample clock restarted at index {block.first_index}: "
-                              "resynchronised, transient discarded")
-        if reason == "implausible" and self._level_changed(block):
-            out.events.append(f"amplitude level changed at index {block.first_index} "
-                              f"({self.config.plausibility_blocks} contiguous blocks at the new "
-                              "level): accepted")
-            reason, message = None, ""
-        if reason is not None:
-            self.counters["rejected"] += 1
-            self.counters[f"rejected_{reason}"] += 1
-            return PushResult(rejected=reason, message=message)
-        clock_restart = bool(out.events)
-        self.backwards_run = []
-        self.implausible_run = []
-        contiguous = self.expected_index is not None and block.first_index == self.expected_index
-        if self._producer_restarted(block, contiguous, out, quiet=clock_restart) or \
-                clock_restart:
+        """Check one block (:class:`~.block_guard.BlockGuard`) and feed it to the FRF streams;
+        the windows it completes are queued for :meth:`estimate`."""
+        verdict = self.guard.admit(block)
+        if verdict.deferred or verdict.rejected is not None:
+            return PushResult(rejected=verdict.rejected, message=verdict.message,
+                              deferred=verdict.deferred)
+        out = PushResult(events=verdict.events)
+        if verdict.restart:
             self._build_streams(block.first_index)
             self.windows.clear()
-        elif self.expected_index is None:
+        elif verdict.start or verdict.gap:
             for s in self.streams:
                 s.reset(block.first_index)
-        elif block.first_index > self.expected_index:
-            out.events.append(self._count_gap(block))
-            for s in self.streams:
-                s.reset(block.first_index)
-        self.expected_index = block.first_index + block.count
-        self.recent_starts.append(block.first_index)
         self.last_block_stamp = block.stamp
         self.counters["blocks"] += 1
         self.counters["samples"] += block.count
         f = np.asarray(block.force, float)
         x = np.asarray(block.displacement, float)
-        self.peaks.append((float(np.max(np.abs(f))), float(np.max(np.abs(x)))))
         n = self.plan.samples_per_period
         completed = []
         stop = block.first_index + block.count
@@ -556,12 +404,6 @@ class OrderMonitor:
         out.completed = [end for end, _ in completed]
         out.skipped = self._drop_windows(self.config.max_queued_windows)
         return out
-
-    def _count_gap(self, block: Block) -> str:
-        lost = block.first_index - self.expected_index
-        self.counters["gaps"] += 1
-        self.counters["lost_samples"] += lost
-        return f"gap of {lost} samples before index {block.first_index}: resynchronised"
 
     def _drop_windows(self, keep: int) -> int:
         """Skip all but the ``keep`` newest queued windows; how many were skipped."""
@@ -607,55 +449,6 @@ class OrderMonitor:
                 out.alerts.append(result.alert)
                 self.last_alert = result.alert
         return out
-
-    def _clock_restarted(self, block: Block) -> bool:
-        if not _extend_run(self.backwards_run, block, self.config.clock_restart_blocks):
-            return False
-        self.counters["clock_restarts"] += 1
-        self.expected_index = None
-        self.recent_starts.clear()
-        self.backwards_run = []
-        # the run's earlier blocks were rejected; the windows restart at this one
-        return True
-
-    def _producer_restarted(self, block: Block, contiguous: bool, out: PushResult,
-                            quiet: bool = False) -> bool:
-        """Did the producer restart at ``block``?  Tracks its sequence (see the module
-        docstring: a lower sequence with continuing samples waits for the next block).
-        ``quiet``: the stream restarts anyway (sample clock restart): only track."""
-        if not block.source or block.sequence < 0:
-            return False
-        src, seq = block.source, block.sequence
-        last = self.last_sequence.get(src)
-        self.last_sequence[src] = seq
-        suspect = self.sequence_suspect.pop(src, None)
-        if quiet:
-            return False
-        if suspect is not None:
-            old, odd = suspect
-            if seq == old + 2 or (seq > old and seq != odd + 1):
-                # the old sequence goes on: the odd block was a glitch
-                self.counters["sequence_glitches"] += 1
-                out.events.append(f"{src}: sequence glitch ({odd} between {old} and {seq}) "
-                                  "in a continuous stream: data kept")
-                return False
-            if seq == odd + 1 and odd < old:
-                return self._restart_event(block, out)
-            return False  # a new sequence that goes on: renumbered, data continuous
-        if last is None or seq == last + 1:
-            return False
-        if contiguous:
-            self.sequence_suspect[src] = (last, seq)
-            return False
-        if seq < last:
-            return self._restart_event(block, out)
-        return False
-
-    def _restart_event(self, block: Block, out: PushResult) -> bool:
-        self.counters["producer_restarts"] += 1
-        out.events.append(f"{block.source} restarted (sequence {block.sequence}): windows "
-                          f"restart at index {block.first_index}, transient discarded")
-        return True
 
     def _estimate(self, frf: FrequencyResponse, end: int) -> EstimateResult | None:
         c = self.config
@@ -830,15 +623,6 @@ class OrderMonitor:
     def active(self) -> bool:
         """A damage is detected (and not cleared)."""
         return bool(self.detector is not None and self.detector.active)
-
-
-def _extend_run(run: list[Block], block: Block, length: int) -> bool:
-    """Append ``block`` to a run of contiguous blocks (a block that does not continue it starts
-    a new one); True once the run has ``length`` blocks."""
-    if run and block.first_index != run[-1].first_index + run[-1].count:
-        run.clear()
-    run.append(block)
-    return len(run) >= length
 
 
 def _band(w) -> str:
