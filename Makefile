@@ -35,7 +35,7 @@ STAMP_PKG := $(VENV)/.stamp-fracmon
 MSG_INPUTS := msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/pyproject.toml \
 	msg_defs/msg $(wildcard msg_defs/msg/*.msg)
 PKG_INPUTS := setup.py setup.cfg pyproject.toml package.xml resource/fracmon_ros \
-	$(wildcard config/*.yaml)
+	tools/ros_prefix.py $(wildcard config/*.yaml) $(wildcard launch/*.xml)
 
 .PHONY: help venv test demo bench clean
 
@@ -65,17 +65,14 @@ $(STAMP_MSGS): $(STAMP_DEPS) $(MSG_INPUTS)
 	$(PIP) install -c $(CONSTRAINTS) --force-reinstall --no-deps $(WHEEL_DIR)/ros_fracmon_msgs-*.whl
 	touch $@
 
-# 3. fracmon_ros itself, editable. Editable installs skip setup.py's data_files, so the
-#    ament index marker, package.xml and config/ are linked into the venv's share/ by hand
-#    (like `colcon build --symlink-install`): ament_index_python then finds fracmon_ros.
+# 3. fracmon_ros itself, editable, and the venv made a ROS 2 install prefix like a colcon
+#    install space (tools/ros_prefix.py): lib/fracmon_ros/<node> for `ros2 run` and launch_ros,
+#    share/fracmon_ros/{package.xml,config,launch} and the ament index marker linked into the
+#    repository (an editable install skips setup.py's data_files), setup.sh / local_setup.sh,
+#    and AMENT_PREFIX_PATH set by bin/activate.
 $(STAMP_PKG): $(STAMP_MSGS) $(PKG_INPUTS)
 	$(PIP) install -c $(CONSTRAINTS) --no-build-isolation -e .
-	mkdir -p $(VENV)/share/ament_index/resource_index/packages $(VENV)/share/fracmon_ros
-	ln -sfn $(CURDIR)/resource/fracmon_ros \
-	  $(VENV)/share/ament_index/resource_index/packages/fracmon_ros
-	ln -sfn $(CURDIR)/package.xml $(VENV)/share/fracmon_ros/package.xml
-	mkdir -p config
-	ln -sfn $(CURDIR)/config $(VENV)/share/fracmon_ros/config
+	$(VPY) tools/ros_prefix.py
 	$(VPY) -c 'import rclpy, fracmon_msgs.msg, fracmon_ros; print("venv ok:", rclpy.__file__)'
 	touch $@
 
