@@ -60,6 +60,7 @@ from fracmon_ros.core.diagnosis.alerts import (
     Alert,
     make_alert,
 )
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 
 if TYPE_CHECKING:
     from fracmon_ros.core.diagnosis.localization import Localization
@@ -94,11 +95,11 @@ class Estimate:
         w = np.asarray(self.frequencies, dtype=float).ravel()
         m = np.asarray(self.magnitude, dtype=float).ravel()
         if w.shape != m.shape:
-            raise ValueError(f"estimate: {w.size} frequencies but {m.size} magnitudes")
+            raise InputDataError(f"estimate: {w.size} frequencies but {m.size} magnitudes")
         for label, value in (("dominant_order", self.dominant_order),
                              ("mean_order", self.mean_order), ("sample_time", self.sample_time)):
             if not math.isfinite(value):
-                raise ValueError(f"estimate: {label} = {value} is not finite")
+                raise InputDataError(f"estimate: {label} = {value} is not finite")
         object.__setattr__(self, "frequencies", w)
         object.__setattr__(self, "magnitude", m)
         object.__setattr__(self, "dominant_orders",
@@ -171,12 +172,12 @@ class Baseline:
         self.log_magnitude_std = np.asarray(self.log_magnitude_std, float).ravel()
         if not (self.frequencies.shape == self.log_magnitude.shape
                 == self.log_magnitude_std.shape):
-            raise ValueError("baseline: frequencies, log_magnitude and log_magnitude_std must "
-                             "have the same length")
+            raise InputDataError("baseline: frequencies, log_magnitude and log_magnitude_std must "
+                                 "have the same length")
         if self.frequencies.size and np.any(np.diff(self.frequencies) <= 0):
-            raise ValueError("baseline: frequencies must increase")
+            raise InputDataError("baseline: frequencies must increase")
         if self.count < 1:
-            raise ValueError("baseline: needs at least one estimate")
+            raise InputDataError("baseline: needs at least one estimate")
 
     @classmethod
     def from_estimates(cls, estimates: Sequence[Estimate], network: str = "") -> Baseline:
@@ -186,7 +187,7 @@ class Baseline:
         whose lines differ from those are ignored for the magnitude (not for the orders).
         """
         if not estimates:
-            raise ValueError("baseline: needs at least one estimate")
+            raise InputDataError("baseline: needs at least one estimate")
         dom = np.array([e.dominant_order for e in estimates])
         mean = np.array([e.mean_order for e in estimates])
         js = np.array([e.J for e in estimates])
@@ -232,10 +233,10 @@ class Baseline:
     def from_dict(cls, data: dict) -> Baseline:
         """Inverse of :meth:`to_dict`; says which field is missing or wrong."""
         if not isinstance(data, dict):
-            raise ValueError("baseline: expected a JSON object")
+            raise InputDataError("baseline: expected a JSON object")
         if data.get("format") != BASELINE_FORMAT:
-            raise ValueError(f"baseline: format is {data.get('format')!r}, expected "
-                             f"{BASELINE_FORMAT!r}")
+            raise InputDataError(f"baseline: format is {data.get('format')!r}, expected "
+                                 f"{BASELINE_FORMAT!r}")
         try:
             return cls(float(data["dominant_order"]), float(data["dominant_order_std"]),
                        float(data["mean_order"]), float(data["mean_order_std"]),
@@ -246,9 +247,9 @@ class Baseline:
                        float(data.get("sample_time", float("nan"))),
                        dict(data["confidence"]) if data.get("confidence") else None)
         except KeyError as exc:
-            raise ValueError(f"baseline: missing field {exc.args[0]!r}") from None
+            raise InputDataError(f"baseline: missing field {exc.args[0]!r}") from None
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"baseline: bad field value ({exc})") from None
+            raise InputDataError(f"baseline: bad field value ({exc})") from None
 
     def save(self, path: str | Path) -> None:
         """Write as JSON (atomically: a temporary file renamed into place)."""
@@ -264,13 +265,13 @@ class Baseline:
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
         except OSError as exc:
-            raise ValueError(f"baseline file {path}: {exc.strerror}") from None
+            raise InputDataError(f"baseline file {path}: {exc.strerror}") from None
         except json.JSONDecodeError as exc:
-            raise ValueError(f"baseline file {path}: not JSON ({exc})") from None
+            raise InputDataError(f"baseline file {path}: not JSON ({exc})") from None
         try:
             return cls.from_dict(data)
         except ValueError as exc:
-            raise ValueError(f"baseline file {path}: {exc}") from None
+            raise InputDataError(f"baseline file {path}: {exc}") from None
 
 
 class BaselineLearner:
@@ -278,7 +279,7 @@ class BaselineLearner:
 
     def __init__(self, count: int, network: str = "") -> None:
         if count < 1:
-            raise ValueError(f"baseline estimate count {count} must be ≥ 1")
+            raise ConfigurationError(f"baseline estimate count {count} must be ≥ 1")
         self.count = int(count)
         self.network = network
         self.estimates: list[Estimate] = []
@@ -440,13 +441,13 @@ class DamageDetector:
                  network: str = "", signatures: Sequence[Signature] | None = None,
                  alert_ids: Iterator[int] | None = None) -> None:
         if dominant_threshold <= 0 or mean_threshold <= 0:
-            raise ValueError("detection thresholds must be positive")
+            raise ConfigurationError("detection thresholds must be positive")
         if debounce < 1:
-            raise ValueError(f"debounce {debounce} must be ≥ 1")
+            raise ConfigurationError(f"debounce {debounce} must be ≥ 1")
         if not 0 < clear_ratio <= 1:
-            raise ValueError(f"clear_ratio {clear_ratio} must be in (0, 1]")
+            raise ConfigurationError(f"clear_ratio {clear_ratio} must be in (0, 1]")
         if n_sigma < 0 or magnitude_deadband_db < 0:
-            raise ValueError("n_sigma and magnitude_deadband_db must be non-negative")
+            raise ConfigurationError("n_sigma and magnitude_deadband_db must be non-negative")
         self.baseline = baseline
         self.dominant_threshold = float(dominant_threshold)
         self.mean_threshold_floor = float(mean_threshold)

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.networks.admittance import element_admittance, series
 from fracmon_ros.core.networks.damage import parse_damage
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
@@ -130,7 +131,8 @@ def candidate_components(spec: TreeSpec | LadderSpec, pairs: int = 50) -> list[s
                 out.append(f"spring:{p}")
             out.append(f"damper:{p}")
         return out
-    raise ValueError(f"localisation needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
+    raise ConfigurationError(
+        f"localisation needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
 
 
 def _critical_set(spec: TreeSpec | LadderSpec) -> set[str]:
@@ -191,21 +193,22 @@ def candidate_set(spec: TreeSpec | LadderSpec, w: np.ndarray,
     of the nominal network ``spec`` (its own ``damage`` must be empty) at frequencies ``w``."""
     w = np.atleast_1d(np.asarray(w, dtype=float))
     if w.ndim != 1 or np.any(~np.isfinite(w)) or np.any(w <= 0):
-        raise ValueError("frequencies must be a 1-D array of finite positive values (rad/s)")
+        raise InputDataError("frequencies must be a 1-D array of finite positive values (rad/s)")
     if spec.damage:
-        raise ValueError("candidate_set needs the nominal (healthy) network: its spec has damage "
-                         + ", ".join(map(str, spec.damage)))
+        raise ConfigurationError(
+            "candidate_set needs the nominal (healthy) network: its spec has damage "
+            + ", ".join(map(str, spec.damage)))
     names = list(candidate_components(spec, pairs) if components is None else components)
     if not names:
-        raise ValueError("no candidate components")
+        raise ConfigurationError("no candidate components")
     s = 1j * w
     if isinstance(spec, TreeSpec):
         mats, healthy = _tree_matrices(spec, s, names)
     elif isinstance(spec, LadderSpec):
         mats, healthy = _ladder_matrices(spec, s, names)
     else:
-        raise ValueError(f"localisation needs a TreeSpec or LadderSpec, got "
-                         f"{type(spec).__name__}")
+        raise ConfigurationError(f"localisation needs a TreeSpec or LadderSpec, got "
+                                 f"{type(spec).__name__}")
     critical = _critical_set(spec)
     return CandidateSet(tuple(names), np.array([n in critical for n in names]), w, mats,
                         healthy)
@@ -214,8 +217,8 @@ def candidate_set(spec: TreeSpec | LadderSpec, w: np.ndarray,
 def _parse_component(name: str, width: int) -> tuple[str, tuple[int, ...]]:
     d = parse_damage(f"{name}=1")
     if len(d.address) != width:
-        raise ValueError(f"component {name!r}: expected {d.element}:" +
-                         (":".join(["LAYER", "INDEX"]) if width == 2 else "P"))
+        raise ConfigurationError(f"component {name!r}: expected {d.element}:" +
+                                 (":".join(["LAYER", "INDEX"]) if width == 2 else "P"))
     return d.element, d.address
 
 
@@ -240,8 +243,8 @@ def _tree_matrices(spec: TreeSpec, s: np.ndarray,
     for name in names:
         element, (layer, index) = _parse_component(name, 2)
         if not (1 <= layer <= n and 1 <= index <= 2 ** (layer - 1)):
-            raise ValueError(f"component {name!r} is not in a {n}-layer tree (layer 1…{n}, "
-                             f"index 1…2^(layer−1))")
+            raise ConfigurationError(f"component {name!r} is not in a {n}-layer tree (layer 1…{n}, "
+                                     f"index 1…2^(layer−1))")
         parsed.append((element, layer, index))
     out = np.empty((len(names),) + s.shape + (2, 2), dtype=complex)
     for layer in sorted({p[1] for p in parsed}):
@@ -267,8 +270,8 @@ def _ladder_matrices(spec: LadderSpec, s: np.ndarray,
     for name, (element, (p,)) in zip(names, parsed, strict=True):
         top = n - 1 if element == "spring" else n
         if not 1 <= p <= top:
-            raise ValueError(f"component {name!r}: {element} {p} is outside 1…{top} of a "
-                             f"{n}-vehicle ladder")
+            raise ConfigurationError(f"component {name!r}: {element} {p} is outside 1…{top} of a "
+                                     f"{n}-vehicle ladder")
     deepest = max(p for _, (p,) in parsed)
     m = spec.vehicle_masses
     k = element_admittance("spring", spec.k, s)
@@ -375,11 +378,11 @@ class Localization:
         return self.candidates[:count]
 
     def rank_of(self, component: str) -> int:
-        """1-based rank of ``component`` (raises ValueError if it was not a candidate)."""
+        """1-based rank of ``component`` (ConfigurationError if it was not a candidate)."""
         for i, c in enumerate(self.candidates):
             if c.component == component:
                 return i + 1
-        raise ValueError(f"{component!r} was not a candidate")
+        raise ConfigurationError(f"{component!r} was not a candidate")
 
     def candidate(self, component: str) -> Candidate:
         return self.candidates[self.rank_of(component) - 1]
@@ -426,8 +429,9 @@ def _golden_refine(objective, lo: np.ndarray, hi: np.ndarray,
 def _check_noise(g: np.ndarray, std: np.ndarray | float, name: str) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(std, dtype=float), g.shape)
     if np.any(~np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and positive at every line (a noise-free "
-                         "response has no likelihood: give the noise level the data would have)")
+        raise InputDataError(
+            f"{name} must be finite and positive at every line (a noise-free "
+            "response has no likelihood: give the noise level the data would have)")
     return arr
 
 
@@ -459,20 +463,21 @@ def localize(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | float,
     w = np.atleast_1d(np.asarray(w, dtype=float))
     g = np.atleast_1d(np.asarray(g, dtype=complex))
     if w.shape != g.shape or w.ndim != 1:
-        raise ValueError(f"frequencies {w.shape} and response {g.shape} must be 1-D, same length")
+        raise InputDataError(
+            f"frequencies {w.shape} and response {g.shape} must be 1-D, same length")
     if np.any(~np.isfinite(g)) or np.any(g == 0):
-        raise ValueError("response must be finite and non-zero at every line")
+        raise InputDataError("response must be finite and non-zero at every line")
     lo_f, hi_f = (float(b) for b in bounds)
     if not 0 < lo_f < 1 < hi_f < np.inf:
-        raise ValueError(f"bounds {bounds}: need 0 < low < 1 < high < inf")
+        raise ConfigurationError(f"bounds {bounds}: need 0 < low < 1 < high < inf")
     if grid_points < 3:
-        raise ValueError(f"grid_points {grid_points} must be ≥ 3")
+        raise ConfigurationError(f"grid_points {grid_points} must be ≥ 3")
     if candidates is None:
         if spec is None:
-            raise ValueError("give the nominal network spec or a precomputed candidate set")
+            raise ConfigurationError("give the nominal network spec or a precomputed candidate set")
         candidates = candidate_set(spec, w, components, pairs)
     elif candidates.frequencies.shape != w.shape or not np.allclose(candidates.frequencies, w):
-        raise ValueError("the candidate set was built for other frequencies")
+        raise InputDataError("the candidate set was built for other frequencies")
     inv_m = 1.0 / _check_noise(g, magnitude_std, "magnitude_std")
     inv_p = 1.0 / _check_noise(g, phase_std, "phase_std")
     inv_g = 1.0 / g

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.continuous import fit_continuous_orders
 from fracmon_ros.core.identification.fit import fit_fractional_model
 from fracmon_ros.core.identification.uncertainty import (
@@ -87,7 +88,7 @@ class RocTable:
         for r in self.rows:
             if r.component == "healthy" and r.snr_db == snr_db:
                 return r
-        raise ValueError(f"no healthy row at {snr_db} dB")
+        raise ConfigurationError(f"no healthy row at {snr_db} dB")
 
     def components(self) -> list[str]:
         return list(dict.fromkeys(r.component for r in self.rows if r.component != "healthy"))
@@ -130,7 +131,7 @@ def _network(spec: TreeSpec | LadderSpec) -> Callable[[tuple[str, ...], np.ndarr
         return lambda dmg, w: tree_compliance(spec.with_damage(dmg), w)
     if isinstance(spec, LadderSpec):
         return lambda dmg, w: ladder_compliance(spec.with_damage(dmg), w)
-    raise ValueError(f"roc needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
+    raise ConfigurationError(f"roc needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
 
 
 class _Estimator:
@@ -167,12 +168,12 @@ def roc_table(spec: TreeSpec | LadderSpec | None = None, w: np.ndarray | None = 
     spec = TreeSpec(7) if spec is None else spec
     w = 10 ** np.linspace(-0.8, 1.6, 25) if w is None else np.sort(np.asarray(w, float))
     if int(trials) < 1:
-        raise ValueError(f"trials {trials} must be ≥ 1")
+        raise ConfigurationError(f"trials {trials} must be ≥ 1")
     if int(baseline_periods) < 1:
-        raise ValueError(f"baseline_periods {baseline_periods} must be ≥ 1")
+        raise ConfigurationError(f"baseline_periods {baseline_periods} must be ≥ 1")
     for f in factors:
         if not 0 <= float(f) < np.inf or float(f) == 1.0:
-            raise ValueError(f"factor {f}: must be finite, ≥ 0 and not 1")
+            raise ConfigurationError(f"factor {f}: must be finite, ≥ 0 and not 1")
     response = _network(spec)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     g0 = response((), w)
