@@ -11,13 +11,17 @@ is applied at the next block boundary, keeping the physical state, and logged wi
 time; ``/diagnostics`` (``<ns>/network_sim: simulation``) carries ``damage`` and
 ``damage_applied_at`` (sample time, s).
 
-Blocks with NaN/inf forces, a non-positive sample period, duplicates or time going backwards are
-skipped and counted; a gap is simulated through (the state carries on) and counted.
+Force blocks pass the identifier's block checks
+(:class:`~fracmon_ros.core.online.block_guard.BlockGuard`, force only, following the blocks'
+sample period): blocks with NaN/inf forces, a non-positive sample period, duplicates or time
+going backwards are skipped and counted; a gap is simulated through (the state carries on) and
+counted; a new sample period restarts the simulation at rest.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import time
 from types import SimpleNamespace
 
@@ -28,6 +32,7 @@ from rclpy.node import Node
 
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
 from fracmon_ros.core.networks.damage import parse_damages
+from fracmon_ros.core.online.block_guard import BlockGuard, GuardLimits
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 from ..ros.blocks import (
@@ -37,8 +42,8 @@ from ..ros.blocks import (
     PLAN_QOS,
     PLAN_TOPIC,
     RESPONSE_TOPIC,
+    block_from_msg,
     block_msg,
-    from_time,
     plan_from_msg,
 )
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
@@ -51,6 +56,12 @@ __all__ = ["NetworkSimNode", "main", "PARAMS"]
 _PROBE_DT = 0.01
 """Sample period (s) at which a damage value is checked before the first force block
 (config/demo.yaml's); afterwards the blocks' own period is used."""
+
+_GUARD_LIMITS = GuardLimits(max_block_samples=sys.maxsize, absolute_limit=math.inf,
+                            plausibility_ratio=math.inf)
+"""No size or amplitude limit: the simulator simulates whatever force it is given
+(sweep_excitation sends blocks of up to 10⁷ samples); the plausibility of the amplitudes is the
+identifier's check, on the response."""
 
 
 def _check_snr(value) -> str | None:
@@ -83,7 +94,7 @@ class NetworkSimNode(Node):
         self.damage_applied_at = float("nan")
         self.sim: NetworkSimulator | None = None
         self.dt: float | None = None
-        self.expected: int | None = None
+        self.guard = BlockGuard(_GUARD_LIMITS, channels=("force",), follow_period=True)
         self.seq = 0
         self.sim_seconds = 0.0
         self.sample_time = 0.0
@@ -91,7 +102,6 @@ class NetworkSimNode(Node):
         self.running_square = 0.0
         self.running_count = 0
         self.rng = np.random.default_rng(int(self.p.seed))
-        self.backwards_run: list[int] = []
         self.last_error = ""
         self.worker = Worker("network_sim", self._on_worker_error)
         self._initial_network = self.model.network(self.damage)
@@ -203,7 +213,7 @@ class NetworkSimNode(Node):
         if self.plan_id is not None and msg.plan_id != self.plan_id:
             # a new excitation (e.g. sweep_excitation restarted): its sample clock restarts;
             # the network keeps its physical state
-            self.expected = None
+            self.guard.restart()
             self.get_logger().info(f"new excitation plan {msg.plan_id}: following its clock")
         self.plan_id = msg.plan_id
 
@@ -213,9 +223,10 @@ class NetworkSimNode(Node):
         if items == self.damage:
             return
         network = self.model.network(items)
+        expected = self.guard.expected_index or 0
         if self.sim is not None:
             self.sim.set_network(network)
-            at = self._start_time + (self.expected or 0) * (self.dt or 0.0)
+            at = self._start_time + expected * (self.dt or 0.0)
         else:
             self._initial_network = network
             at = 0.0
@@ -224,7 +235,7 @@ class NetworkSimNode(Node):
         self.counters["damage_changes"] += 1
         self.get_logger().warning(
             f"damage {items or 'none (healthy)'} applied at sample time "
-            f"{self.damage_applied_at:.3f} s (sample index {self.expected or 0})")
+            f"{self.damage_applied_at:.3f} s (sample index {expected})")
         self.diag.publish_now()
 
     _start_time = 0.0
@@ -235,16 +246,12 @@ class NetworkSimNode(Node):
         self.get_logger().warning(why, throttle_duration_sec=5.0)
 
     def _process(self, msg: SampleBlock) -> None:
-        f = np.frombuffer(msg.force, dtype=np.float64) if len(msg.force) else np.zeros(0)
-        dt = float(msg.sample_period)
-        first = int(msg.first_sample_index)
-        if f.size == 0:
-            return self._reject(f"force block at index {first} is empty")
-        if not np.all(np.isfinite(f)):
-            return self._reject(f"force block at index {first} has NaN/inf samples")
-        if not (math.isfinite(dt) and dt > 0):
-            return self._reject(f"force block at index {first}: sample period {dt}")
-        if self.sim is None or self.dt is None or abs(dt - self.dt) > 1e-12 * dt:
+        block = block_from_msg(msg)
+        verdict = self.guard.admit(block)
+        if verdict.rejected is not None:
+            return self._reject(f"force {verdict.message}")
+        f, dt, first = block.force, block.sample_period, block.first_index
+        if verdict.period_changed:
             if self.sim is not None:
                 self.get_logger().warning(f"sample period changed to {dt} s: restarting the "
                                           "simulation at rest")
@@ -252,29 +259,14 @@ class NetworkSimNode(Node):
             self.sim = NetworkSimulator(self._initial_network if self.sim is None
                                         else self.model.network(self.damage), dt,
                                         hold=self.p.hold)
-            self.expected = None
-        if self.expected is not None:
-            if first < self.expected:
-                run = self.backwards_run
-                if run and first != run[-1]:
-                    run.clear()
-                run.append(first + f.size)
-                if len(run) < 5:
-                    return self._reject(f"force block at index {first} is before the next "
-                                        f"expected index {self.expected} (duplicate or time "
-                                        "going backwards)")
-                self.get_logger().warning(f"sample clock restarted at index {first}: following")
-                self.expected = None
-                run.clear()
-            elif first > self.expected:
-                self.counters["gaps"] += 1
-                self.get_logger().warning(f"gap: {first - self.expected} force samples missing "
-                                          f"before index {first}; simulating on",
-                                          throttle_duration_sec=5.0)
-        if self.expected is None:
-            t0 = from_time(msg.header.stamp)
-            self._start_time = t0 - first * dt
-        self.backwards_run.clear()
+        if verdict.clock_restart:
+            self.get_logger().warning(f"sample clock restarted at index {first}: following")
+        if verdict.gap:
+            self.counters["gaps"] += 1
+            self.get_logger().warning(f"gap: {verdict.gap} force samples missing before index "
+                                      f"{first}; simulating on", throttle_duration_sec=5.0)
+        if verdict.start:
+            self._start_time = block.stamp - first * dt
         t = time.perf_counter()
         x = self.sim.step_block(f)
         self.sim_seconds += time.perf_counter() - t
@@ -286,8 +278,7 @@ class NetworkSimNode(Node):
                 self.running_count += x.size
                 ref = math.sqrt(self.running_square / self.running_count)
             x = add_measurement_noise(x, snr, self.rng, reference_rms=ref)
-        self.expected = first + f.size
-        self.sample_time = self._start_time + self.expected * dt
+        self.sample_time = self._start_time + (first + f.size) * dt
         out = block_msg(first, dt, self._start_time, f, x, self.seq, self.model.name,
                         "network_sim")
         self.seq += 1
