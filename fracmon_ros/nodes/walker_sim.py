@@ -93,13 +93,13 @@ from ..core.walker import (
     DEFAULT_KD,
     DEFAULT_KP,
     FractionalPDController,
+    StepRecord,
     WalkerParams,
     make_controller,
 )
 from ..core.walker.probe import ControllerProbe, ProbeBlock, force_label, probe_plan
 from ..core.walker.stream import (
     INITIAL_STATES,
-    GaitStep,
     StreamBlock,
     WalkerStream,
     initial_walker_state,
@@ -244,7 +244,7 @@ def joint_state_msgs(block: StreamBlock, every: int = 1) -> list[JointState]:
     return out
 
 
-def gait_metrics_msg(step: GaitStep, q: float) -> GaitMetrics:
+def gait_metrics_msg(step: StepRecord, q: float) -> GaitMetrics:
     """The ``GaitMetrics`` of one step, stamped with the sample time of its heel strike."""
     msg = GaitMetrics()
     msg.header.stamp = to_time(step.t_end)
@@ -358,7 +358,7 @@ class WalkerSimNode(Node):
                                            FRAME))
         self.seq = 0
         self.counts = {"blocks": 0, "joint_states": 0, "steps": 0, "schedule_slips": 0}
-        self.last_step: GaitStep | None = None
+        self.last_step: StepRecord | None = None
         self.last_event = ""
         self.last_error = ""
         self.finished = False

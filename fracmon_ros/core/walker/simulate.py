@@ -74,9 +74,11 @@ DISTURBANCE_STATE: tuple[float, float, float, float] = (-0.25, -0.15, 2.1, 4.2)
 
 @dataclass(frozen=True)
 class StepRecord:
-    """One step, from the previous strike (or t = 0) to this strike.
+    """One step, from the previous strike (or t = 0) to this strike (times in s).
 
-    ``theta_minus`` / ``dtheta_minus`` are the pre-impact configuration and rates.
+    ``index`` counts steps from 1 within a :func:`simulate_walker` run (a
+    :class:`~.stream.WalkerStream` numbers them from 0 since its start); ``theta_minus`` /
+    ``dtheta_minus`` are the pre-impact configuration and rates.
     """
 
     index: int

@@ -40,11 +40,16 @@ import numpy.typing as npt
 
 from .control import DEFAULT_CONSTRAINT, PDController, VirtualConstraint, WalkerController
 from .dynamics import DEFAULT_PARAMS, WalkerParams, impact_map
-from .simulate import DISTURBANCE_STATE, NOMINAL_STATE, find_periodic_gait, simulate_walker
+from .simulate import (
+    DISTURBANCE_STATE,
+    NOMINAL_STATE,
+    StepRecord,
+    find_periodic_gait,
+    simulate_walker,
+)
 
 __all__ = [
     "INITIAL_STATES",
-    "GaitStep",
     "StreamBlock",
     "WalkerStream",
     "initial_walker_state",
@@ -76,22 +81,6 @@ def initial_walker_state(
     return (float(th[0]), float(th[1]), float(dth[0]), float(dth[1]))
 
 
-@dataclass(frozen=True)
-class GaitStep:
-    """One completed step (sample time, s)."""
-
-    index: int
-    """0-based since the start of the stream (restarts do not reset it)."""
-    t_start: float
-    t_end: float
-    duration: float
-    length: float
-    speed: float
-    int_abs_h: float
-    int_abs_u: float
-    peak_abs_u: float
-
-
 @dataclass
 class StreamBlock:
     """Samples ``first_index … first_index + count − 1`` and the steps that ended in them."""
@@ -107,7 +96,8 @@ class StreamBlock:
     dh: FloatArray
     v: FloatArray
     u: FloatArray
-    steps: list[GaitStep] = field(default_factory=list)
+    steps: list[StepRecord] = field(default_factory=list)
+    """Numbered 0, 1, … since the start of the stream (restarts do not reset it)."""
     events: list[str] = field(default_factory=list)
     """Disturbances applied, failures and restarts, as text with their sample time."""
 
@@ -228,7 +218,7 @@ class WalkerStream:
         end = first + int(count)
         t_block_end = end * self.dt
         rows: list[FloatArray] = []
-        steps: list[GaitStep] = []
+        steps: list[StepRecord] = []
         events: list[str] = []
         k = first
         while k < end and not self.stopped:
@@ -281,7 +271,7 @@ class WalkerStream:
         events.append(f"restarted from the initial state at t = {k_next * self.dt:.6g} s")
         return k_next
 
-    def _segment(self, t_start: float, t_end: float, steps: list[GaitStep], *, record: bool
+    def _segment(self, t_start: float, t_end: float, steps: list[StepRecord], *, record: bool
                  ) -> tuple[FloatArray, float | None]:
         """Integrate from ``t_start`` (a grid point when ``record``) to ``t_end``.
 
@@ -328,11 +318,12 @@ class WalkerStream:
             if run.steps:  # ended at a strike (post-impact state)
                 s = run.steps[0]
                 duration = t_stop - acc.t_start
-                steps.append(GaitStep(
+                steps.append(StepRecord(
                     index=self.step_count, t_start=acc.t_start, t_end=t_stop,
                     duration=duration, length=s.length,
                     speed=s.length / duration if duration > 0 else math.nan,
-                    int_abs_h=acc.int_h, int_abs_u=acc.int_u, peak_abs_u=acc.peak))
+                    int_abs_h=acc.int_h, int_abs_u=acc.int_u, peak_abs_u=acc.peak,
+                    theta_minus=s.theta_minus, dtheta_minus=s.dtheta_minus))
                 self.step_count += 1
                 self._acc = _StepAcc(t_stop)
                 t = t_stop
