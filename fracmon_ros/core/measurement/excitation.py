@@ -48,6 +48,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
 __all__ = [
     "LogChirp",
     "Multisine",
@@ -74,18 +76,18 @@ def _positive_float(value: Any, name: str) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+        raise ConfigurationError(f"{name} must be a real number, got {value!r}") from None
     if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be finite and positive, got {value!r}")
+        raise ConfigurationError(f"{name} must be finite and positive, got {value!r}")
     return v
 
 
 def _float_vector(value: Any, name: str) -> FloatArray:
     arr = np.array(value, dtype=float, copy=True)
     if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name} must be a non-empty 1-D array, got shape {arr.shape}")
+        raise ConfigurationError(f"{name} must be a non-empty 1-D array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
+        raise ConfigurationError(f"{name} must be finite, got {arr}")
     return arr
 
 
@@ -100,14 +102,14 @@ def _index(value: Any, name: str) -> int:
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be a whole number, got {value!r}")
+        raise ConfigurationError(f"{name} must be a whole number, got {value!r}")
     return int(value)
 
 
 def _count(value: Any) -> int:
     c = _index(value, "count")
     if c < 0:
-        raise ValueError(f"count must be ≥ 0, got {value!r}")
+        raise ConfigurationError(f"count must be ≥ 0, got {value!r}")
     return c
 
 
@@ -133,9 +135,9 @@ def _distinct(targets: FloatArray, period: float) -> bool:
 def _check_targets(targets: npt.ArrayLike) -> FloatArray:
     w = _float_vector(targets, "targets")
     if np.any(w <= 0):
-        raise ValueError(f"targets must be positive frequencies (rad/s), got {w}")
+        raise ConfigurationError(f"targets must be positive frequencies (rad/s), got {w}")
     if np.any(np.diff(w) <= 0):
-        raise ValueError("targets must be strictly increasing (rad/s)")
+        raise ConfigurationError("targets must be strictly increasing (rad/s)")
     return w
 
 
@@ -202,7 +204,7 @@ def schroeder_phases(harmonics: npt.ArrayLike, amplitudes: npt.ArrayLike) -> Flo
     h = np.asarray(harmonics, dtype=np.int64)
     a = np.asarray(amplitudes, dtype=float)
     if h.shape != a.shape or h.ndim != 1:
-        raise ValueError("harmonics and amplitudes must be 1-D arrays of equal length")
+        raise InputDataError("harmonics and amplitudes must be 1-D arrays of equal length")
     p = a**2 / np.sum(a**2)
     # Σ_{l<h}(h − l)p_l evaluated exactly in the harmonic offsets, then reduced mod 1 cycle.
     lower = h[None, :] < h[:, None]
@@ -216,7 +218,7 @@ def crest_factor(x: npt.ArrayLike) -> float:
     arr = np.asarray(x, dtype=float)
     rms = math.sqrt(float(np.mean(arr**2)))
     if rms == 0:
-        raise ValueError("crest factor of an all-zero signal is undefined")
+        raise InputDataError("crest factor of an all-zero signal is undefined")
     return float(np.max(np.abs(arr)) / rms)
 
 
@@ -280,34 +282,38 @@ class Multisine:
         dt = _positive_float(self.sample_period, "sample_period")
         n = _index(self.samples_per_period, "samples_per_period")
         if n < 3:
-            raise ValueError(f"samples_per_period must be ≥ 3, got {n}")
+            raise ConfigurationError(f"samples_per_period must be ≥ 3, got {n}")
         period = _positive_float(self.period, "period")
         if abs(period - n * dt) > 1e-9 * period:
-            raise ValueError(f"period = {period} s must equal samples_per_period · sample_period "
-                             f"= {n} · {dt} = {n * dt} s")
+            raise ConfigurationError(
+                f"period = {period} s must equal samples_per_period · sample_period "
+                f"= {n} · {dt} = {n * dt} s")
         h_in = np.asarray(self.harmonics)
         if h_in.ndim != 1 or h_in.size == 0 or not np.all(np.equal(np.mod(h_in, 1), 0)):
-            raise ValueError(f"harmonics must be a non-empty 1-D array of whole numbers, "
-                             f"got {self.harmonics!r}")
+            raise ConfigurationError(f"harmonics must be a non-empty 1-D array of whole numbers, "
+                                     f"got {self.harmonics!r}")
         h = h_in.astype(np.int64)
         if np.any(np.diff(h) <= 0) or h[0] < 1:
-            raise ValueError(f"harmonics must be ≥ 1 and strictly increasing, got {h}")
+            raise ConfigurationError(f"harmonics must be ≥ 1 and strictly increasing, got {h}")
         if 2 * h[-1] >= n:
-            raise ValueError(f"harmonic {h[-1]} ({_TWO_PI * h[-1] / period:.6g} rad/s) is at or "
-                             f"above Nyquist (harmonic {n / 2:g} = {math.pi / dt:.6g} rad/s)")
+            raise ConfigurationError(
+                f"harmonic {h[-1]} ({_TWO_PI * h[-1] / period:.6g} rad/s) is at or "
+                f"above Nyquist (harmonic {n / 2:g} = {math.pi / dt:.6g} rad/s)")
         w = _float_vector(self.frequencies, "frequencies")
         a = _float_vector(self.amplitudes, "amplitudes")
         ph = _float_vector(self.phases, "phases")
         for name, arr in (("frequencies", w), ("amplitudes", a), ("phases", ph)):
             if arr.shape != h.shape:
-                raise ValueError(f"{name} has {arr.size} entries but there are {h.size} harmonics")
+                raise ConfigurationError(
+                    f"{name} has {arr.size} entries but there are {h.size} harmonics")
         exact = _TWO_PI * h / period
         if not np.allclose(w, exact, rtol=1e-9, atol=0):
             bad = int(np.argmax(np.abs(w / exact - 1)))
-            raise ValueError(f"frequencies[{bad}] = {w[bad]} rad/s is not harmonic {h[bad]} of "
-                             f"2π/period = {exact[bad]} rad/s")
+            raise ConfigurationError(
+                f"frequencies[{bad}] = {w[bad]} rad/s is not harmonic {h[bad]} of "
+                f"2π/period = {exact[bad]} rad/s")
         if np.any(a < 0):
-            raise ValueError("amplitudes must be non-negative")
+            raise ConfigurationError("amplitudes must be non-negative")
         object.__setattr__(self, "frequencies", _readonly(exact))
         object.__setattr__(self, "harmonics", _readonly(h))
         object.__setattr__(self, "amplitudes", _readonly(a))
@@ -388,11 +394,11 @@ class Multisine:
         """Inverse of :meth:`to_dict` (``kind``, if present, must be ``"multisine"``)."""
         kind = data.get("kind", "multisine")
         if kind != "multisine":
-            raise ValueError(f"plan kind is {kind!r}, expected 'multisine'")
+            raise InputDataError(f"plan kind is {kind!r}, expected 'multisine'")
         missing = [k for k in ("harmonics", "amplitudes", "phases", "sample_period",
                                "samples_per_period") if k not in data]
         if missing:
-            raise ValueError(f"multisine plan lacks {', '.join(missing)}")
+            raise InputDataError(f"multisine plan lacks {', '.join(missing)}")
         n = _index(data["samples_per_period"], "samples_per_period")
         dt = _positive_float(data["sample_period"], "sample_period")
         period = float(data.get("period", n * dt))
@@ -446,54 +452,58 @@ def design_multisine(
         p = _positive_float(period, "period")
         n = int(round(p / dt))
         if n < 3:
-            raise ValueError(f"period = {p} s is shorter than 3 samples of {dt} s")
+            raise ConfigurationError(f"period = {p} s is shorter than 3 samples of {dt} s")
         if min_period is not None and n * dt < _positive_float(min_period, "min_period"):
-            raise ValueError(f"period = {n * dt} s is below min_period = {min_period} s")
+            raise ConfigurationError(f"period = {n * dt} s is below min_period = {min_period} s")
     t_per = n * dt
     h = np.rint(w * t_per / _TWO_PI).astype(np.int64)
     if h[0] < 1:
-        raise ValueError(f"target {w[0]:.6g} rad/s is below half the fundamental "
-                         f"{_TWO_PI / t_per:.6g} rad/s of period {t_per} s: lengthen the period")
+        raise ConfigurationError(
+            f"target {w[0]:.6g} rad/s is below half the fundamental "
+            f"{_TWO_PI / t_per:.6g} rad/s of period {t_per} s: lengthen the period")
     same = np.flatnonzero(np.diff(h) == 0)
     if same.size:
         i = int(same[0])
-        raise ValueError(f"targets {w[i]:.6g} and {w[i + 1]:.6g} rad/s both fall on harmonic "
-                         f"{h[i]} of period {t_per} s; lengthen the period (shortest distinct: "
-                         f"{shortest_distinct_period(w, dt):.6g} s)")
+        raise ConfigurationError(
+            f"targets {w[i]:.6g} and {w[i + 1]:.6g} rad/s both fall on harmonic "
+            f"{h[i]} of period {t_per} s; lengthen the period (shortest distinct: "
+            f"{shortest_distinct_period(w, dt):.6g} s)")
     if 2 * h[-1] >= n:
-        raise ValueError(f"target {w[-1]:.6g} rad/s lies at or above Nyquist π/dt = "
-                         f"{math.pi / dt:.6g} rad/s; shorten sample_period")
+        raise ConfigurationError(f"target {w[-1]:.6g} rad/s lies at or above Nyquist π/dt = "
+                                 f"{math.pi / dt:.6g} rad/s; shorten sample_period")
     lines = _TWO_PI * h / t_per
     if isinstance(amplitudes, str):
         if amplitudes == "flat":
             rel = np.ones(w.size)
         elif amplitudes == "inverse_gain":
             if gain is None:
-                raise ValueError("amplitudes='inverse_gain' needs gain (|G| at the targets, or a "
-                                 "function of ω)")
+                raise ConfigurationError(
+                    "amplitudes='inverse_gain' needs gain (|G| at the targets, or a "
+                    "function of ω)")
             g = np.abs(np.asarray(gain(lines) if callable(gain) else gain, dtype=complex))
             if g.shape != w.shape:
-                raise ValueError(f"gain has shape {g.shape}, expected one value per target "
-                                 f"{w.shape}")
+                raise ConfigurationError(f"gain has shape {g.shape}, expected one value per target "
+                                         f"{w.shape}")
             if not np.all(np.isfinite(g)) or np.any(g <= 0):
-                raise ValueError("gain must be finite and positive at every target")
+                raise ConfigurationError("gain must be finite and positive at every target")
             rel = 1.0 / g
         else:
-            raise ValueError(f"amplitudes must be 'flat', 'inverse_gain' or an array, "
-                             f"got {amplitudes!r}")
+            raise ConfigurationError(f"amplitudes must be 'flat', 'inverse_gain' or an array, "
+                                     f"got {amplitudes!r}")
     else:
         rel = _float_vector(amplitudes, "amplitudes")
         if rel.shape != w.shape:
-            raise ValueError(f"amplitudes has {rel.size} entries, expected {w.size} (one per "
-                             "target)")
+            raise ConfigurationError(
+                f"amplitudes has {rel.size} entries, expected {w.size} (one per "
+                "target)")
         if np.any(rel < 0) or not np.any(rel > 0):
-            raise ValueError("amplitudes must be non-negative and not all zero")
+            raise ConfigurationError("amplitudes must be non-negative and not all zero")
     r = _positive_float(rms, "rms")
     a = rel * (r / math.sqrt(float(np.sum(rel**2)) / 2))
     phases = schroeder_phases(h, a)
     iters = _index(crest_iterations, "crest_iterations")
     if iters < 0:
-        raise ValueError(f"crest_iterations must be ≥ 0, got {crest_iterations!r}")
+        raise ConfigurationError(f"crest_iterations must be ≥ 0, got {crest_iterations!r}")
     if iters:
         phases = _clip_refine(h, a, phases, n, iters)
     return Multisine(lines, h, a, phases, t_per, dt, n)
@@ -505,10 +515,10 @@ def _per_line(value: Any, k: int, name: str) -> FloatArray:
     if arr.ndim == 0:
         arr = np.full(k, float(arr))
     if arr.shape != (k,):
-        raise ValueError(f"{name} must be one number or {k} numbers (one per line), "
-                         f"got shape {arr.shape}")
+        raise ConfigurationError(f"{name} must be one number or {k} numbers (one per line), "
+                                 f"got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
+        raise ConfigurationError(f"{name} must be finite")
     return arr
 
 
@@ -543,27 +553,28 @@ class SteppedSine:
         w = _float_vector(self.frequencies, "frequencies")
         k = w.size
         if np.any(w <= 0):
-            raise ValueError("frequencies must be positive (rad/s)")
+            raise ConfigurationError("frequencies must be positive (rad/s)")
         if np.any(w * dt >= math.pi):
             bad = int(np.argmax(w))
-            raise ValueError(f"frequency {w[bad]:.6g} rad/s is at or above Nyquist π/dt = "
-                             f"{math.pi / dt:.6g} rad/s")
+            raise ConfigurationError(f"frequency {w[bad]:.6g} rad/s is at or above Nyquist π/dt = "
+                                     f"{math.pi / dt:.6g} rad/s")
         a = _per_line(self.amplitudes, k, "amplitudes")
         if np.any(a < 0):
-            raise ValueError("amplitudes must be non-negative")
+            raise ConfigurationError("amplitudes must be non-negative")
         dwell = _per_line(self.dwell_periods, k, "dwell_periods")
         settle = _per_line(self.settle_periods, k, "settle_periods")
         if np.any(dwell <= 0):
-            raise ValueError(f"dwell_periods must be positive, got {dwell}")
+            raise ConfigurationError(f"dwell_periods must be positive, got {dwell}")
         if np.any(settle < 0):
-            raise ValueError(f"settle_periods must be ≥ 0, got {settle}")
+            raise ConfigurationError(f"settle_periods must be ≥ 0, got {settle}")
         line_period = _TWO_PI / (w * dt)  # samples per cycle
         dwell_n = np.rint(dwell * line_period).astype(np.int64)
         settle_n = np.rint(settle * line_period).astype(np.int64)
         if np.any(dwell_n < 4):
             bad = int(np.argmin(dwell_n))
-            raise ValueError(f"dwell of line {bad} ({w[bad]:.6g} rad/s) is {dwell_n[bad]} samples;"
-                             " need ≥ 4")
+            raise ConfigurationError(
+                f"dwell of line {bad} ({w[bad]:.6g} rad/s) is {dwell_n[bad]} samples;"
+                " need ≥ 4")
         starts = np.concatenate([[0], np.cumsum(settle_n + dwell_n)]).astype(np.int64)
         for name, arr in (("frequencies", w), ("amplitudes", a), ("dwell_periods", dwell),
                           ("settle_periods", settle), ("settle_samples", settle_n),
@@ -638,11 +649,11 @@ class SteppedSine:
         """Inverse of :meth:`to_dict`."""
         kind = data.get("kind", "stepped_sine")
         if kind != "stepped_sine":
-            raise ValueError(f"plan kind is {kind!r}, expected 'stepped_sine'")
+            raise InputDataError(f"plan kind is {kind!r}, expected 'stepped_sine'")
         missing = [k for k in ("frequencies", "amplitudes", "dwell_periods", "settle_periods",
                                "sample_period") if k not in data]
         if missing:
-            raise ValueError(f"stepped-sine plan lacks {', '.join(missing)}")
+            raise InputDataError(f"stepped-sine plan lacks {', '.join(missing)}")
         return cls(np.asarray(data["frequencies"], dtype=float),
                    np.asarray(data["amplitudes"], dtype=float),
                    np.asarray(data["dwell_periods"], dtype=float),
@@ -677,22 +688,24 @@ class LogChirp:
         f0 = _positive_float(self.f0, "f0")
         f1 = _positive_float(self.f1, "f1")
         if f0 == f1:
-            raise ValueError(f"f0 and f1 must differ (both {f0} rad/s)")
+            raise ConfigurationError(f"f0 and f1 must differ (both {f0} rad/s)")
         dur = _positive_float(self.duration, "duration")
         amp = float(self.amplitude)
         if not math.isfinite(amp) or amp < 0:
-            raise ValueError(f"amplitude must be finite and non-negative, got {self.amplitude!r}")
+            raise ConfigurationError(
+                f"amplitude must be finite and non-negative, got {self.amplitude!r}")
         n = int(round(dur / dt))
         if n < 4:
-            raise ValueError(f"duration = {dur} s is shorter than 4 samples of {dt} s")
+            raise ConfigurationError(f"duration = {dur} s is shorter than 4 samples of {dt} s")
         if max(f0, f1) * dt >= math.pi:
-            raise ValueError(f"max(f0, f1) = {max(f0, f1):.6g} rad/s is at or above Nyquist "
-                             f"π/dt = {math.pi / dt:.6g} rad/s")
+            raise ConfigurationError(
+                f"max(f0, f1) = {max(f0, f1):.6g} rad/s is at or above Nyquist "
+                f"π/dt = {math.pi / dt:.6g} rad/s")
         t = n * dt
         r = f1 / f0
         m = int(round(f0 * t * (r - 1) / (_TWO_PI * math.log(r))))
         if m < 1:
-            raise ValueError(f"duration = {dur} s holds less than one cycle of the sweep")
+            raise ConfigurationError(f"duration = {dur} s holds less than one cycle of the sweep")
         for name, value in (("f0", f0), ("f1", f1), ("duration", t), ("amplitude", amp),
                             ("sample_period", dt), ("samples_per_period", n), ("cycles", m)):
             object.__setattr__(self, name, value)
@@ -759,11 +772,11 @@ class LogChirp:
         """Inverse of :meth:`to_dict`."""
         kind = data.get("kind", "chirp")
         if kind != "chirp":
-            raise ValueError(f"plan kind is {kind!r}, expected 'chirp'")
+            raise InputDataError(f"plan kind is {kind!r}, expected 'chirp'")
         missing = [k for k in ("f0", "f1", "duration", "amplitude", "sample_period")
                    if k not in data]
         if missing:
-            raise ValueError(f"chirp plan lacks {', '.join(missing)}")
+            raise InputDataError(f"chirp plan lacks {', '.join(missing)}")
         return cls(float(data["f0"]), float(data["f1"]), float(data["duration"]),
                    float(data["amplitude"]), float(data["sample_period"]))
 
@@ -774,7 +787,7 @@ def plan_from_dict(data: Mapping[str, Any]) -> Multisine | SteppedSine | LogChir
                              "chirp": LogChirp}
     kind = data.get("kind")
     if kind not in kinds:
-        raise ValueError(f"plan kind must be one of {', '.join(kinds)}, got {kind!r}")
+        raise InputDataError(f"plan kind must be one of {', '.join(kinds)}, got {kind!r}")
     return kinds[kind].from_dict(data)
 
 
@@ -795,9 +808,9 @@ def add_measurement_noise(
     try:
         snr = float(snr_db)
     except (TypeError, ValueError):
-        raise ValueError(f"snr_db must be a real number, got {snr_db!r}") from None
+        raise ConfigurationError(f"snr_db must be a real number, got {snr_db!r}") from None
     if math.isnan(snr):
-        raise ValueError("snr_db must not be NaN")
+        raise ConfigurationError("snr_db must not be NaN")
     if reference_rms is None:
         if arr.size == 0:
             return arr.copy()
@@ -805,7 +818,7 @@ def add_measurement_noise(
     else:
         level = float(reference_rms)
         if not math.isfinite(level) or level < 0:
-            raise ValueError(f"reference_rms must be finite and ≥ 0, got {reference_rms!r}")
+            raise ConfigurationError(f"reference_rms must be finite and ≥ 0, got {reference_rms!r}")
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     sigma = level * 10.0 ** (-snr / 20.0)
     return arr + sigma * gen.standard_normal(arr.shape)

@@ -57,6 +57,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.excitation import LogChirp, Multisine, SteppedSine
 
 __all__ = [
@@ -145,13 +146,14 @@ def hold_response(frequencies: npt.ArrayLike, sample_period: float,
         return np.ones(w.shape, dtype=complex)
     dt = float(sample_period)
     if not math.isfinite(dt) or dt <= 0:
-        raise ValueError(f"sample_period must be finite and positive, got {sample_period!r}")
+        raise ConfigurationError(
+            f"sample_period must be finite and positive, got {sample_period!r}")
     sinc = np.sinc(w * dt / _TWO_PI)  # numpy: sin(πx)/(πx), x = ωΔt/(2π)
     if hold == "zoh":
         return sinc * np.exp(-0.5j * w * dt)
     if hold == "foh":
         return (sinc**2).astype(complex)
-    raise ValueError(f"hold must be 'zoh', 'foh', 'none' or None, got {hold!r}")
+    raise ConfigurationError(f"hold must be 'zoh', 'foh', 'none' or None, got {hold!r}")
 
 
 def _check_pair(force: npt.ArrayLike, displacement: npt.ArrayLike) -> tuple[FloatArray,
@@ -159,14 +161,14 @@ def _check_pair(force: npt.ArrayLike, displacement: npt.ArrayLike) -> tuple[Floa
     f = np.asarray(force, dtype=float)
     x = np.asarray(displacement, dtype=float)
     if f.ndim != 1 or x.ndim != 1:
-        raise ValueError(f"force and displacement must be 1-D, got shapes {f.shape} and "
-                         f"{x.shape}")
+        raise InputDataError(f"force and displacement must be 1-D, got shapes {f.shape} and "
+                             f"{x.shape}")
     if f.shape != x.shape:
-        raise ValueError(f"force has {f.size} samples but displacement has {x.size}")
+        raise InputDataError(f"force has {f.size} samples but displacement has {x.size}")
     for name, arr in (("force", f), ("displacement", x)):
         if not np.all(np.isfinite(arr)):
             bad = int(np.flatnonzero(~np.isfinite(arr))[0])
-            raise ValueError(f"{name} has a non-finite value at sample {bad}")
+            raise InputDataError(f"{name} has a non-finite value at sample {bad}")
     return f, x
 
 
@@ -176,7 +178,7 @@ def _check_index(value: Any, name: str) -> int:
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be a whole number (sample index), got {value!r}")
+        raise ConfigurationError(f"{name} must be a whole number (sample index), got {value!r}")
     return int(value)
 
 
@@ -184,15 +186,15 @@ def _check_discard(discard: Any, samples_per_period: int) -> int:
     try:
         d = float(discard)
     except (TypeError, ValueError):
-        raise ValueError(f"discard must be a number of periods, got {discard!r}") from None
+        raise ConfigurationError(f"discard must be a number of periods, got {discard!r}") from None
     if not math.isfinite(d) or d < 0:
-        raise ValueError(f"discard must be a finite number of periods ≥ 0, got {discard!r}")
+        raise ConfigurationError(f"discard must be a finite number of periods ≥ 0, got {discard!r}")
     return int(round(d * samples_per_period))
 
 
 def _check_noise(noise: str) -> str:
     if noise not in _NOISE_METHODS:
-        raise ValueError(f"noise must be one of {_NOISE_METHODS}, got {noise!r}")
+        raise ConfigurationError(f"noise must be one of {_NOISE_METHODS}, got {noise!r}")
     return noise
 
 
@@ -318,10 +320,10 @@ def estimate_multisine_frf(
         How the per-line noise variance is estimated (module docstring) and how many nearest
         non-excited harmonics per line serve as noise bins.
 
-    Raises ValueError if no whole window fits in the data.
+    Raises InputDataError if no whole window fits in the data.
     """
     if not isinstance(plan, Multisine):
-        raise ValueError(f"plan must be a Multisine, got {type(plan).__name__}")
+        raise ConfigurationError(f"plan must be a Multisine, got {type(plan).__name__}")
     f, x = _check_pair(force, displacement)
     start = _check_index(start_index, "start_index")
     n = plan.samples_per_period
@@ -329,15 +331,15 @@ def estimate_multisine_frf(
     noise = _check_noise(noise)
     nb = _check_index(noise_bins, "noise_bins")
     if nb < 0:
-        raise ValueError(f"noise_bins must be ≥ 0, got {noise_bins!r}")
+        raise ConfigurationError(f"noise_bins must be ≥ 0, got {noise_bins!r}")
     bins = _noise_bins(plan.harmonics, n, nb)
     first = _first_window(start, offset, n)
     stop = start + f.size
     windows = range(first, stop - n + 1, n)
     if len(windows) == 0:
-        raise ValueError(f"data covers plan samples {start}…{stop - 1}: no whole period of {n} "
-                         f"samples starts at or after {first} (discard = {discard} periods); "
-                         f"need at least {first + n - start} samples")
+        raise InputDataError(f"data covers plan samples {start}…{stop - 1}: no whole period of {n} "
+                             f"samples starts at or after {first} (discard = {discard} periods); "
+                             f"need at least {first + n - start} samples")
     lines = [_period_lines(f[w - start:w - start + n], x[w - start:w - start + n], w,
                            plan.harmonics, bins) for w in windows]
     return _combine(plan.frequencies, lines, bins.shape[1], noise,
@@ -353,7 +355,7 @@ class StreamingMultisineFRF:
     ``window_periods`` of them) and every completion returns the H1 estimate over the last
     ``window_periods`` windows — a sliding window; it equals the batch estimate on those windows.
     Only the current window's samples are buffered.  Blocks must be contiguous: a block whose
-    ``first_index`` is not the sample after the previous block raises ValueError and leaves the
+    ``first_index`` is not the sample after the previous block raises InputDataError and leaves the
     state unchanged; :meth:`reset` resynchronises (the partial window is dropped; accumulation
     resumes at the next whole window).
     """
@@ -361,13 +363,13 @@ class StreamingMultisineFRF:
     def __init__(self, plan: Multisine, discard_periods: float = 0.5, window_periods: int = 1,
                  hold: Hold = None, noise: NoiseMethod = "pooled", noise_bins: int = 4) -> None:
         if not isinstance(plan, Multisine):
-            raise ValueError(f"plan must be a Multisine, got {type(plan).__name__}")
+            raise ConfigurationError(f"plan must be a Multisine, got {type(plan).__name__}")
         wp = _check_index(window_periods, "window_periods")
         if wp < 1:
-            raise ValueError(f"window_periods must be ≥ 1, got {window_periods!r}")
+            raise ConfigurationError(f"window_periods must be ≥ 1, got {window_periods!r}")
         nb = _check_index(noise_bins, "noise_bins")
         if nb < 0:
-            raise ValueError(f"noise_bins must be ≥ 0, got {noise_bins!r}")
+            raise ConfigurationError(f"noise_bins must be ≥ 0, got {noise_bins!r}")
         self.plan = plan
         self.window_periods = wp
         self.noise = _check_noise(noise)
@@ -416,8 +418,8 @@ class StreamingMultisineFRF:
         start = _check_index(first_index, "first_index")
         if self._next is not None and start != self._next:
             kind = "gap" if start > self._next else "overlap"
-            raise ValueError(f"block first_index = {start} is not contiguous ({kind}: expected "
-                             f"{self._next}); call reset(first_index) to resynchronise")
+            raise InputDataError(f"block first_index = {start} is not contiguous ({kind}: expected "
+                                 f"{self._next}); call reset(first_index) to resynchronise")
         if self._window is None:
             self._window = _first_window(start, self._offset, self._n)
             self._fill = 0
@@ -466,10 +468,10 @@ def estimate_frf_stepped(
     the noise variance of ``X_r`` is ``σ̂²(C_00 + C_11)`` with ``σ̂²`` the residual variance of the
     displacement fit (``n − 3`` degrees of freedom; assumes white noise) and ``C = (RᵀR)⁻¹``;
     ``var Ĝ = Σ_r v_r |F_r|² / (Σ_r |F_r|²)²``.  ``periods`` is the number of sweeps averaged
-    (the smallest count over the lines).  Raises ValueError if some line has no complete dwell.
+    (the smallest count over the lines).  Raises InputDataError if some line has no complete dwell.
     """
     if not isinstance(plan, SteppedSine):
-        raise ValueError(f"plan must be a SteppedSine, got {type(plan).__name__}")
+        raise ConfigurationError(f"plan must be a SteppedSine, got {type(plan).__name__}")
     f, x = _check_pair(force, displacement)
     start = _check_index(start_index, "start_index")
     stop = start + f.size
@@ -486,9 +488,10 @@ def estimate_frf_stepped(
         r_first = max(0, -(-(start - dw0) // sweep))
         sweeps = range(r_first, (stop - stop0) // sweep + 1) if stop >= stop0 else range(0)
         if len(sweeps) == 0:
-            raise ValueError(f"data (plan samples {start}…{stop - 1}) holds no complete dwell of "
-                             f"line {line} ({plan.frequencies[line]:.6g} rad/s; dwell "
-                             f"{dw0}…{stop0 - 1} of each {sweep}-sample sweep)")
+            raise InputDataError(
+                f"data (plan samples {start}…{stop - 1}) holds no complete dwell of "
+                f"line {line} ({plan.frequencies[line]:.6g} rad/s; dwell "
+                f"{dw0}…{stop0 - 1} of each {sweep}-sample sweep)")
         w = plan.frequencies[line]
         tau = (np.arange(dw0, stop0) - seg0) * dt
         reg = np.stack([np.cos(w * tau), -np.sin(w * tau), np.ones(tau.size)], axis=1)
@@ -524,7 +527,7 @@ def _band_centres(bands: int | npt.ArrayLike, lo: float, hi: float) -> FloatArra
     if np.ndim(bands) == 0:
         per_decade = _check_index(bands, "bands")
         if per_decade < 1:
-            raise ValueError(f"bands per decade must be ≥ 1, got {bands!r}")
+            raise ConfigurationError(f"bands per decade must be ≥ 1, got {bands!r}")
         k = np.arange(math.ceil(math.log10(lo) * per_decade - 1e-9),
                       math.floor(math.log10(hi) * per_decade + 1e-9) + 1)
         centres = 10.0 ** (k / per_decade)
@@ -532,8 +535,9 @@ def _band_centres(bands: int | npt.ArrayLike, lo: float, hi: float) -> FloatArra
         centres = np.asarray(bands, dtype=float)
     if centres.ndim != 1 or centres.size == 0 or not np.all(np.isfinite(centres)) \
             or np.any(centres <= 0) or np.any(np.diff(centres) <= 0):
-        raise ValueError("band centres must be a non-empty, strictly increasing array of positive "
-                         "frequencies (rad/s)")
+        raise ConfigurationError(
+            "band centres must be a non-empty, strictly increasing array of positive "
+            "frequencies (rad/s)")
     return centres
 
 
@@ -562,11 +566,11 @@ def estimate_frf_chirp(
     order ``degree`` (degree 1 leaves ≈ 0.3 % on a half-order response with 5 bands per
     decade, degree 2 ≈ 0.01 %).  The residual gives ``σ_X²`` (``n − degree − 1`` complex degrees
     of freedom) and ``var c_0 = σ_X² [(AᴴA)⁻¹]_00``.  A band needs ≥ ``degree + 2`` harmonics
-    (ValueError otherwise: lengthen the chirp or use fewer bands).  ``hold`` divides each
+    (ConfigurationError otherwise: lengthen the chirp or use fewer bands).  ``hold`` divides each
     harmonic's displacement by :func:`hold_response` before fitting.
     """
     if not isinstance(plan, LogChirp):
-        raise ValueError(f"plan must be a LogChirp, got {type(plan).__name__}")
+        raise ConfigurationError(f"plan must be a LogChirp, got {type(plan).__name__}")
     f, x = _check_pair(force, displacement)
     start = _check_index(start_index, "start_index")
     n = plan.samples_per_period
@@ -575,11 +579,12 @@ def estimate_frf_chirp(
     stop = start + f.size
     windows = range(first, stop - n + 1, n)
     if len(windows) == 0:
-        raise ValueError(f"data covers plan samples {start}…{stop - 1}: no whole chirp period of "
-                         f"{n} samples starts at or after {first} (discard = {discard} periods)")
+        raise InputDataError(
+            f"data covers plan samples {start}…{stop - 1}: no whole chirp period of "
+            f"{n} samples starts at or after {first} (discard = {discard} periods)")
     deg = _check_index(degree, "degree")
     if deg < 0:
-        raise ValueError(f"degree must be ≥ 0, got {degree!r}")
+        raise ConfigurationError(f"degree must be ≥ 0, got {degree!r}")
     harm = plan.band_harmonics()
     harm = harm[(harm >= 1) & (2 * harm < n)]
     w_h = _TWO_PI * harm / plan.period
@@ -616,9 +621,10 @@ def estimate_frf_chirp(
         sel = (w_h >= edges[j]) & (w_h < edges[j + 1])
         count = int(np.sum(sel))
         if count < deg + 2:
-            raise ValueError(f"band centred at {centres[j]:.6g} rad/s holds {count} chirp "
-                             f"harmonics (need ≥ {deg + 2} for degree {deg}): lengthen the "
-                             "chirp period, use fewer bands, or keep the bands inside the sweep")
+            raise ConfigurationError(
+                f"band centred at {centres[j]:.6g} rad/s holds {count} chirp "
+                f"harmonics (need ≥ {deg + 2} for degree {deg}): lengthen the "
+                "chirp period, use fewer bands, or keep the bands inside the sweep")
         u = np.log(w_h[sel] / centres[j])
         fb = fp[:, sel]
         xb = xp[:, sel]
