@@ -41,6 +41,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.fft as sfft
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.simulation.state_space import (
     DiscreteStateSpace,
@@ -73,11 +74,11 @@ _MIN_CHUNK = 32
 def _check_force(force: npt.ArrayLike, name: str = "force") -> FloatArray:
     f = np.asarray(force, dtype=float)
     if f.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D array of samples, got shape {f.shape}")
+        raise InputDataError(f"{name} must be a 1-D array of samples, got shape {f.shape}")
     bad = np.flatnonzero(~np.isfinite(f))
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}] = {f[bad[0]]}: {name} samples must be finite "
-                         f"({bad.size} non-finite)")
+        raise InputDataError(f"{name}[{bad[0]}] = {f[bad[0]]}: {name} samples must be finite "
+                             f"({bad.size} non-finite)")
     return f
 
 
@@ -146,7 +147,7 @@ class BlockPropagator:
         self.dtype = np.result_type(self._c, self._g)
         self.chunk = int(chunk) if chunk is not None else _chunk_length(n_out, n)
         if self.chunk < 1:
-            raise ValueError(f"chunk = {chunk} must be a positive number of samples")
+            raise ConfigurationError(f"chunk = {chunk} must be a positive number of samples")
         self._tables = self._build_tables(self.chunk)
         self._hfft: dict[int, tuple[int, np.ndarray]] = {}
 
@@ -386,7 +387,7 @@ class NetworkSimulator:
         if value is not None:
             value = float(value)
             if not np.isfinite(value):
-                raise ValueError(f"last_force = {value} must be finite (or None)")
+                raise InputDataError(f"last_force = {value} must be finite (or None)")
         self._last_force = value
 
     # --- operations --------------------------------------------------------------------------
@@ -411,11 +412,12 @@ class NetworkSimulator:
         """
         old = self._network
         if network.n_nodes != old.n_nodes:
-            raise ValueError(f"network: {network.name} has {network.n_nodes} nodes, the simulated "
-                             f"{old.name} has {old.n_nodes}; set_network keeps the node set")
+            raise ConfigurationError(
+                f"network: {network.name} has {network.n_nodes} nodes, the simulated "
+                f"{old.name} has {old.n_nodes}; set_network keeps the node set")
         if network.input_node != old.input_node:
-            raise ValueError(f"network: input node {network.input_node} differs from "
-                             f"{old.input_node}")
+            raise ConfigurationError(f"network: input node {network.input_node} differs from "
+                                     f"{old.input_node}")
         self._pending = (network, self._propagator(network))
 
     def _state_now(self, f0: float) -> np.ndarray:

@@ -83,6 +83,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError, NumericalError
 from fracmon_ros.core.networks.network import GROUND, Network
 
 __all__ = [
@@ -119,20 +120,20 @@ not trusted and the matrix exponential (6) is used instead."""
 
 
 def check_dt(dt: float) -> float:
-    """Return ``dt`` as a float, or raise ValueError unless it is finite and positive."""
+    """Return ``dt`` as a float; ConfigurationError unless it is finite and positive."""
     try:
         value = float(dt)
     except (TypeError, ValueError):
-        raise ValueError(f"dt must be a real number, got {dt!r}") from None
+        raise ConfigurationError(f"dt must be a real number, got {dt!r}") from None
     if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"dt = {dt!r} must be finite and positive (sample period in s)")
+        raise ConfigurationError(f"dt = {dt!r} must be finite and positive (sample period in s)")
     return value
 
 
 def check_hold(hold: str) -> str:
-    """Raise ValueError unless ``hold`` is ``"zoh"`` or ``"foh"``."""
+    """Raise ConfigurationError unless ``hold`` is ``"zoh"`` or ``"foh"``."""
     if hold not in _HOLDS:
-        raise ValueError(f"hold must be one of {_HOLDS}, got {hold!r}")
+        raise ConfigurationError(f"hold must be one of {_HOLDS}, got {hold!r}")
     return hold
 
 
@@ -214,9 +215,9 @@ class StateSpace:
     def _check_state(self, state: npt.ArrayLike, name: str = "state") -> FloatArray:
         z = np.asarray(state, dtype=float)
         if z.shape != (self.n_states,):
-            raise ValueError(f"{name} must have shape ({self.n_states},), got {z.shape}")
+            raise InputDataError(f"{name} must have shape ({self.n_states},), got {z.shape}")
         if not np.all(np.isfinite(z)):
-            raise ValueError(f"{name} must be finite")
+            raise InputDataError(f"{name} must be finite")
         return z
 
     def node_displacements(self, state: npt.ArrayLike, force: float = 0.0) -> FloatArray:
@@ -248,10 +249,10 @@ class StateSpace:
         nm = self.node_map
         x = np.asarray(displacements, dtype=float)
         if x.shape != (nm.n_nodes,):
-            raise ValueError(f"displacements must have shape ({nm.n_nodes},), got {x.shape}")
+            raise InputDataError(f"displacements must have shape ({nm.n_nodes},), got {x.shape}")
         v = np.zeros(nm.n_nodes) if velocities is None else np.asarray(velocities, dtype=float)
         if v.shape != (nm.n_nodes,):
-            raise ValueError(f"velocities must have shape ({nm.n_nodes},), got {v.shape}")
+            raise InputDataError(f"velocities must have shape ({nm.n_nodes},), got {v.shape}")
         p = nm.massless_basis.T @ x[nm.massless_nodes]
         return np.concatenate([p, x[nm.mass_nodes], v[nm.mass_nodes]])
 
@@ -266,14 +267,14 @@ def _resolve_outputs(network: Network, outputs: Sequence[int] | str | None) -> t
     if isinstance(outputs, str):
         if outputs == "all":
             return tuple(range(n))
-        raise ValueError("outputs must be None, 'all' or a sequence of node indices, "
-                         f"got {outputs!r}")
+        raise ConfigurationError("outputs must be None, 'all' or a sequence of node indices, "
+                                 f"got {outputs!r}")
     nodes = tuple(int(o) for o in np.atleast_1d(np.asarray(outputs)))
     if not nodes:
-        raise ValueError("outputs is empty; give at least one node index")
+        raise ConfigurationError("outputs is empty; give at least one node index")
     bad = [o for o in nodes if not 0 <= o < n]
     if bad:
-        raise ValueError(f"outputs {bad} are not nodes of {network.name} (valid 0…{n - 1})")
+        raise ConfigurationError(f"outputs {bad} are not nodes of {network.name} (valid 0…{n - 1})")
     return nodes
 
 
@@ -291,11 +292,11 @@ def network_state_space(
     order) or a sequence of node indices.  ``drive``: ``"force"`` (the input is the force at the
     input node) or ``"acceleration"`` (the input node's motion is prescribed, the input is its
     acceleration).  Massless nodes are handled by eliminating the index-1 algebraic part (3);
-    raises ValueError if a group of massless nodes is held by nothing (the network has no unique
+    a ConfigurationError if a group of massless nodes is held by nothing (the network has no unique
     response) or a branch is a general admittance.
     """
     if drive not in _DRIVES:
-        raise ValueError(f"drive must be one of {_DRIVES}, got {drive!r}")
+        raise ConfigurationError(f"drive must be one of {_DRIVES}, got {drive!r}")
     n = network.n_nodes
     out_nodes = _resolve_outputs(network, outputs)
     masses = network.masses
@@ -372,9 +373,10 @@ def network_state_space(
             cho = sla.cho_factor(Kzz)
         except np.linalg.LinAlgError:
             nodes = sorted(int(i) for g in floating_groups for i in g)
-            raise ValueError(f"{network.name}: the massless nodes {nodes} (held by springs only) "
-                             "have a singular condensed stiffness; the network cannot be "
-                             "reduced") from None
+            raise NumericalError(
+                f"{network.name}: the massless nodes {nodes} (held by springs only) "
+                "have a singular condensed stiffness; the network cannot be "
+                "reduced") from None
         P = T0 - Tz @ sla.cho_solve(cho, Tz.T @ K @ T0)
         pi_f = Tz @ sla.cho_solve(cho, Tz.T @ e_in)
     else:
@@ -430,7 +432,7 @@ def network_state_space(
 
 def _check_floating_held(network: Network, groups: list[npt.NDArray[np.intp]],
                          masses: FloatArray) -> None:
-    """Raise ValueError naming floating massless groups that no spring ties to the rest."""
+    """Raise ConfigurationError naming floating massless groups that no spring ties to the rest."""
     group_of = {int(node): g for g, members in enumerate(groups) for node in members}
     n_g = len(groups)
     held = np.zeros(n_g, dtype=bool)
@@ -455,7 +457,7 @@ def _check_floating_held(network: Network, groups: list[npt.NDArray[np.intp]],
     loose = np.flatnonzero(~comp_held[labels])
     if loose.size:
         nodes = sorted(int(i) for g in loose for i in groups[g])
-        raise ValueError(
+        raise ConfigurationError(
             f"{network.name}: massless node(s) {nodes} have no damper to the ground or to a "
             "node with mass and no spring to the rest of the network, so their motion is "
             "undetermined; give them a mass, a damper path or a spring path")
@@ -562,14 +564,14 @@ def select_modal_form(ss: StateSpace, method: str) -> ModalForm | None:
     ``"auto"`` (modal form if its eigenvector condition number is at most 1e8).
     """
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ConfigurationError(f"method must be one of {_METHODS}, got {method!r}")
     if method == "expm":
         return None
     modal = modal_form(ss)
     ok = modal.condition <= _MAX_EIGVEC_COND and np.all(np.isfinite(modal.Vinv))
     if method == "modal" and not ok:
-        raise ValueError(f"method='modal': the eigenvector matrix of A has condition "
-                         f"{modal.condition:.3g} > {_MAX_EIGVEC_COND:g}; use 'auto' or 'expm'")
+        raise NumericalError(f"method='modal': the eigenvector matrix of A has condition "
+                             f"{modal.condition:.3g} > {_MAX_EIGVEC_COND:g}; use 'auto' or 'expm'")
     return modal if ok else None
 
 
