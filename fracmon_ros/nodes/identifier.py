@@ -31,16 +31,15 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter, deque
-from dataclasses import dataclass
 
-import numpy as np
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
 from fracmon_ros.core.identification.fit import order_grid
-from fracmon_ros.core.online.monitor import REJECT_REASONS, MonitorConfig, OrderMonitor
+from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
+from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
 from ..ros.blocks import (
     ALERT_TOPIC,
@@ -55,7 +54,7 @@ from ..ros.blocks import (
     estimate_msg,
     plan_from_msg,
 )
-from ..ros.diagnostics import ERROR, OK, STALE, WARN, DiagnosticsReporter, Status
+from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
 from ._common import NETWORK_PARAMS, Worker, network_model, run_node
 
@@ -160,30 +159,6 @@ def monitor_config(p) -> MonitorConfig:
         band_fits_per_estimate=int(p.band_fits_per_estimate))
 
 
-@dataclass(frozen=True)
-class _Snapshot:
-    """What ``/diagnostics`` shows, copied by the worker after each batch (the executor never
-    touches the monitor, which only the worker changes)."""
-
-    counters: Counter
-    last: object | None = None
-    assessment: object | None = None
-    baseline: Baseline | None = None
-    alert: object | None = None
-    active: bool = False
-    plan: object | None = None
-    localization: object | None = None
-    learned: int = 0
-    to_learn: int = 0
-    latency: float = float("nan")
-    """Wall seconds from the arrival of the block completing the last window to its estimate."""
-    latency_p50: float = float("nan")
-    latency_p99: float = float("nan")
-    latency_max: float = float("nan")
-    lag_sample: float = float("nan")
-    """Sample time of the newest block taken in minus that of the last estimate (s)."""
-
-
 class IdentifierNode(Node):
     def __init__(self) -> None:
         super().__init__("identifier")
@@ -197,7 +172,7 @@ class IdentifierNode(Node):
                 f"baseline loaded from {self.baseline_path}: dominant order "
                 f"{baseline.dominant_order:.3g}, mean order {baseline.mean_order:.3f}")
         self.monitor = OrderMonitor(monitor_config(self.p), baseline)
-        self.snapshot = _Snapshot(Counter())
+        self.snapshot = MonitorSnapshot(Counter())
         self.last_valid_wall: float | None = None
         self.last_arrival_wall: float | None = None
         self.reported: Counter[str] = Counter()
@@ -383,111 +358,18 @@ class IdentifierNode(Node):
             self.diag.publish_now()
 
     def _take_snapshot(self) -> None:
-        m = self.monitor
-        det = m.detector
-        lat = np.array(self.latencies) if self.latencies else np.full(1, np.nan)
-        last = m.last_estimate
-        self.snapshot = _Snapshot(
-            Counter(m.counters), last, None if det is None else det.last,
-            m.baseline, m.last_alert, m.active, m.plan, m.last_localization,
-            m.learner.count - m.learner.remaining, m.learner.count,
-            float(lat[-1]), float(np.median(lat)), float(np.percentile(lat, 99)),
-            self.max_latency if self.latencies else float("nan"),
-            self.newest_sample_time - last.sample_time if last is not None else float("nan"))
+        self.snapshot = MonitorSnapshot.of(self.monitor, self.latencies, self.max_latency,
+                                           self.newest_sample_time)
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _status(self) -> Status:
-        snap = self.snapshot
-        c, last, base, alert = snap.counters, snap.last, snap.baseline, snap.alert
-        active, plan, loc = snap.active, snap.plan, snap.localization
-        values: dict[str, object] = {}
-        if last is not None:
-            values.update(order=last.fit.dominant_order, mean_order=last.fit.mean_order,
-                          J=last.fit.J, band_low=float(last.fit.frequencies.min()),
-                          band_high=float(last.fit.frequencies.max()),
-                          dominant_orders=",".join(f"{q:.4g}" for q in last.fit.dominant_orders),
-                          last_estimate_sample_time=last.sample_time)
-            ci = last.confidence
-            if ci is not None:
-                values.update(order_ci=f"{ci.dominant_ci[0]:.4g}…{ci.dominant_ci[1]:.4g}",
-                              mean_order_ci=f"{ci.mean_ci[0]:.5g}…{ci.mean_ci[1]:.5g}",
-                              continuous_order=ci.continuous_order,
-                              continuous_order_ci=f"{ci.continuous_ci[0]:.5g}…"
-                                                  f"{ci.continuous_ci[1]:.5g}")
-            if last.shift is not None:
-                ratios = [v["ratio"] for v in last.shift.statistics.values() if "ratio" in v]
-                values.update(shift_test="shifted" if last.shift.shifted else "within",
-                              shift_ratio=max(ratios) if ratios else float("nan"))
-            if last.band is not None:
-                values.update(auto_band_low=last.band.low, auto_band_high=last.band.high,
-                              auto_band_order=last.band.fit.dominant_order)
-        if loc is not None:
-            values["suspected_components"] = ", ".join(
-                f"{c.component} x{c.factor:.3g} ({c.likelihood:.2f})" for c in loc.top(3))
-        elif plan is not None:
-            values.update(band_low=float(plan.frequencies.min()),
-                          band_high=float(plan.frequencies.max()))
-        if base is not None:
-            values.update(baseline_order=base.dominant_order, baseline_mean_order=base.mean_order)
-        if snap.assessment is not None:
-            a = snap.assessment
-            values.update(shift=a.dominant_shift, mean_shift=a.mean_shift,
-                          magnitude_shift_db=a.magnitude_shift_db, severity=a.severity)
-        values.update(
-            estimates=c["estimates"], blocks=c["blocks"], rejected_blocks=c["rejected"],
-            **{f"rejected_{r}": c[f"rejected_{r}"] for r in REJECT_REASONS},
-            gaps=c["gaps"], lost_samples=c["lost_samples"],
-            producer_restarts=c["producer_restarts"], clock_restarts=c["clock_restarts"],
-            sequence_glitches=c["sequence_glitches"], level_changes=c["level_changes"],
-            fit_failures=c["fit_failures"], rejected_plans=c["rejected_plans"],
-            internal_errors=c["internal_errors"], skipped_windows=c["skipped_windows"],
-            dropped_blocks=self.dropped_blocks, queued_blocks=self.worker.pending,
-            latency_s=snap.latency, latency_p50_s=snap.latency_p50,
-            latency_p99_s=snap.latency_p99, latency_max_s=snap.latency_max,
-            lag_sample_s=snap.lag_sample, fit_cpu_s=self.fit_seconds)
-        if self.last_error:
-            values["last_error"] = self.last_error
-        new = {k: c[k] - self.reported[k] for k in ("rejected", "rejected_plans",
-                                                    "internal_errors")}
-        new["dropped"] = self.dropped_blocks - self.reported["dropped"]
-        self.reported = Counter(c)
-        self.reported["dropped"] = self.dropped_blocks
-        stale_after = float(self.p.stale_timeout)
-        now = time.monotonic()
-        arrived, valid, queued = self.last_arrival_wall, self.last_valid_wall, self.worker.pending
-        # a backlog of queued blocks (fits slower than sample time) is not a live excitation:
-        # STALE when nothing arrives, or when nothing valid came and the queue is empty
-        if arrived is None or now - arrived > stale_after or (
-                queued == 0 and (valid is None or now - valid > stale_after)):
-            if arrived is None:
-                what = "no response blocks yet"
-            elif now - arrived > stale_after:
-                what = f"no response block received for {now - arrived:.1f} s" + (
-                    f" ({queued} still queued)" if queued else "")
-            else:
-                what = ("no valid response block yet" if valid is None else
-                        f"no valid response block for {now - valid:.1f} s")
-            return Status(STALE, what if plan is not None else "no excitation plan yet", values)
-        if active and alert is not None:
-            values["kind"] = KIND_NAMES[alert.kind]
-            return Status(alert.level, alert.message, values)
-        if base is None:
-            text = f"learning baseline ({snap.learned}/{snap.to_learn} estimates)"
-        else:
-            text = (f"dominant order {last.fit.dominant_order:.3g} (baseline "
-                    f"{base.dominant_order:.3g})" if last is not None else "monitoring")
-        problems = [f"{n} {what}" for n, what in (
-            (new["rejected"], "bad blocks skipped"), (new["rejected_plans"], "plans refused"),
-            (new["internal_errors"], "internal errors"),
-            (new["dropped"], "blocks dropped (overloaded)")) if n > 0]
-        others = self.count_publishers(self.estimate_pub.topic_name) - 1
-        values["other_estimate_publishers"] = others
-        if others > 0:
-            problems.append(f"{others} other publisher(s) on {self.estimate_pub.topic_name} "
-                            "(two identifiers in one namespace?)")
-        if problems:
-            return Status(WARN, f"{text}; " + "; ".join(problems), values)
-        return Status(OK, text, values)
+        node = NodeState(self.last_arrival_wall, self.last_valid_wall, self.worker.pending,
+                         float(self.p.stale_timeout), self.dropped_blocks, self.fit_seconds,
+                         self.count_publishers(self.estimate_pub.topic_name) - 1,
+                         self.estimate_pub.topic_name, self.last_error, self.reported)
+        report = identifier_status(self.snapshot, node, time.monotonic())
+        self.reported = report.reported
+        return Status(report.level, report.message, report.values)
 
     def close(self) -> None:
         """Stop the worker before the node goes: nothing is published after shutdown."""
