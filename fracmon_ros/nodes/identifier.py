@@ -31,6 +31,7 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter, deque
+from dataclasses import dataclass
 
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
@@ -61,6 +62,21 @@ from ._common import NETWORK_PARAMS, Worker, network_model, run_node
 __all__ = ["IdentifierNode", "main", "PARAMS", "monitor_config"]
 
 
+_DEFAULTS = MonitorConfig()
+
+
+@dataclass(frozen=True)
+class _ConfigParam(Param):
+    """A parameter that is the :class:`MonitorConfig` field of the same name."""
+
+
+def _config_param(name: str, description: str, **options) -> _ConfigParam:
+    """The parameter of :class:`MonitorConfig` field ``name``, with the field's default (unless
+    ``default`` is given)."""
+    default = options.pop("default", getattr(_DEFAULTS, name))
+    return _ConfigParam(name, default, description, **options)
+
+
 def _check_bootstrap(value) -> str | None:
     if 0 < value < 10:
         return f"bootstrap_samples = {value}: use 0 (off) or at least 10"
@@ -69,61 +85,64 @@ def _check_bootstrap(value) -> str | None:
 
 def _check_grid(value) -> str | None:
     try:
-        order_grid(value, "13/6")
+        order_grid(value, _DEFAULTS.max_order)
     except ValueError as exc:
         return str(exc)
     return None
 
 
 PARAMS = (
-    Param("discard_periods", 1.0, "Excitation periods discarded at the start (transient).",
-          low=0.0, high=1000.0),
-    Param("window_periods", 1, "Excitation periods averaged per estimate.", low=1, high=1000),
-    Param("hops", 4, "Estimates per excitation period (sliding window).", low=1, high=64),
-    Param("hold", "foh", "Hold correction of the measured FRF: foh, zoh or none.",
-          choices=("foh", "zoh", "none")),
-    Param("resolution", "1/6", "Order grid resolution, e.g. 1/6 or 0.01.", check=_check_grid),
-    Param("max_order", "13/6", "Highest order of the grid."),
-    Param("tie_ratio", 0.8, "Orders whose share is within this ratio of the largest are "
-          "dominant too.", low=0.0, high=1.0),
-    Param("baseline_estimates", 3, "Estimates averaged into the healthy baseline.", low=1,
-          high=10000),
+    _config_param("discard_periods", "Excitation periods discarded at the start (transient).",
+                  low=0.0, high=1000.0),
+    _config_param("window_periods", "Excitation periods averaged per estimate.", low=1,
+                  high=1000),
+    _config_param("hops", "Estimates per excitation period (sliding window).", low=1, high=64),
+    Param("hold", _DEFAULTS.hold or "none", "Hold correction of the measured FRF: foh, zoh or "
+          "none.", choices=("foh", "zoh", "none")),
+    _config_param("resolution", "Order grid resolution, e.g. 1/6 or 0.01.", check=_check_grid),
+    _config_param("max_order", "Highest order of the grid."),
+    _config_param("tie_ratio", "Orders whose share is within this ratio of the largest are "
+                  "dominant too.", low=0.0, high=1.0),
+    _config_param("baseline_estimates", "Estimates averaged into the healthy baseline.", low=1,
+                  high=10000),
     Param("baseline_file", "", "JSON baseline: loaded if it exists, else the learned one is "
           "saved there; empty = learn, keep in memory."),
-    Param("dominant_threshold", 0.1, "Detection: shift of the dominant order.", low=1e-6,
-          high=10.0, dynamic=True),
-    Param("mean_threshold", 0.05, "Detection: shift of the share-weighted mean order (floor).",
-          low=1e-6, high=10.0, dynamic=True),
-    Param("n_sigma", 4.0, "Detection: mean-order shift in baseline standard deviations.",
-          low=0.0, high=1000.0, dynamic=True),
-    Param("debounce", 2, "Consecutive estimates beyond (or back within) the thresholds.",
-          low=1, high=1000, dynamic=True),
-    Param("clear_ratio", 0.5, "Hysteresis: clear below this fraction of the thresholds.",
-          low=0.01, high=1.0, dynamic=True),
-    Param("magnitude_deadband_db", 0.5, "Magnitude shifts within ±this are 'unknown' kind.",
-          low=0.0, high=100.0, dynamic=True),
+    _config_param("dominant_threshold", "Detection: shift of the dominant order.", low=1e-6,
+                  high=10.0, dynamic=True),
+    _config_param("mean_threshold", "Detection: shift of the share-weighted mean order "
+                  "(floor).", low=1e-6, high=10.0, dynamic=True),
+    _config_param("n_sigma", "Detection: mean-order shift in baseline standard deviations.",
+                  low=0.0, high=1000.0, dynamic=True),
+    _config_param("debounce", "Consecutive estimates beyond (or back within) the thresholds.",
+                  low=1, high=1000, dynamic=True),
+    _config_param("clear_ratio", "Hysteresis: clear below this fraction of the thresholds.",
+                  low=0.01, high=1.0, dynamic=True),
+    _config_param("magnitude_deadband_db", "Magnitude shifts within ±this are 'unknown' kind.",
+                  low=0.0, high=100.0, dynamic=True),
     Param("stale_timeout", 5.0, "Wall seconds without a block arriving (or, once the queue is "
           "empty, without a valid one) before STALE.", low=0.01,
           high=1e6),
-    Param("network_name", "", "Network name for messages and /diagnostics; empty = from the "
-          "plan's frame_id."),
+    Param("network_name", _DEFAULTS.network, "Network name for messages and /diagnostics; "
+          "empty = from the plan's frame_id."),
     Param("classification", "model", "Damage kind from the signatures predicted by the network "
           "model (network, layers/vehicles, k, b, masses), or from the coverage tree's sign "
           "table (signs).", choices=("model", "signs")),
-    Param("bootstrap_samples", 100, "Parametric-bootstrap replicates per estimate for the "
-          "confidence intervals of the orders and the uncertainty-based shift test; 0 = off "
-          "(NaN intervals, threshold detector only).", low=0, high=100000,
-          check=_check_bootstrap),
-    Param("confidence_level", 0.9, "Level of the confidence intervals.", low=0.5, high=0.9999),
-    Param("false_alarm", 1e-4, "Design false-alarm probability per estimate of the shift "
-          "test.", low=1e-12, high=0.5),
-    Param("noise_floor", 1e-4, "Lower bound of the per-line relative noise used for the "
-          "intervals and the localisation.", low=1e-12, high=1.0),
-    Param("auto_band", True, "Choose the band where the dominant order is clearest once per "
-          "plan (reported with each estimate; the fit stays on all lines)."),
-    Param("band_fits_per_estimate", 1, "Window fits of the automatic-band search made with "
-          "each estimate (0: the whole search, ~40 fits, at the first estimate).", low=0,
-          high=1000),
+    _config_param("bootstrap_samples", "Parametric-bootstrap replicates per estimate for the "
+                  "confidence intervals of the orders and the uncertainty-based shift test; 0 = "
+                  "off (NaN intervals, threshold detector only).", low=0, high=100000,
+                  check=_check_bootstrap),
+    _config_param("confidence_level", "Level of the confidence intervals.", low=0.5,
+                  high=0.9999),
+    _config_param("false_alarm", "Design false-alarm probability per estimate of the shift "
+                  "test.", low=1e-12, high=0.5),
+    _config_param("noise_floor", "Lower bound of the per-line relative noise used for the "
+                  "intervals and the localisation.", low=1e-12, high=1.0),
+    _config_param("auto_band", "Choose the band where the dominant order is clearest once per "
+                  "plan (reported with each estimate; the fit stays on all lines)."),
+    # one window fit per estimate: the search is spread, the node's latency stays one estimate
+    _config_param("band_fits_per_estimate", "Window fits of the automatic-band search made "
+                  "with each estimate (0: the whole search, ~40 fits, at the first estimate).",
+                  default=1, low=0, high=1000),
     Param("localize", True, "Alerts name the suspected components, fitted with the network "
           "model (network, layers/vehicles, k, b, masses)."),
     Param("max_lag", 1.0, "Wall seconds a completed window may wait for its fit; older ones "
@@ -131,8 +150,8 @@ PARAMS = (
           low=0.0, high=3600.0, dynamic=True),
     Param("max_queued_blocks", 2000, "Blocks waiting for the worker before the oldest are "
           "dropped (counted, reported).", low=1, high=1000000),
-    Param("max_block_samples", 1 << 20, "Longest block accepted (samples); longer ones are "
-          "rejected as too_long.", low=1, high=1 << 26),
+    _config_param("max_block_samples", "Longest block accepted (samples); longer ones are "
+                  "rejected as too_long.", low=1, high=1 << 26),
     *NETWORK_PARAMS,
 )
 
@@ -144,19 +163,11 @@ def monitor_config(p) -> MonitorConfig:
     """The :class:`MonitorConfig` of the identifier's parameters (with the nominal network of
     the network parameters when ``localize`` is set)."""
     spec = network_model(p).spec if bool(getattr(p, "localize", False)) else None
-    return MonitorConfig(
-        discard_periods=float(p.discard_periods), window_periods=int(p.window_periods),
-        hops=int(p.hops), hold=None if p.hold == "none" else p.hold,
-        resolution=str(p.resolution), max_order=str(p.max_order),
-        tie_ratio=float(p.tie_ratio), baseline_estimates=int(p.baseline_estimates),
-        dominant_threshold=float(p.dominant_threshold), mean_threshold=float(p.mean_threshold),
-        n_sigma=float(p.n_sigma), debounce=int(p.debounce), clear_ratio=float(p.clear_ratio),
-        magnitude_deadband_db=float(p.magnitude_deadband_db), network=str(p.network_name),
-        bootstrap_samples=int(p.bootstrap_samples),
-        confidence_level=float(p.confidence_level), false_alarm=float(p.false_alarm),
-        noise_floor=float(p.noise_floor), auto_band=bool(p.auto_band), network_spec=spec,
-        max_block_samples=int(p.max_block_samples),
-        band_fits_per_estimate=int(p.band_fits_per_estimate))
+    # each value as its field's type (a params file may give 4 for 4.0)
+    same = {s.name: type(getattr(_DEFAULTS, s.name))(getattr(p, s.name))
+            for s in PARAMS if isinstance(s, _ConfigParam)}
+    return MonitorConfig(**same, hold=None if p.hold == "none" else str(p.hold),
+                         network=str(p.network_name), network_spec=spec)
 
 
 class IdentifierNode(Node):
