@@ -6,15 +6,14 @@ import argparse
 import math
 import os
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from fracmon_ros.core.networks.damage import parse_damages
-from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
+from fracmon_ros.core.networks.tree import TreeSpec
 
 from ..errors import UsageError
 
@@ -38,17 +37,16 @@ noise-free in double precision (the network_sim node's limit)."""
 
 @dataclass(frozen=True)
 class NetworkChoice:
-    """The network a command works on and its exact compliance ``G(jω)``."""
+    """The network a command works on (damage included) and its description for the output."""
 
-    spec: TreeSpec | LadderSpec
-    compliance: Callable[[np.ndarray], np.ndarray]
+    model: NetworkModel
     label: str
 
 
 def add_network_arguments(parser: argparse.ArgumentParser) -> None:
     """``--network tree|ladder``, sizes, constants, masses and ``--damage`` (repeatable)."""
     group = parser.add_argument_group("network")
-    group.add_argument("--network", choices=("tree", "ladder"), default="tree",
+    group.add_argument("--network", choices=NETWORK_KINDS, default="tree",
                        help="binary tree (coverage formation) or ladder (driving formation)")
     group.add_argument("--layers", type=int, default=7, help="tree layers (default 7)")
     group.add_argument("--vehicles", type=int, default=1000, help="ladder vehicles (default 1000)")
@@ -74,26 +72,19 @@ def add_band_arguments(parser: argparse.ArgumentParser) -> None:
 
 def network_from_args(args: argparse.Namespace) -> NetworkChoice:
     """Build the tree or ladder the options describe; errors name the option to fix."""
-    damage = parse_damages(args.damage)
-    if args.network == "tree":
-        spec = TreeSpec(layers=args.layers, k=2.0 if args.k is None else args.k, b=args.b,
-                        masses=args.mass, damage=tuple(damage))
+    k = args.k if args.k is not None else 2.0 if args.network == "tree" else 100.0
+    model = parse_network(args.network, args.layers, args.vehicles, k, args.b, args.mass,
+                          args.damage)
+    spec = model.spec
+    if isinstance(spec, TreeSpec):
         label = f"{spec.layers}-layer tree, k = {spec.k:g}, b = {spec.b:g}"
-
-        def compliance(w: np.ndarray) -> np.ndarray:
-            return tree_compliance(spec, w)
     else:
-        spec = LadderSpec(vehicles=args.vehicles, k=100.0 if args.k is None else args.k,
-                          b=args.b, masses=args.mass, damage=tuple(damage))
         label = f"{spec.vehicles}-vehicle ladder, k = {spec.k:g}, b = {spec.b:g}"
-
-        def compliance(w: np.ndarray) -> np.ndarray:
-            return ladder_compliance(spec, w)
     if args.mass:
         label += f", m = {args.mass:g}"
-    if damage:
-        label += ", damage " + ", ".join(map(str, damage))
-    return NetworkChoice(spec, compliance, label)
+    if spec.damage:
+        label += ", damage " + ", ".join(map(str, spec.damage))
+    return NetworkChoice(model, label)
 
 
 def frequencies_from_args(args: argparse.Namespace) -> np.ndarray:

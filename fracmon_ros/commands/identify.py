@@ -79,7 +79,7 @@ def _fit(args: argparse.Namespace) -> tuple[FitResult, str]:
                          f"coefficients (grid {args.resolution} up to {max_order}, "
                          f"{len(numerator)} numerator order(s)); use --nf {(unknowns + 1) // 2} "
                          "or more, or a coarser --resolution")
-    fit = fit_fractional_model(w, choice.compliance(w), resolution=args.resolution,
+    fit = fit_fractional_model(w, choice.model.compliance(w), resolution=args.resolution,
                                max_order=max_order, numerator_orders=numerator)
     return fit, choice.label
 
@@ -120,7 +120,7 @@ def run_bode(args: argparse.Namespace) -> int:
     choice = network_from_args(args)
     w = fit.frequencies
     dense = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, 400)
-    g_dense = choice.compliance(dense)
+    g_dense = choice.model.compliance(dense)
     f_dense = fit.evaluate(dense)
     fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
     ax_m.semilogx(dense, 20 * np.log10(np.abs(g_dense)), label="network")

@@ -79,12 +79,12 @@ def run_localize(args: argparse.Namespace) -> int:
     choice = network_from_args(args)
     w = frequencies_from_args(args)
     sigma = line_noise_std(args.snr, w.size, args.samples_per_period, args.periods)
-    g = add_line_noise(choice.compliance(w), sigma, sigma, np.random.default_rng(args.seed))
-    nominal = choice.spec.with_damage([])
+    g = add_line_noise(choice.model.compliance(w), sigma, sigma, np.random.default_rng(args.seed))
+    nominal = choice.model.spec.with_damage([])
     start = time.perf_counter()
     loc = localize(w, g, sigma, sigma, spec=nominal, pairs=args.pairs)
     seconds = time.perf_counter() - start
-    truth = [str(d) for d in choice.spec.damage]
+    truth = [str(d) for d in choice.model.spec.damage]
     if args.json:
         out = {"network": choice.label, "truth": truth, "snr_db": args.snr,
                "line_std": float(sigma[0]), "samples_per_period": args.samples_per_period,

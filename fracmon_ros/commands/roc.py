@@ -86,9 +86,9 @@ def run_roc(args: argparse.Namespace) -> int:
     comps = args.components or (["spring:1:1", "damper:1:1"] if args.network == "tree"
                                 else ["spring:1", "damper:1"])
     for c in comps:
-        choice.spec.with_damage([parse_damage(f"{c}=0.5")])  # validates the address
+        choice.model.spec.with_damage([parse_damage(f"{c}=0.5")])  # validates the address
     start = time.perf_counter()
-    table = roc_table(choice.spec, w, snr_db=args.snr, factors=args.factors, components=comps,
+    table = roc_table(choice.model.spec, w, snr_db=args.snr, factors=args.factors, components=comps,
                       trials=args.trials, false_alarm=args.false_alarm,
                       baseline_miss=args.baseline_miss, n_boot=args.n_boot,
                       baseline_periods=args.baseline_periods,

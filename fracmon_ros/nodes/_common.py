@@ -11,23 +11,17 @@ import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
-import numpy as np
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from fracmon_ros.core.networks.damage import parse_damages
-from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
-from fracmon_ros.core.networks.network import Network
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.params import Param
 
-__all__ = ["NETWORK_PARAMS", "NetworkModel", "network_model", "damage_list", "run_node",
-           "Worker"]
+__all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
 
 
 def damage_list(value) -> list[str]:
@@ -49,7 +43,7 @@ def _check_masses(value) -> str | None:
 
 NETWORK_PARAMS = (
     Param("network", "tree", "Network formation: tree (coverage) or ladder (driving).",
-          choices=("tree", "ladder")),
+          choices=NETWORK_KINDS),
     Param("layers", 7, "Tree: number of spring/damper layers (7 = eight generations).",
           low=1, high=16),
     Param("vehicles", 1000, "Ladder: number of vehicles.", low=1, high=100000),
@@ -59,43 +53,9 @@ NETWORK_PARAMS = (
 )
 
 
-@dataclass
-class NetworkModel:
-    """A network built from the parameters, with its exact compliance function."""
-
-    kind: str
-    spec: TreeSpec | LadderSpec
-    name: str
-
-    def network(self, damage: Sequence[str] = ()) -> Network:
-        spec = self.spec.with_damage(list(damage))
-        return tree_network(spec) if self.kind == "tree" else ladder_network(spec)
-
-    def compliance(self, w: np.ndarray, damage: Sequence[str] = ()) -> np.ndarray:
-        spec = self.spec.with_damage(list(damage))
-        if self.kind == "tree":
-            return tree_compliance(spec, w)
-        return ladder_compliance(spec, w)
-
-    def check_damage(self, damage: Sequence[str]) -> str | None:
-        """Why ``damage`` is not valid for this network, or None."""
-        try:
-            self.spec.with_damage(parse_damages(list(damage)))
-        except ValueError as exc:
-            return str(exc)
-        return None
-
-
 def network_model(p) -> NetworkModel:
     """From a :class:`~fracmon_ros.ros.params.ParamSet` holding :data:`NETWORK_PARAMS`."""
-    kind = p.network
-    if kind == "tree":
-        spec = TreeSpec(int(p.layers), float(p.k), float(p.b), float(p.masses))
-        name = f"tree{spec.layers}"
-    else:
-        spec = LadderSpec(int(p.vehicles), float(p.k), float(p.b), float(p.masses))
-        name = f"ladder{spec.vehicles}"
-    return NetworkModel(kind, spec, name)
+    return parse_network(p.network, p.layers, p.vehicles, p.k, p.b, float(p.masses))
 
 
 class Worker:

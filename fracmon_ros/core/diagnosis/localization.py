@@ -54,14 +54,14 @@ from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.networks.admittance import element_admittance, series
 from fracmon_ros.core.networks.damage import parse_damage
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.networks.tree import TreeSpec, critical_components
+from fracmon_ros.core.networks.model import network_model
+from fracmon_ros.core.networks.tree import TreeSpec
 
 __all__ = [
     "CandidateSet",
     "Candidate",
     "Identifiability",
     "Localization",
-    "candidate_components",
     "candidate_set",
     "identifiability",
     "localize",
@@ -114,35 +114,6 @@ _INVERT = np.array([[0, 1], [1, 0]], dtype=complex)
 
 
 # --------------------------------------------------------------------------- candidate sets
-def candidate_components(spec: TreeSpec | LadderSpec, pairs: int = 50) -> list[str]:
-    """Every tree component (spring and damper of every node, layer by layer, top to bottom),
-    or the ladder's springs and dampers of pairs 1 … ``pairs``, in damage syntax."""
-    if isinstance(spec, TreeSpec):
-        out = []
-        for layer in range(1, spec.layers + 1):
-            for index in range(1, 2 ** (layer - 1) + 1):
-                out += [f"spring:{layer}:{index}", f"damper:{layer}:{index}"]
-        return out
-    if isinstance(spec, LadderSpec):
-        top = min(int(pairs), spec.vehicles)
-        out = []
-        for p in range(1, top + 1):
-            if p < spec.vehicles:
-                out.append(f"spring:{p}")
-            out.append(f"damper:{p}")
-        return out
-    raise ConfigurationError(
-        f"localisation needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
-
-
-def _critical_set(spec: TreeSpec | LadderSpec) -> set[str]:
-    if isinstance(spec, TreeSpec):
-        return set(critical_components(spec.layers))
-    # ladder: every component on the force path is "critical" in the tree's sense; the
-    # identifiability report says how much each one matters.
-    return set(candidate_components(spec, spec.vehicles))
-
-
 @dataclass(frozen=True, eq=False)
 class CandidateSet:
     """Möbius coefficients (2) of every candidate: ``G_c(f) = (M₀₀ f + M₀₁)/(M₁₀ f + M₁₁)``.
@@ -189,27 +160,28 @@ class CandidateSet:
 
 def candidate_set(spec: TreeSpec | LadderSpec, w: np.ndarray,
                   components: Sequence[str] | None = None, pairs: int = 50) -> CandidateSet:
-    """Compose the Möbius matrices (2) of ``components`` (default :func:`candidate_components`)
-    of the nominal network ``spec`` (its own ``damage`` must be empty) at frequencies ``w``."""
+    """Compose the Möbius matrices (2) of ``components`` (default
+    :meth:`~fracmon_ros.core.networks.model.NetworkModel.candidates`) of the nominal network
+    ``spec`` (its own ``damage`` must be empty) at frequencies ``w``."""
     w = np.atleast_1d(np.asarray(w, dtype=float))
     if w.ndim != 1 or np.any(~np.isfinite(w)) or np.any(w <= 0):
         raise InputDataError("frequencies must be a 1-D array of finite positive values (rad/s)")
+    model = network_model(spec)
     if spec.damage:
         raise ConfigurationError(
             "candidate_set needs the nominal (healthy) network: its spec has damage "
             + ", ".join(map(str, spec.damage)))
-    names = list(candidate_components(spec, pairs) if components is None else components)
+    names = list(model.candidates(pairs) if components is None else components)
     if not names:
         raise ConfigurationError("no candidate components")
     s = 1j * w
     if isinstance(spec, TreeSpec):
         mats, healthy = _tree_matrices(spec, s, names)
-    elif isinstance(spec, LadderSpec):
-        mats, healthy = _ladder_matrices(spec, s, names)
     else:
-        raise ConfigurationError(f"localisation needs a TreeSpec or LadderSpec, got "
-                                 f"{type(spec).__name__}")
-    critical = _critical_set(spec)
+        mats, healthy = _ladder_matrices(spec, s, names)
+    # on the ladder every component is on the force path; the identifiability report says how
+    # much each one matters
+    critical = model.critical()
     return CandidateSet(tuple(names), np.array([n in critical for n in names]), w, mats,
                         healthy)
 

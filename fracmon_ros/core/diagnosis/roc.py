@@ -45,8 +45,9 @@ from fracmon_ros.core.identification.uncertainty import (
     order_confidence,
     shift_test,
 )
-from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.networks.ladder import LadderSpec
+from fracmon_ros.core.networks.model import network_model
+from fracmon_ros.core.networks.tree import TreeSpec
 
 __all__ = ["RocRow", "RocTable", "roc_table", "plot_roc", "DEFAULT_SNRS", "DEFAULT_FACTORS"]
 
@@ -126,14 +127,6 @@ def _cell(r: RocRow) -> str:
     return f"{r.detection_within_two:.3f} ({r.detection:.3f})"
 
 
-def _network(spec: TreeSpec | LadderSpec) -> Callable[[tuple[str, ...], np.ndarray], np.ndarray]:
-    if isinstance(spec, TreeSpec):
-        return lambda dmg, w: tree_compliance(spec.with_damage(dmg), w)
-    if isinstance(spec, LadderSpec):
-        return lambda dmg, w: ladder_compliance(spec.with_damage(dmg), w)
-    raise ConfigurationError(f"roc needs a TreeSpec or LadderSpec, got {type(spec).__name__}")
-
-
 class _Estimator:
     """Fast point estimates (grid + one-term continuous order) near one network condition."""
 
@@ -174,9 +167,9 @@ def roc_table(spec: TreeSpec | LadderSpec | None = None, w: np.ndarray | None = 
     for f in factors:
         if not 0 <= float(f) < np.inf or float(f) == 1.0:
             raise ConfigurationError(f"factor {f}: must be finite, ≥ 0 and not 1")
-    response = _network(spec)
+    model = network_model(spec)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    g0 = response((), w)
+    g0 = model.compliance(w, ())
     rows: list[RocRow] = []
     for snr in snr_db:
         sigma = line_noise_std(snr, w.size, samples_per_period, periods)
@@ -190,7 +183,7 @@ def roc_table(spec: TreeSpec | LadderSpec | None = None, w: np.ndarray | None = 
         cases = [("healthy", 1.0)] + [(c, float(f)) for c in components for f in factors]
         for comp, factor in cases:
             dmg = () if comp == "healthy" else (f"{comp}={factor:g}",)
-            g = g0 if comp == "healthy" else response(dmg, w)
+            g = g0 if comp == "healthy" else model.compliance(w, dmg)
             est = _Estimator(w, g, sigma)
             first = np.zeros(trials, bool)
             either = np.zeros(trials, bool)

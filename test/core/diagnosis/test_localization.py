@@ -7,13 +7,13 @@ import pytest
 
 from fracmon_ros.cli import main
 from fracmon_ros.core.diagnosis.localization import (
-    candidate_components,
     candidate_set,
     identifiability,
     localize,
 )
 from fracmon_ros.core.identification.uncertainty import add_line_noise, line_noise_std
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
+from fracmon_ros.core.networks.model import network_model
 from fracmon_ros.core.networks.tree import TreeSpec, critical_components, tree_compliance
 
 TREE_W = 10 ** np.linspace(-0.8, 1.6, 25)
@@ -148,10 +148,12 @@ def test_ladder_pairs_are_located(element):
 
 
 def test_candidate_lists_and_errors():
-    assert candidate_components(TreeSpec(2)) == ["spring:1:1", "damper:1:1", "spring:2:1",
-                                                 "damper:2:1", "spring:2:2", "damper:2:2"]
-    assert candidate_components(LadderSpec(3), pairs=50) == ["spring:1", "damper:1", "spring:2",
-                                                              "damper:2", "damper:3"]
+    assert network_model(TreeSpec(2)).candidates() == [
+        "spring:1:1", "damper:1:1", "spring:2:1", "damper:2:1", "spring:2:2", "damper:2:2"]
+    assert network_model(LadderSpec(3)).candidates(pairs=50) == [
+        "spring:1", "damper:1", "spring:2", "damper:2", "damper:3"]
+    with pytest.raises(ValueError, match="TreeSpec or LadderSpec"):
+        candidate_set(object(), TREE_W)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="nominal"):
         candidate_set(TreeSpec(3, damage=("spring:1:1=0.5",)), TREE_W)
     with pytest.raises(ValueError, match="not in a 3-layer tree"):
