@@ -25,7 +25,7 @@ from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleB
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.diagnosis.alerts import Alert
-from fracmon_ros.core.identification.order_spectrum import order_spectrum, unwrapped_phase
+from fracmon_ros.core.identification.order_spectrum import unwrapped_phase
 from fracmon_ros.core.online.monitor import Block, EstimateResult
 
 __all__ = [
@@ -209,19 +209,8 @@ def estimate_msg(result: EstimateResult, network: str = "",
     rel = (np.asarray(mag_std, float) if mag_std is not None and np.size(mag_std) == w.size
            else np.full(w.size, nan))
     msg.magnitude_uncertainty = f64(rel)
-    sp = result.spectrum
-    if sp is None or sp.frequencies.shape != w.shape or not np.array_equal(
-            sp.frequencies, np.sort(w)):
-        try:
-            sp = order_spectrum(w, g)
-        except ValueError:  # zero or non-finite lines: no local orders
-            sp = None
-    if sp is None:
-        msg.local_order_phase = msg.local_order_slope = f64(np.full(w.size, nan))
-    else:
-        back = np.argsort(np.argsort(w))  # the spectrum is sorted by frequency; w's order
-        msg.local_order_phase = f64(sp.phase_order[back])
-        msg.local_order_slope = f64(sp.slope_order[back])
+    phase_order, slope_order = result.local_orders()
+    msg.local_order_phase, msg.local_order_slope = f64(phase_order), f64(slope_order)
     msg.periods_averaged = max(0, int(result.periods_averaged))
     msg.window_start_index = max(0, int(result.window_start_index))
     msg.window_end_index = max(0, int(result.window_end_index))

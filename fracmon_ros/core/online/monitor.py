@@ -193,6 +193,14 @@ class EstimateResult:
     localization: Localization | None = None
     """Localisation of this window, when one was made (alerts)."""
 
+    def local_orders(self) -> tuple[np.ndarray, np.ndarray]:
+        """The local orders of the :attr:`spectrum` (phase, slope) at the fit's lines, both
+        sorted by frequency; NaN where the window has no order spectrum."""
+        if self.spectrum is None:
+            nan = np.full(np.size(self.fit.frequencies), np.nan)
+            return nan, nan
+        return self.spectrum.phase_order, self.spectrum.slope_order
+
 
 @dataclass
 class PushResult:
