@@ -99,7 +99,7 @@ def throughput(env: dict, periods: float, lead: int) -> dict:
                        "-r", f"__ns:={ns}"])
     start("identifier", _cmd("identifier", ns))
     start("network_sim", _cmd("network_sim", ns))
-    from fracmon_ros.commands.demo import write_overrides
+    from fracmon_ros.commands.processes import write_overrides
 
     overrides = write_overrides(tmp / "overrides.yaml", {"sweep_excitation": {
         "real_time_factor": 0.0, "max_lead_blocks": lead, "duration": duration,

@@ -40,9 +40,9 @@ from pathlib import Path
 
 from fracmon_ros.core.identification.formatting import format_order
 
-from .processes import NodeProcess, config_dir, node_command
+from .processes import NodeProcess, config_dir, node_command, node_params, write_overrides
 
-__all__ = ["SCENARIOS", "Scenario", "register", "run", "config_dir", "write_overrides"]
+__all__ = ["SCENARIOS", "Scenario", "register", "run"]
 
 
 @dataclass(frozen=True)
@@ -101,30 +101,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 # --------------------------------------------------------------------------------------------
-def write_overrides(path: Path, values: dict[str, dict]) -> Path:
-    """A params file ``{node: {param: value}}`` under ``/**/<node>`` keys.
-
-    ``-p name:=value`` on the command line is a ``/**`` (all nodes) override, which a params
-    file's node-specific ``/**/<node>`` entry beats; a second ``--params-file`` with the same
-    keys, given after the first, wins.
-    """
-    import yaml
-
-    data = {f"/**/{node}": {"ros__parameters": dict(params)} for node, params in values.items()}
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
-
-
-def _identifier_params(path: Path) -> dict:
-    import yaml
-
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    out: dict = {}
-    for key in ("/**", "/**/identifier", "identifier"):
-        out.update((data.get(key) or {}).get("ros__parameters", {}) or {})
-    return out
-
-
 @dataclass
 class _Watch:
     """What the demo node has seen."""
@@ -194,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
     if not params_file.is_file():
         raise ValueError(f"params file {params_file} not found")
     damage = tuple(args.damage) if args.damage is not None else scenario.damage
-    ident = _identifier_params(params_file)
+    ident = node_params(params_file, "identifier")
     n_baseline = int(ident.get("baseline_estimates", 3))
     say = (lambda *a, **k: None) if args.json else (lambda *a, **k: print(*a, **k, flush=True))
 

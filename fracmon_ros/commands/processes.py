@@ -1,5 +1,5 @@
-"""Starting the graph's nodes as child processes: shared by ``fracmon demo``, the walker demo
-and the script that records the committed test bag."""
+"""Starting the graph's nodes as child processes and reading/writing their params files: shared
+by ``fracmon demo``, the walker demo and the script that records the committed test bag."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["NodeProcess", "config_dir", "node_command"]
+__all__ = ["NodeProcess", "config_dir", "node_command", "node_params", "write_overrides"]
 
 
 def config_dir() -> Path:
@@ -23,6 +23,32 @@ def config_dir() -> Path:
         return Path(get_package_share_directory("fracmon_ros")) / "config"
     except Exception:
         return Path(sys.prefix) / "share" / "fracmon_ros" / "config"
+
+
+def node_params(path: Path, node: str) -> dict:
+    """The parameters a params file gives ``node``: its ``/**`` (all nodes), ``/**/<node>`` and
+    ``<node>`` sections merged, later ones winning, as the node would see them."""
+    import yaml
+
+    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    out: dict = {}
+    for key in ("/**", f"/**/{node}", node):
+        out.update((data.get(key) or {}).get("ros__parameters", {}) or {})
+    return out
+
+
+def write_overrides(path: Path, values: dict[str, dict]) -> Path:
+    """A params file ``{node: {param: value}}`` under ``/**/<node>`` keys.
+
+    ``-p name:=value`` on the command line is a ``/**`` (all nodes) override, which a params
+    file's node-specific ``/**/<node>`` entry beats; a second ``--params-file`` with the same
+    keys, given after the first, wins.
+    """
+    import yaml
+
+    data = {f"/**/{node}": {"ros__parameters": dict(params)} for node, params in values.items()}
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
 
 
 def node_command(name: str) -> list[str]:

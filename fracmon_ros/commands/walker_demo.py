@@ -23,23 +23,12 @@ import os
 import time
 from pathlib import Path
 
-from .processes import NodeProcess, config_dir, node_command
+from .processes import NodeProcess, config_dir, node_command, node_params, write_overrides
 
-__all__ = ["NAMESPACE", "recovery_index", "run_walker_demo", "walker_params"]
+__all__ = ["NAMESPACE", "recovery_index", "run_walker_demo"]
 
 NAMESPACE = "/walker"
 CONFIG = "walker.yaml"
-
-
-def walker_params(path: Path) -> dict:
-    """The ``walker_sim`` parameters of a params file (``/**`` and ``/**/walker_sim`` merged)."""
-    import yaml
-
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    out: dict = {}
-    for key in ("/**", "/**/walker_sim", "walker_sim"):
-        out.update((data.get(key) or {}).get("ros__parameters", {}) or {})
-    return out
 
 
 def recovery_index(lengths: list[float], reference: float, tolerance: float = 1e-3,
@@ -60,7 +49,7 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
     params_file = Path(params_file)
     if not params_file.is_file():
         raise ValueError(f"params file {params_file} not found")
-    params = walker_params(params_file)
+    params = node_params(params_file, "walker_sim")
     t_kick = float(params.get("disturbance_time", 0.0))
     kick = float(params.get("disturbance_size", 0.0))
     as_json = bool(getattr(args, "json", False))
@@ -79,14 +68,10 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
     logs.mkdir(parents=True)
     bag = run_dir / "bag"
     # a node-specific params-file entry beats `-p`: overrides go in a second params file
-    import yaml
-
-    overrides = {"min_subscribers": 1 if no_record else 2}
+    overrides: dict[str, object] = {"min_subscribers": 1 if no_record else 2}
     if rtf is not None:
         overrides["real_time_factor"] = float(rtf)
-    override_file = run_dir / "overrides.yaml"
-    override_file.write_text(yaml.safe_dump(
-        {"/**/walker_sim": {"ros__parameters": overrides}}), encoding="utf-8")
+    override_file = write_overrides(run_dir / "overrides.yaml", {"walker_sim": overrides})
 
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

@@ -161,7 +161,7 @@ def record(work: Path, bag: Path, after: int, timeout: float) -> dict:
     from rclpy.parameter_client import AsyncParameterClient
     from rclpy.signals import SignalHandlerOptions
 
-    from fracmon_ros.commands.demo import write_overrides
+    from fracmon_ros.commands.processes import write_overrides
     from fracmon_ros.ros.blocks import BLOCK_SUB_QOS, DIAGNOSTICS_QOS, RESULT_QOS
 
     n_baseline = int(identifier_params().baseline_estimates)

@@ -25,7 +25,7 @@ from fracmon_msgs.msg import DamageAlert, OrderEstimate  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from fracmon_ros.commands.demo import write_overrides  # noqa: E402
+from fracmon_ros.commands.processes import write_overrides  # noqa: E402
 from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS, RESULT_QOS, from_time  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
