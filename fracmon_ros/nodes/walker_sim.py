@@ -97,6 +97,7 @@ from ..core.walker import (
     WalkerParams,
     make_controller,
 )
+from ..core.walker.control import derivative_term
 from ..core.walker.probe import ControllerProbe, ProbeBlock, force_label, probe_plan
 from ..core.walker.stream import (
     INITIAL_STATES,
@@ -288,8 +289,7 @@ def response_msg(block: StreamBlock, sequence: int, force: str = "minus_v",
     elif force == "derivative":
         if gains is None:
             raise ValueError("response_force = derivative needs the gains (K_P, K_D)")
-        kp, kd = gains
-        values, name, unit = (-block.v - kp * block.h) / kd, "D^q h", "rad/s^q"
+        values, name, unit = derivative_term(block.v, block.h, *gains), "D^q h", "rad/s^q"
     else:
         raise ValueError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
     msg = block_msg(block.first_index, block.sample_period, 0.0, values, block.h, sequence,
