@@ -66,7 +66,7 @@ def resolve(dotted: str) -> object:
 
 
 def test_the_pages_exist():
-    assert {p.name for p in PAGES} >= {"science.md", "architecture.md"}
+    assert {p.name for p in PAGES} >= {"science.md", "architecture.md", "ros_interface.md"}
 
 
 def test_every_pointer_into_docs_lands_on_a_heading():
