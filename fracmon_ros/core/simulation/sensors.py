@@ -1,0 +1,95 @@
+"""Simulated sensors: a uniformly sampled signal read out at a real sensor's jittered instants.
+
+A real force/torque sensor or encoder publishes at a nominal rate ``R`` with timing jitter and
+the odd lost message.  :class:`SensorSampler` turns a signal known on a fine uniform grid into such
+a stream: message ``k`` is taken at
+
+    s_k = (k + φ)/R + u_k · j/R,   u_k ~ U(−1, 1),                                         (1)
+
+(``φ`` a phase offset in periods, ``j`` the jitter as a fraction of the period, ``j < 1/2`` so
+the stamps stay in order), its value is the signal **linearly interpolated** at ``s_k`` on the
+grid, and it is dropped with probability ``p`` (independently).  Linear interpolation is exact for
+the force of a first-order-hold simulation (the force *is* piecewise linear between its samples)
+and has error ≤ ``h² max|y''|/8`` for a response on a grid of spacing ``h`` — simulate the
+response on a grid a few times finer than the sensor period (the exact discretisation gives the
+same values at the coarse grid points for a piecewise-linear force, so nothing else changes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
+__all__ = ["SensorSampler"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class SensorSampler:
+    """Stamps and values of one simulated sensor, block by block (module docstring, eq. 1).
+
+    ``rate`` (Hz) nominal message rate; ``jitter`` fraction of the period (0 ≤ j < 0.5);
+    ``drop`` probability a message is lost; ``phase`` offset of the first stamp, in periods;
+    ``seed`` of the jitter and drops.
+    """
+
+    def __init__(self, rate: float, jitter: float = 0.0, drop: float = 0.0, phase: float = 0.0,
+                 seed: int = 0) -> None:
+        if not (math.isfinite(rate) and rate > 0):
+            raise ConfigurationError(f"sensor rate must be finite and positive, got {rate!r}")
+        if not 0.0 <= jitter < 0.5:
+            raise ConfigurationError(f"sensor jitter must be in [0, 0.5) of the period, got "
+                                     f"{jitter!r}")
+        if not 0.0 <= drop < 1.0:
+            raise ConfigurationError(f"sensor drop probability must be in [0, 1), got {drop!r}")
+        self.rate = float(rate)
+        self.jitter = float(jitter)
+        self.drop = float(drop)
+        self.phase = float(phase)
+        self._rng = np.random.default_rng(seed)
+        self._next = None  # index k of the next message
+        self._prev: tuple[float, float] | None = None  # last grid point of the previous block
+        self.dropped = 0
+
+    def reset(self) -> None:
+        """Forget the stream position (a restarted sample clock)."""
+        self._next = None
+        self._prev = None
+
+    def sample(self, start_time: float, grid_period: float, values: npt.ArrayLike
+               ) -> tuple[FloatArray, FloatArray]:
+        """Messages ``(stamps, values)`` of the block whose grid samples ``values`` are at
+        ``start_time + i·grid_period``: every message whose instant (1) lies before the block's
+        last grid time and after the previous ones (blocks must be consecutive)."""
+        v = np.asarray(values, dtype=float)
+        if v.ndim != 1 or v.size == 0:
+            raise InputDataError(f"values must be a non-empty 1-D array, got shape {v.shape}")
+        h = float(grid_period)
+        if not (math.isfinite(h) and h > 0):
+            raise ConfigurationError(f"grid_period must be finite and positive, got "
+                                     f"{grid_period!r}")
+        t = start_time + h * np.arange(v.size)
+        if self._prev is not None and self._prev[0] < t[0]:
+            t = np.concatenate(([self._prev[0]], t))
+            v = np.concatenate(([self._prev[1]], v))
+        self._prev = (float(t[-1]), float(v[-1]))
+        period = 1.0 / self.rate
+        if self._next is None:
+            self._next = math.ceil(t[0] * self.rate - self.phase + self.jitter)
+        # the last message whose instant cannot exceed the grid: k ≤ (t_end·R − φ − j)
+        last = math.floor(t[-1] * self.rate - self.phase - self.jitter)
+        if last < self._next:
+            return np.zeros(0), np.zeros(0)
+        k = np.arange(self._next, last + 1)
+        self._next = last + 1
+        stamps = (k + self.phase) * period
+        if self.jitter:
+            stamps = stamps + self._rng.uniform(-self.jitter, self.jitter, k.size) * period
+        keep = self._rng.random(k.size) >= self.drop
+        self.dropped += int(k.size - keep.sum())
+        stamps = stamps[keep]
+        return stamps, np.interp(stamps, t, v)
