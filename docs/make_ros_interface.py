@@ -17,6 +17,7 @@ and its services.  The messages are the ``.msg`` files of ``msg_defs/msg``, fiel
 from __future__ import annotations
 
 import argparse
+import ast
 import contextlib
 import importlib
 import math
@@ -41,8 +42,6 @@ class NodeSpec:
     """How to start one node for the listing."""
 
     executable: str
-    factory: str
-    """``module:Class``."""
     parameters: dict[str, str] = field(default_factory=dict)
     """``-p`` values the node needs to start (shown as required in the table)."""
     title: str = ""
@@ -52,22 +51,48 @@ class NodeSpec:
     """Its publishers come from its input (the note says which): none listed."""
 
 
-NODES = (
-    NodeSpec("identifier", "fracmon_ros.nodes.identifier:IdentifierNode"),
-    NodeSpec("network_sim", "fracmon_ros.nodes.network_sim:NetworkSimNode"),
-    NodeSpec("sweep_excitation", "fracmon_ros.nodes.sweep_excitation:SweepExcitationNode"),
-    NodeSpec("recorder", "fracmon_ros.nodes.recorder:Recorder",
-             note="At run time it subscribes to every topic it discovers (raw CDR, QoS matched "
-                  "to the topic's publishers), unless `topics` / `exclude` leave it out."),
-    NodeSpec("bag_player", "fracmon_ros.nodes.bag_player:BagPlayer",
-             {"bag": str(ROOT / "test" / "data" / "coverage_small")},
-             note="It publishes every topic of the bag it plays, with the recorded type and "
-                  "QoS (keep last `queue_depth`), unless `topics` / `exclude` leave it out.",
-             own_publishers_only=True),
-    NodeSpec("walker_sim", "fracmon_ros.nodes.walker_sim:WalkerSimNode"),
-    NodeSpec("walker_sim", "fracmon_ros.nodes.walker_sim:WalkerSimNode",
-             {"mode": "controller_probe"}, title="walker_sim, mode: controller_probe"),
-)
+SPECIAL = {
+    "recorder": (NodeSpec(
+        "recorder",
+        note="At run time it subscribes to every topic it discovers (raw CDR, QoS matched to the "
+             "topic's publishers), unless `topics` / `exclude` leave it out."),),
+    "bag_player": (NodeSpec(
+        "bag_player", {"bag": str(ROOT / "test" / "data" / "coverage_small")},
+        note="It publishes every topic of the bag it plays, with the recorded type and QoS "
+             "(keep last `queue_depth`), unless `topics` / `exclude` leave it out.",
+        own_publishers_only=True),),
+    "walker_sim": (NodeSpec("walker_sim"),
+                   NodeSpec("walker_sim", {"mode": "controller_probe"},
+                            title="walker_sim, mode: controller_probe")),
+}
+"""Nodes that need more than their defaults to start, or that are listed in several modes."""
+
+
+def executables() -> list[str]:
+    """The node executables ``setup.py`` installs (its ``NODES`` tuple), in its order."""
+    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
+    for node in tree.body:
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1
+                and getattr(node.targets[0], "id", None) == "NODES"):
+            return list(ast.literal_eval(node.value))
+    raise LookupError("setup.py defines no NODES tuple")
+
+
+def node_specs() -> list[NodeSpec]:
+    return [spec for name in executables() for spec in SPECIAL.get(name, (NodeSpec(name),))]
+
+
+def node_class(executable: str) -> type:
+    """The rclpy ``Node`` subclass defined in ``fracmon_ros.nodes.<executable>``."""
+    from rclpy.node import Node
+
+    module = importlib.import_module(f"fracmon_ros.nodes.{executable}")
+    classes = [c for c in vars(module).values() if isinstance(c, type) and issubclass(c, Node)
+               and c.__module__ == module.__name__]
+    if len(classes) != 1:
+        raise LookupError(f"{module.__name__} defines {len(classes)} Node classes, not one")
+    return classes[0]
+
 
 INTRO = """\
 # ROS 2 interface
@@ -175,8 +200,7 @@ def started(spec: NodeSpec) -> Iterator[object]:
     """The node of ``spec`` in a fresh rclpy context, in a scratch working directory."""
     import rclpy
 
-    module_name, class_name = spec.factory.split(":")
-    cls = getattr(importlib.import_module(module_name), class_name)
+    cls = node_class(spec.executable)
     args = ["fracmon-docs", "--ros-args", "-r", f"__ns:={NAMESPACE}"]
     for name, value in spec.parameters.items():
         args += ["-p", f"{name}:={value}"]
@@ -213,7 +237,7 @@ def diagnostics_of(node: object) -> list[tuple[str, str, list[str]]]:
 
 def node_section(spec: NodeSpec) -> str:
     with started(spec) as node:
-        module = importlib.import_module(spec.factory.split(":")[0])
+        module = importlib.import_module(f"fracmon_ros.nodes.{spec.executable}")
         summary = (module.__doc__ or "").strip().split("\n\n")[0].replace("``", "`")
         lines = [f"### {spec.title or spec.executable}", "", " ".join(summary.split()), ""]
 
@@ -322,7 +346,7 @@ def messages_section() -> str:
 
 
 def generate() -> str:
-    sections = [INTRO] + [node_section(spec) for spec in NODES] + [messages_section()]
+    sections = [INTRO] + [node_section(spec) for spec in node_specs()] + [messages_section()]
     return "\n".join(sections).rstrip() + "\n"
 
 
