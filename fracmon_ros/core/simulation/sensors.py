@@ -18,13 +18,16 @@ same values at the coarse grid points for a piecewise-linear force, so nothing e
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
+from fracmon_ros.core.networks.network import Network
+from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-__all__ = ["SensorSampler"]
+__all__ = ["SensorSampler", "SensorReadout", "SensorMessages"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -93,3 +96,72 @@ class SensorSampler:
         self.dropped += int(k.size - keep.sum())
         stamps = stamps[keep]
         return stamps, np.interp(stamps, t, v)
+
+
+@dataclass(frozen=True, eq=False)
+class SensorMessages:
+    """One block's sensor messages: stamps (s) and values of the force and displacement."""
+
+    force_stamps: FloatArray
+    force: FloatArray
+    displacement_stamps: FloatArray
+    displacement: FloatArray
+
+
+class SensorReadout:
+    """A network driven by force blocks and read out by a force and a displacement sensor.
+
+    The force samples (period ``dt``, first-order hold) are interpolated linearly onto a grid
+    ``oversample`` times finer, the network is simulated exactly on it — the same values at the
+    coarse samples as a simulation at ``dt`` — and both signals are read out by a
+    :class:`SensorSampler` each (the displacement sensor's stamps at phase ½ of the force's, with
+    its own jitter and drops).  ``oversample`` defaults to the smallest integer giving a fine
+    grid of at most a quarter of the sensor period.
+    """
+
+    def __init__(self, network: Network, dt: float, rate: float, jitter: float = 0.0,
+                 drop: float = 0.0, seed: int = 0, oversample: int | None = None) -> None:
+        if oversample is None:
+            oversample = max(1, math.ceil(4.0 * rate * dt - 1e-9))
+        if int(oversample) != oversample or oversample < 1:
+            raise ConfigurationError(f"oversample must be a positive integer, got "
+                                     f"{oversample!r}")
+        self.dt = float(dt)
+        self.oversample = int(oversample)
+        self.simulator = NetworkSimulator(network, self.dt / self.oversample, hold="foh")
+        seeds = np.random.SeedSequence(seed).spawn(2)
+        self.force_sensor = SensorSampler(rate, jitter, drop, 0.0, seeds[0])
+        self.displacement_sensor = SensorSampler(rate, jitter, drop, 0.5, seeds[1])
+        self._last: tuple[float, float] | None = None  # time and value of the last force sample
+
+    def restart(self) -> None:
+        """A restarted sample clock: the sensors' streams restart (the state carries on)."""
+        self.force_sensor.reset()
+        self.displacement_sensor.reset()
+        self._last = None
+
+    def step_block(self, start_time: float, force: npt.ArrayLike,
+                   displacement_noise=None) -> SensorMessages:
+        """The messages of one force block whose first sample is at ``start_time`` (s);
+        ``displacement_noise(x)`` (optional) adds measurement noise to the fine response."""
+        f = np.asarray(force, dtype=float)
+        t = start_time + self.dt * np.arange(f.size)
+        h = self.dt / self.oversample
+        if self._last is not None and abs(self._last[0] + self.dt - start_time) < 1e-6 * self.dt:
+            t_src = np.concatenate(([self._last[0]], t))
+            f_src = np.concatenate(([self._last[1]], f))
+            fine_t = self._last[0] + h * np.arange(1, self.oversample * f.size + 1)
+        else:  # first block, or after a gap: the streams start again at this block
+            if self._last is not None:
+                self.force_sensor.reset()
+                self.displacement_sensor.reset()
+            t_src, f_src = t, f
+            fine_t = start_time + h * np.arange(self.oversample * (f.size - 1) + 1)
+        fine_f = np.interp(fine_t, t_src, f_src)
+        fine_x = self.simulator.step_block(fine_f)
+        if displacement_noise is not None:
+            fine_x = displacement_noise(fine_x)
+        self._last = (float(t[-1]), float(f[-1]))
+        fs, fv = self.force_sensor.sample(fine_t[0], h, fine_f)
+        xs, xv = self.displacement_sensor.sample(fine_t[0], h, fine_x)
+        return SensorMessages(fs, fv, xs, xv)
