@@ -64,6 +64,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import linprog
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError, NumericalError
 from fracmon_ros.core.identification.fit import (
     FitResult,
     check_frequency_response,
@@ -103,7 +104,7 @@ def normalised_dominant(orders: np.ndarray, coefficients: np.ndarray, omega0: fl
     size = np.abs(np.asarray(coefficients, float)) * float(omega0) ** np.asarray(orders, float)
     top = size.max()
     if not top > 0:
-        raise ValueError("all coefficients are zero")
+        raise NumericalError("all coefficients are zero")
     return [float(orders[i]) for i in np.argsort(-size, kind="stable")
             if size[i] >= tie_ratio * top]
 
@@ -116,7 +117,7 @@ def _summarise(method: str, orders: np.ndarray, den: np.ndarray, num_orders: np.
     num = np.asarray(num, dtype=float).copy()
     present = np.flatnonzero(den != 0)
     if present.size == 0:
-        raise ValueError(f"{method}: the fitted denominator is identically zero")
+        raise NumericalError(f"{method}: the fitted denominator is identically zero")
     scale = den[present[-1]]
     den, num = den / scale, num / scale
     magnitude = np.abs(den)
@@ -138,10 +139,11 @@ def _summarise(method: str, orders: np.ndarray, den: np.ndarray, num_orders: np.
 def commensurate_orders(q: str | float | Fraction, n: int) -> np.ndarray:
     """``0, q, 2q, … n q`` computed from the exact fraction ``q``."""
     if int(n) != n or n < 1:
-        raise ValueError(f"n = {n} must be a whole number ≥ 1 (denominator terms above order 0)")
+        raise ConfigurationError(
+            f"n = {n} must be a whole number ≥ 1 (denominator terms above order 0)")
     frac = parse_order(q)
     if frac <= 0:
-        raise ValueError(f"commensurate order q = {q} must be positive")
+        raise ConfigurationError(f"commensurate order q = {q} must be positive")
     return np.array([float(k * frac) for k in range(int(n) + 1)])
 
 
@@ -149,7 +151,7 @@ def vinagre_weights(w: np.ndarray) -> np.ndarray:
     """Eq. (4): trapezoidal frequency steps over ``2ω²`` (NINTEGER ``levy`` with weights on)."""
     w = np.asarray(w, dtype=float)
     if w.size < 2:
-        raise ValueError("Vinagre's weights need at least two frequencies")
+        raise InputDataError("Vinagre's weights need at least two frequencies")
     step = np.empty_like(w)
     step[0] = w[1] - w[0]
     step[-1] = w[-1] - w[-2]
@@ -164,7 +166,8 @@ def _weighted_levy(method: str, w: np.ndarray, g: np.ndarray, q: str | float | F
     w, g = check_frequency_response(w, g)
     weights = weighting(w)
     if int(m) != m or m < 0:
-        raise ValueError(f"m = {m} must be a whole number ≥ 0 (numerator terms above order 0)")
+        raise ConfigurationError(
+            f"m = {m} must be a whole number ≥ 0 (numerator terms above order 0)")
     den_orders = commensurate_orders(q, n)
     num_orders = commensurate_orders(q, max(m, 1))[: m + 1]
     s = 1j * w
@@ -217,7 +220,7 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
     w, g = check_frequency_response(w, g)
     alphas = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
     if alphas.ndim != 1 or alphas.size == 0:
-        raise ValueError("orders must be a non-empty 1-D list of orders")
+        raise ConfigurationError("orders must be a non-empty 1-D list of orders")
     s = 1j * w
     cols = g[:, None] * np.power.outer(s, alphas)          # e_i = 1 − cols @ a
     real_part, imag_part = cols.real, cols.imag
@@ -240,7 +243,7 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
     bounds = [(lower, None)] * na + [(0.0, None)]
     res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
     if res.status != 0:
-        raise ValueError(f"minimax LP failed: {res.message}")
+        raise NumericalError(f"minimax LP failed: {res.message}")
     a = res.x[:na] / scale
     return _summarise("minimax", alphas, a, np.array([0.0]), np.array([1.0]), w, g, tie_ratio,
                       {"t": float(res.x[-1])})
@@ -255,7 +258,7 @@ def integer_order_fit(w: np.ndarray, g: np.ndarray, max_order: int = 4,
                       tie_ratio: float = 0.8) -> LinearFit:
     """Integer orders 0 … ``max_order`` over a constant, by our J-minimising SQP."""
     if int(max_order) != max_order or max_order < 1:
-        raise ValueError(f"max_order = {max_order} must be a whole number ≥ 1")
+        raise ConfigurationError(f"max_order = {max_order} must be a whole number ≥ 1")
     fit = fit_fractional_model(w, g, orders=np.arange(int(max_order) + 1, dtype=float),
                                tie_ratio=tie_ratio)
     return from_fit_result(fit, "integer")

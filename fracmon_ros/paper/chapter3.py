@@ -28,6 +28,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import curve_fit
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.fractional.models import (
     half_order_tree_model_gain,
     root_acceleration_test_input,
@@ -250,7 +251,7 @@ def root_motion_run(spec: TreeSpec, end_mass: float, order: float = 0.5,
     :func:`damaged_model_gain` otherwise.
     """
     if end_mass <= 0:
-        raise ValueError(f"end_mass = {end_mass} must be positive: the model needs a mass")
+        raise ConfigurationError(f"end_mass = {end_mass} must be positive: the model needs a mass")
     if gain is None:
         gain = (half_order_tree_model_gain(spec.k, spec.b) if order == 0.5 and not spec.damage
                 else damaged_model_gain(spec))

@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
 from fracmon_ros.core.identification.formatting import (
     TABLE_DENOMINATOR,
@@ -64,9 +65,9 @@ class Case:
 
     def __post_init__(self) -> None:
         if self.kind not in ("tree", "ladder"):
-            raise ValueError(f"case kind {self.kind!r} is not 'tree' or 'ladder'")
+            raise ConfigurationError(f"case kind {self.kind!r} is not 'tree' or 'ladder'")
         if self.nf < 2 or self.band[1] <= self.band[0]:
-            raise ValueError(f"case {self.label!r}: need nf ≥ 2 and band[1] > band[0]")
+            raise ConfigurationError(f"case {self.label!r}: need nf ≥ 2 and band[1] > band[0]")
 
     @property
     def spec(self) -> TreeSpec | LadderSpec:
@@ -145,7 +146,8 @@ def ladder_case(setting: str = "k = 100, b = 1", damage: Sequence[str] = (),
                 vehicles: int = 1000, label: str = "") -> Case:
     """A driving-formation case in one of :data:`LADDER_SETTINGS`."""
     if setting not in LADDER_SETTINGS:
-        raise ValueError(f"ladder setting {setting!r} is not one of {list(LADDER_SETTINGS)}")
+        raise ConfigurationError(
+            f"ladder setting {setting!r} is not one of {list(LADDER_SETTINGS)}")
     k, b, band = LADDER_SETTINGS[setting]
     damage = tuple(damage)
     return Case("ladder", vehicles, k, b, damage, band, 41,
@@ -208,7 +210,7 @@ def tree_reference_cases() -> list[Case]:
 def tree_factor_cases(element: str) -> list[Case]:
     """First spring or first damper at each of :data:`FACTORS`."""
     if element not in ("spring", "damper"):
-        raise ValueError(f"element {element!r} is not 'spring' or 'damper'")
+        raise ConfigurationError(f"element {element!r} is not 'spring' or 'damper'")
     return [tree_case((f"{element}:1:1={f:g}",)) for f in FACTORS]
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.fractional.models import solve_fractional_force_model
 from fracmon_ros.core.identification.formatting import format_order
 from fracmon_ros.core.networks.admittance import series
@@ -54,7 +55,7 @@ def finite_tree_admittance(y1: np.ndarray, y2: np.ndarray, layers: int,
     term ``mass_term`` (``m s²``): ``Y_0 = ∞`` (ground), ``Y_i = m s² + series(y1, Y_{i−1}) +
     series(y2, Y_{i−1})``."""
     if int(layers) != layers or layers < 1:
-        raise ValueError(f"layers = {layers} must be a whole number ≥ 1")
+        raise ConfigurationError(f"layers = {layers} must be a whole number ≥ 1")
     y1 = np.asarray(y1, dtype=complex)
     y2 = np.asarray(y2, dtype=complex)
     y = np.full(np.broadcast(y1, y2).shape, np.inf, dtype=complex)
@@ -104,7 +105,7 @@ def sine_run(network: Network, g_drive: complex, omega: float, orders: Sequence[
     for each order, ``g = 1/(|G(jω)| ω^q)`` so that ``|1/(g (jω)^q)| = |G(jω)|``
     (``g_drive`` = the network's ``G(jω)``)."""
     if omega <= 0:
-        raise ValueError(f"omega = {omega} must be positive")
+        raise ConfigurationError(f"omega = {omega} must be positive")
     dt = 2 * np.pi / omega / samples_per_period
     t = np.arange(int(round(periods * samples_per_period)) + 1) * dt
     force = np.sin(omega * t)

@@ -17,11 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from fracmon_ros.core.errors import ConfigurationError
+from fracmon_ros.figures import plt
 
 __all__ = ["Part", "part", "registered_parts", "PartWriter", "Progress", "assemble_report", "fmt",
            "plt"]
@@ -50,7 +49,7 @@ def part(name: str, title: str) -> Callable[[Callable[[PartWriter], None]],
     """
     chapter = name.split("-", 1)[0].removeprefix("ch")
     if not chapter.isdigit():
-        raise ValueError(f"part name {name!r} does not start with 'ch<chapter>-'")
+        raise ConfigurationError(f"part name {name!r} does not start with 'ch<chapter>-'")
 
     def register(build: Callable[[PartWriter], None]) -> Callable[[PartWriter], None]:
         entry = Part(name, chapter, title, build)
@@ -177,7 +176,7 @@ class PartWriter:
         """Lay ``fig`` out tightly, save it as ``figures/PART-STEM.png`` (then close it) with its
         caption."""
         if not caption.strip():
-            raise ValueError(f"figure {stem!r} of part {self.part.name} needs a caption")
+            raise ConfigurationError(f"figure {stem!r} of part {self.part.name} needs a caption")
         name = f"{self.part.name}-{stem}.png"
         path = self.out_dir / "figures" / name
         fig.tight_layout()
@@ -188,9 +187,9 @@ class PartWriter:
 
     def figure_file(self, draw: Callable[[Path], object], stem: str, caption: str) -> Path:
         """Like :meth:`figure` for a plotting function that writes its own PNG to a path (the
-        core's ``plot_roc``, ``plot_order_spectrum``)."""
+        figures' ``plot_roc``, ``plot_order_spectrum``)."""
         if not caption.strip():
-            raise ValueError(f"figure {stem!r} of part {self.part.name} needs a caption")
+            raise ConfigurationError(f"figure {stem!r} of part {self.part.name} needs a caption")
         name = f"{self.part.name}-{stem}.png"
         path = self.out_dir / "figures" / name
         draw(path)

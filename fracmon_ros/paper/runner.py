@@ -7,6 +7,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from fracmon_ros.core.errors import ConfigurationError
+
 from . import chapter3, chapter4, chapter5, chapter7  # noqa: F401  (importing registers parts)
 from .report import Part, PartWriter, Progress, assemble_report, registered_parts
 
@@ -23,12 +25,12 @@ def part_names() -> list[str]:
 
 
 def get_part(name: str) -> Part:
-    """The part called ``name``; ValueError listing the valid names otherwise."""
+    """The part called ``name``; ConfigurationError listing the valid names otherwise."""
     for p in PARTS:
         if p.name == name:
             return p
-    raise ValueError(f"unknown part {name!r}; parts are: {', '.join(part_names())} "
-                     "(fracmon paper --list)")
+    raise ConfigurationError(f"unknown part {name!r}; parts are: {', '.join(part_names())} "
+                             "(fracmon paper --list)")
 
 
 PREAMBLE = """\
