@@ -57,6 +57,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, NumericalError
 from fracmon_ros.core.fractional.pade import pade_state_space
 
 from .dynamics import (
@@ -106,7 +107,7 @@ class VirtualConstraint:
     def __post_init__(self) -> None:
         c = tuple(float(x) for x in self.coeffs)
         if len(c) == 0 or not all(math.isfinite(x) for x in c):
-            raise ValueError(
+            raise ConfigurationError(
                 "VirtualConstraint.coeffs must be a non-empty sequence of finite numbers, "
                 f"got {self.coeffs!r}"
             )
@@ -170,7 +171,8 @@ def feedback_terms(
 def linearising_torque(v: float, lf2h: float, lglfh: float) -> float:
     """Hip torque ``u = (v − L_f²h) / L_g L_f h`` that makes ``ḧ = v``."""
     if lglfh == 0.0 or not math.isfinite(lglfh):
-        raise ValueError(f"lglfh must be finite and non-zero (decoupling singular), got {lglfh!r}")
+        raise NumericalError(
+            f"lglfh must be finite and non-zero (decoupling singular), got {lglfh!r}")
     return (v - lf2h) / lglfh
 
 
@@ -178,11 +180,21 @@ def _check_gain(value: float, name: str, positive: bool) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+        raise ConfigurationError(f"{name} must be a real number, got {value!r}") from None
     if not math.isfinite(x) or x < 0.0 or (positive and x == 0.0):
         need = "> 0" if positive else ">= 0"
-        raise ValueError(f"{name} must be finite and {need}, got {value!r}")
+        raise ConfigurationError(f"{name} must be finite and {need}, got {value!r}")
     return x
+
+
+def derivative_term(v: npt.ArrayLike, h: npt.ArrayLike, kp: float, kd: float) -> FloatArray:
+    """The controller's ``D^q h`` estimate recovered from its output ``v``: the control law
+    ``v = −(K_D y + K_P h)`` (ch. 6) solved for its derivative term,
+
+        y = (−v − K_P h) / K_D,
+
+    which is ``ḣ`` for PD; element-wise on sample arrays."""
+    return (-np.asarray(v, dtype=float) - kp * np.asarray(h, dtype=float)) / kd
 
 
 def derivative_term(v: npt.ArrayLike, h: npt.ArrayLike, kp: float, kd: float) -> FloatArray:
@@ -250,7 +262,7 @@ def _pade_realisation(
     C = np.asarray(C, dtype=float).reshape(n)
     Dv = float(np.asarray(D, dtype=float).reshape(-1)[0])
     if A.shape != (n, n):
-        raise ValueError(f"pade_state_space returned A of shape {A.shape}, expected square")
+        raise NumericalError(f"pade_state_space returned A of shape {A.shape}, expected square")
     return A, B, C, Dv
 
 
@@ -282,21 +294,21 @@ class FractionalPDController:
         try:
             q = float(self.q)
         except (TypeError, ValueError):
-            raise ValueError(f"q must be a real number, got {self.q!r}") from None
+            raise ConfigurationError(f"q must be a real number, got {self.q!r}") from None
         if not (math.isfinite(q) and 0.0 < q <= 1.0):
-            raise ValueError(f"q must lie in (0, 1], got {self.q!r}")
+            raise ConfigurationError(f"q must lie in (0, 1], got {self.q!r}")
         if (
             not isinstance(self.order, (int, np.integer))
             or isinstance(self.order, bool)
             or self.order < 1
         ):
-            raise ValueError(f"order must be an integer >= 1, got {self.order!r}")
+            raise ConfigurationError(f"order must be an integer >= 1, got {self.order!r}")
         if not (math.isfinite(float(self.s0)) and float(self.s0) > 0.0):
-            raise ValueError(f"s0 must be a finite positive frequency, got {self.s0!r}")
+            raise ConfigurationError(f"s0 must be a finite positive frequency, got {self.s0!r}")
         if self.init not in _INIT_MODES:
-            raise ValueError(f"init must be one of {_INIT_MODES}, got {self.init!r}")
+            raise ConfigurationError(f"init must be one of {_INIT_MODES}, got {self.init!r}")
         if self.reset not in _RESET_MODES:
-            raise ValueError(f"reset must be one of {_RESET_MODES}, got {self.reset!r}")
+            raise ConfigurationError(f"reset must be one of {_RESET_MODES}, got {self.reset!r}")
         object.__setattr__(self, "q", q)
         object.__setattr__(self, "kp", _check_gain(self.kp, "kp", positive=False))
         object.__setattr__(self, "kd", _check_gain(self.kd, "kd", positive=True))

@@ -48,6 +48,7 @@ import numpy.typing as npt
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
 from fracmon_ros.core.measurement.excitation import Multisine, design_multisine
 from fracmon_ros.core.measurement.frf import FrequencyResponse, estimate_multisine_frf
@@ -134,23 +135,23 @@ def controller_probe_plan(
     """
     lo, hi = _band(s0, band)
     if not isinstance(lines, (int, np.integer)) or isinstance(lines, bool) or lines < 2:
-        raise ValueError(f"lines must be an integer >= 2, got {lines!r}")
+        raise ConfigurationError(f"lines must be an integer >= 2, got {lines!r}")
     targets = np.logspace(math.log10(lo), math.log10(hi), int(lines))
     return design_multisine(targets, sample_period, rms=rms)
 
 
 def _band(s0: float, band: tuple[float, float] | None) -> tuple[float, float]:
     if not (math.isfinite(float(s0)) and float(s0) > 0.0):
-        raise ValueError(f"s0 must be a finite positive frequency, got {s0!r}")
+        raise ConfigurationError(f"s0 must be a finite positive frequency, got {s0!r}")
     if band is None:
         return float(s0) / math.sqrt(10.0), float(s0) * math.sqrt(10.0)
     try:
         lo, hi = (float(b) for b in band)
     except (TypeError, ValueError):
-        raise ValueError(f"band must be two frequencies (low, high) in rad/s, got {band!r}"
-                         ) from None
+        raise ConfigurationError(f"band must be two frequencies (low, high) in rad/s, got {band!r}"
+                                 ) from None
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
-        raise ValueError(f"band must satisfy 0 < low < high (rad/s), got {band!r}")
+        raise ConfigurationError(f"band must satisfy 0 < low < high (rad/s), got {band!r}")
     return lo, hi
 
 
@@ -169,9 +170,9 @@ def controller_probe_signals(
     is the exact derivative of the multisine.
     """
     if not isinstance(periods, (int, np.integer)) or periods < 1:
-        raise ValueError(f"periods must be a positive integer, got {periods!r}")
+        raise ConfigurationError(f"periods must be a positive integer, got {periods!r}")
     if not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+        raise ConfigurationError(f"substeps must be a positive integer, got {substeps!r}")
     n = plan.samples_per_period
     dt = plan.sample_period
     h = plan.samples(0, int(periods) * n)
@@ -265,7 +266,7 @@ def identify_controller_order(
         resolution, max_order: the identification's order grid.
     """
     if channel not in _CHANNELS:
-        raise ValueError(f"channel must be one of {_CHANNELS}, got {channel!r}")
+        raise ConfigurationError(f"channel must be one of {_CHANNELS}, got {channel!r}")
     controller = FractionalPDController(q=q, kp=kp, kd=kd, order=pade_order, s0=s0)
     plan = controller_probe_plan(s0, band, lines, sample_period)
     h, y, v = controller_probe_signals(controller, plan, periods)

@@ -56,6 +56,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+
 __all__ = [
     "DEFAULT_PARAMS",
     "WalkerParams",
@@ -104,13 +106,14 @@ class WalkerParams:
         for name in ("l", "m", "J", "g"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(
+                raise ConfigurationError(
                     f"WalkerParams.{name} must be a finite positive number, got {value!r}"
                 )
         if not (math.isfinite(self.lc) and 0.0 < self.lc < self.l):
-            raise ValueError(f"WalkerParams.lc must lie in (0, l) = (0, {self.l}), got {self.lc!r}")
+            raise ConfigurationError(
+                f"WalkerParams.lc must lie in (0, l) = (0, {self.l}), got {self.lc!r}")
         if not (math.isfinite(self.slope) and abs(self.slope) < 0.5):
-            raise ValueError(
+            raise ConfigurationError(
                 "WalkerParams.slope must be a finite angle with |slope| < 0.5 rad, "
                 f"got {self.slope!r}"
             )
@@ -123,9 +126,9 @@ DEFAULT_PARAMS = WalkerParams()
 def _pair(x: npt.ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(x, dtype=float)
     if arr.shape != (2,):
-        raise ValueError(f"{name} must have shape (2,), got shape {arr.shape}")
+        raise InputDataError(f"{name} must have shape (2,), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr!r}")
+        raise InputDataError(f"{name} must be finite, got {arr!r}")
     return arr
 
 
@@ -179,7 +182,7 @@ def open_loop_acceleration(
     """Joint accelerations ``θ̈ = D⁻¹(B u − C θ̇ − G)`` for a hip torque ``u`` (numpy)."""
     dq = _pair(dtheta, "dtheta")
     if not math.isfinite(u):
-        raise ValueError(f"u must be finite, got {u!r}")
+        raise InputDataError(f"u must be finite, got {u!r}")
     rhs = input_matrix() * u - coriolis_matrix(theta, dq, p) @ dq - gravity_vector(theta, p)
     return np.linalg.solve(mass_matrix(theta, p), rhs)
 
@@ -270,9 +273,10 @@ def angular_momentum(
     the new swing leg about the hip after.
     """
     if about not in ("stance_foot", "swing_foot", "hip"):
-        raise ValueError(f"about must be 'stance_foot', 'swing_foot' or 'hip', got {about!r}")
+        raise ConfigurationError(
+            f"about must be 'stance_foot', 'swing_foot' or 'hip', got {about!r}")
     if legs not in ("both", "stance", "swing"):
-        raise ValueError(f"legs must be 'both', 'stance' or 'swing', got {legs!r}")
+        raise ConfigurationError(f"legs must be 'both', 'stance' or 'swing', got {legs!r}")
     k = body_kinematics(theta, dtheta, p)
     origin = k[about]
     assert isinstance(origin, np.ndarray)
@@ -292,7 +296,7 @@ def impact_matrices(
 ) -> tuple[FloatArray, FloatArray]:
     """Matrices ``(A, B)`` of the heel-strike velocity map ``A θ̇⁺ = B θ̇⁻`` (module docstring)."""
     if not math.isfinite(theta1_minus):
-        raise ValueError(f"theta1_minus must be finite, got {theta1_minus!r}")
+        raise InputDataError(f"theta1_minus must be finite, got {theta1_minus!r}")
     a = p.l - p.lc
     c = math.cos(theta1_minus)
     J, m, l, lc = p.J, p.m, p.l, p.lc  # noqa: E741

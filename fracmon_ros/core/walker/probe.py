@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.excitation import Multisine
 
 from .control import FractionalPDController
@@ -86,7 +87,8 @@ class ProbeBlock:
             return self.y
         if channel == "minus_v":
             return -self.v
-        raise ValueError(f"probe force channel must be one of {PROBE_FORCES}, got {channel!r}")
+        raise ConfigurationError(
+            f"probe force channel must be one of {PROBE_FORCES}, got {channel!r}")
 
 
 def force_label(channel: str) -> tuple[str, str]:
@@ -94,8 +96,8 @@ def force_label(channel: str) -> tuple[str, str]:
     try:
         return _FORCE_UNITS[channel]
     except KeyError:
-        raise ValueError(f"probe force channel must be one of {PROBE_FORCES}, "
-                         f"got {channel!r}") from None
+        raise ConfigurationError(f"probe force channel must be one of {PROBE_FORCES}, "
+                                 f"got {channel!r}") from None
 
 
 def probe_plan(
@@ -109,16 +111,17 @@ def probe_plan(
     """The probe's multisine on ``h``: ``lines`` targets over ``s0·10^band_low … s0·10^band_high``.
 
     ``band_low`` and ``band_high`` are in decades relative to ``s0``; ``rms`` is the RMS of
-    ``h`` (rad).  ValueError (with the reason) for an empty band, too few lines, or lines above
-    the Nyquist frequency of ``sample_period``.
+    ``h`` (rad).  ConfigurationError (with the reason) for an empty band, too few lines, or lines
+    above the Nyquist frequency of ``sample_period``.
     """
     lo, hi = float(band_low), float(band_high)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"probe band must satisfy band_low < band_high (decades about s0), "
-                         f"got {lo} and {hi}")
+        raise ConfigurationError(
+            f"probe band must satisfy band_low < band_high (decades about s0), "
+            f"got {lo} and {hi}")
     s0 = float(s0)
     if not (math.isfinite(s0) and s0 > 0.0):
-        raise ValueError(f"s0 must be a finite positive frequency, got {s0!r}")
+        raise ConfigurationError(f"s0 must be a finite positive frequency, got {s0!r}")
     return controller_probe_plan(s0, (s0 * 10.0**lo, s0 * 10.0**hi), int(lines),
                                  float(sample_period), float(rms))
 
@@ -159,7 +162,7 @@ class ControllerProbe:
     def block(self, first_index: int, count: int) -> ProbeBlock:
         """Samples ``first_index … first_index + count − 1`` (any index; no state change)."""
         if first_index < 0 or count < 0:
-            raise ValueError(f"block from index {first_index} of {count} samples")
+            raise InputDataError(f"block from index {first_index} of {count} samples")
         idx = (int(first_index) + np.arange(int(count))) % self.plan.samples_per_period
         return ProbeBlock(int(first_index), self.sample_period, self._h[idx], self._y[idx],
                           self._v[idx])

@@ -49,6 +49,8 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar, root
 
+from fracmon_ros.core.errors import ConfigurationError
+
 from .control import DEFAULT_CONSTRAINT, PDController, VirtualConstraint, WalkerController
 from .dynamics import DEFAULT_PARAMS, WalkerParams, impact_map, step_length
 
@@ -253,7 +255,8 @@ def make_closed_loop(
 def _check_state(state: npt.ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(state, dtype=float)
     if arr.shape != (4,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be 4 finite numbers [θ1, θ2, θ̇1, θ̇2], got {state!r}")
+        raise ConfigurationError(
+            f"{name} must be 4 finite numbers [θ1, θ2, θ̇1, θ̇2], got {state!r}")
     return arr
 
 
@@ -339,19 +342,21 @@ def simulate_walker(
     x0 = _check_state(state0, "state0")
     controller = PDController() if controller is None else controller
     if n_steps is None and t_final is None:
-        raise ValueError("give n_steps or t_final (or both)")
+        raise ConfigurationError("give n_steps or t_final (or both)")
     if n_steps is not None and (not isinstance(n_steps, (int, np.integer)) or n_steps < 1):
-        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+        raise ConfigurationError(f"n_steps must be a positive integer, got {n_steps!r}")
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0.0):
-        raise ValueError(f"t_final must be a finite positive time, got {t_final!r}")
+        raise ConfigurationError(f"t_final must be a finite positive time, got {t_final!r}")
     if record_dt is not None and not (math.isfinite(record_dt) and record_dt > 0.0):
-        raise ValueError(f"record_dt must be a finite positive time step, got {record_dt!r}")
+        raise ConfigurationError(
+            f"record_dt must be a finite positive time step, got {record_dt!r}")
     if not (math.isfinite(max_step_time) and max_step_time > 0.0):
-        raise ValueError(f"max_step_time must be a finite positive time, got {max_step_time!r}")
+        raise ConfigurationError(
+            f"max_step_time must be a finite positive time, got {max_step_time!r}")
     if not (0.0 < min_decoupling < 1.0):
-        raise ValueError(f"min_decoupling must lie in (0, 1), got {min_decoupling!r}")
+        raise ConfigurationError(f"min_decoupling must lie in (0, 1), got {min_decoupling!r}")
     if not (0.0 < theta2_limit < math.pi / 2):
-        raise ValueError(f"theta2_limit must lie in (0, π/2), got {theta2_limit!r}")
+        raise ConfigurationError(f"theta2_limit must lie in (0, π/2), got {theta2_limit!r}")
 
     loop = make_closed_loop(controller, params, constraint)
     n = loop.n_ctrl
@@ -364,7 +369,7 @@ def simulate_walker(
     else:
         xc = np.asarray(controller_state0, dtype=float).reshape(-1)
     if xc.shape != (n,) or not np.all(np.isfinite(xc)):
-        raise ValueError(
+        raise ConfigurationError(
             f"controller_state0 must be {n} finite numbers for {controller!r}, "
             f"got {controller_state0!r}"
         )
@@ -549,10 +554,11 @@ def poincare_map(
     """
     controller = PDController() if controller is None else controller
     if controller.n_states:
-        raise ValueError(f"poincare_map needs a stateless controller (PD), got {controller!r}")
+        raise ConfigurationError(
+            f"poincare_map needs a stateless controller (PD), got {controller!r}")
     sec = np.asarray(section_state, dtype=float)
     if sec.shape != (3,) or not np.all(np.isfinite(sec)):
-        raise ValueError(
+        raise ConfigurationError(
             f"section_state must be 3 finite numbers (θ2⁻, θ̇1⁻, θ̇2⁻), got {section_state!r}"
         )
     pre = _section_to_state(sec, params.slope)
@@ -598,7 +604,7 @@ def find_periodic_gait(
     else:
         x0 = np.asarray(guess, dtype=float)
         if x0.shape != (3,):
-            raise ValueError(f"guess must be (θ2⁻, θ̇1⁻, θ̇2⁻), got {guess!r}")
+            raise ConfigurationError(f"guess must be (θ2⁻, θ̇1⁻, θ̇2⁻), got {guess!r}")
 
     def residual(x: FloatArray) -> FloatArray:
         return poincare_map(x, controller, params, constraint)[0] - x

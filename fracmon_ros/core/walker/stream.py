@@ -38,6 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from fracmon_ros.core.errors import ConfigurationError, NumericalError
+
 from .control import DEFAULT_CONSTRAINT, PDController, VirtualConstraint, WalkerController
 from .dynamics import DEFAULT_PARAMS, WalkerParams, impact_map
 from .simulate import (
@@ -69,13 +71,13 @@ def initial_walker_state(
     if choice == "disturbance":
         return DISTURBANCE_STATE
     if choice != "orbit":
-        raise ValueError(f"initial state must be one of {', '.join(INITIAL_STATES)}, "
-                         f"got {choice!r}")
+        raise ConfigurationError(f"initial state must be one of {', '.join(INITIAL_STATES)}, "
+                                 f"got {choice!r}")
     try:
         fp = find_periodic_gait(PDController(kp=kp, kd=kd), params)
     except RuntimeError as exc:
-        raise ValueError(f"no periodic gait under PD (K_P = {kp:g}, K_D = {kd:g}, slope "
-                         f"{params.slope:g}): {exc}") from None
+        raise NumericalError(f"no periodic gait under PD (K_P = {kp:g}, K_D = {kd:g}, slope "
+                             f"{params.slope:g}): {exc}") from None
     pre = fp.state_minus
     th, dth = impact_map(np.array(pre[:2]), np.array(pre[2:]), params)
     return (float(th[0]), float(th[1]), float(dth[0]), float(dth[1]))
@@ -145,14 +147,16 @@ class WalkerStream:
     ) -> None:
         s0 = np.asarray(state0, dtype=float)
         if s0.shape != (4,) or not np.all(np.isfinite(s0)):
-            raise ValueError(f"state0 must be 4 finite numbers [θ1, θ2, θ̇1, θ̇2], got {state0!r}")
+            raise ConfigurationError(
+                f"state0 must be 4 finite numbers [θ1, θ2, θ̇1, θ̇2], got {state0!r}")
         dt = float(sample_period)
         if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"sample_period must be a finite positive time, got {sample_period!r}")
+            raise ConfigurationError(
+                f"sample_period must be a finite positive time, got {sample_period!r}")
         if not (math.isfinite(max_step_time) and max_step_time > 0.0):
-            raise ValueError(f"max_step_time must be positive, got {max_step_time!r}")
+            raise ConfigurationError(f"max_step_time must be positive, got {max_step_time!r}")
         if not (0.0 < rtol < 1e-3):
-            raise ValueError(f"rtol must lie in (0, 1e-3), got {rtol!r}")
+            raise ConfigurationError(f"rtol must lie in (0, 1e-3), got {rtol!r}")
         self.dt = dt
         self.params = params
         self.constraint = constraint
@@ -194,9 +198,9 @@ class WalkerStream:
         """Arm a disturbance ``θ̇2 += size`` at sample time ``time`` (size 0 disarms)."""
         t, s = float(time), float(size)
         if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f"disturbance_time must be a finite time >= 0, got {time!r}")
+            raise ConfigurationError(f"disturbance_time must be a finite time >= 0, got {time!r}")
         if not math.isfinite(s):
-            raise ValueError(f"disturbance_size must be finite, got {size!r}")
+            raise ConfigurationError(f"disturbance_size must be finite, got {size!r}")
         self._dist_time, self._dist_size = (t, s) if s != 0.0 else (math.inf, 0.0)
 
     @property
@@ -213,7 +217,7 @@ class WalkerStream:
     def advance(self, count: int) -> StreamBlock:
         """Simulate the next ``count`` samples (fewer, or none, once the stream stopped)."""
         if not isinstance(count, (int, np.integer)) or count < 1:
-            raise ValueError(f"count must be a positive integer, got {count!r}")
+            raise ConfigurationError(f"count must be a positive integer, got {count!r}")
         first = self.next_index
         end = first + int(count)
         t_block_end = end * self.dt

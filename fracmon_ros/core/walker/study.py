@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fracmon_ros.core.errors import ConfigurationError
+
 from .control import DEFAULT_KD, DEFAULT_KP, InitMode, ResetMode, make_controller
 from .dynamics import DEFAULT_PARAMS, WalkerParams
 from .simulate import DISTURBANCE_STATE, WalkerRun, simulate_walker
@@ -139,13 +141,13 @@ def reduced_gain_search(
     (the chosen candidate, ratios to PD) and ``candidates`` (one per K_D reduction).
     """
     if not (0.0 < tolerance < 1.0):
-        raise ValueError(f"tolerance must lie in (0, 1), got {tolerance!r}")
+        raise ConfigurationError(f"tolerance must lie in (0, 1), got {tolerance!r}")
     if not (0.0 < kd_step < 1.0) or not (0.0 < max_reduction < 1.0):
-        raise ValueError(
+        raise ConfigurationError(
             f"kd_step and max_reduction must lie in (0, 1), got {kd_step!r}, {max_reduction!r}"
         )
     if not (0.0 < rp_tol < 0.1):
-        raise ValueError(f"rp_tol must lie in (0, 0.1), got {rp_tol!r}")
+        raise ConfigurationError(f"rp_tol must lie in (0, 0.1), got {rp_tol!r}")
     h_pd = float(pd_row["int_abs_h"])  # type: ignore[arg-type]
     u_pd = float(pd_row["int_abs_u"])  # type: ignore[arg-type]
 
@@ -253,12 +255,12 @@ def run_walker_study(
     """
     qs = [float(q) for q in q_values]
     if not qs:
-        raise ValueError("q_values must not be empty")
+        raise ConfigurationError("q_values must not be empty")
     for q in qs:
         if not (math.isfinite(q) and 0.0 < q <= 1.0):
-            raise ValueError(f"q_values must lie in (0, 1], got {q!r}")
+            raise ConfigurationError(f"q_values must lie in (0, 1], got {q!r}")
     if not isinstance(n_steps, int) or n_steps < 1:
-        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+        raise ConfigurationError(f"n_steps must be a positive integer, got {n_steps!r}")
     params = WalkerParams(slope=slope)
     common: dict[str, object] = {
         "pade_order": pade_order,
@@ -451,13 +453,11 @@ def format_markdown_table(result: dict[str, object]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_walker_study_outputs(
-    result: dict[str, object], out_dir: str | Path, figures: bool = True
-) -> dict[str, Path]:
-    """Write ``walker_study.csv``, ``walker_study.md``, ``walker_study.json`` and the PNG figures.
+def write_walker_study_outputs(result: dict[str, object], out_dir: str | Path) -> dict[str, Path]:
+    """Write ``walker_study.csv``, ``walker_study.md`` and ``walker_study.json``.
 
-    Returns the written paths by name.  Figures re-simulate the runs they show
-    from ``result["settings"]`` (see :mod:`.figures`).
+    Returns the written paths by name (the figures:
+    :func:`fracmon_ros.figures.walker.write_walker_study_figures`).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -488,12 +488,6 @@ def write_walker_study_outputs(
     paths["md"].write_text(format_markdown_table(result))
     paths["json"] = out / "walker_study.json"
     paths["json"].write_text(json.dumps(result, indent=2, default=_json_default))
-    if figures:
-        from .figures import plot_h_traces, plot_int_abs_h_vs_q, plot_torque_comparison
-
-        paths["h_traces"] = plot_h_traces(result, out / "walker_h_traces.png")
-        paths["int_abs_h_vs_q"] = plot_int_abs_h_vs_q(result, out / "walker_int_abs_h_vs_q.png")
-        paths["torque"] = plot_torque_comparison(result, out / "walker_torque.png")
     return paths
 
 
