@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Block", "GuardLimits", "Admission", "BlockGuard", "REJECT_REASONS"]
+__all__ = ["Block", "GuardLimits", "BlockVerdict", "Admission", "BlockGuard", "REJECT_REASONS"]
 
 REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwards", "no_plan",
                   "too_long", "implausible")
@@ -92,16 +92,22 @@ class GuardLimits:
 
 
 @dataclass
-class Admission:
-    """The guard's verdict on one block."""
+class BlockVerdict:
+    """Whether a block was used, and what happened to its stream."""
 
     rejected: str | None = None
     """The reason (one of :data:`REJECT_REASONS`) the block is skipped, or None."""
     message: str = ""
     deferred: bool = False
-    """Kept until the sample period is known (see :meth:`BlockGuard.take_early`)."""
+    """Kept until the sample period is known: the excitation plan arrives (see
+    :meth:`BlockGuard.take_early`)."""
     events: list[str] = field(default_factory=list)
     """What happened to the stream at this accepted block (restarts, glitches, gaps), as text."""
+
+
+@dataclass
+class Admission(BlockVerdict):
+    """The guard's verdict on one block."""
     start: bool = False
     """The stream position was unknown before this block (first block, new plan or clock)."""
     restart: bool = False

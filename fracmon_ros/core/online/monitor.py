@@ -102,7 +102,13 @@ from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.measurement.frf import FrequencyResponse, StreamingMultisineFRF
 from fracmon_ros.core.networks.ladder import LadderSpec
 from fracmon_ros.core.networks.tree import TreeSpec
-from fracmon_ros.core.online.block_guard import REJECT_REASONS, Block, BlockGuard, GuardLimits
+from fracmon_ros.core.online.block_guard import (
+    REJECT_REASONS,
+    Block,
+    BlockGuard,
+    BlockVerdict,
+    GuardLimits,
+)
 
 __all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
            "REJECT_REASONS"]
@@ -203,16 +209,11 @@ class EstimateResult:
 
 
 @dataclass
-class PushResult:
-    """What one block produced."""
+class PushResult(BlockVerdict):
+    """What one block produced (deferred blocks: see :meth:`OrderMonitor.replay_early`)."""
 
-    rejected: str | None = None
-    message: str = ""
-    deferred: bool = False
-    """Kept until the excitation plan arrives (see :meth:`OrderMonitor.replay_early`)."""
     estimates: list[EstimateResult] = field(default_factory=list)
     alerts: list[Alert] = field(default_factory=list)
-    events: list[str] = field(default_factory=list)
     baseline: Baseline | None = None
     """Set when the baseline was completed by this block."""
     skipped: int = 0
