@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from fracmon_ros.core.errors import ConfigurationError, InputDataError
+from fracmon_ros.core.errors import ConfigurationError, InputDataError, NumericalError
 
 __all__ = ["ContinuousModel", "ContinuousFit", "fit_continuous_orders", "fit_continuous_model"]
 
@@ -176,8 +176,13 @@ def _solve(res: _Residuals, theta0: np.ndarray, max_order: float,
     lo = np.concatenate([[-_LOG_BOUND] * (n + 2), [0.0] * n])
     hi = np.concatenate([[_LOG_BOUND] * (n + 2), [max_order] * n])
     x0 = np.clip(theta0, lo + 1e-9, hi - 1e-9)
-    out = least_squares(res, x0, jac=res.jacobian, bounds=(lo, hi), method="trf",
-                        x_scale="jac", max_nfev=max_nfev)
+    try:
+        out = least_squares(res, x0, jac=res.jacobian, bounds=(lo, hi), method="trf",
+                            x_scale="jac", max_nfev=max_nfev)
+    except ValueError as exc:  # scipy's for a non-finite start; anything else is a bug here
+        if np.all(np.isfinite(x0)) and np.all(np.isfinite(res(x0))):
+            raise
+        raise NumericalError(f"continuous fit: the start model is not finite ({exc})") from exc
     return out.x, float(2.0 * out.cost)
 
 

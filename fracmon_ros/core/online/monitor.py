@@ -87,6 +87,7 @@ from fracmon_ros.core.diagnosis.localization import (
     candidate_set,
     localize,
 )
+from fracmon_ros.core.errors import DATA_FAILURES, ConfigurationError
 from fracmon_ros.core.identification.auto_band import BandChoice, band_search
 from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model
 from fracmon_ros.core.identification.formatting import format_order, format_transfer_function
@@ -251,7 +252,7 @@ class OrderMonitor:
         self.alert_ids: Iterator[int] = itertools.count(1)
         """Numbers of this monitor's alerts (its detectors' and its updates)."""
         if self.config.hops < 1:
-            raise ValueError(f"hops = {self.config.hops} must be ≥ 1")
+            raise ConfigurationError(f"hops = {self.config.hops} must be ≥ 1")
         self.plan: Multisine | None = None
         self.plan_id: int | None = None
         self.plan_start_time = 0.0
@@ -333,7 +334,7 @@ class OrderMonitor:
                 return False
         if self.baseline is not None and not _lines_match(plan, self.baseline):
             if self.fixed_baseline:
-                raise ValueError(
+                raise ConfigurationError(
                     f"the loaded baseline has {self.baseline.frequencies.size} lines "
                     f"{_band(self.baseline.frequencies)}, the excitation plan "
                     f"{np.size(plan.frequencies)} lines {_band(plan.frequencies)}")
@@ -468,7 +469,7 @@ class OrderMonitor:
             with np.errstate(all="ignore"):
                 fit = fit_fractional_model(w, g, resolution=c.resolution, max_order=c.max_order,
                                            tie_ratio=c.tie_ratio)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        except DATA_FAILURES:
             self.counters["fit_failures"] += 1
             return None
         n = self.plan.samples_per_period
@@ -534,7 +535,7 @@ class OrderMonitor:
                                         rng=np.random.default_rng(max(0, int(start))),
                                         level=c.confidence_level, fit=fit,
                                         tie_ratio=c.tie_ratio)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        except DATA_FAILURES:
             self.counters["confidence_failures"] += 1
             return None
 
@@ -571,7 +572,7 @@ class OrderMonitor:
                     steps = None if steps is None else steps - 1
         except StopIteration as done:
             self.band, self._band_search = done.value, None
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        except DATA_FAILURES:
             self.counters["band_failures"] += 1
             self.band, self._band_search = None, None
 
@@ -587,7 +588,7 @@ class OrderMonitor:
                                                 pairs=c.localization_pairs)
             with np.errstate(all="ignore"):
                 loc = localize(w, g, sm, sp, candidates=self.candidates)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        except DATA_FAILURES:
             self.counters["localization_failures"] += 1
             return None
         self.last_localization = loc
@@ -661,7 +662,7 @@ def _same_lines(a, b) -> bool:
 def _spectrum(w, g, sm, sp) -> OrderSpectrum | None:
     try:
         return order_spectrum(w, g, sm, sp)
-    except ValueError:
+    except DATA_FAILURES:
         return None
 
 
