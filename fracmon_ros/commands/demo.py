@@ -134,7 +134,8 @@ def _draw_order_spectrum(estimates: list, n_baseline: int, path: Path) -> Path |
         return None
     import numpy as np
 
-    from fracmon_ros.core.identification.order_spectrum import OrderSpectrum, plot_order_spectrum
+    from fracmon_ros.core.identification.order_spectrum import OrderSpectrum
+    from fracmon_ros.figures.spectrum import plot_order_spectrum
 
     def spectrum(msg) -> OrderSpectrum:
         nan = np.full(len(msg.frequencies), np.nan)

@@ -112,32 +112,11 @@ def run_bode(args: argparse.Namespace) -> int:
     """Write a Bode plot of the network and the identified model."""
     check_output_file(args.out)
     fit, label = _fit(args)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from fracmon_ros.figures.bode import plot_bode  # matplotlib only when drawing (start-up)
 
     choice = network_from_args(args)
     w = fit.frequencies
     dense = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, 400)
-    g_dense = choice.model.compliance(dense)
-    f_dense = fit.evaluate(dense)
-    fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    ax_m.semilogx(dense, 20 * np.log10(np.abs(g_dense)), label="network")
-    ax_m.semilogx(dense, 20 * np.log10(np.abs(f_dense)), "--", label="identified model")
-    ax_m.semilogx(w, 20 * np.log10(np.abs(fit.response)), "o", ms=3, label="fitted points")
-    ax_m.set_ylabel("|G| (dB re 1 m/N)")
-    ax_m.legend()
-    ax_m.grid(True, which="both", alpha=0.3)
-    ax_p.semilogx(dense, np.degrees(np.angle(g_dense)))
-    ax_p.semilogx(dense, np.degrees(np.angle(f_dense)), "--")
-    ax_p.semilogx(w, np.degrees(np.angle(fit.response)), "o", ms=3)
-    ax_p.set_ylabel("phase (deg)")
-    ax_p.set_xlabel("ω (rad/s)")
-    ax_p.grid(True, which="both", alpha=0.3)
-    fig.suptitle(f"{label}\n{format_transfer_function(fit)}   J = {fit.J:.4f}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(args.out, dpi=120)
-    plt.close(fig)
+    plot_bode(fit, dense, choice.model.compliance(dense), label, args.out)
     print(f"wrote {args.out}")
     return 0

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from fracmon_ros.core.diagnosis.roc import DEFAULT_FACTORS, DEFAULT_SNRS, plot_roc, roc_table
+from fracmon_ros.core.diagnosis.roc import DEFAULT_FACTORS, DEFAULT_SNRS, roc_table
 from fracmon_ros.core.networks.damage import parse_damage
 
 from ..errors import UsageError
@@ -104,6 +104,8 @@ def run_roc(args: argparse.Namespace) -> int:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:  # changed since the check
             raise UsageError(f"--out {out}: {exc.strerror or exc}") from None
+        from fracmon_ros.figures.roc import plot_roc  # matplotlib only when drawing (start-up)
+
         plot_roc(table, out / "roc.png")
         (out / "roc.md").write_text(markdown + "\n")
         (out / "roc.json").write_text(json.dumps(table.as_dict(), indent=2))

@@ -142,7 +142,11 @@ def run_walker_study_command(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     print(f"walker-study: simulated in {time.perf_counter() - t0:.1f} s; writing {out_dir}"
           + ("" if args.no_figures else " (tables and figures)"), file=sys.stderr, flush=True)
-    paths = write_walker_study_outputs(result, out_dir, figures=not args.no_figures)
+    paths = write_walker_study_outputs(result, out_dir)
+    if not args.no_figures:
+        from fracmon_ros.figures.walker import write_walker_study_figures  # matplotlib (start-up)
+
+        paths.update(write_walker_study_figures(result, out_dir))
     result["outputs"] = {name: str(path) for name, path in paths.items()}
     if args.json:
         print(json.dumps(result, default=_json_default))

@@ -14,10 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from fracmon_ros.core.diagnosis.localization import candidate_set, localize
-from fracmon_ros.core.diagnosis.roc import plot_roc, roc_table
-from fracmon_ros.core.identification.order_spectrum import order_spectrum, plot_order_spectrum
+from fracmon_ros.core.diagnosis.roc import roc_table
+from fracmon_ros.core.identification.order_spectrum import order_spectrum
 from fracmon_ros.core.identification.uncertainty import add_line_noise, line_noise_std
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.figures.roc import plot_roc
+from fracmon_ros.figures.spectrum import plot_order_spectrum
 
 from .report import PartWriter, part
 

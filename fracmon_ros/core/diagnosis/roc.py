@@ -30,7 +30,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -49,7 +48,7 @@ from fracmon_ros.core.networks.ladder import LadderSpec
 from fracmon_ros.core.networks.model import network_model
 from fracmon_ros.core.networks.tree import TreeSpec
 
-__all__ = ["RocRow", "RocTable", "roc_table", "plot_roc", "DEFAULT_SNRS", "DEFAULT_FACTORS"]
+__all__ = ["RocRow", "RocTable", "roc_table", "DEFAULT_SNRS", "DEFAULT_FACTORS"]
 
 DEFAULT_SNRS = (20.0, 30.0, 40.0, 50.0, 60.0)
 DEFAULT_FACTORS = (0.99, 0.98, 0.95, 0.9, 0.7, 0.5, 0.3, 0.1)
@@ -212,37 +211,3 @@ def roc_table(spec: TreeSpec | LadderSpec | None = None, w: np.ndarray | None = 
                                "eq. (1) of fracmon_ros.core.identification.uncertainty "
                                "(flat output spectrum)"}
     return RocTable(rows, settings)
-
-
-def plot_roc(table: RocTable, path: str | Path) -> Path:
-    """PNG: P(detect within two estimates) against SNR, one panel per component, one line per
-    factor; the healthy false-alarm rate dashed black."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    comps = table.components()
-    snrs = table.snrs()
-    fig, axes = plt.subplots(1, max(1, len(comps)), figsize=(5 * max(1, len(comps)), 3.8),
-                             sharey=True, squeeze=False)
-    fa = [table.false_alarm(s).detection_within_two for s in snrs]
-    for ax, comp in zip(axes[0], comps or [""], strict=False):
-        rows = [r for r in table.rows if r.component == comp]
-        for i, f in enumerate(sorted({r.factor for r in rows}, reverse=True)):
-            pts = sorted((r.snr_db, r.detection_within_two) for r in rows if r.factor == f)
-            ax.plot(*zip(*pts, strict=True), "-o", ms=4, color=f"C{i}", label=f"×{f:g}")
-        ax.plot(snrs, fa, "k--", label="false alarm (healthy)")
-        ax.set_title(comp, fontsize=9)
-        ax.set_xlabel("SNR (dB)")
-        ax.set_ylim(-0.03, 1.03)
-        ax.grid(True, alpha=0.3)
-    axes[0][0].set_ylabel("P(detect within two estimates)")
-    axes[0][-1].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"{table.settings.get('trials', '')} trials per point, design false alarm "
-                 f"{table.settings.get('false_alarm_design', '')} per estimate", fontsize=9)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out

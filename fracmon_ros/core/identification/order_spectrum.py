@@ -19,21 +19,18 @@ Uncertainty (small-noise propagation of the per-line 1-σ ``σ_φ,i`` (rad) and 
 Where the two estimates agree the response is locally a power law of that order; comparing the
 spectrum with a baseline shows *which band* moved (:func:`moved_band`): damage near the input
 changes the order across most of the band, damage deep in the network only a narrow band at low
-frequency.  :func:`plot_order_spectrum` draws it for reports (matplotlib, Agg backend).
+frequency.  :func:`fracmon_ros.figures.spectrum.plot_order_spectrum` draws it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 
-__all__ = ["OrderSpectrum", "order_spectrum", "unwrapped_phase", "moved_band", "MovedBand",
-           "plot_order_spectrum"]
+__all__ = ["OrderSpectrum", "order_spectrum", "unwrapped_phase", "moved_band", "MovedBand"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,39 +149,3 @@ def moved_band(baseline: OrderSpectrum, current: OrderSpectrum, n_sigma: float =
         return MovedBand(moved, float("nan"), float("nan"), 0.0, float("nan"), shift)
     lo, hi = float(w[moved].min()), float(w[moved].max())
     return MovedBand(moved, lo, hi, float(moved.mean()), float(np.log10(hi / lo)), shift)
-
-
-def plot_order_spectrum(spectra: Sequence[tuple[str, OrderSpectrum]], path: str | Path,
-                        title: str = "", reference_order: float | None = 0.5) -> Path:
-    """Write a PNG of the local orders (phase: solid with ±1σ band, slope: dashed) of each
-    ``(label, spectrum)``; ``reference_order`` draws a dotted line (e.g. the healthy ½)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if not spectra:
-        raise InputDataError("nothing to plot: give at least one (label, spectrum)")
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for i, (label, sp) in enumerate(spectra):
-        color = f"C{i % 10}"
-        ax.semilogx(sp.frequencies, sp.phase_order, "-o", ms=3, color=color,
-                    label=f"{label}: −∠G/90°")
-        if np.all(np.isfinite(sp.phase_order_std)):
-            ax.fill_between(sp.frequencies, sp.phase_order - sp.phase_order_std,
-                            sp.phase_order + sp.phase_order_std, color=color, alpha=0.2)
-        ax.semilogx(sp.frequencies, sp.slope_order, "--", color=color,
-                    label=f"{label}: −slope/(20 dB/dec)")
-    if reference_order is not None:
-        ax.axhline(reference_order, color="0.5", ls=":", lw=1)
-    ax.set_xlabel("ω (rad/s)")
-    ax.set_ylabel("local order")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out

@@ -3,7 +3,7 @@
 Modules: :mod:`.dynamics` (model, energy, momenta, heel strike), :mod:`.control`
 (virtual constraint, feedback linearisation, controllers), :mod:`.simulate`
 (event-accurate hybrid integration, periodic gait), :mod:`.study` (the q sweep
-and reduced-gain search), :mod:`.figures` (matplotlib Agg plots).
+and reduced-gain search); its figures are in :mod:`fracmon_ros.figures.walker`.
 """
 
 from .control import (

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from fracmon_ros.cli import main
-from fracmon_ros.core.diagnosis.roc import plot_roc, roc_table
+from fracmon_ros.core.diagnosis.roc import roc_table
+from fracmon_ros.figures.roc import plot_roc
 
 
 @pytest.fixture(scope="module")

@@ -3,13 +3,10 @@
 import numpy as np
 import pytest
 
-from fracmon_ros.core.identification.order_spectrum import (
-    moved_band,
-    order_spectrum,
-    plot_order_spectrum,
-)
+from fracmon_ros.core.identification.order_spectrum import moved_band, order_spectrum
 from fracmon_ros.core.identification.uncertainty import add_line_noise
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.figures.spectrum import plot_order_spectrum
 
 TREE_W = 10 ** np.linspace(-0.8, 1.6, 25)
 

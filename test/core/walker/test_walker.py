@@ -44,6 +44,7 @@ from fracmon_ros.core.walker.study import (
     run_walker_study,
     write_walker_study_outputs,
 )
+from fracmon_ros.figures.walker import write_walker_study_figures
 
 P = WalkerParams()
 RNG_SEED = 1234
@@ -427,7 +428,9 @@ def test_walker_study_small_sweep(tmp_path: object) -> None:
     )  # type: ignore[index]
     md = format_markdown_table(res)
     assert "| 0.96 |" in md and "best q" in md
-    paths = write_walker_study_outputs(res, tmp_path, figures=True)  # type: ignore[arg-type]
+    paths = write_walker_study_outputs(res, tmp_path)  # type: ignore[arg-type]
+    assert set(paths) == {"csv", "md", "json"}
+    paths.update(write_walker_study_figures(res, tmp_path))  # type: ignore[arg-type]
     for key in ("csv", "md", "json", "h_traces", "int_abs_h_vs_q", "torque"):
         assert paths[key].exists() and paths[key].stat().st_size > 100
     assert paths["h_traces"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
