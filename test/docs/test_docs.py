@@ -18,7 +18,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 PAGES = sorted(DOCS.glob("*.md"))
-SOURCES = ("fracmon_ros", "test", "benchmarks", "config", "README.md", "BENCHMARKS.md", "docs")
+SOURCES = ("fracmon_ros", "test", "benchmarks", "config", "launch", "msg_defs/msg", "tools",
+           "Makefile", "README.md", "BENCHMARKS.md", "docs")
 
 _POINTER = re.compile(r"docs/([\w-]+\.md)#([\w-]+)")
 _LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
@@ -42,7 +43,7 @@ def source_files() -> list[Path]:
         path = ROOT / name
         if path.is_file():
             files.append(path)
-        else:
+        elif path.is_dir():
             files += [p for p in path.rglob("*") if p.suffix in {".py", ".md", ".yaml", ".msg"}
                       and "__pycache__" not in p.parts]
     return files
