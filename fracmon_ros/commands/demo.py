@@ -40,7 +40,14 @@ from pathlib import Path
 
 from fracmon_ros.core.identification.formatting import format_order
 
-from .processes import NodeProcess, config_dir, node_command, node_params, write_overrides
+from .processes import (
+    NodeProcess,
+    config_dir,
+    node_command,
+    node_params,
+    stop_nodes,
+    write_overrides,
+)
 
 __all__ = ["SCENARIOS", "Scenario", "register", "run"]
 
@@ -358,23 +365,13 @@ def run(args: argparse.Namespace) -> int:
     except RuntimeError as exc:
         outcome = f"failed: {exc}"
     finally:
-        # stop the data first, then the consumers; the recorder last, so it records the tail
-        for name in ("sweep_excitation", "network_sim", "identifier"):
-            for child in children:
-                if child.name == name:
-                    child.interrupt()
-        try:
-            spin(0.3)
-        except Exception:
-            pass
-        codes = {}
-        for child in children:
-            if child.name != "recorder":
-                codes[child.name] = child.wait(10.0)
-        for child in children:
-            if child.name == "recorder":
-                child.interrupt()
-                codes[child.name] = child.wait(15.0)
+        def settle() -> None:  # take what the stopping nodes still publish
+            try:
+                spin(0.3)
+            except Exception:
+                pass
+
+        codes = stop_nodes(children, ("sweep_excitation", "network_sim", "identifier"), settle)
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -7,9 +7,11 @@ import shutil
 import signal
 import subprocess
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-__all__ = ["NodeProcess", "config_dir", "node_command", "node_params", "write_overrides"]
+__all__ = ["NodeProcess", "config_dir", "node_command", "node_params", "write_overrides",
+           "stop_nodes"]
 
 
 def config_dir() -> Path:
@@ -100,3 +102,25 @@ class NodeProcess:
         except OSError:
             return ""
         return "\n".join(text.splitlines()[-lines:])
+
+
+def stop_nodes(children: Sequence[NodeProcess], first: Sequence[str] = (),
+               settle: Callable[[], None] | None = None) -> dict[str, int]:
+    """Stop a graph of child nodes; each one's exit status by name.
+
+    SIGINT goes to the nodes named in ``first``, in that order (the data sources before their
+    consumers), then to the other nodes but the recorder; ``settle()`` runs (e.g. the caller
+    spins to take what they still publish) and each is awaited (10 s).  The recorder is stopped
+    last (15 s), so that it records the tail.
+    """
+    rank = {name: i for i, name in enumerate(first)}
+    producers = [c for c in children if c.name != "recorder"]
+    for child in sorted(producers, key=lambda c: rank.get(c.name, len(rank))):
+        child.interrupt()
+    if settle is not None:
+        settle()
+    codes = {child.name: child.wait(10.0) for child in producers}
+    for child in children:
+        if child.name == "recorder":
+            codes[child.name] = child.stop(15.0)
+    return codes

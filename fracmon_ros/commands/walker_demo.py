@@ -23,7 +23,14 @@ import os
 import time
 from pathlib import Path
 
-from .processes import NodeProcess, config_dir, node_command, node_params, write_overrides
+from .processes import (
+    NodeProcess,
+    config_dir,
+    node_command,
+    node_params,
+    stop_nodes,
+    write_overrides,
+)
 
 __all__ = ["NAMESPACE", "recovery_index", "run_walker_demo"]
 
@@ -144,15 +151,7 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
     except RuntimeError as exc:
         outcome = f"failed: {exc}"
     finally:
-        codes = {}
-        for child in children:
-            if child.name != "recorder":
-                child.interrupt()
-                codes[child.name] = child.wait(10.0)
-        for child in children:
-            if child.name == "recorder":
-                child.interrupt()
-                codes[child.name] = child.wait(15.0)
+        codes = stop_nodes(children)
         node.destroy_node()
         rclpy.try_shutdown()
 
