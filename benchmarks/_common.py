@@ -30,6 +30,22 @@ def best_time(func: Callable[[], Any], repeats: int = 3, min_seconds: float = 0.
     return best
 
 
+def best_of_runs(fn: Callable[[], Any], repeats: int, single_run_seconds: float
+                 ) -> tuple[float, int, Any]:
+    """``(best wall time, calls, first output)`` of up to ``repeats`` calls; a first call slower
+    than ``single_run_seconds`` is not repeated (for runs of seconds to minutes)."""
+    t0 = time.perf_counter()
+    out = fn()
+    best = time.perf_counter() - t0
+    runs = 1
+    while runs < repeats and best < single_run_seconds:
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+        runs += 1
+    return best, runs, out
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     return {"python": platform.python_version(), "machine": platform.machine(),

@@ -42,6 +42,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import best_of_runs  # noqa: E402
 
 from fracmon_ros.core.fractional.grunwald import gl_derivative  # noqa: E402
 from fracmon_ros.core.fractional.models import (  # noqa: E402
@@ -79,22 +81,6 @@ def _cases() -> dict[str, Callable[[np.ndarray, float, str], np.ndarray]]:
     }
 
 
-def _best_time(
-    fn: Callable[[], np.ndarray], repeats: int, single_run_seconds: float
-) -> tuple[float, int, np.ndarray]:
-    """Best wall time of up to ``repeats`` calls; a slow first call is not repeated."""
-    t0 = time.perf_counter()
-    out = fn()
-    best = time.perf_counter() - t0
-    runs = 1
-    while runs < repeats and best < single_run_seconds:
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-        runs += 1
-    return best, runs, out
-
-
 def run_benchmarks(
     sizes: list[int],
     repeats: int = 3,
@@ -121,10 +107,10 @@ def run_benchmarks(
                     f"(probe {probe:.3g} s at N={n_probe}); both methods measured at N={n}"
                 )
             u, dt = _input(n)
-            t_fft, runs_fft, x_fft = _best_time(
+            t_fft, runs_fft, x_fft = best_of_runs(
                 partial(fn, u, dt, "fft"), repeats, single_run_seconds
             )
-            t_dir, runs_dir, x_dir = _best_time(
+            t_dir, runs_dir, x_dir = best_of_runs(
                 partial(fn, u, dt, "direct"), repeats, single_run_seconds
             )
             rel = float(np.max(np.abs(x_fft - x_dir)) / np.max(np.abs(x_dir)))

@@ -62,6 +62,8 @@ import scipy.sparse as sp  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import best_of_runs  # noqa: E402
 
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_network  # noqa: E402
 from fracmon_ros.core.networks.network import Network  # noqa: E402
@@ -127,21 +129,6 @@ def _networks() -> dict[str, Network]:
         "tree7": tree_network(TreeSpec(7, k=2.0, b=1.0)),
         "ladder1000": ladder_network(LadderSpec(1000, k=100.0, b=1.0)),
     }
-
-
-def _best_time(fn: Callable[[], np.ndarray], repeats: int, single_run_seconds: float
-               ) -> tuple[float, int, np.ndarray]:
-    """Best wall time of up to ``repeats`` calls; a slow first call is not repeated."""
-    t0 = time.perf_counter()
-    out = fn()
-    best = time.perf_counter() - t0
-    runs = 1
-    while runs < repeats and best < single_run_seconds:
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-        runs += 1
-    return best, runs, out
 
 
 def _ode(net: Network) -> tuple[Any, np.ndarray]:
@@ -213,8 +200,8 @@ def run_benchmarks(span: float, repeats: int, single_run_seconds: float,
             sim.reset()
             return sim.step_block(force)
 
-        t_ex, runs_ex, y_ex = _best_time(run_exact, repeats, single_run_seconds)
-        t_rk, runs_rk, y_rk = _best_time(lambda net=net: _rk45(net, force, DT), repeats,
+        t_ex, runs_ex, y_ex = best_of_runs(run_exact, repeats, single_run_seconds)
+        t_rk, runs_rk, y_rk = best_of_runs(lambda net=net: _rk45(net, force, DT), repeats,
                                          single_run_seconds)
         row = {
             "case": name, "states": sim.state_space.n_states, "span_s": (n - 1) * DT,
@@ -241,8 +228,8 @@ def run_benchmarks(span: float, repeats: int, single_run_seconds: float,
             sim.reset()
             return sim.step_block(force)
 
-        t_ex, runs_ex, y_ex = _best_time(run_period, max(repeats, 20), single_run_seconds)
-        t_rk, runs_rk, y_rk = _best_time(lambda: _rk45(net, force, DT), 1, 0.0)
+        t_ex, runs_ex, y_ex = best_of_runs(run_period, max(repeats, 20), single_run_seconds)
+        t_rk, runs_rk, y_rk = best_of_runs(lambda: _rk45(net, force, DT), 1, 0.0)
         rows.append({
             "case": "tree7 one period", "states": sim.state_space.n_states,
             "span_s": (SAMPLES_PER_PERIOD - 1) * DT, "samples": SAMPLES_PER_PERIOD, "dt": DT,
@@ -294,7 +281,7 @@ def run_smooth(span: float, repeats: int, single_run_seconds: float,
                             rtol=RK45_RTOL, atol=RK45_ATOL, t_eval=t500)
             return sol.y[0]
 
-        t_rk, runs_rk, y_rk = _best_time(run_rk45, repeats, single_run_seconds)
+        t_rk, runs_rk, y_rk = best_of_runs(run_rk45, repeats, single_run_seconds)
         ref500 = _first_state(ref, t500)
         err_rk = _rel(y_rk, ref500)
         tried: list[dict[str, float]] = []
@@ -309,7 +296,7 @@ def run_smooth(span: float, repeats: int, single_run_seconds: float,
                 sim.reset()
                 return sim.step_block(u)
 
-            t_ex, runs_ex, y_ex = _best_time(run_exact, repeats, single_run_seconds)
+            t_ex, runs_ex, y_ex = best_of_runs(run_exact, repeats, single_run_seconds)
             err = _rel(y_ex, y_ref)
             tried.append({"fs_hz": 1 / dt, "samples": t.size, "exact_s": t_ex, "error": err})
             if err <= err_rk:

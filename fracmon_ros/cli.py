@@ -2,8 +2,9 @@
 
 Each module named in :data:`COMMANDS` provides ``register(subparsers)``, which adds its parser and
 sets ``func`` (called with the parsed arguments, returning the exit status).  Errors a user can fix
-(:class:`UsageError`, or a ``ValueError`` from the core naming the bad input) end the command
-with one line on stderr and exit status 2.
+(a :class:`~fracmon_ros.core.errors.FracmonError`: a :class:`UsageError`, or bad input data, a
+bad setting or a failed computation named by the core) end the command with one line on stderr
+and exit status 2; any other exception is a bug and ends it with its traceback (exit status 1).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from fracmon_ros.core.errors import FracmonError
 from fracmon_ros.errors import UsageError
 
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
@@ -60,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (UsageError, ValueError) as exc:
+    except FracmonError as exc:
         print(f"fracmon {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,7 +1,15 @@
-"""Exceptions shared by the command line and the nodes."""
+"""Exceptions shared by the command line and the nodes.
+
+:class:`UsageError` is the command line's own: an argument or file the user has to fix.  With
+the core's :class:`~fracmon_ros.core.errors.FracmonError` family (bad input data, bad
+configuration, numerical failure) it makes the one family ``fracmon`` reports in one line with
+exit status 2; any other exception is a bug and shows its traceback.
+"""
+
+from fracmon_ros.core.errors import FracmonError
 
 __all__ = ["UsageError"]
 
 
-class UsageError(Exception):
+class UsageError(FracmonError):
     """An input the user has to fix; the message says what and how."""

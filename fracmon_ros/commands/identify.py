@@ -69,7 +69,7 @@ def _fit(args: argparse.Namespace) -> tuple[FitResult, str]:
     try:
         numerator = tuple(float(x) for x in args.numerator_orders.split(","))
     except ValueError:
-        raise ValueError(f"--numerator-orders {args.numerator_orders!r}: not a comma-separated "
+        raise UsageError(f"--numerator-orders {args.numerator_orders!r}: not a comma-separated "
                          "list of numbers") from None
     # every frequency gives two real equations (real and imaginary part); fewer equations than
     # coefficients solved for at once interpolate the points instead of identifying an order
