@@ -22,6 +22,8 @@ import json
 import struct
 from dataclasses import asdict, dataclass, field
 
+from fracmon_ros.core.errors import InputDataError
+
 __all__ = ["BLOCK_TYPE", "LossTracker", "TopicLoss", "block_header"]
 
 BLOCK_TYPE = "fracmon_msgs/msg/SampleBlock"
@@ -49,11 +51,11 @@ def block_header(data: bytes | memoryview) -> tuple[int, int, int]:
     """``(sequence, first_sample_index, samples)`` of a serialized SampleBlock (plain CDR, either
     byte order); ``samples`` = the longer of ``force`` and ``displacement``.
 
-    Raises ``ValueError`` for bytes that are not such a message (truncated, other encoding).
+    Raises ``InputDataError`` for bytes that are not such a message (truncated, other encoding).
     """
     buf = memoryview(data)
     if len(buf) < 4 or buf[0] != 0 or buf[1] not in (0, 1):
-        raise ValueError("not a plain CDR payload")
+        raise InputDataError("not a plain CDR payload")
     little = buf[1] == 1
     u32, tail = _U32[little], _TAIL[little]
     try:
@@ -63,7 +65,7 @@ def block_header(data: bytes | memoryview) -> tuple[int, int, int]:
         pos, n_force = _array(buf, u32, pos + tail.size)
         _, n_disp = _array(buf, u32, pos)
     except struct.error:
-        raise ValueError("truncated SampleBlock") from None
+        raise InputDataError("truncated SampleBlock") from None
     return int(sequence), int(first), int(max(n_force, n_disp))
 
 

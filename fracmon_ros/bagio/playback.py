@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["PlaybackClock"]
 
 
@@ -28,7 +30,7 @@ class PlaybackClock:
     @staticmethod
     def _check(rate: float) -> None:
         if not (rate >= 0 and math.isfinite(rate)):
-            raise ValueError(f"playback rate must be finite and >= 0, got {rate}")
+            raise ConfigurationError(f"playback rate must be finite and >= 0, got {rate}")
 
     def position(self, wall_now_ns: int) -> float:
         """Bag time (ns) reached at wall time ``wall_now_ns``."""

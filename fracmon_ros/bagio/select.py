@@ -5,19 +5,22 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["TopicFilter"]
 
 
 class TopicFilter:
     """``only`` (absolute topic names; empty = every topic) minus topics matching ``exclude``
-    (``re.search``; empty = none). An invalid regex is a ``ValueError`` naming it."""
+    (``re.search``; empty = none). An invalid regex is a ``ConfigurationError`` naming it."""
 
     def __init__(self, only: Iterable[str] = (), exclude: str = "") -> None:
         self.only = frozenset(t for t in only if t)
         try:
             self.exclude = re.compile(exclude) if exclude else None
         except re.error as exc:
-            raise ValueError(f"exclude = {exclude!r} is not a regular expression: {exc}") from None
+            raise ConfigurationError(
+                f"exclude = {exclude!r} is not a regular expression: {exc}") from None
 
     def __call__(self, topic: str) -> bool:
         """Whether ``topic`` is selected."""

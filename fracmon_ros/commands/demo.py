@@ -40,6 +40,7 @@ from pathlib import Path
 
 from fracmon_ros.core.identification.formatting import format_order
 
+from ..errors import UsageError
 from .processes import (
     NodeProcess,
     config_dir,
@@ -176,7 +177,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = SCENARIOS[args.scenario]
     params_file = args.params_file or (config_dir() / scenario.config)
     if not params_file.is_file():
-        raise ValueError(f"params file {params_file} not found")
+        raise UsageError(f"params file {params_file} not found")
     damage = tuple(args.damage) if args.damage is not None else scenario.damage
     ident = node_params(params_file, "identifier")
     n_baseline = int(ident.get("baseline_estimates", 3))

@@ -23,6 +23,7 @@ import os
 import time
 from pathlib import Path
 
+from ..errors import UsageError
 from .processes import (
     NodeProcess,
     config_dir,
@@ -55,7 +56,7 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
     params_file = getattr(args, "params_file", None) or (config_dir() / CONFIG)
     params_file = Path(params_file)
     if not params_file.is_file():
-        raise ValueError(f"params file {params_file} not found")
+        raise UsageError(f"params file {params_file} not found")
     params = node_params(params_file, "walker_sim")
     t_kick = float(params.get("disturbance_time", 0.0))
     kick = float(params.get("disturbance_size", 0.0))

@@ -25,6 +25,7 @@ from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleB
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.diagnosis.alerts import Alert
+from fracmon_ros.core.errors import InputDataError
 from fracmon_ros.core.identification.order_spectrum import unwrapped_phase
 from fracmon_ros.core.online.monitor import Block, EstimateResult
 
@@ -154,17 +155,17 @@ def plan_msg(plan, kind: str = "multisine", plan_id: int = 0, start_time: float 
 
 
 def plan_from_msg(msg: ExcitationPlan):
-    """The core Multisine of a plan message; ValueError (with the reason) for other kinds or an
+    """The core Multisine of a plan message; InputDataError (with the reason) for other kinds or an
     inconsistent plan."""
     from fracmon_ros.core.measurement.excitation import Multisine
 
     if msg.kind != ExcitationPlan.KIND_MULTISINE:
-        raise ValueError(f"plan kind {msg.kind} is not a multisine; the identifier needs a "
-                         "multisine excitation")
+        raise InputDataError(f"plan kind {msg.kind} is not a multisine; the identifier needs a "
+                             "multisine excitation")
     n = int(msg.samples_per_period)
     dt = float(msg.sample_period)
     if n < 3 or not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"plan with {n} samples per period of {dt} s")
+        raise InputDataError(f"plan with {n} samples per period of {dt} s")
     period = n * dt
     w = np.frombuffer(msg.frequencies, dtype=np.float64) if len(msg.frequencies) else np.zeros(0)
     h = np.rint(w * period / (2 * math.pi)).astype(np.int64)

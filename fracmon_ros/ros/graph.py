@@ -37,6 +37,8 @@ from rosbags.interfaces import (
     QosTime,
 )
 
+from fracmon_ros.core.errors import ConfigurationError
+
 from ..bagio import qos as bagqos
 from ..bagio.typedefs import normalize_typename
 
@@ -61,14 +63,14 @@ _INFINITE_NS = 2**63 - 1
 def import_message_type(typename: str) -> type:
     """The generated class of ``pkg/msg/Type`` (``importlib.import_module("pkg.msg").Type``).
 
-    Raises ``ValueError`` naming the type when its package is not installed.
+    Raises ``ConfigurationError`` naming the type when its package is not installed.
     """
     pkg, _, name = normalize_typename(typename).split("/")
     try:
         cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
     except (ImportError, AttributeError) as exc:
-        raise ValueError(f"message type {typename} is not available here "
-                         f"(python package {pkg}.msg: {exc})") from None
+        raise ConfigurationError(f"message type {typename} is not available here "
+                                 f"(python package {pkg}.msg: {exc})") from None
     return cls
 
 
@@ -121,7 +123,7 @@ def resolve_node_name(name: str) -> str:
     """``network_sim`` -> ``/network_sim``; ``coverage/network_sim`` -> ``/coverage/...``."""
     name = name.strip()
     if not name or name == "/":
-        raise ValueError("empty node name")
+        raise ConfigurationError("empty node name")
     return name if name.startswith("/") else "/" + name
 
 

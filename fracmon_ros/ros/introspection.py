@@ -21,6 +21,8 @@ from typing import Any
 
 import yaml
 
+from fracmon_ros.core.errors import ConfigurationError
+
 __all__ = ["HzStats", "RateWindow", "format_hz", "format_json", "format_yaml", "message_to_data"]
 
 TRUNCATED = "..."
@@ -109,7 +111,7 @@ class RateWindow:
 
     def __init__(self, window: int | None = 10000) -> None:
         if window is not None and window < 2:
-            raise ValueError(f"window must be at least 2 messages, got {window}")
+            raise ConfigurationError(f"window must be at least 2 messages, got {window}")
         self._times: deque[float] = deque(maxlen=window)
 
     def add(self, t: float) -> None:
