@@ -40,7 +40,7 @@ repeats.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -104,6 +104,17 @@ def _index(value: Any, name: str) -> int:
     if not ok:
         raise ConfigurationError(f"{name} must be a whole number, got {value!r}")
     return int(value)
+
+
+def _check_plan_dict(data: Mapping[str, Any], kind: str, keys: Sequence[str],
+                     label: str) -> None:
+    """InputDataError unless ``data`` is a ``kind`` plan (or names no kind) with all ``keys``."""
+    found = data.get("kind", kind)
+    if found != kind:
+        raise InputDataError(f"plan kind is {found!r}, expected {kind!r}")
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise InputDataError(f"{label} plan lacks {', '.join(missing)}")
 
 
 def _count(value: Any) -> int:
@@ -392,13 +403,8 @@ class Multisine:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Multisine:
         """Inverse of :meth:`to_dict` (``kind``, if present, must be ``"multisine"``)."""
-        kind = data.get("kind", "multisine")
-        if kind != "multisine":
-            raise InputDataError(f"plan kind is {kind!r}, expected 'multisine'")
-        missing = [k for k in ("harmonics", "amplitudes", "phases", "sample_period",
-                               "samples_per_period") if k not in data]
-        if missing:
-            raise InputDataError(f"multisine plan lacks {', '.join(missing)}")
+        _check_plan_dict(data, "multisine", ("harmonics", "amplitudes", "phases",
+                                             "sample_period", "samples_per_period"), "multisine")
         n = _index(data["samples_per_period"], "samples_per_period")
         dt = _positive_float(data["sample_period"], "sample_period")
         period = float(data.get("period", n * dt))
@@ -647,13 +653,8 @@ class SteppedSine:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> SteppedSine:
         """Inverse of :meth:`to_dict`."""
-        kind = data.get("kind", "stepped_sine")
-        if kind != "stepped_sine":
-            raise InputDataError(f"plan kind is {kind!r}, expected 'stepped_sine'")
-        missing = [k for k in ("frequencies", "amplitudes", "dwell_periods", "settle_periods",
-                               "sample_period") if k not in data]
-        if missing:
-            raise InputDataError(f"stepped-sine plan lacks {', '.join(missing)}")
+        _check_plan_dict(data, "stepped_sine", ("frequencies", "amplitudes", "dwell_periods",
+                                                "settle_periods", "sample_period"), "stepped-sine")
         return cls(np.asarray(data["frequencies"], dtype=float),
                    np.asarray(data["amplitudes"], dtype=float),
                    np.asarray(data["dwell_periods"], dtype=float),
@@ -770,13 +771,8 @@ class LogChirp:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> LogChirp:
         """Inverse of :meth:`to_dict`."""
-        kind = data.get("kind", "chirp")
-        if kind != "chirp":
-            raise InputDataError(f"plan kind is {kind!r}, expected 'chirp'")
-        missing = [k for k in ("f0", "f1", "duration", "amplitude", "sample_period")
-                   if k not in data]
-        if missing:
-            raise InputDataError(f"chirp plan lacks {', '.join(missing)}")
+        _check_plan_dict(data, "chirp", ("f0", "f1", "duration", "amplitude", "sample_period"),
+                         "chirp")
         return cls(float(data["f0"]), float(data["f1"]), float(data["duration"]),
                    float(data["amplitude"]), float(data["sample_period"]))
 
