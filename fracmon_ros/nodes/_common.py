@@ -16,9 +16,11 @@ import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
+from ..ros.graph import StopSignals
 from ..ros.params import Param
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
@@ -152,15 +154,23 @@ class Worker:
         return not self._thread.is_alive()
 
 
+SIGNAL_POLL = 0.1
+"""Seconds between checks for a stop signal while spinning (the longest reaction time)."""
+
+
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, shut down cleanly.
 
-    An invalid parameter (from the command line or a params file) ends the process with status 2
-    and the reason on stderr.
+    rclpy's own signal handlers are off: they shut the context down at the signal, while a worker
+    thread may still publish and ``close`` still logs (``publisher's context is invalid``). A
+    signal only ends the spin (:class:`~fracmon_ros.ros.graph.StopSignals`); then the node is
+    closed and destroyed, and the context shut down last. An invalid parameter (from the command
+    line or a params file) ends the process with status 2 and the reason on stderr.
     """
-    rclpy.init(args=list(args) if args is not None else sys.argv)
+    rclpy.init(args=list(args) if args is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopSignals()
     node = None
-    status = 0
     try:
         try:
             node = factory()
@@ -170,31 +180,25 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while stop.requested is None and node.context.ok():
+            executor.spin_once(timeout_sec=SIGNAL_POLL)
+    except ExternalShutdownException:
         pass
     finally:
-        _close(node)
-    return status
+        _close(node, stop)
+    return 0
 
 
-def _close(node: Node | None) -> None:
-    """Close and destroy ``node`` and shut rclpy down; a second SIGINT meanwhile (launch sends
-    one, the terminal another) does not interrupt it."""
-    import signal
-
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if close is not None:
-                try:
-                    close()
-                except Exception as exc:  # shutting down: report, do not mask the status
-                    print(f"warning: while closing: {exc}", file=sys.stderr)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    finally:
-        # rclpy's own handler is not a Python one (signal() returns None for it)
-        signal.signal(signal.SIGINT, previous if previous is not None
-                      else signal.default_int_handler)
+def _close(node: Node | None, stop: StopSignals) -> None:
+    """Close and destroy ``node`` and shut rclpy down, ignoring SIGINT and SIGTERM from now on
+    (:meth:`~fracmon_ros.ros.graph.StopSignals.ignore`)."""
+    stop.ignore()
+    if node is not None:
+        close = getattr(node, "close", None)
+        if close is not None:
+            try:
+                close()
+            except Exception as exc:  # shutting down: report, do not mask the status
+                print(f"warning: while closing: {exc}", file=sys.stderr)
+        node.destroy_node()
+    rclpy.try_shutdown()

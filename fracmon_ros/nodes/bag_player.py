@@ -262,7 +262,7 @@ def main(argv: Sequence[str] | None = None, **node_kwargs: object) -> int:
         print(f"bag_player: error: {exc}", file=sys.stderr)
         return 2
     finally:
-        stop.restore()
+        stop.ignore()
         if player is not None:
             player.destroy_node()
         rclpy.try_shutdown()

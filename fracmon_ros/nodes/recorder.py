@@ -447,7 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 1
     finally:
-        stop.restore()
+        stop.ignore()
         if recorder is not None:
             if recorder.bag.is_open:  # stopped by an unexpected error: still finish the bag
                 try:

@@ -185,6 +185,7 @@ class StopSignals:
 
     def __init__(self, signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM)) -> None:
         self.requested: int | None = None
+        self.signals = tuple(signals)
         self._previous: dict[int, Any] = {}
         for sig in signals:
             self._previous[sig] = signal.signal(sig, self._handle)
@@ -204,6 +205,15 @@ class StopSignals:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
         self._previous.clear()
+
+    def ignore(self) -> None:
+        """Ignore the signals from now on, when the process is ending (closing and destroying the
+        node, shutting rclpy down, exiting): another signal (launch sends one, a Ctrl-C in the
+        terminal another to the process group) must not interrupt that, nor kill the interpreter
+        while it exits (which puts back the default action of a signal with a Python handler)."""
+        self._previous.clear()
+        for sig in self.signals:
+            signal.signal(sig, signal.SIG_IGN)
 
 
 @contextmanager
