@@ -57,6 +57,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from ..bagio import BagError, BagReader, PlaybackClock, TopicSummary
 from ..bagio.select import TopicFilter
+from ..core.errors import ConfigurationError
 from ..ros.graph import (
     StopSignals,
     import_message_type,
@@ -117,15 +118,15 @@ class BagPlayer(Node):
             "queue_depth", 1000, ParameterDescriptor(description="publisher keep-last depth",
                                                      **fixed)).value
         if not self.bag_path:
-            raise ValueError("parameter 'bag' is required (-p bag:=PATH)")
+            raise ConfigurationError("parameter 'bag' is required (-p bag:=PATH)")
         ack_every = self.declare_parameter(
             "ack_every", 50, ParameterDescriptor(
                 description="messages between acknowledgement waits (0 = queue_depth // 2)",
                 **fixed)).value
         if depth < 2:
-            raise ValueError(f"queue_depth must be at least 2, got {depth}")
+            raise ConfigurationError(f"queue_depth must be at least 2, got {depth}")
         if ack_every < 0:
-            raise ValueError(f"ack_every must be >= 0, got {ack_every}")
+            raise ConfigurationError(f"ack_every must be >= 0, got {ack_every}")
         self.queue_depth = int(depth)
         self.ack_every = min(int(ack_every) or depth // 2, depth // 2)
         wanted = TopicFilter((self.resolve_topic_name(t) for t in topics if t), exclude)

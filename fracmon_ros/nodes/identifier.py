@@ -38,6 +38,7 @@ from rclpy.node import Node
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
+from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.identification.fit import order_grid
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
@@ -86,7 +87,7 @@ def _check_bootstrap(value) -> str | None:
 def _check_grid(value) -> str | None:
     try:
         order_grid(value, _DEFAULTS.max_order)
-    except ValueError as exc:
+    except ConfigurationError as exc:
         return str(exc)
     return None
 
@@ -252,7 +253,7 @@ class IdentifierNode(Node):
                 self.monitor.config.network = self.network
                 self.diag.hardware_id = self.network
             new = self.monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time))
-        except ValueError as exc:
+        except FracmonError as exc:
             self.monitor.counters["rejected_plans"] += 1
             self.last_error = f"excitation plan refused: {exc}"
             self.get_logger().error(self.last_error)

@@ -30,6 +30,7 @@ from fracmon_msgs.msg import ExcitationPlan, SampleBlock
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
+from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
 from fracmon_ros.core.networks.damage import parse_damages
 from fracmon_ros.core.online.block_guard import BlockGuard, GuardLimits
@@ -140,7 +141,7 @@ class NetworkSimNode(Node):
         items = damage_list(value)
         try:
             damages = parse_damages(items)
-        except ValueError as exc:
+        except ConfigurationError as exc:
             return str(exc)
         model = self._model_for_check()
         if model is None or not items:
@@ -161,7 +162,7 @@ class NetworkSimNode(Node):
             radius = float(np.max(np.abs(np.linalg.eigvals(phi)))) if phi.size else 0.0
         except np.linalg.LinAlgError as exc:
             return numerical.format(f"linear algebra failed: {exc}")
-        except ValueError as exc:
+        except FracmonError as exc:
             if "infs or NaNs" in str(exc):  # scipy's input check: an overflow on the way
                 return numerical.format("the model overflows")
             return f"{cannot}: {exc}"  # e.g. a node whose motion is undetermined
@@ -206,7 +207,7 @@ class NetworkSimNode(Node):
     def _set_plan(self, msg: ExcitationPlan) -> None:
         try:
             plan = plan_from_msg(msg)
-        except ValueError:
+        except FracmonError:
             return
         g = self.model.compliance(np.asarray(plan.frequencies))
         self.reference_rms = float(np.sqrt(np.sum((np.abs(g) * plan.amplitudes) ** 2) / 2))

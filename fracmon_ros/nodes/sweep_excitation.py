@@ -26,6 +26,7 @@ from rclpy.node import Node
 
 from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, design_multisine
 
+from ..core.errors import ConfigurationError
 from ..ros.blocks import (
     BLOCK_QOS,
     FORCE_TOPIC,
@@ -81,7 +82,7 @@ def design_plan(p, model=None):
     """The excitation object (Multisine, SteppedSine or LogChirp) from the parameters."""
     lo, hi = float(p.band_low), float(p.band_high)
     if hi <= lo:
-        raise ValueError(f"band_high = {hi} must be above band_low = {lo}")
+        raise ConfigurationError(f"band_high = {hi} must be above band_low = {lo}")
     step = float(p.step)
     if step > 0:
         count = int(math.floor((hi - lo) / step + 1e-9)) + 1

@@ -89,6 +89,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from ..core.errors import ConfigurationError, FracmonError
 from ..core.walker import (
     DEFAULT_KD,
     DEFAULT_KP,
@@ -263,17 +264,18 @@ def gait_metrics_msg(step: StepRecord, q: float) -> GaitMetrics:
 
 
 def resolve_force(mode: str, force: str) -> str:
-    """The force channel ``response_force`` means in ``mode`` (``auto`` resolved); ValueError
-    for ``torque`` in ``controller_probe`` (no walker, no hip torque) or an unknown value."""
+    """The force channel ``response_force`` means in ``mode`` (``auto`` resolved);
+    ConfigurationError for ``torque`` in ``controller_probe`` (no walker, no hip torque) or an
+    unknown value."""
     if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        raise ConfigurationError(f"mode must be one of {MODES}, got {mode!r}")
     if force not in RESPONSE_FORCES:
-        raise ValueError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
+        raise ConfigurationError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
     if force == "auto":
         return "minus_v" if mode == "walk" else "derivative"
     if mode == "controller_probe" and force == "torque":
-        raise ValueError("response_force = torque needs mode = walk: controller_probe "
-                         "simulates no walker (use derivative or minus_v)")
+        raise ConfigurationError("response_force = torque needs mode = walk: controller_probe "
+                                 "simulates no walker (use derivative or minus_v)")
     return force
 
 
@@ -288,10 +290,10 @@ def response_msg(block: StreamBlock, sequence: int, force: str = "minus_v",
         values, name, unit = block.u, "u_hip", "N*m"
     elif force == "derivative":
         if gains is None:
-            raise ValueError("response_force = derivative needs the gains (K_P, K_D)")
+            raise ConfigurationError("response_force = derivative needs the gains (K_P, K_D)")
         values, name, unit = derivative_term(block.v, block.h, *gains), "D^q h", "rad/s^q"
     else:
-        raise ValueError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
+        raise ConfigurationError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
     msg = block_msg(block.first_index, block.sample_period, 0.0, values, block.h, sequence,
                     FRAME, "walker_sim")
     msg.force_name, msg.force_unit = name, unit
@@ -431,7 +433,7 @@ class WalkerSimNode(Node):
                 log.info(f"t = {t:.3f} s: controller {_controller_name(self.q)} q = {self.q:g}, "
                          f"K_P = {values['kp']:g}, K_D = {values['kd']:g}, Padé order "
                          f"{values['pade_order']} about s0 = {values['s0']:g}")
-            except ValueError as exc:
+            except FracmonError as exc:
                 self.last_error = str(exc)
                 log.error(f"controller not changed: {exc}")
         walker_only = [n for n in ("disturbance_time", "disturbance_size", "slope")
