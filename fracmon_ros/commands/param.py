@@ -1,16 +1,22 @@
 """``fracmon param get | set | list | describe | dump`` — the standard parameter services of a
-running node (``/NODE/get_parameters`` etc.), like ``ros2 param``.
+running node (``/NODE/get_parameters`` etc.), like ``ros2 param``, with its output: ``get``
+prints ``Double value is: 2.5`` (``--hide-type``: the value alone), ``set`` prints
+``Set parameter successful``, ``list`` without a node lists every node's parameters under
+``/node:`` headers, ``describe`` prints the descriptor's ``Constraints:`` block.
 
-``set`` exits 1 and prints the node's reason when the node refuses the value (out of range,
-wrong type, read-only, ...); an absent node or parameter is a usage error (exit 2).
+``set`` exits 1 and prints ``Setting parameter failed: <the node's reason>`` when the node refuses
+the value (out of range, wrong type, read-only, ...); an absent node or parameter is a usage
+error (exit 2).
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 import yaml
+from rcl_interfaces.msg import ParameterType
 
 from ..errors import UsageError
 
@@ -27,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     get = psub.add_parser("get", help="print a parameter's value")
     get.add_argument("node", help="node name, e.g. /coverage/network_sim")
     get.add_argument("name")
+    get.add_argument("--hide-type", action="store_true", help="print the value alone")
     _timeout(get)
     get.set_defaults(func=run_get)
 
@@ -37,8 +44,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     _timeout(set_)
     set_.set_defaults(func=run_set)
 
-    lst = psub.add_parser("list", help="names of a node's parameters")
-    lst.add_argument("node")
+    lst = psub.add_parser("list", help="names of a node's parameters (every node's without one)")
+    lst.add_argument("node", nargs="?", help="node name; omitted: every node on the graph")
+    lst.add_argument("--param-type", action="store_true", help="also print each type")
+    lst.add_argument("--filter", type=_regex, default=None, metavar="REGEX",
+                     help="only names matching REGEX (from their start)")
+    lst.add_argument("--include-hidden-nodes", action="store_true",
+                     help="also nodes whose name starts with '_'")
+    lst.add_argument("--spin-time", type=float, default=1.5, metavar="S",
+                     help="without a node: seconds of discovery first (default 1.5)")
     _timeout(lst)
     lst.set_defaults(func=run_list)
 
@@ -52,6 +66,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     dump.add_argument("node")
     _timeout(dump)
     dump.set_defaults(func=run_dump)
+
+
+def _regex(text: str) -> re.Pattern:
+    try:
+        return re.compile(text)
+    except re.error as exc:
+        raise argparse.ArgumentTypeError(f"invalid regular expression {text!r}: {exc}") from None
 
 
 def _timeout(parser: argparse.ArgumentParser) -> None:
@@ -77,63 +98,113 @@ def _call(func: object, *call_args: object) -> object:
         raise UsageError(str(exc)) from None
 
 
+_VALUE_LABELS = {
+    ParameterType.PARAMETER_BOOL: ("Boolean value is:", "bool_value"),
+    ParameterType.PARAMETER_INTEGER: ("Integer value is:", "integer_value"),
+    ParameterType.PARAMETER_DOUBLE: ("Double value is:", "double_value"),
+    ParameterType.PARAMETER_STRING: ("String value is:", "string_value"),
+    ParameterType.PARAMETER_BYTE_ARRAY: ("Byte values are:", "byte_array_value"),
+    ParameterType.PARAMETER_BOOL_ARRAY: ("Boolean values are:", "bool_array_value"),
+    ParameterType.PARAMETER_INTEGER_ARRAY: ("Integer values are:", "integer_array_value"),
+    ParameterType.PARAMETER_DOUBLE_ARRAY: ("Double values are:", "double_array_value"),
+    ParameterType.PARAMETER_STRING_ARRAY: ("String values are:", "string_array_value"),
+}
+"""``ParameterType`` → (``ros2 param get``'s label, the ``ParameterValue`` field)."""
+
+
+def value_line(pvalue: object | None, hide_type: bool = False) -> str:
+    """What ``ros2 param get`` prints for the ``ParameterValue`` ``pvalue`` (None: not set):
+    ``Double value is: 2.5``, ``String values are: ['a', 'b']``; ``hide_type``: the value as
+    Python prints it."""
+    if pvalue is None or pvalue.type == ParameterType.PARAMETER_NOT_SET:
+        return "None" if hide_type else "Parameter not set."
+    if pvalue.type not in _VALUE_LABELS:
+        raise UsageError(f"unknown parameter type {pvalue.type}")
+    label, field = _VALUE_LABELS[pvalue.type]
+    value = getattr(pvalue, field)
+    if hasattr(value, "tolist"):  # integer and double arrays arrive as array.array
+        value = value.tolist()
+    elif not isinstance(value, (bool, int, float, str)):
+        value = list(value)
+    return str(value) if hide_type else f"{label} {value}"
+
+
 def run_get(args: argparse.Namespace) -> int:
-    """``fracmon param get NODE NAME``: the value alone, as typed in a params file."""
+    """``fracmon param get NODE NAME``."""
     from ..ros.graph import cli_node
-    from ..ros.param_client import format_value
 
     with cli_node("param") as node:
-        value = _call(_client(node, args).get, args.name)
-    print(format_value(value))
+        pvalue = _call(_client(node, args).get_messages, [args.name])[args.name]
+    print(value_line(pvalue, args.hide_type))
     return 0
 
 
 def run_set(args: argparse.Namespace) -> int:
     """``fracmon param set NODE NAME VALUE``."""
     from ..ros.graph import cli_node
-    from ..ros.param_client import format_value
 
     with cli_node("param") as node:
         outcome = _call(_client(node, args).set, args.name, args.value)
     if outcome.successful:
-        print(f"Set parameter {args.name} = {format_value(outcome.value)}")
+        print("Set parameter successful" + (f": {outcome.reason}" if outcome.reason else ""))
         return 0
-    print(f"Setting parameter {args.name} failed: {outcome.reason or 'refused by the node'}",
+    print("Setting parameter failed" + (f": {outcome.reason}" if outcome.reason else ""),
           file=sys.stderr)
     return 1
 
 
 def run_list(args: argparse.Namespace) -> int:
-    """``fracmon param list NODE``."""
-    from ..ros.graph import cli_node
+    """``fracmon param list [NODE]``: ``  name`` lines (``  name (type: double)`` with
+    ``--param-type``); without a node one ``/node:`` block per node on the graph."""
+    from ..ros.graph import cli_node, node_names, spin_for
+    from ..ros.param_client import type_name
 
     with cli_node("param") as node:
-        names = _call(_client(node, args).list)
-    for name in names:
-        print(name)
+        if args.node:
+            targets = [args.node]
+        else:
+            spin_for(node, args.spin_time)
+            targets = node_names(node, args.include_hidden_nodes)
+        for target in targets:
+            client = _client(node, argparse.Namespace(node=target, timeout=args.timeout))
+            names = _call(client.list)
+            if args.filter is not None:
+                names = [n for n in names if args.filter.match(n)]
+            if not names:
+                continue
+            types = ({d.name: type_name(d.type) for d in _call(client.describe_many, names)}
+                     if args.param_type else {})
+            if not args.node:
+                print(f"{client.target}:")
+            for name in names:
+                print(f"  {name} (type: {types[name]})" if types else f"  {name}")
     return 0
 
 
 def run_describe(args: argparse.Namespace) -> int:
-    """``fracmon param describe NODE NAME``."""
+    """``fracmon param describe NODE NAME``, in ``ros2 param describe``'s layout."""
     from ..ros.graph import cli_node
     from ..ros.param_client import type_name
 
     with cli_node("param") as node:
         desc = _call(_client(node, args).describe, args.name)
-    print(f"Parameter name: {args.name}")
-    print(f"  Type: {type_name(desc.type)}")
+    print("Parameter name:", args.name)
+    print("  Type:", type_name(desc.type))
     if desc.description:
-        print(f"  Description: {desc.description}")
-    if desc.additional_constraints:
-        print(f"  Constraints: {desc.additional_constraints}")
-    for rng in list(desc.floating_point_range) + list(desc.integer_range):
-        step = f", step {rng.step:g}" if rng.step else ""
-        print(f"  Range: {rng.from_value:g} .. {rng.to_value:g}{step}")
+        print("  Description:", desc.description)
+    print("  Constraints:")
     if desc.read_only:
-        print("  Read only: true")
+        print("    Read only: true")
+    ranges = list(desc.floating_point_range) + list(desc.integer_range)
+    if ranges:
+        print("    Min value:", ranges[0].from_value)
+        print("    Max value:", ranges[0].to_value)
+        if ranges[0].step:
+            print("    Step:", ranges[0].step)
+    if desc.additional_constraints:
+        print("    Additional constraints:", desc.additional_constraints)
     if desc.dynamic_typing:
-        print("  Dynamic typing: true")
+        print("    Dynamic typing: true")
     return 0
 
 

@@ -132,6 +132,23 @@ def topic_types(node: Node) -> dict[str, list[str]]:
     return dict(node.get_topic_names_and_types())
 
 
+def full_node_name(name: str, namespace: str) -> str:
+    """``("identifier", "/coverage")`` -> ``/coverage/identifier``."""
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def node_names(node: Node, include_hidden: bool = False) -> list[str]:
+    """Full names of the nodes on the graph as ``node`` sees it, sorted, without ``node`` itself;
+    hidden ones (a name starting with ``_``) only with ``include_hidden``, as ``ros2 node list``
+    does."""
+    own = node.get_fully_qualified_name()
+    names = {full_node_name(n, ns) for n, ns in node.get_node_names_and_namespaces()}
+    names.discard(own)
+    if not include_hidden:
+        names = {n for n in names if not n.rpartition("/")[2].startswith("_")}
+    return sorted(names)
+
+
 def spin_until(node_or_executor: Node | Executor, predicate: Callable[[], bool],
                timeout: float | None, step: float = 0.05) -> bool:
     """Spin until ``predicate()`` holds (True) or ``timeout`` seconds pass (False);

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, ParameterValue
 from rclpy.exceptions import NameValidationException
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -48,12 +48,12 @@ __all__ = [
 
 _TYPE_NAMES = {
     ParameterType.PARAMETER_NOT_SET: "not set",
-    ParameterType.PARAMETER_BOOL: "bool",
+    ParameterType.PARAMETER_BOOL: "boolean",
     ParameterType.PARAMETER_INTEGER: "integer",
     ParameterType.PARAMETER_DOUBLE: "double",
     ParameterType.PARAMETER_STRING: "string",
     ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
-    ParameterType.PARAMETER_BOOL_ARRAY: "bool array",
+    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
     ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
     ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
     ParameterType.PARAMETER_STRING_ARRAY: "string array",
@@ -75,7 +75,7 @@ class SetOutcome:
 
 
 def type_name(ptype: int) -> str:
-    """``ParameterType`` value -> ``double``, ``string array``, ..."""
+    """``ParameterType`` value -> ``double``, ``string array``, ... (the words of ``ros2 param``)"""
     return _TYPE_NAMES.get(ptype, f"type {ptype}")
 
 
@@ -215,6 +215,11 @@ class ParameterClient:
         reply = self._wait(self._client.describe_parameters([name]), "describe_parameters")
         return reply.descriptors[0]
 
+    def describe_many(self, names: list[str]) -> list[ParameterDescriptor]:
+        """The descriptors of ``names``, in that order."""
+        return list(self._wait(self._client.describe_parameters(list(names)),
+                               "describe_parameters").descriptors)
+
     def _require(self, name: str) -> None:
         if name not in self.list():
             raise ParameterServiceError(f"node {self.target} has no parameter {name!r}")
@@ -225,21 +230,26 @@ class ParameterClient:
 
     def get_many(self, names: list[str]) -> dict[str, Any]:
         """{name: value} for ``names`` (each must be declared)."""
+        return {n: None if v is None else parameter_value_to_python(v)
+                for n, v in self.get_messages(names).items()}
+
+    def get_messages(self, names: list[str]) -> dict[str, ParameterValue | None]:
+        """{name: ``ParameterValue`` message, None when not set} for ``names`` (each must be
+        declared)."""
         declared = set(self.list())
         if missing := [n for n in names if n not in declared]:
             raise ParameterServiceError(
                 f"node {self.target} has no parameter {', '.join(map(repr, missing))}")
         reply = self._wait(self._client.get_parameters(list(names)), "get_parameters")
         if len(reply.values) == len(names):
-            return {n: parameter_value_to_python(v) for n, v in zip(names, reply.values,
-                                                                    strict=True)}
+            return dict(zip(names, reply.values, strict=True))
         # rclpy answers a request naming a declared parameter without a value (a statically
         # typed parameter declared without default, e.g. the recorder's ``topics``) with no
         # values at all; ask one by one: an empty answer means "not set"
-        values: dict[str, Any] = {}
+        values: dict[str, ParameterValue | None] = {}
         for n in names:
             single = self._wait(self._client.get_parameters([n]), "get_parameters")
-            values[n] = parameter_value_to_python(single.values[0]) if single.values else None
+            values[n] = single.values[0] if single.values else None
         return values
 
     def set(self, name: str, value: Any) -> SetOutcome:

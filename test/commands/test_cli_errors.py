@@ -214,11 +214,11 @@ def test_param_integer_overflow_and_unset_parameters(spawn):
     dump = _fracmon(spawn, "param", "dump", "/clierr/unset")
     code, out, err = _done(overflow)
     assert code == 1 and out == ""
-    assert err.strip() == ("Setting parameter count failed: count: 99999999999999999999 is out "
+    assert err.strip() == ("Setting parameter failed: count: 99999999999999999999 is out "
                            "of range of a 64-bit integer (-9223372036854775808 … "
                            "9223372036854775807)")
     code, out, err = _done(get)
-    assert (code, out.strip()) == (0, "(not set)"), err
+    assert (code, out.strip()) == (0, "Parameter not set."), err
     code, out, err = _done(dump)
     assert code == 0, err
     assert "count: 4" in out and "topics" not in out and "use_sim_time: false" in out
@@ -243,11 +243,11 @@ def test_network_sim_refuses_damage_it_cannot_simulate(spawn):
         code, out, err = _done(proc)
         lines = err.strip().splitlines()
         assert code == 1 and len(lines) == 1, err
-        assert lines[0].startswith("Setting parameter damage failed: ") and reason in lines[0]
+        assert lines[0].startswith("Setting parameter failed: ") and reason in lines[0]
     # refused values never reach the parameter: it still says healthy
     code, out, _ = _done(_fracmon(spawn, "param", "get", node, "damage"))
-    assert (code, out.strip()) == (0, "")
+    assert (code, out.strip()) == (0, "String value is:")
     # the README's YAML list is a string list, as with ros2 param set
     code, out, err = _done(_fracmon(spawn, "param", "set", node, "damage", "[spring:1:1=0.1]"))
-    assert (code, out.strip()) == (0, "Set parameter damage = ['spring:1:1=0.1']"), err
+    assert (code, out.strip()) == (0, "Set parameter successful"), err
     sim.wait_for(r"damage \['spring:1:1=0.1'\] applied", timeout=30, stream="stderr")

@@ -95,13 +95,37 @@ def test_echo_gives_up_on_absent_topic(spawn) -> None:
 def test_param_commands(talker, spawn) -> None:
     node = "/demo/talker"
     listing = _fracmon(spawn, "param", "list", node)
+    every = _fracmon(spawn, "param", "list", "--param-type", "--spin-time", "6")
     get = _fracmon(spawn, "param", "get", "demo/talker", "gain")
+    names = _fracmon(spawn, "param", "get", node, "names")
+    bare = _fracmon(spawn, "param", "get", node, "window", "--hide-type")
+    describe = _fracmon(spawn, "param", "describe", node, "window")
     no_node = _fracmon(spawn, "param", "get", "/demo/nobody", "gain", "--timeout", "1")
     code, out, err = _finish(listing)
     assert code == 0, err
-    assert {"gain", "window", "mode", "enabled", "names", "fixed", "use_sim_time"} <= set(
-        out.split())
-    assert _finish(get)[:2] == (0, "1.5")
+    lines = out.splitlines()
+    # ros2 param list: two-space indented names
+    assert {"  gain", "  window", "  mode", "  enabled", "  names", "  fixed",
+            "  use_sim_time"} <= set(lines) and all(line.startswith("  ") for line in lines)
+    # without a node: every node under a "/node:" header (the command's own node hidden)
+    code, out, err = _finish(every)
+    assert code == 0, err
+    lines = out.splitlines()
+    start = lines.index("/demo/talker:")
+    block = lines[start + 1:start + 1 + len([x for x in lines[start + 1:]
+                                             if x.startswith("  ")])]
+    assert {"  gain (type: double)", "  window (type: integer)", "  enabled (type: boolean)",
+            "  names (type: string array)"} <= set(block)
+    assert not any(line.startswith("/_fracmon") for line in lines)
+    # ros2 param get: the type word, or the value alone
+    assert _finish(get)[:2] == (0, "Double value is: 1.5")
+    assert _finish(names)[:2] == (0, "String values are: ['a', 'b']")
+    assert _finish(bare)[:2] == (0, "4")
+    code, out, err = _finish(describe)
+    assert code == 0, err
+    assert out.splitlines() == ["Parameter name: window", "  Type: integer",
+                                "  Description: blocks per estimate", "  Constraints:",
+                                "    Min value: 1", "    Max value: 64", "    Step: 1"]
     code, _, err = _finish(no_node)
     assert code == 2 and "no node /demo/nobody on the graph" in err
 
@@ -111,9 +135,9 @@ def test_param_commands(talker, spawn) -> None:
     accepted = _fracmon(spawn, "param", "set", node, "gain", "3")
     code, out, err = _finish(refused)
     assert code == 1
-    assert "Setting parameter gain failed:" in err and "gain" in err and "10" in err
+    assert err.startswith("Setting parameter failed: ") and "gain" in err and "10" in err
     code, out, err = _finish(accepted)
-    assert code == 0 and out.strip() == "Set parameter gain = 3.0", err
+    assert code == 0 and out.strip() == "Set parameter successful", err
 
     code, out, err = _finish(_fracmon(spawn, "param", "dump", node))
     assert code == 0, err
