@@ -83,8 +83,8 @@ def run_roc(args: argparse.Namespace) -> int:
         check_output_dir(args.out)  # before minutes of work, not after
     choice = network_from_args(args)
     w = frequencies_from_args(args)
-    comps = args.components or (["spring:1:1", "damper:1:1"] if args.network == "tree"
-                                else ["spring:1", "damper:1"])
+    first = choice.model.input_address
+    comps = args.components or [f"spring:{first}", f"damper:{first}"]
     for c in comps:
         choice.model.spec.with_damage([parse_damage(f"{c}=0.5")])  # validates the address
     start = time.perf_counter()

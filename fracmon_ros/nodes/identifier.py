@@ -273,9 +273,8 @@ class IdentifierNode(Node):
 
     def _signatures(self, plan) -> None:
         model = network_model(self.p)
-        first = "1:1" if model.kind == "tree" else "1"
         cfg = self.monitor.config
-        sigs = model_signatures(model.compliance, plan.frequencies, first,
+        sigs = model_signatures(model.compliance, plan.frequencies, model.input_address,
                                 resolution=cfg.resolution, max_order=cfg.max_order,
                                 tie_ratio=cfg.tie_ratio)
         self.monitor.set_signatures(sigs)

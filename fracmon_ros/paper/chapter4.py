@@ -26,8 +26,9 @@ from fracmon_ros.core.identification.formatting import (
     format_order,
     format_transfer_function,
 )
-from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.networks.ladder import LadderSpec
+from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
+from fracmon_ros.core.networks.tree import TreeSpec
 
 from .baselines import (
     METHODS,
@@ -64,17 +65,20 @@ class Case:
     label: str
 
     def __post_init__(self) -> None:
-        if self.kind not in ("tree", "ladder"):
+        if self.kind not in NETWORK_KINDS:
             raise ConfigurationError(f"case kind {self.kind!r} is not 'tree' or 'ladder'")
         if self.nf < 2 or self.band[1] <= self.band[0]:
             raise ConfigurationError(f"case {self.label!r}: need nf ≥ 2 and band[1] > band[0]")
 
     @property
+    def model(self) -> NetworkModel:
+        """The network."""
+        return parse_network(self.kind, self.size, self.size, self.k, self.b, damage=self.damage)
+
+    @property
     def spec(self) -> TreeSpec | LadderSpec:
         """The network specification."""
-        if self.kind == "tree":
-            return TreeSpec(self.size, self.k, self.b, damage=self.damage)
-        return LadderSpec(self.size, self.k, self.b, damage=self.damage)
+        return self.model.spec
 
     def frequencies(self) -> np.ndarray:
         """The case's log-spaced frequencies (rad/s)."""
@@ -88,9 +92,7 @@ class Case:
     def response(self, w: np.ndarray | None = None) -> np.ndarray:
         """Exact compliance ``G(jω)`` at ``w`` (default: the case's frequencies)."""
         w = self.frequencies() if w is None else np.asarray(w, dtype=float)
-        if self.kind == "tree":
-            return tree_compliance(self.spec, w)
-        return ladder_compliance(self.spec, w)
+        return self.model.compliance(w)
 
     @property
     def network_text(self) -> str:

@@ -137,10 +137,9 @@ def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
                 if monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time)):
                     if p.classification == "model":
                         model = network_model(p)
-                        first = "1:1" if model.kind == "tree" else "1"
                         cfg = monitor.config
                         monitor.set_signatures(model_signatures(
-                            model.compliance, plan.frequencies, first,
+                            model.compliance, plan.frequencies, model.input_address,
                             resolution=cfg.resolution, max_order=cfg.max_order,
                             tie_ratio=cfg.tie_ratio))
                     for result in monitor.replay_early():

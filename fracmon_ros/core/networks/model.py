@@ -55,6 +55,12 @@ class NetworkModel:
         spec = self.spec
         return f"tree{spec.layers}" if isinstance(spec, TreeSpec) else f"ladder{spec.vehicles}"
 
+    @property
+    def input_address(self) -> str:
+        """Address of the spring and damper at the input node: ``1:1`` (tree layer 1) or ``1``
+        (ladder pair 1)."""
+        return "1:1" if isinstance(self.spec, TreeSpec) else "1"
+
     def _spec(self, damage: Sequence[str] | None) -> TreeSpec | LadderSpec:
         return self.spec if damage is None else self.spec.with_damage(list(damage))
 

@@ -17,7 +17,7 @@ W = 10 ** np.linspace(-1, 1, 7)
 
 def test_tree_model_matches_the_tree_functions():
     model = parse_network("tree", 4, 99, 2.0, 1.0, 0.1)
-    assert (model.kind, model.name) == ("tree", "tree4")
+    assert (model.kind, model.name, model.input_address) == ("tree", "tree4", "1:1")
     assert model.spec == TreeSpec(4, 2.0, 1.0, 0.1)
     damaged = TreeSpec(4, 2.0, 1.0, 0.1, ("spring:1:1=0.5",))
     np.testing.assert_array_equal(model.compliance(W, ["spring:1:1=0.5"]),
@@ -29,7 +29,7 @@ def test_tree_model_matches_the_tree_functions():
 
 def test_ladder_model_and_damage_semantics():
     model = network_model(LadderSpec(5, 20.0, 1.0, damage=("damper:2=0.5",)))
-    assert (model.kind, model.name) == ("ladder", "ladder5")
+    assert (model.kind, model.name, model.input_address) == ("ladder", "ladder5", "1")
     # None keeps the spec's damage, a sequence replaces it
     np.testing.assert_array_equal(model.compliance(W), ladder_compliance(model.spec, W))
     np.testing.assert_array_equal(model.compliance(W, ()),
