@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
-from fracmon_ros.core.networks.tree import TreeSpec
 
 from ..errors import UsageError
 
@@ -76,10 +75,7 @@ def network_from_args(args: argparse.Namespace) -> NetworkChoice:
     model = parse_network(args.network, args.layers, args.vehicles, k, args.b, args.mass,
                           args.damage)
     spec = model.spec
-    if isinstance(spec, TreeSpec):
-        label = f"{spec.layers}-layer tree, k = {spec.k:g}, b = {spec.b:g}"
-    else:
-        label = f"{spec.vehicles}-vehicle ladder, k = {spec.k:g}, b = {spec.b:g}"
+    label = model.description
     if args.mass:
         label += f", m = {args.mass:g}"
     if spec.damage:

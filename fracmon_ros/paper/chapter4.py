@@ -97,8 +97,7 @@ class Case:
     @property
     def network_text(self) -> str:
         """E.g. ``7-layer tree, k = 2, b = 1``."""
-        size = f"{self.size}-layer tree" if self.kind == "tree" else f"{self.size}-vehicle ladder"
-        return f"{size}, k = {self.k:g}, b = {self.b:g}"
+        return self.model.description
 
     @property
     def band_text(self) -> str:

@@ -56,6 +56,14 @@ class NetworkModel:
         return f"tree{spec.layers}" if isinstance(spec, TreeSpec) else f"ladder{spec.vehicles}"
 
     @property
+    def description(self) -> str:
+        """Size and nominal constants, e.g. ``7-layer tree, k = 2, b = 1``."""
+        spec = self.spec
+        size = f"{spec.layers}-layer tree" if isinstance(spec, TreeSpec) else \
+            f"{spec.vehicles}-vehicle ladder"
+        return f"{size}, k = {spec.k:g}, b = {spec.b:g}"
+
+    @property
     def input_address(self) -> str:
         """Address of the spring and damper at the input node: ``1:1`` (tree layer 1) or ``1``
         (ladder pair 1)."""

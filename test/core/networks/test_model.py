@@ -24,6 +24,7 @@ def test_tree_model_matches_the_tree_functions():
                                   tree_compliance(damaged, W))
     assert model.network(["spring:1:1=0.5"]).n_nodes == tree_network(damaged).n_nodes
     assert model.critical() == set(critical_components(4))
+    assert model.description == "4-layer tree, k = 2, b = 1"
     assert len(model.candidates()) == 2 * (2**4 - 1)
 
 
@@ -37,6 +38,7 @@ def test_ladder_model_and_damage_semantics():
     assert model.network(()).n_nodes == ladder_network(LadderSpec(5, 20.0, 1.0)).n_nodes
     assert model.candidates(pairs=2) == ["spring:1", "damper:1", "spring:2", "damper:2"]
     assert model.critical() == set(model.candidates(5))
+    assert model.description == "5-vehicle ladder, k = 20, b = 1"
     assert model.check_damage(["spring:5=0.5"]) is not None
     assert model.check_damage(["spring:4=0.5"]) is None
 
