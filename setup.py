@@ -29,6 +29,7 @@ NODES = (
     "recorder",
     "bag_player",
     "walker_sim",
+    "sensor_bridge",
 )
 
 setup(
