@@ -11,6 +11,13 @@ is applied at the next block boundary, keeping the physical state, and logged wi
 time; ``/diagnostics`` (``<ns>/network_sim: simulation``) carries ``damage`` and
 ``damage_applied_at`` (sample time, s).
 
+**Sensor output** (``output: sensors``): instead of ``response`` blocks the node publishes what a
+real rig's sensors would — ``geometry_msgs/WrenchStamped`` on ``force`` (``wrench.force.x``) and
+``sensor_msgs/JointState`` (joint ``drive``) or ``geometry_msgs/PointStamped`` (``point.x``) on
+``displacement`` — at ``sensor_rate`` Hz with ``sensor_jitter`` (fraction of the period) and
+``sensor_drop`` (probability) (:class:`~fracmon_ros.core.simulation.sensors.SensorReadout`), for
+``sensor_bridge`` to turn back into blocks.
+
 Force blocks pass the identifier's block checks
 (:class:`~fracmon_ros.core.online.block_guard.BlockGuard`, force only, following the blocks'
 sample period): blocks with NaN/inf forces, a non-positive sample period, duplicates or time
@@ -29,11 +36,13 @@ import numpy as np
 from fracmon_msgs.msg import ExcitationPlan, SampleBlock
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
 from fracmon_ros.core.networks.damage import parse_damages
 from fracmon_ros.core.online.block_guard import BlockGuard, GuardLimits
+from fracmon_ros.core.simulation.sensors import SensorMessages, SensorReadout
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 from ..ros.blocks import (
@@ -49,6 +58,7 @@ from ..ros.blocks import (
 )
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
+from ..ros.sensors import DISPLACEMENT_TYPES, displacement_message, force_message
 from ._common import NETWORK_PARAMS, Worker, damage_list, network_model, run_node
 
 __all__ = ["NetworkSimNode", "main", "PARAMS"]
@@ -80,7 +90,26 @@ PARAMS = (
     Param("seed", 0, "Seed of the measurement noise.", low=0, high=2**31 - 1),
     Param("hold", "foh", "Inter-sample force: foh (linear, no bias) or zoh (constant).",
           choices=("foh", "zoh")),
+    Param("output", "sample_block", "Publish response SampleBlocks, or what a rig's sensors "
+          "would (WrenchStamped on force, displacement_type on displacement).",
+          choices=("sample_block", "sensors")),
+    Param("sensor_rate", 200.0, "Sensor output: message rate of each sensor (Hz).", low=1e-3,
+          high=1e6),
+    Param("sensor_jitter", 0.0, "Sensor output: timing jitter, uniform, as a fraction of the "
+          "period.", low=0.0, high=0.49),
+    Param("sensor_drop", 0.0, "Sensor output: probability that a message is lost.", low=0.0,
+          high=0.99),
+    Param("displacement_type", "joint_state", "Sensor output: message of the displacement "
+          "sensor.", choices=tuple(t for t in DISPLACEMENT_TYPES if t != "pose")),
 )
+
+SENSOR_QOS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+"""Sensor output: reliable (a reliable subscriber loses nothing) with a writer history deep
+enough for a whole force block's messages, which are published at once."""
+SENSOR_FORCE_TOPIC = "force"
+SENSOR_DISPLACEMENT_TOPIC = "displacement"
+SENSOR_JOINT = "drive"
 
 
 class NetworkSimNode(Node):
@@ -106,6 +135,17 @@ class NetworkSimNode(Node):
         self.last_error = ""
         self.worker = Worker("network_sim", self._on_worker_error)
         self._initial_network = self.model.network(self.damage)
+        self.readout: SensorReadout | None = None
+        if self.p.output == "sensors":
+            if self.p.hold != "foh":
+                raise ValueError("output = sensors needs hold = foh (the sensors read the "
+                                 "force between samples as the simulation holds it)")
+            self.force_pub = self.create_publisher(type(force_message(0.0, 0.0)),
+                                                   SENSOR_FORCE_TOPIC, SENSOR_QOS)
+            self.disp_pub = self.create_publisher(
+                type(displacement_message(self.p.displacement_type, 0.0, 0.0)),
+                SENSOR_DISPLACEMENT_TOPIC, SENSOR_QOS)
+            self.counters["sensor_messages"] = 0
         self.pub = self.create_publisher(SampleBlock, RESPONSE_TOPIC, BLOCK_QOS)
         self.create_subscription(SampleBlock, FORCE_TOPIC, self._on_force, BLOCK_SUB_QOS)
         self.create_subscription(ExcitationPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
@@ -257,35 +297,69 @@ class NetworkSimNode(Node):
                 self.get_logger().warning(f"sample period changed to {dt} s: restarting the "
                                           "simulation at rest")
             self.dt = dt
-            self.sim = NetworkSimulator(self._initial_network if self.sim is None
-                                        else self.model.network(self.damage), dt,
-                                        hold=self.p.hold)
+            network = (self._initial_network if self.sim is None
+                       else self.model.network(self.damage))
+            if self.p.output == "sensors":
+                self.readout = SensorReadout(network, dt, float(self.p.sensor_rate),
+                                             float(self.p.sensor_jitter),
+                                             float(self.p.sensor_drop), int(self.p.seed))
+                self.sim = self.readout.simulator
+            else:
+                self.sim = NetworkSimulator(network, dt, hold=self.p.hold)
         if verdict.clock_restart:
             self.get_logger().warning(f"sample clock restarted at index {first}: following")
+            if self.readout is not None:
+                self.readout.restart()
         if verdict.gap:
             self.counters["gaps"] += 1
             self.get_logger().warning(f"gap: {verdict.gap} force samples missing before index "
                                       f"{first}; simulating on", throttle_duration_sec=5.0)
         if verdict.start:
             self._start_time = block.stamp - first * dt
-        t = time.perf_counter()
-        x = self.sim.step_block(f)
-        self.sim_seconds += time.perf_counter() - t
-        snr = float(self.p.noise_snr_db)
-        if snr > 0:
-            ref = self.reference_rms
-            if ref is None:
-                self.running_square += float(np.sum(x**2))
-                self.running_count += x.size
-                ref = math.sqrt(self.running_square / self.running_count)
-            x = add_measurement_noise(x, snr, self.rng, reference_rms=ref)
         self.sample_time = self._start_time + (first + f.size) * dt
+        t = time.perf_counter()
+        if self.readout is not None:
+            messages = self.readout.step_block(self._start_time + first * dt, f, self._noise)
+            self.sim_seconds += time.perf_counter() - t
+            self._publish_sensors(messages)
+            self.counters["blocks"] += 1
+            self.counters["samples"] += f.size
+            return
+        x = self._noise(self.sim.step_block(f))
+        self.sim_seconds += time.perf_counter() - t
         out = block_msg(first, dt, self._start_time, f, x, self.seq, self.model.name,
                         "network_sim")
         self.seq += 1
         self.pub.publish(out)
         self.counters["blocks"] += 1
         self.counters["samples"] += f.size
+
+    def _noise(self, x: np.ndarray) -> np.ndarray:
+        """``x`` with measurement noise at ``noise_snr_db`` (unchanged when 0)."""
+        snr = float(self.p.noise_snr_db)
+        if snr <= 0:
+            return x
+        ref = self.reference_rms
+        if ref is None:
+            self.running_square += float(np.sum(x**2))
+            self.running_count += x.size
+            ref = math.sqrt(self.running_square / self.running_count)
+        return add_measurement_noise(x, snr, self.rng, reference_rms=ref)
+
+    def _publish_sensors(self, m: SensorMessages) -> None:
+        """Both sensors' messages of one block, in stamp order (as they would arrive)."""
+        frame = f"{self.model.name}/drive"
+        kind = self.p.displacement_type
+        events = sorted([(t, 0, v) for t, v in zip(m.force_stamps, m.force, strict=True)]
+                        + [(t, 1, v) for t, v in zip(m.displacement_stamps, m.displacement,
+                                                     strict=True)])
+        for stamp, which, value in events:
+            if which == 0:
+                self.force_pub.publish(force_message(stamp, value, "force.x", frame))
+            else:
+                self.disp_pub.publish(displacement_message(kind, stamp, value, "x",
+                                                           SENSOR_JOINT, frame))
+        self.counters["sensor_messages"] += len(events)
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _status(self) -> Status:
@@ -306,6 +380,10 @@ class NetworkSimNode(Node):
                                      if self.sim_seconds > 0 else 0.0),
             "noise_snr_db": float(self.p.noise_snr_db),
         }
+        if self.readout is not None:
+            values["sensor_messages"] = c["sensor_messages"]
+            values["sensor_dropped"] = (self.readout.force_sensor.dropped
+                                        + self.readout.displacement_sensor.dropped)
         if self.last_error and c["rejected"]:
             values["last_rejected"] = self.last_error
         level, text = OK, "simulating" if c["blocks"] else "waiting for force blocks"
