@@ -224,7 +224,7 @@ class NetworkSimNode(Node):
         try:
             return network_model(SimpleNamespace(**{
                 spec.name: self.get_parameter(spec.name).value for spec in NETWORK_PARAMS}))
-        except Exception:
+        except FracmonError:
             return None
 
     # -- callbacks (executor thread): queue work in order ---------------------------------------

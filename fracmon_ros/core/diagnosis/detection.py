@@ -270,7 +270,7 @@ class Baseline:
             raise InputDataError(f"baseline file {path}: not JSON ({exc})") from None
         try:
             return cls.from_dict(data)
-        except ValueError as exc:
+        except InputDataError as exc:
             raise InputDataError(f"baseline file {path}: {exc}") from None
 
 

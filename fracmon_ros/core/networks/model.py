@@ -88,7 +88,7 @@ class NetworkModel:
         """Why ``damage`` is not valid for this network, or None."""
         try:
             self.spec.with_damage(parse_damages(list(damage)))
-        except ValueError as exc:
+        except ConfigurationError as exc:
             return str(exc)
         return None
 
