@@ -197,16 +197,6 @@ def derivative_term(v: npt.ArrayLike, h: npt.ArrayLike, kp: float, kd: float) ->
     return (-np.asarray(v, dtype=float) - kp * np.asarray(h, dtype=float)) / kd
 
 
-def derivative_term(v: npt.ArrayLike, h: npt.ArrayLike, kp: float, kd: float) -> FloatArray:
-    """The controller's ``D^q h`` estimate recovered from its output ``v``: the control law
-    ``v = −(K_D y + K_P h)`` (ch. 6) solved for its derivative term,
-
-        y = (−v − K_P h) / K_D,
-
-    which is ``ḣ`` for PD; element-wise on sample arrays."""
-    return (-np.asarray(v, dtype=float) - kp * np.asarray(h, dtype=float)) / kd
-
-
 @dataclass(frozen=True)
 class PDController:
     """PD on the constraint output: ``v = −(K_D ḣ + K_P h)``.  No controller states."""
