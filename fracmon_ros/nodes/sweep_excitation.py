@@ -11,7 +11,11 @@ an answer one block is sent anyway (a restarted simulator then picks up the stre
 Kinds: ``multisine`` (lines on the harmonics nearest ``n_lines`` log-spaced targets between
 ``10^band_low`` and ``10^band_high`` rad/s, or every ``step`` decades; ``period: 0`` picks the
 shortest period whose nearest harmonics are distinct; Schroeder phases; amplitudes ``flat`` or
-``inverse_gain`` = ∝ 1/|G| of the healthy network model), ``stepped_sine`` and ``chirp``.
+``inverse_gain`` = ∝ 1/|G| of the healthy network model), ``stepped_sine``, ``chirp``, and
+``random``: band-limited Gaussian noise on the same band
+(:class:`~fracmon_ros.core.measurement.random_excitation.BandLimitedNoise`, ``seed``), for which
+**no plan is published** — it stands for excitation nobody planned (a shaker driven by noise,
+operational forces), which the identifier's no-plan mode estimates by H1.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from fracmon_msgs.msg import SampleBlock
 from rclpy.node import Node
 
 from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, design_multisine
+from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 
 from ..core.errors import ConfigurationError
 from ..ros.blocks import (
@@ -45,7 +50,8 @@ __all__ = ["SweepExcitationNode", "main", "PARAMS", "design_plan"]
 PARAMS = (
     *NETWORK_PARAMS,
     Param("kind", "multisine", "Excitation signal.",
-          choices=("multisine", "stepped_sine", "chirp")),
+          choices=("multisine", "stepped_sine", "chirp", "random")),
+    Param("seed", 0, "Random: seed of the noise.", low=0, high=2**31 - 1),
     Param("band_low", -0.8, "Lowest target frequency, log10(rad/s).", low=-8.0, high=8.0),
     Param("band_high", 1.6, "Highest target frequency, log10(rad/s).", low=-8.0, high=8.0),
     Param("n_lines", 25, "Number of log-spaced lines (used when step is 0).", low=2,
@@ -104,6 +110,9 @@ def design_plan(p, model=None):
         return SteppedSine(targets, np.full(targets.size, amp),
                            np.full(targets.size, float(p.dwell_periods)),
                            np.full(targets.size, float(p.settle_periods)), dt)
+    if kind == "random":
+        return BandLimitedNoise(float(targets[0]), float(targets[-1]), float(p.rms), dt,
+                                int(p.seed))
     duration = float(p.chirp_duration) or 10 * 2 * math.pi / targets[0]
     return LogChirp(targets[0], targets[-1], duration, float(p.rms) * math.sqrt(2.0), dt)
 
@@ -118,14 +127,15 @@ class SweepExcitationNode(Node):
         self.dt = float(self.p.sample_period)
         self.block = int(self.p.block_size)
         self.plan_id = int.from_bytes(os.urandom(4), "little")
-        self.plan_pub = self.create_publisher(type(plan_msg(self.signal, self.kind)), PLAN_TOPIC,
-                                              PLAN_QOS)
+        self.plan_pub = None if self.kind == "random" else self.create_publisher(
+            type(plan_msg(self.signal, self.kind)), PLAN_TOPIC, PLAN_QOS)
         self.force_pub = self.create_publisher(SampleBlock, FORCE_TOPIC, BLOCK_QOS)
         sub = self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_response,
                                        BLOCK_QOS)
         self.response_topic = sub.topic_name
-        self.plan_pub.publish(plan_msg(self.signal, self.kind, self.plan_id, 0.0,
-                                       self.model.name))
+        if self.plan_pub is not None:
+            self.plan_pub.publish(plan_msg(self.signal, self.kind, self.plan_id, 0.0,
+                                           self.model.name))
         self.next_index = 0
         self.seq = 0
         self.acked = -1  # highest first index of a response block seen
@@ -144,10 +154,17 @@ class SweepExcitationNode(Node):
         self.timer = self.create_timer(self._timer_period(), self._tick)
         period = getattr(self.signal, "period", float("nan"))
         lines = np.size(getattr(self.signal, "frequencies", []))
-        self.get_logger().info(
-            f"{self.kind}: {lines} lines, period {period:.6g} s "
-            f"({getattr(self.signal, 'samples_per_period', 0)} samples of {self.dt} s), "
-            f"blocks of {self.block}, real-time factor {self._rtf:g}, plan id {self.plan_id}")
+        if self.kind == "random":
+            self.get_logger().info(
+                f"random: band-limited noise {self.signal.low:.4g} … {self.signal.high:.4g} "
+                f"rad/s, RMS {self.signal.rms:g} N, seed {self.signal.seed}; no plan is "
+                f"published; blocks of {self.block}, real-time factor {self._rtf:g}")
+        else:
+            self.get_logger().info(
+                f"{self.kind}: {lines} lines, period {period:.6g} s "
+                f"({getattr(self.signal, 'samples_per_period', 0)} samples of {self.dt} s), "
+                f"blocks of {self.block}, real-time factor {self._rtf:g}, plan id "
+                f"{self.plan_id}")
 
     def _timer_period(self) -> float:
         if self._rtf <= 0:
