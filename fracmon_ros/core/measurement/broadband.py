@@ -43,7 +43,7 @@ fit.  The band actually used (first and last kept line) is part of the result.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -51,8 +51,8 @@ import numpy.typing as npt
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.frf import FrequencyResponse, Hold, hold_response
 
-__all__ = ["HANN_OVERLAP_CORRELATION", "BroadbandEstimate", "LineSelection", "estimate_welch_frf",
-           "select_lines"]
+__all__ = ["HANN_OVERLAP_CORRELATION", "BroadbandEstimate", "BroadbandWindow", "LineSelection",
+           "StreamingWelchFRF", "estimate_welch_frf", "select_lines"]
 
 HANN_OVERLAP_CORRELATION = 0.167
 """Correlation of the spectra of two Hann-windowed segments that overlap by 50 % (Harris 1978)."""
@@ -205,3 +205,93 @@ def select_lines(estimate: BroadbandEstimate, min_coherence: float = 0.9, max_dr
     return LineSelection(keep, float(kept[0]) if kept.size else math.nan,
                          float(kept[-1]) if kept.size else math.nan,
                          failed_coherence, failed_level, outside, thinned)
+
+
+@dataclass(frozen=True, eq=False)
+class BroadbandWindow:
+    """One window of a stream: samples ``[start_index, end_index)``, its estimate and the lines
+    kept; ``response`` is the estimate restricted to them (what is fitted)."""
+
+    start_index: int
+    end_index: int
+    estimate: BroadbandEstimate
+    selection: LineSelection
+
+    @property
+    def response(self) -> FrequencyResponse:
+        frf, keep = self.estimate.frf, self.selection.mask
+        return replace(frf, frequencies=frf.frequencies[keep], response=frf.response[keep],
+                       magnitude_std=frf.magnitude_std[keep], phase_std=frf.phase_std[keep],
+                       coherence=frf.coherence[keep], noise_variance=frf.noise_variance[keep])
+
+
+class StreamingWelchFRF:
+    """Broadband FRF of a block stream: a Welch H1 estimate of every window of ``window``
+    samples ending on a multiple of ``hop`` (sample indices, so a replay gives the same windows),
+    with its line selection (:func:`select_lines` keyword arguments in ``selection``).
+
+    Only the last ``window`` samples are kept.  A block that does not continue the previous one
+    (a gap or an overlap) restarts the accumulation at that block: no window spans a gap.
+    """
+
+    def __init__(self, sample_period: float, window: int, segment: int, hop: int,
+                 overlap: float = 0.5, hold: Hold = None, **selection) -> None:
+        if int(window) != window or int(segment) != segment or int(hop) != hop:
+            raise ConfigurationError("window, segment and hop must be integers (samples)")
+        if not (8 <= segment <= window and 1 <= hop):
+            raise ConfigurationError(f"need 8 ≤ segment ≤ window and hop ≥ 1, got segment "
+                                     f"{segment}, window {window}, hop {hop}")
+        step = max(1, int(round(segment * (1.0 - overlap))))
+        if (window - segment) // step + 1 < 2:
+            raise ConfigurationError(f"a window of {window} samples holds fewer than 2 segments "
+                                     f"of {segment}: lengthen the window")
+        self.sample_period = float(sample_period)
+        self.window, self.segment, self.hop = int(window), int(segment), int(hop)
+        self.overlap, self.hold, self.selection = float(overlap), hold, selection
+        select_lines(estimate_welch_frf(np.zeros(window), np.zeros(window), sample_period,
+                                        segment, overlap), **selection)  # check the settings
+        self._f = np.zeros(0)
+        self._x = np.zeros(0)
+        self._next: int | None = None
+        self.restarts = 0
+
+    @property
+    def next_index(self) -> int | None:
+        """Index the next block must start at to continue the stream (None before the first)."""
+        return self._next
+
+    def reset(self) -> None:
+        """Forget the accumulated samples (the next block starts a new stream)."""
+        self._f, self._x, self._next = np.zeros(0), np.zeros(0), None
+
+    def push(self, force: npt.ArrayLike, displacement: npt.ArrayLike,
+             first_index: int) -> list[BroadbandWindow]:
+        """Add a block; the windows it completes, oldest first."""
+        f = np.asarray(force, dtype=float)
+        x = np.asarray(displacement, dtype=float)
+        if f.ndim != 1 or f.shape != x.shape:
+            raise InputDataError(f"force and displacement must be 1-D of one length, got "
+                                 f"shapes {f.shape} and {x.shape}")
+        start = int(first_index)
+        if self._next is not None and start != self._next:
+            self.restarts += 1
+            self.reset()
+        if self._next is None:
+            self._f, self._x = np.zeros(0), np.zeros(0)
+        buf_start = start - self._f.size  # sample index of the buffer's first sample
+        self._f = np.concatenate((self._f, f))
+        self._x = np.concatenate((self._x, x))
+        stop = start + f.size
+        out = []
+        first_end = max(buf_start + self.window, -(-(start + 1) // self.hop) * self.hop)
+        first_end = -(-first_end // self.hop) * self.hop
+        for end in range(first_end, stop + 1, self.hop):
+            a = end - self.window - buf_start
+            est = estimate_welch_frf(self._f[a:a + self.window], self._x[a:a + self.window],
+                                     self.sample_period, self.segment, self.overlap, self.hold)
+            out.append(BroadbandWindow(end - self.window, end, est,
+                                       select_lines(est, **self.selection)))
+        keep = min(self._f.size, self.window)
+        self._f, self._x = self._f[-keep:], self._x[-keep:]
+        self._next = stop
+        return out

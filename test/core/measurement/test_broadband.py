@@ -8,7 +8,11 @@ from scipy import signal
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.fit import fit_fractional_model
-from fracmon_ros.core.measurement.broadband import estimate_welch_frf, select_lines
+from fracmon_ros.core.measurement.broadband import (
+    StreamingWelchFRF,
+    estimate_welch_frf,
+    select_lines,
+)
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
@@ -113,3 +117,35 @@ def test_refusals_name_the_input():
     # a displacement that does not follow the force at all: no line passes, band is NaN
     sel = select_lines(est)
     assert sel.count == 0 and np.isnan(sel.low)
+
+
+def test_streaming_windows_equal_the_batch_estimate_and_restart_at_a_gap(runs):
+    force, healthy, _ = runs
+    window, hop, block = 4 * SEGMENT, SEGMENT, 500
+    stream = StreamingWelchFRF(DT, window, SEGMENT, hop, hold="foh", band=BAND)
+    windows = []
+    for i in range(0, 6 * SEGMENT, block):
+        windows += stream.push(force[i:i + block], healthy[i:i + block], i)
+    assert [w.end_index for w in windows] == [4 * SEGMENT, 5 * SEGMENT, 6 * SEGMENT]
+    last = windows[-1]
+    batch = estimate_welch_frf(force[2 * SEGMENT:6 * SEGMENT], healthy[2 * SEGMENT:6 * SEGMENT],
+                               DT, SEGMENT, hold="foh")
+    assert np.array_equal(last.estimate.frf.response, batch.frf.response)
+    assert np.array_equal(last.selection.mask, select_lines(batch, band=BAND).mask)
+    assert last.response.frequencies.size == last.selection.count > 10
+    # a gap: accumulation restarts, the next window ends a whole window after the gap
+    gap_at = 6 * SEGMENT + 1000
+    after = []
+    for i in range(gap_at, 8 * SEGMENT - block, block):
+        after += stream.push(force[i:i + block], healthy[i:i + block], i)
+    assert stream.restarts == 1
+    assert all(w.start_index >= gap_at for w in after)
+
+
+def test_streaming_refuses_impossible_windows():
+    with pytest.raises(ConfigurationError, match="segment"):
+        StreamingWelchFRF(DT, 100, 200, 10)
+    with pytest.raises(ConfigurationError, match="fewer than 2 segments"):
+        StreamingWelchFRF(DT, 300, 256, 10)
+    with pytest.raises(ConfigurationError, match="min_coherence"):
+        StreamingWelchFRF(DT, 1024, 256, 10, min_coherence=2.0)
