@@ -138,8 +138,8 @@ class NetworkSimNode(Node):
         self.readout: SensorReadout | None = None
         if self.p.output == "sensors":
             if self.p.hold != "foh":
-                raise ValueError("output = sensors needs hold = foh (the sensors read the "
-                                 "force between samples as the simulation holds it)")
+                raise ConfigurationError("output = sensors needs hold = foh (the sensors read the "
+                                         "force between samples as the simulation holds it)")
             self.force_pub = self.create_publisher(type(force_message(0.0, 0.0)),
                                                    SENSOR_FORCE_TOPIC, SENSOR_QOS)
             self.disp_pub = self.create_publisher(

@@ -29,7 +29,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from fracmon_ros.core.errors import InputDataError
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.resampling import ResampledBlock, StreamResampler
 
 from ..ros.blocks import BLOCK_QOS, RESPONSE_TOPIC, block_msg
@@ -107,7 +107,8 @@ class SensorBridgeNode(Node):
         self.p = declare(self, PARAMS)
         dt = float(self.p.sample_period)
         if float(self.p.max_gap) and float(self.p.max_gap) < dt:
-            raise ValueError(f"max_gap = {self.p.max_gap} s is below sample_period = {dt} s")
+            raise ConfigurationError(
+                f"max_gap = {self.p.max_gap} s is below sample_period = {dt} s")
         self.resampler = StreamResampler(dt, int(self.p.block_size),
                                          float(self.p.reorder_window),
                                          float(self.p.max_gap) or None)
