@@ -267,8 +267,9 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
         raise ConfigurationError(f"gradient {gradient!r} is not 'analytic' or 'numeric'")
     grid = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
     num_orders = np.asarray(numerator_orders, dtype=float)
-    if num_orders.size == 0 or num_orders[0] != 0.0 or np.any(np.diff(num_orders) <= 0):
-        raise ConfigurationError("numerator_orders must start at 0 and increase")
+    if (num_orders.size == 0 or num_orders[0] != 0.0 or not np.all(np.diff(num_orders) > 0)
+            or not np.isfinite(num_orders[-1])):
+        raise ConfigurationError("numerator_orders must be finite, start at 0 and increase")
 
     omega0 = float(np.exp(np.mean(np.log(w)))) if normalise else 1.0
     w_hat = w / omega0
