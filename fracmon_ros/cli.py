@@ -27,6 +27,8 @@ COMMANDS: dict[str, str] = {
     "demo": "fracmon_ros.commands.demo",
     "topic": "fracmon_ros.commands.topic",
     "param": "fracmon_ros.commands.param",
+    "node": "fracmon_ros.commands.node",
+    "interface": "fracmon_ros.commands.interface",
     "bag": "fracmon_ros.commands.bag",
     "walker-study": "fracmon_ros.commands.walker_study",
     "paper": "fracmon_ros.commands.paper",

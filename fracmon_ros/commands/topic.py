@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     info = tsub.add_parser("info", help="type, publishers and subscribers of a topic")
     info.add_argument("topic")
-    info.add_argument("-v", "--verbose", action="store_true", help="endpoints with their QoS")
+    info.add_argument("-v", "--verbose", action="store_true",
+                      help="every endpoint: node, GID, QoS (as ros2 topic info -v)")
     _spin_time(info)
     info.set_defaults(func=run_info)
 
@@ -43,6 +44,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     echo.add_argument("--timeout", type=_positive_float, default=None, metavar="S",
                       help="give up after S seconds without the wanted messages (exit 1)")
     echo.add_argument("--json", action="store_true", help="one JSON object per line")
+    echo.add_argument("--csv", action="store_true",
+                      help="every field of a message, comma-separated, one line per message")
+    echo.add_argument("--field", default=None, metavar="A.B",
+                      help="print only this (sub-)field, e.g. header.stamp or dominant_order")
+    echo.add_argument("--no-arr", action="store_true",
+                      help="print array fields as their type and length only")
+    echo.add_argument("--no-str", action="store_true",
+                      help="print string fields as their length only")
     echo.add_argument("--truncate-length", type=_positive_int, default=128, metavar="N",
                       help="show at most N array elements / string characters (default 128)")
     echo.add_argument("--full-length", action="store_true", help="do not truncate")
@@ -123,11 +132,6 @@ def run_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _qos_text(profile: object) -> str:
-    return (f"{profile.reliability.name.lower()}, {profile.durability.name.lower()}, "
-            f"history {profile.history.name.lower()}")
-
-
 def run_info(args: argparse.Namespace) -> int:
     """``fracmon topic info``."""
     from ..ros.graph import cli_node, spin_for, topic_types
@@ -140,15 +144,17 @@ def run_info(args: argparse.Namespace) -> int:
             raise UsageError(f"topic {topic} is not on the graph")
         pubs = node.get_publishers_info_by_topic(topic)
         subs = node.get_subscriptions_info_by_topic(topic)
-    print(f"Type: {', '.join(types)}")
-    print(f"Publisher count: {len(pubs)}")
-    print(f"Subscription count: {len(subs)}")
-    if args.verbose:
-        for kind, endpoints in (("publisher", pubs), ("subscription", subs)):
-            for ep in endpoints:
-                who = f"{ep.node_namespace.rstrip('/')}/{ep.node_name}"
-                print(f"  {kind}: {who} [{ep.topic_type}] {_qos_text(ep.qos_profile)} "
-                      f"hash {ep.topic_type_hash}")
+    # ros2 topic info's layout; -v: each endpoint as rclpy's TopicEndpointInfo prints it (node,
+    # type and its hash, GID, QoS: reliability, history (depth), durability, lifespan, deadline,
+    # liveliness and its lease), blank-line separated
+    end = "\n\n" if args.verbose else "\n"
+    print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
+    print(f"Publisher count: {len(pubs)}", end=end)
+    for ep in pubs if args.verbose else ():
+        print(ep, end=end)
+    print(f"Subscription count: {len(subs)}", end=end)
+    for ep in subs if args.verbose else ():
+        print(ep, end=end)
     return 0
 
 
@@ -172,11 +178,19 @@ class _NoMessages(Exception):
 
 def run_echo(args: argparse.Namespace) -> int:
     """``fracmon topic echo``."""
-    from fracmon_ros.ros.introspection import format_json, format_yaml, message_to_data
+    from fracmon_ros.ros.introspection import (
+        format_json,
+        format_yaml,
+        message_to_csv,
+        message_to_data,
+        select_field,
+    )
 
     from ..ros.graph import StopSignals, cli_node, import_message_type, subscription_qos
 
     topic = _absolute(args.topic)
+    if args.csv and args.json:
+        raise UsageError("--csv and --json exclude each other")
     wanted = 1 if args.once else args.count
     limit = None if args.full_length else args.truncate_length
     started = time.monotonic()
@@ -192,6 +206,8 @@ def run_echo(args: argparse.Namespace) -> int:
                 cls = import_message_type(types[0])
             except ValueError as exc:
                 raise UsageError(str(exc)) from None
+            if args.field is not None:
+                select_field(cls(), args.field)  # a bad field: one line now, not per message
             qos = subscription_qos(node.get_publishers_info_by_topic(topic), 100)
             seen = 0
 
@@ -200,11 +216,20 @@ def run_echo(args: argparse.Namespace) -> int:
                 if wanted is not None and seen >= wanted:
                     return
                 seen += 1
-                data = message_to_data(msg, truncate_length=limit)
-                if args.json:
-                    print(format_json(data), flush=True)
-                else:
-                    print(format_yaml(data) + "---", flush=True)
+                print(_echo_text(msg), flush=True)
+
+            def _echo_text(msg: object) -> str:
+                """One message as ros2 topic echo prints it (YAML + ---, --csv, --field)."""
+                if args.field is not None:
+                    msg = select_field(msg, args.field)
+                if not hasattr(msg, "get_fields_and_field_types"):  # a selected plain field
+                    value = msg.tolist() if hasattr(msg, "tolist") else msg
+                    value = list(value) if isinstance(value, (tuple, bytes)) else value
+                    return json.dumps(value) if args.json else f"{value}\n---"
+                if args.csv:
+                    return message_to_csv(msg, limit, args.no_arr, args.no_str)
+                data = message_to_data(msg, limit, args.no_arr, args.no_str)
+                return format_json(data) if args.json else format_yaml(data) + "---"
 
             node.create_subscription(cls, topic, show, qos)
             import rclpy

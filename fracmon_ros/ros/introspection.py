@@ -2,8 +2,10 @@
 
 * :func:`message_to_data` turns a generated ROS message (anything with
   ``get_fields_and_field_types()``) into plain Python data — dicts in field order, lists, numbers,
-  strings — optionally truncating long arrays and strings like ``ros2 topic echo`` does;
-  :func:`format_yaml` and :func:`format_json` render it.
+  strings — optionally truncating long arrays and strings, or abbreviating them (``--no-arr``,
+  ``--no-str``), like ``ros2 topic echo`` does; :func:`format_yaml` and :func:`format_json` render
+  it, :func:`message_to_csv` gives ``ros2 topic echo --csv``'s line and :func:`select_field`
+  its ``--field`` selection.
 * :class:`RateWindow` keeps the arrival times of the last ``window`` messages and gives the
   statistics ``ros2 topic hz`` prints: average rate and the min / max / standard deviation of
   the intervals.
@@ -23,34 +25,101 @@ import yaml
 
 from fracmon_ros.core.errors import ConfigurationError
 
-__all__ = ["HzStats", "RateWindow", "format_hz", "format_json", "format_yaml", "message_to_data"]
+__all__ = ["HzStats", "RateWindow", "format_hz", "format_json", "format_yaml", "message_to_csv",
+           "message_to_data", "select_field"]
 
 TRUNCATED = "..."
 
 
-def _plain(value: Any, limit: int | None) -> Any:
+@dataclass(frozen=True)
+class _Options:
+    limit: int | None = None
+    no_arr: bool = False
+    no_str: bool = False
+
+
+def _is_array(value: Any) -> bool:
+    return isinstance(value, (list, tuple, bytes, bytearray, array.array)) or hasattr(
+        value, "tolist") and not isinstance(value, (bool, int, float))
+
+
+def array_info(value: Any, field_type: str) -> str:
+    """``ros2 topic echo --no-arr``'s stand-in for an array field of type ``field_type`` (as
+    ``get_fields_and_field_types()`` names it): ``<array type: double[3]>``, ``<sequence type:
+    double, length: 300>``, ``<sequence type: double[10], length: 4>``."""
+    if field_type.startswith("sequence<"):
+        inner, _, bound = field_type[len("sequence<"):-1].partition(",")
+        element = f"{inner.strip()}[{bound.strip()}]" if bound else inner.strip()
+        return f"<sequence type: {element}, length: {len(value)}>"
+    return f"<array type: {field_type}>"
+
+
+def _plain(value: Any, opts: _Options, field_type: str | None = None) -> Any:
     if hasattr(value, "get_fields_and_field_types"):
-        return message_to_data(value, truncate_length=limit)
+        return _message(value, opts)
+    if _is_array(value) and opts.no_arr and field_type is not None:
+        return array_info(value, field_type)
     if isinstance(value, (bytes, bytearray)):
         value = list(value)
     elif isinstance(value, array.array) or hasattr(value, "tolist"):
         value = value.tolist()
+    limit = opts.limit
     if isinstance(value, (list, tuple)):
-        items = [_plain(v, limit) for v in (value if limit is None else value[:limit])]
+        items = [_plain(v, opts) for v in (value if limit is None else value[:limit])]
         if limit is not None and len(value) > limit:
             items.append(TRUNCATED)
         return items
+    if isinstance(value, str) and opts.no_str:
+        return f"<string length: <{len(value)}>>"
     if isinstance(value, str) and limit is not None and len(value) > limit:
         return value[:limit] + TRUNCATED
     return value
 
 
-def message_to_data(msg: Any, truncate_length: int | None = None) -> dict[str, Any]:
+def _message(msg: Any, opts: _Options) -> dict[str, Any]:
+    return {name: _plain(getattr(msg, name), opts, ftype)
+            for name, ftype in msg.get_fields_and_field_types().items()}
+
+
+def message_to_data(msg: Any, truncate_length: int | None = None, no_arr: bool = False,
+                    no_str: bool = False) -> dict[str, Any]:
     """Fields of ``msg`` as a dict in declaration order (nested messages as dicts, arrays as
     lists). Arrays longer than ``truncate_length`` keep their first elements and end in
-    ``'...'``; strings are cut the same way. None keeps everything."""
-    fields = msg.get_fields_and_field_types()
-    return {name: _plain(getattr(msg, name), truncate_length) for name in fields}
+    ``'...'``; strings are cut the same way. None keeps everything. ``no_arr`` replaces every
+    array field by :func:`array_info`, ``no_str`` every string by ``<string length: <n>>``."""
+    return _message(msg, _Options(truncate_length, no_arr, no_str))
+
+
+def _csv_text(value: Any) -> str:
+    if isinstance(value, dict):
+        return ",".join(_csv_text(v) for v in value.values())
+    if isinstance(value, list):
+        return ",".join(_csv_text(v) for v in value)
+    return str(value)
+
+
+def message_to_csv(msg: Any, truncate_length: int | None = None, no_arr: bool = False,
+                   no_str: bool = False) -> str:
+    """``ros2 topic echo --csv``'s line: every field, nested ones flattened, comma-separated
+    (Python's ``str`` of each number and string), truncation and abbreviation as in
+    :func:`message_to_data`."""
+    return _csv_text(message_to_data(msg, truncate_length, no_arr, no_str))
+
+
+def select_field(msg: Any, path: str) -> Any:
+    """``ros2 topic echo --field a.b``: the sub-field ``msg.a.b``; ConfigurationError naming it
+    when the message has no such field."""
+    parts = [p for p in path.split(".") if p]
+    if not parts:
+        raise ConfigurationError(f"invalid field {path!r}")
+    value = msg
+    for part in parts:
+        fields = getattr(value, "get_fields_and_field_types", None)
+        if fields is None or part not in fields():
+            raise ConfigurationError(f"invalid field {path!r}: "
+                                     f"{type(value).__name__} has no field {part!r}")
+        value = getattr(value, part)
+    return value
 
 
 class _Dumper(yaml.SafeDumper):

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -18,7 +20,9 @@ from fracmon_ros.ros.introspection import (
     format_hz,
     format_json,
     format_yaml,
+    message_to_csv,
     message_to_data,
+    select_field,
 )
 from fracmon_ros.ros.param_client import format_value, parse_value
 
@@ -84,6 +88,96 @@ def test_topic_commands(talker, spawn) -> None:
     assert final["final"] and final["messages"] == 15 and final["window"] == 15
     assert 4.0 < final["rate"] < 100.0  # talker publishes at 20 Hz; loose on purpose
     assert final["min"] <= 1 / final["rate"] <= final["max"]
+
+
+def test_ros2cli_layouts(talker, spawn) -> None:
+    """node list / node info / topic info -v / echo --field, --csv, --no-arr as ros2cli prints
+    them (compared line by line with ros2cli's output for the same talker)."""
+    nodes = _fracmon(spawn, "node", "list", "--spin-time", "6")
+    info = _fracmon(spawn, "node", "info", "/demo/talker", "--spin-time", "6")
+    verbose = _fracmon(spawn, "topic", "info", "-v", "/demo/chatter", "--spin-time", "6")
+    field = _fracmon(spawn, "topic", "echo", "/demo/chatter", "--once", "--field", "data",
+                     "--timeout", "30")
+    csv = _fracmon(spawn, "topic", "echo", "/demo/block", "--once", "--csv",
+                   "--truncate-length", "2", "--timeout", "30")
+    no_arr = _fracmon(spawn, "topic", "echo", "/demo/block", "--once", "--no-arr",
+                      "--timeout", "30")
+    bad_field = _fracmon(spawn, "topic", "echo", "/demo/block", "--once", "--field", "forse",
+                         "--timeout", "30")
+
+    code, out, err = _finish(nodes)
+    assert code == 0 and "/demo/talker" in out.splitlines(), err
+    assert not any(line.startswith("/_") or "/_fracmon" in line for line in out.splitlines())
+
+    code, out, err = _finish(info)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0] == "/demo/talker"
+    headers = [line for line in lines if line.startswith("  ") and line.endswith(":")
+               and not line.startswith("    ")]
+    assert headers == ["  Subscribers:", "  Publishers:", "  Service Servers:",
+                       "  Service Clients:", "  Action Servers:", "  Action Clients:"]
+    publishers = lines[lines.index("  Publishers:") + 1:lines.index("  Service Servers:")]
+    assert {"    /demo/chatter: std_msgs/msg/String",
+            "    /demo/block: fracmon_msgs/msg/SampleBlock"} <= set(publishers)
+    assert "    /demo/talker/get_parameters: rcl_interfaces/srv/GetParameters" in lines
+
+    code, out, err = _finish(verbose)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[:4] == ["Type: std_msgs/msg/String", "", "Publisher count: 1", ""]
+    assert lines[4:7] == ["Node name: talker", "Node namespace: /demo",
+                          "Topic type: std_msgs/msg/String"]
+    assert lines[7].startswith("Topic type hash: RIHS01_")
+    assert lines[8] == "Endpoint type: PUBLISHER"
+    assert re.fullmatch(r"GID: [0-9a-f]{2}(\.[0-9a-f]{2}){15,}", lines[9]), lines[9]
+    assert lines[10:12] == ["QoS profile:", "  Reliability: RELIABLE"]
+    assert lines[12].startswith("  History (Depth): ")
+    assert lines[13:18] == ["  Durability: VOLATILE", "  Lifespan: Infinite",
+                            "  Deadline: Infinite", "  Liveliness: AUTOMATIC",
+                            "  Liveliness lease duration: Infinite"]
+    assert lines[19].startswith("Subscription count: ")
+
+    code, out, err = _finish(field)
+    assert code == 0, err
+    assert re.fullmatch(r"tick \d+\n---", out.strip()), out
+
+    code, out, err = _finish(csv)
+    assert code == 0, err
+    cells = out.strip().split(",")
+    # header (sec, nanosec, frame_id truncated), sample_period, sequence, first index, force[:2]
+    assert cells[:3] == ["0", "0", "tr..."] and cells[6:9] == ["0.0", "1.0", "..."], out
+
+    code, out, err = _finish(no_arr)
+    assert code == 0, err
+    doc = yaml.safe_load(out.split("\n---")[0])
+    assert doc["force"] == "<sequence type: double, length: 300>"
+
+    code, _, err = _finish(bad_field)
+    assert code == 2 and "invalid field 'forse'" in err and "Traceback" not in err
+
+
+def test_interface_commands(tmp_path) -> None:
+    """interface list / show from the install prefix, with no ROS environment at all."""
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
+    listing = subprocess.run([FRACMON, "interface", "list", "-m"], env=env, capture_output=True,
+                             text=True, timeout=60)
+    assert listing.returncode == 0, listing.stderr
+    lines = listing.stdout.splitlines()
+    assert lines[0] == "Messages:"
+    assert {"    fracmon_msgs/msg/DamageAlert", "    fracmon_msgs/msg/SampleBlock",
+            "    std_msgs/msg/Header"} <= set(lines)
+    show = subprocess.run([FRACMON, "interface", "show", "fracmon_msgs/msg/SampleBlock",
+                           "--no-comments"], env=env, capture_output=True, text=True, timeout=60)
+    assert show.returncode == 0, show.stderr
+    # a bare "#" is no comment to rosidl's parser, so ros2 interface show keeps it too
+    lines = [line for line in show.stdout.splitlines() if line != "#"]
+    assert lines[:5] == ["std_msgs/Header header", "\tbuiltin_interfaces/Time stamp",
+                         "\t\tint32 sec", "\t\tuint32 nanosec", "\tstring frame_id"]
+    assert not any(line.lstrip().startswith("#") and len(line.strip()) > 1 for line in lines)
+    bad = subprocess.run([FRACMON, "interface", "show", "fracmon_msgs/msg/Nothing"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "unknown interface type fracmon_msgs/msg/Nothing" in bad.stderr
 
 
 def test_echo_gives_up_on_absent_topic(spawn) -> None:
@@ -164,6 +258,27 @@ def test_message_to_data_and_formats() -> None:
     data = message_to_data(diag)
     assert data["status"][0]["level"] == [1]  # a byte field, as bytes -> list of ints
     assert data["status"][0]["values"] == [{"key": "order", "value": "0.5"}]
+
+
+def test_echo_options_as_ros2_topic_echo() -> None:
+    """--no-arr, --no-str, --csv and --field give what rosidl_runtime_py's converters give."""
+    from fracmon_msgs.msg import SampleBlock
+
+    block = SampleBlock(force=[1.0, 2.5], displacement=[0.5] * 300, source="sim", sequence=3)
+    block.header.stamp.sec = 7
+    data = message_to_data(block, no_arr=True, no_str=True)
+    assert data["force"] == "<sequence type: double, length: 2>"
+    assert data["displacement"] == "<sequence type: double, length: 300>"
+    assert data["source"] == "<string length: <3>>"
+    assert data["header"] == {"stamp": {"sec": 7, "nanosec": 0}, "frame_id": "<string length: <0>>"}
+    assert message_to_csv(block, truncate_length=3) == (
+        "7,0,,0.0,3,0,1.0,2.5,0.5,0.5,0.5,...,,,,,sim")
+    assert message_to_csv(block, no_arr=True).split(",")[6:8] == [
+        "<sequence type: double", " length: 2>"]
+    assert select_field(block, "header.stamp.sec") == 7
+    assert select_field(block, "header.stamp") is block.header.stamp
+    with pytest.raises(ValueError, match="has no field 'stmp'"):
+        select_field(block, "header.stmp")
 
 
 def test_rate_window() -> None:
