@@ -66,7 +66,7 @@ import itertools
 import time
 from collections import Counter, deque
 from collections.abc import Collection, Generator, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -99,8 +99,8 @@ from fracmon_ros.core.identification.uncertainty import (
     pool_confidence,
     shift_test,
 )
-from fracmon_ros.core.measurement.excitation import Multisine
-from fracmon_ros.core.measurement.frf import FrequencyResponse, StreamingMultisineFRF
+from fracmon_ros.core.measurement.excitation import LogChirp, Multisine, SteppedSine
+from fracmon_ros.core.measurement.frf import FrequencyResponse
 from fracmon_ros.core.networks.ladder import LadderSpec
 from fracmon_ros.core.networks.tree import TreeSpec
 from fracmon_ros.core.online.block_guard import (
@@ -110,9 +110,14 @@ from fracmon_ros.core.online.block_guard import (
     BlockVerdict,
     GuardLimits,
 )
+from fracmon_ros.core.online.windows import Window, WindowSettings, WindowSource, window_source
 
-__all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor",
+Plan = Multisine | SteppedSine | LogChirp
+"""The excitation plans the monitor measures on (no plan: :meth:`OrderMonitor.set_unplanned`)."""
+
+__all__ = ["Block", "MonitorConfig", "EstimateResult", "PushResult", "OrderMonitor", "Plan",
            "REJECT_REASONS"]
+
 
 @dataclass
 class MonitorConfig(GuardLimits):
@@ -162,6 +167,23 @@ class MonitorConfig(GuardLimits):
     """The nominal network: alerts then carry the localisation; None for none."""
     localization_pairs: int = 50
     """Ladder: candidate pairs 1 … this."""
+    chirp_bands_per_decade: int = 10
+    """Log-chirp plans: the response is reported on this many log-spaced bands per decade."""
+    unplanned_segment_samples: int = 8192
+    """No-plan mode: samples per Welch segment (the resolution 2π/(L Δt) must resolve the
+    lowest frequency of interest: 0.077 rad/s at 8192 × 0.01 s)."""
+    unplanned_segments: int = 8
+    """No-plan mode: segments per window (50 % overlapped: 2·8 − 1 = 15 averages)."""
+    unplanned_min_coherence: float = 0.9
+    unplanned_max_drop_db: float = 20.0
+    unplanned_lines_per_decade: int = 10
+    unplanned_band: tuple[float, float] | None = None
+    """No-plan mode: only lines inside (low, high) rad/s; None: wherever they pass."""
+
+    @property
+    def window_settings(self) -> WindowSettings:
+        """The fields the window sources read (:mod:`.windows`)."""
+        return WindowSettings(**{f.name: getattr(self, f.name) for f in fields(WindowSettings)})
 
 
 @dataclass
@@ -253,18 +275,18 @@ class OrderMonitor:
         """Numbers of this monitor's alerts (its detectors' and its updates)."""
         if self.config.hops < 1:
             raise ConfigurationError(f"hops = {self.config.hops} must be ≥ 1")
-        self.plan: Multisine | None = None
+        self.plan: Plan | None = None
         self.plan_id: int | None = None
         self.plan_start_time = 0.0
-        self.streams: list[StreamingMultisineFRF] = []
-        self.offsets: list[int] = []
+        self.source: WindowSource | None = None
+        """Where the windows come from (:mod:`.windows`): the plan's, or H1 with no plan."""
         self.fixed_baseline = baseline is not None
         self.baseline: Baseline | None = baseline
         self.learner = BaselineLearner(self.config.baseline_estimates, self.config.network)
         self.detector: DamageDetector | None = (self._detector(baseline)
                                                 if baseline is not None else None)
-        self.windows: deque[tuple[int, FrequencyResponse]] = deque()
-        """Completed windows ``(end index, FrequencyResponse)`` not estimated yet."""
+        self.windows: deque[Window] = deque()
+        """Completed windows not estimated yet."""
         self.skipped_pending = 0
         """Windows skipped since the last estimate (reported with the next one)."""
         self.last_estimate: EstimateResult | None = None
@@ -287,7 +309,7 @@ class OrderMonitor:
 
     def replay_early(self) -> list[PushResult]:
         """Push the blocks that arrived before the plan (call after :meth:`set_plan`)."""
-        if self.plan is None:
+        if self.source is None:
             return []
         return [self.push(block) for block in self.guard.take_early()]
 
@@ -319,13 +341,14 @@ class OrderMonitor:
         if self.detector is not None:
             self.detector.signatures = self.signatures
 
-    def set_plan(self, plan: Multisine, plan_id: int | None = None,
+    def set_plan(self, plan: Plan, plan_id: int | None = None,
                  start_time: float = 0.0) -> bool:
-        """Use excitation ``plan`` (a :class:`~fracmon_ros.core.measurement.excitation.Multisine`).
+        """Use excitation ``plan`` (a :class:`~fracmon_ros.core.measurement.excitation.Multisine`,
+        ``SteppedSine`` or ``LogChirp``; the windows of each kind: :mod:`.windows`).
 
         Returns True when this is a new plan: the stream restarts; a baseline (learned or
         loaded) is kept when its lines are the plan's, else a learned one is learned again (a
-        loaded one raises ValueError).
+        loaded one raises ConfigurationError).
         """
         if self.plan is not None:
             same = _same_plan(plan, self.plan)
@@ -343,20 +366,22 @@ class OrderMonitor:
             self.band, self._band_tried, self.candidates = None, False, None
             self._band_search = None
         self.plan, self.plan_id, self.plan_start_time = plan, plan_id, float(start_time)
-        self._build_streams(0)
+        self.source = window_source(plan, self.config.window_settings)
         self.guard.start(plan.sample_period)
         self.windows.clear()
         self.counters["plans"] += 1
         return True
 
-    def _build_streams(self, base: int) -> None:
-        c = self.config
-        n = self.plan.samples_per_period
-        d = int(round(c.discard_periods * n))
-        self.offsets = [base + d + (j * n) // c.hops for j in range(c.hops)]
-        self.streams = [StreamingMultisineFRF(self.plan, discard_periods=off / n,
-                                              window_periods=c.window_periods, hold=c.hold)
-                        for off in self.offsets]
+    def set_unplanned(self, sample_period: float) -> None:
+        """No plan: estimate by H1 with Welch averaging whatever force arrives
+        (:class:`~.windows.BroadbandWindows`), blocks of ``sample_period`` s."""
+        if self.baseline is not None and not self.fixed_baseline:
+            self._relearn()
+        self.band, self._band_tried, self.candidates, self._band_search = None, False, None, None
+        self.plan, self.plan_id, self.plan_start_time = None, None, 0.0
+        self.source = window_source(None, self.config.window_settings, sample_period)
+        self.guard.start(sample_period)
+        self.windows.clear()
 
     def _relearn(self) -> None:
         self.baseline = None
@@ -389,29 +414,18 @@ class OrderMonitor:
                               deferred=verdict.deferred)
         out = PushResult(events=verdict.events)
         if verdict.restart:
-            self._build_streams(block.first_index)
+            self.source.restart(block.first_index)
             self.windows.clear()
         elif verdict.start or verdict.gap:
-            for s in self.streams:
-                s.reset(block.first_index)
+            self.source.resync(block.first_index)
         self.last_block_stamp = block.stamp
         self.counters["blocks"] += 1
         self.counters["samples"] += block.count
         f = np.asarray(block.force, float)
         x = np.asarray(block.displacement, float)
-        n = self.plan.samples_per_period
-        completed = []
-        stop = block.first_index + block.count
-        for stream, off in zip(self.streams, self.offsets, strict=True):
-            frfs = stream.push(f, x, block.first_index)
-            # windows end on the grid off + (p+1)·N; these are the len(frfs) last ends ≤ stop
-            last_end = off + ((stop - off) // n) * n
-            for k, frf in enumerate(frfs):
-                end = last_end - (len(frfs) - 1 - k) * n
-                completed.append((end, frf))
-        completed.sort(key=lambda item: item[0])
+        completed = self.source.push(f, x, block.first_index)
         self.windows.extend(completed)
-        out.completed = [end for end, _ in completed]
+        out.completed = [w.end for w in completed]
         out.skipped = self._drop_windows(self.config.max_queued_windows)
         return out
 
@@ -444,11 +458,11 @@ class OrderMonitor:
         if keep is not None:
             out.skipped += self._drop_windows(keep)
         while self.windows:
-            end, frf = self.windows.popleft()
-            if ends is not None and end - 1 not in ends:
+            window = self.windows.popleft()
+            if ends is not None and window.end - 1 not in ends:
                 out.skipped += self._skip(1)
                 continue
-            result = self._estimate(frf, end)
+            result = self._estimate(window)
             if result is None:
                 continue
             result.skipped_before, self.skipped_pending = self.skipped_pending, 0
@@ -460,8 +474,9 @@ class OrderMonitor:
                 self.last_alert = result.alert
         return out
 
-    def _estimate(self, frf: FrequencyResponse, end: int) -> EstimateResult | None:
+    def _estimate(self, window: Window) -> EstimateResult | None:
         c = self.config
+        frf, start, end = window.response, window.start, window.end
         w = np.asarray(frf.frequencies, float)
         g = np.asarray(frf.response, complex)
         t0 = time.perf_counter()
@@ -472,9 +487,7 @@ class OrderMonitor:
         except DATA_FAILURES:
             self.counters["fit_failures"] += 1
             return None
-        n = self.plan.samples_per_period
-        start = end - int(frf.periods) * n
-        dt = self.plan.sample_period
+        dt = self.source.sample_period
         t_end = self.plan_start_time + (end - 1) * dt
         sm, sp = self._line_noise(frf, g)
         conf = self._order_confidence(w, g, sm, sp, fit, start)
@@ -546,7 +559,7 @@ class OrderMonitor:
         if not items or len(items) < self.config.baseline_estimates:
             return None
         span = items[-1][2] - items[0][1] + 1
-        window = max(1, int(frf.periods) * self.plan.samples_per_period)
+        window = max(1, self.source.window_samples)
         return pool_confidence([ci for ci, _, _ in items], effective=span / window).as_dict()
 
     def _choose_band(self, frf: FrequencyResponse, w: np.ndarray, g: np.ndarray) -> None:
@@ -603,10 +616,10 @@ class OrderMonitor:
         if update.event == "cleared":
             self.pending_update = None
             self.last_localization = None
-        window = (self.plan_start_time + start * self.plan.sample_period, result.sample_time)
+        dt = self.source.sample_period
+        window = (self.plan_start_time + start * dt, result.sample_time)
         if update.event == "detected":
-            onset_end = int(round((alert.detection_sample_time - self.plan_start_time)
-                                  / self.plan.sample_period))
+            onset_end = int(round((alert.detection_sample_time - self.plan_start_time) / dt))
             loc = self._localize(w, g, sm, sp)
             result.localization = loc
             alert = _classified(alert.with_shift_test(result.shift), loc).with_localization(
@@ -641,12 +654,18 @@ def _band(w) -> str:
 
 
 def _lines_match(plan, baseline: Baseline) -> bool:
+    """The plan's lines are the baseline's (a chirp's bands are known only from its windows:
+    not a match)."""
+    if getattr(plan, "frequencies", None) is None:
+        return False
     w = np.sort(np.asarray(plan.frequencies, float))
     return w.size == baseline.frequencies.size and bool(
         np.allclose(w, baseline.frequencies, rtol=1e-6))
 
 
 def _same_plan(a, b) -> bool:
+    if not (isinstance(a, Multisine) and isinstance(b, Multisine)):
+        return type(a) is type(b) and a == b
     return (np.size(a.frequencies) == np.size(b.frequencies)
             and np.allclose(a.frequencies, b.frequencies, rtol=1e-12)
             and np.allclose(a.amplitudes, b.amplitudes, rtol=1e-12)
@@ -655,6 +674,8 @@ def _same_plan(a, b) -> bool:
 
 
 def _same_lines(a, b) -> bool:
+    if getattr(a, "frequencies", None) is None or getattr(b, "frequencies", None) is None:
+        return type(a) is type(b) and a == b
     return (np.size(a.frequencies) == np.size(b.frequencies)
             and np.allclose(a.frequencies, b.frequencies, rtol=1e-12))
 

@@ -231,6 +231,7 @@ def test_no_plan_and_late_join(plan, healthy_run):
 
 
 def test_producer_restart_discards_transient(plan, healthy_run):
+    offsets = monitor.source.offsets
     force, healthy, _, _ = healthy_run
     n = plan.samples_per_period
     monitor = OrderMonitor(fast())

@@ -1,0 +1,257 @@
+"""Where the monitor's windows come from: one source per kind of excitation.
+
+The monitor estimates the frequency response on sliding windows of the block stream and fits each
+one.  How a window's response is measured depends on the excitation:
+
+* **multisine plan** (:class:`MultisineWindows`): ``hops`` staggered
+  :class:`~fracmon_ros.core.measurement.frf.StreamingMultisineFRF` streams, stream ``j`` on the
+  window grid ``base + D + j·N/hops + p·N`` (``N`` samples per period, ``D`` =
+  ``discard_periods``·N, ``base`` the sample where the transient began), so a window of
+  ``window_periods`` periods ends every ``N/hops`` samples;
+* **stepped-sine or log-chirp plan** (:class:`SweepWindows`): the response needs whole sweeps
+  (every dwell complete; every chirp period whole), so windows are ``window_periods`` sweeps
+  aligned on the sweep grid ``base + D + p·L`` and end once per sweep (``L`` samples per sweep),
+  estimated by :func:`~fracmon_ros.core.measurement.frf.estimate_frf_stepped` /
+  :func:`~fracmon_ros.core.measurement.frf.estimate_frf_chirp` (``chirp_bands_per_decade``
+  bands);
+* **no plan** (:class:`BroadbandWindows`): whatever force arrives, H1 by Welch averaging
+  (:class:`~fracmon_ros.core.measurement.broadband.StreamingWelchFRF`: windows of
+  ``unplanned_segments`` segments of ``unplanned_segment_samples`` samples, 50 % overlapped,
+  ending every window/``hops`` samples), fitted on the lines whose coherence and excitation level
+  pass (:func:`~fracmon_ros.core.measurement.broadband.select_lines`), after a transient of
+  ``discard_periods`` segments.  The lines of the *first*
+  window are kept for every later window, so the baseline, the detector and the localisation
+  compare like with like; :attr:`BroadbandWindows.band` reports them.
+
+Every source gives :class:`Window` ``(start, end, response)`` with ``end`` one past the last
+sample index, and resynchronises the same way: :meth:`restart` after a producer restart
+(discard the transient again from ``base``), :meth:`resync` after a gap (drop the partial
+window).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from fracmon_ros.core.errors import ConfigurationError, InputDataError
+from fracmon_ros.core.measurement.broadband import StreamingWelchFRF
+from fracmon_ros.core.measurement.excitation import LogChirp, Multisine, SteppedSine
+from fracmon_ros.core.measurement.frf import (
+    FrequencyResponse,
+    StreamingMultisineFRF,
+    estimate_frf_chirp,
+    estimate_frf_stepped,
+)
+
+__all__ = ["Window", "WindowSource", "WindowSettings", "MultisineWindows", "SweepWindows",
+           "BroadbandWindows", "window_source"]
+
+
+@dataclass(frozen=True, eq=False)
+class Window:
+    """A completed window: samples ``[start, end)`` and the response measured on them."""
+
+    start: int
+    end: int
+    response: FrequencyResponse
+
+
+@dataclass(frozen=True)
+class WindowSettings:
+    """The monitor settings the sources use (:class:`~.monitor.MonitorConfig`'s fields)."""
+
+    discard_periods: float = 1.0
+    window_periods: int = 1
+    hops: int = 4
+    hold: str | None = "foh"
+    chirp_bands_per_decade: int = 10
+    unplanned_segment_samples: int = 8192
+    unplanned_segments: int = 8
+    unplanned_min_coherence: float = 0.9
+    unplanned_max_drop_db: float = 20.0
+    unplanned_lines_per_decade: int = 10
+    unplanned_band: tuple[float, float] | None = None
+
+
+class WindowSource(Protocol):
+    sample_period: float
+    window_samples: int
+    """Samples per window (for lags, pooling and the localisation window)."""
+
+    def restart(self, base: int) -> None: ...
+
+    def resync(self, first_index: int) -> None: ...
+
+    def push(self, force: np.ndarray, displacement: np.ndarray,
+             first_index: int) -> list[Window]: ...
+
+
+class MultisineWindows:
+    """Sliding multisine windows, ``hops`` per period (module docstring)."""
+
+    def __init__(self, plan: Multisine, settings: WindowSettings, base: int = 0) -> None:
+        if settings.hops < 1:
+            raise ConfigurationError(f"hops = {settings.hops} must be ≥ 1")
+        self.plan = plan
+        self.settings = settings
+        self.sample_period = plan.sample_period
+        self.window_samples = settings.window_periods * plan.samples_per_period
+        self.restart(base)
+
+    def restart(self, base: int) -> None:
+        s, n = self.settings, self.plan.samples_per_period
+        d = int(round(s.discard_periods * n))
+        self.offsets = [base + d + (j * n) // s.hops for j in range(s.hops)]
+        self.streams = [StreamingMultisineFRF(self.plan, discard_periods=off / n,
+                                              window_periods=s.window_periods, hold=s.hold)
+                        for off in self.offsets]
+
+    def resync(self, first_index: int) -> None:
+        for stream in self.streams:
+            stream.reset(first_index)
+
+    def push(self, force: np.ndarray, displacement: np.ndarray,
+             first_index: int) -> list[Window]:
+        n = self.plan.samples_per_period
+        stop = first_index + force.size
+        out = []
+        for stream, off in zip(self.streams, self.offsets, strict=True):
+            frfs = stream.push(force, displacement, first_index)
+            # windows end on the grid off + (p+1)·N; these are the len(frfs) last ends ≤ stop
+            last_end = off + ((stop - off) // n) * n
+            for k, frf in enumerate(frfs):
+                end = last_end - (len(frfs) - 1 - k) * n
+                out.append(Window(end - int(frf.periods) * n, end, frf))
+        return sorted(out, key=lambda w: w.end)
+
+
+class SweepWindows:
+    """Whole-sweep windows of a stepped sine or a periodic log chirp (module docstring)."""
+
+    def __init__(self, plan: SteppedSine | LogChirp, settings: WindowSettings,
+                 base: int = 0) -> None:
+        self.plan = plan
+        self.settings = settings
+        self.sample_period = plan.sample_period
+        self.sweep = plan.sweep_samples if isinstance(plan, SteppedSine) \
+            else plan.samples_per_period
+        self.window_samples = settings.window_periods * self.sweep
+        self.restart(base)
+
+    def restart(self, base: int) -> None:
+        self._grid = base + int(round(self.settings.discard_periods * self.sweep))
+        self._buf_f = np.zeros(0)
+        self._buf_x = np.zeros(0)
+        self._buf_start: int | None = None
+        self._done = -1  # end of the last window given out
+
+    def resync(self, first_index: int) -> None:
+        self._buf_f, self._buf_x, self._buf_start = np.zeros(0), np.zeros(0), None
+
+    def _response(self, f: np.ndarray, x: np.ndarray, start: int) -> FrequencyResponse:
+        hold = self.settings.hold
+        if isinstance(self.plan, SteppedSine):
+            return estimate_frf_stepped(f, x, self.plan, start_index=start, hold=hold)
+        # the window holds whole periods only: nothing to discard inside it
+        return estimate_frf_chirp(f, x, self.plan, start_index=start, discard=0.0, hold=hold,
+                                  bands=self.settings.chirp_bands_per_decade)
+
+    def push(self, force: np.ndarray, displacement: np.ndarray,
+             first_index: int) -> list[Window]:
+        if self._buf_start is None:
+            self._buf_start = first_index
+        elif first_index != self._buf_start + self._buf_f.size:
+            self.resync(first_index)
+            self._buf_start = first_index
+        self._buf_f = np.concatenate((self._buf_f, force))
+        self._buf_x = np.concatenate((self._buf_x, displacement))
+        stop = self._buf_start + self._buf_f.size
+        # window ends: on the sweep grid, after the discard, with a whole window buffered
+        first_end = max(self._grid + self.window_samples, self._buf_start + self.window_samples,
+                        self._done + 1)
+        first_end = self._grid + -(-(first_end - self._grid) // self.sweep) * self.sweep
+        out = []
+        for end in range(first_end, stop + 1, self.sweep):
+            a = end - self.window_samples - self._buf_start
+            try:
+                frf = self._response(self._buf_f[a:a + self.window_samples],
+                                     self._buf_x[a:a + self.window_samples],
+                                     end - self.window_samples)
+            except InputDataError:
+                continue  # a window the plan cannot estimate (counted by the caller as none)
+            out.append(Window(end - self.window_samples, end, frf))
+            self._done = end
+        keep = min(self._buf_f.size, self.window_samples)
+        self._buf_start = stop - keep
+        self._buf_f, self._buf_x = self._buf_f[-keep:], self._buf_x[-keep:]
+        return out
+
+
+class BroadbandWindows:
+    """H1 windows of an unplanned excitation, on the first window's lines (module docstring)."""
+
+    def __init__(self, sample_period: float, settings: WindowSettings) -> None:
+        if settings.hops < 1:
+            raise ConfigurationError(f"hops = {settings.hops} must be ≥ 1")
+        seg, count = int(settings.unplanned_segment_samples), int(settings.unplanned_segments)
+        if count < 2:
+            raise ConfigurationError(f"unplanned_segments = {count} must be ≥ 2 (H1 averages)")
+        self.settings = settings
+        self.sample_period = float(sample_period)
+        self.window_samples = seg * count
+        self.hop = max(1, self.window_samples // settings.hops)
+        self.lines: np.ndarray | None = None
+        """Mask (over the Welch bins) of the lines fitted: the first window's selection."""
+        self.band: tuple[float, float] | None = None
+        self.stream = StreamingWelchFRF(
+            self.sample_period, self.window_samples, seg, self.hop, hold=settings.hold,
+            min_coherence=settings.unplanned_min_coherence,
+            max_drop_db=settings.unplanned_max_drop_db, band=settings.unplanned_band,
+            lines_per_decade=settings.unplanned_lines_per_decade)
+        self.restart(0)
+
+    def restart(self, base: int) -> None:
+        self.stream.reset()
+        self._skip_until = base + int(round(self.settings.discard_periods
+                                            * self.settings.unplanned_segment_samples))
+
+    def resync(self, first_index: int) -> None:
+        self.stream.reset()
+
+    def push(self, force: np.ndarray, displacement: np.ndarray,
+             first_index: int) -> list[Window]:
+        out = []
+        for w in self.stream.push(force, displacement, first_index):
+            if w.start_index < self._skip_until:
+                continue  # the transient after a (re)start
+            if self.lines is None:
+                if w.selection.count < 3:
+                    continue  # nothing coherent yet: wait for a window with lines to fit
+                self.lines = w.selection.mask.copy()
+                self.band = (w.selection.low, w.selection.high)
+            frf = w.estimate.frf
+            keep = self.lines
+            response = FrequencyResponse(frf.frequencies[keep], frf.response[keep],
+                                         frf.magnitude_std[keep], frf.phase_std[keep],
+                                         frf.coherence[keep], frf.periods,
+                                         frf.noise_variance[keep])
+            out.append(Window(w.start_index, w.end_index, response))
+        return out
+
+
+def window_source(plan: Multisine | SteppedSine | LogChirp | None, settings: WindowSettings,
+                  sample_period: float | None = None, base: int = 0) -> WindowSource:
+    """The source for ``plan`` (None: no plan, H1 of whatever arrives at ``sample_period``)."""
+    if plan is None:
+        if sample_period is None or not (math.isfinite(sample_period) and sample_period > 0):
+            raise ConfigurationError("no-plan mode needs the sample period of the blocks")
+        return BroadbandWindows(sample_period, settings)
+    if isinstance(plan, Multisine):
+        return MultisineWindows(plan, settings, base)
+    if isinstance(plan, (SteppedSine, LogChirp)):
+        return SweepWindows(plan, settings, base)
+    raise ConfigurationError(f"no window source for a {type(plan).__name__} plan")
