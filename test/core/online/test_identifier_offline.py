@@ -224,14 +224,14 @@ def test_no_plan_and_late_join(plan, healthy_run):
     estimates, _, rejected = _run(monitor, _blocks(force, healthy, start=start,
                                                    stop=start + 2 * n))
     assert not rejected and estimates
+    offsets = monitor.source.offsets
     assert all((e.window_start_index - off) % n == 0 and e.window_start_index >= start
-               for e, off in ((e, min(monitor.offsets, key=lambda o: (e.window_start_index - o)
-                                       % n)) for e in estimates))
+               for e, off in ((e, min(offsets, key=lambda o: (e.window_start_index - o) % n))
+                              for e in estimates))
     assert all(e.fit.dominant_order == pytest.approx(0.5) for e in estimates)
 
 
 def test_producer_restart_discards_transient(plan, healthy_run):
-    offsets = monitor.source.offsets
     force, healthy, _, _ = healthy_run
     n = plan.samples_per_period
     monitor = OrderMonitor(fast())
