@@ -34,7 +34,7 @@ STAMP_MSGS := $(VENV)/.stamp-msgs
 STAMP_PKG := $(VENV)/.stamp-fracmon
 MSG_INPUTS := msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/pyproject.toml \
 	msg_defs/msg $(wildcard msg_defs/msg/*.msg)
-PKG_INPUTS := setup.py setup.cfg pyproject.toml package.xml resource/fracmon_ros \
+PKG_INPUTS := pyproject.toml ros_package/package.xml ros_package/resource/fracmon_ros \
 	tools/ros_prefix.py $(wildcard config/*.yaml) $(wildcard launch/*.xml)
 
 .PHONY: help venv test demo bench clean
@@ -68,7 +68,7 @@ $(STAMP_MSGS): $(STAMP_DEPS) $(MSG_INPUTS)
 # 3. fracmon_ros itself, editable, and the venv made a ROS 2 install prefix like a colcon
 #    install space (tools/ros_prefix.py): lib/fracmon_ros/<node> for `ros2 run` and launch_ros,
 #    share/fracmon_ros/{package.xml,config,launch} and the ament index marker linked into the
-#    repository (an editable install skips setup.py's data_files), setup.sh / local_setup.sh,
+#    repository (an editable install skips the data files), setup.sh / local_setup.sh,
 #    and AMENT_PREFIX_PATH set by bin/activate.
 $(STAMP_PKG): $(STAMP_MSGS) $(PKG_INPUTS)
 	$(PIP) install -c $(CONSTRAINTS) --no-build-isolation -e .

@@ -17,7 +17,6 @@ and its services.  The messages are the ``.msg`` files of ``msg_defs/msg``, fiel
 from __future__ import annotations
 
 import argparse
-import ast
 import contextlib
 import importlib
 import math
@@ -25,6 +24,7 @@ import os
 import re
 import sys
 import tempfile
+import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,13 +69,14 @@ SPECIAL = {
 
 
 def executables() -> list[str]:
-    """The node executables ``setup.py`` installs (its ``NODES`` tuple), in its order."""
-    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
-    for node in tree.body:
-        if (isinstance(node, ast.Assign) and len(node.targets) == 1
-                and getattr(node.targets[0], "id", None) == "NODES"):
-            return list(ast.literal_eval(node.value))
-    raise LookupError("setup.py defines no NODES tuple")
+    """The node executables the package installs (the ``fracmon_ros.nodes.*`` console scripts
+    of ``pyproject.toml``), in its order."""
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))[
+        "project"]["scripts"]
+    nodes = [name for name, target in scripts.items() if target.startswith("fracmon_ros.nodes.")]
+    if not nodes:
+        raise LookupError("pyproject.toml names no node console scripts")
+    return nodes
 
 
 def node_specs() -> list[NodeSpec]:

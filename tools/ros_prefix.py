@@ -7,12 +7,12 @@ Run by ``make venv`` with the venv's Python after ``pip install -e .``::
 What ``ros2 run``, ``ros2 launch`` (launch_ros), ``ros2 pkg`` and ``ros2 interface`` look for,
 relative to the prefix ``sys.prefix``:
 
-- ``lib/fracmon_ros/<node>``: every node executable (links to the console scripts pip wrote into
-  ``bin/``; the node list is the installed ``fracmon_ros.nodes.*`` entry points);
+- ``lib/fracmon_ros/<exe>``: every executable, the nodes and ``fracmon``, as colcon installs
+  them (links to the console scripts pip wrote into ``bin/`` for the installed entry points);
 - ``share/fracmon_ros/{package.xml,config/*.yaml,launch/*.launch.xml}`` and the ament index
   marker ``share/ament_index/resource_index/packages/fracmon_ros`` (links to the repository's
-  files, like ``colcon build --symlink-install``: an editable install skips setup.py's
-  ``data_files``);
+  files, like ``colcon build --symlink-install``: an editable install skips the
+  data files);
 - ``local_setup.sh``/``setup.sh`` (and ``.bash``/``.zsh`` wrappers) that put the prefix on
   ``AMENT_PREFIX_PATH``, ``CMAKE_PREFIX_PATH`` and ``PATH``, for a ROS user to source, and the
   same lines in ``bin/activate`` (undone by ``deactivate``).
@@ -32,8 +32,8 @@ REPO = Path(__file__).resolve().parent.parent
 PREFIX = Path(sys.prefix)
 
 SHARE_LINKS = {
-    f"share/ament_index/resource_index/packages/{PACKAGE}": f"resource/{PACKAGE}",
-    f"share/{PACKAGE}/package.xml": "package.xml",
+    f"share/ament_index/resource_index/packages/{PACKAGE}": f"ros_package/resource/{PACKAGE}",
+    f"share/{PACKAGE}/package.xml": "ros_package/package.xml",
 }
 """Install-prefix path → repository file it links to."""
 
@@ -50,12 +50,11 @@ ACTIVATE_END = "# <<< fracmon_ros <<<"
 DEACTIVATE_LINE = '    _fracmon_ros_deactivate 2> /dev/null || true  # fracmon_ros'
 
 
-def node_executables() -> dict[str, Path]:
-    """Node name → the console script pip installed for it (``fracmon_ros.nodes.<node>``)."""
+def executables() -> dict[str, Path]:
+    """Executable name → the console script pip installed for it."""
     scripts = PREFIX / "bin"
     return {ep.name: scripts / ep.name
-            for ep in distribution(PACKAGE).entry_points
-            if ep.group == "console_scripts" and ep.value.startswith(f"{PACKAGE}.nodes.")}
+            for ep in distribution(PACKAGE).entry_points if ep.group == "console_scripts"}
 
 
 def _link(path: Path, target: Path) -> None:
@@ -66,9 +65,9 @@ def _link(path: Path, target: Path) -> None:
 
 
 def link_executables() -> list[str]:
-    """``lib/fracmon_ros/<node>`` for every node; returns the node names."""
+    """``lib/fracmon_ros/<exe>`` for every executable; returns their names."""
     libexec = PREFIX / "lib" / PACKAGE
-    nodes = node_executables()
+    nodes = executables()
     for stale in libexec.glob("*") if libexec.is_dir() else ():
         if stale.is_symlink() and stale.name not in nodes:
             stale.unlink()

@@ -16,18 +16,19 @@ import pytest
 PREFIX = Path(sys.prefix)
 REPO = Path(__file__).resolve().parents[2]
 INDEX = PREFIX / "share" / "ament_index" / "resource_index"
-NODES = sorted(ep.name for ep in distribution("fracmon_ros").entry_points
-               if ep.group == "console_scripts" and ep.value.startswith("fracmon_ros.nodes."))
+SCRIPTS = sorted(ep.name for ep in distribution("fracmon_ros").entry_points
+                 if ep.group == "console_scripts")
 
 
-def test_every_node_is_an_executable_in_lib():
+def test_every_executable_is_in_lib():
     """``ros2 run fracmon_ros X`` and ``Node(package='fracmon_ros', executable='X')`` look in
-    ``<prefix>/lib/fracmon_ros``; the executables there are exactly the nodes."""
-    assert set(NODES) >= {"network_sim", "sweep_excitation", "identifier", "recorder",
-                          "bag_player", "walker_sim"}
+    ``<prefix>/lib/fracmon_ros``; the executables there are exactly the package's console
+    scripts (the nodes and ``fracmon``), as colcon installs them."""
+    assert set(SCRIPTS) >= {"fracmon", "network_sim", "sweep_excitation", "identifier",
+                            "recorder", "bag_player", "walker_sim"}
     libexec = PREFIX / "lib" / "fracmon_ros"
-    assert sorted(p.name for p in libexec.iterdir()) == NODES
-    for name in NODES:
+    assert sorted(p.name for p in libexec.iterdir()) == SCRIPTS
+    for name in SCRIPTS:
         exe = libexec / name
         assert exe.is_file() and os.access(exe, os.X_OK), exe
 
@@ -36,7 +37,8 @@ def test_share_directory_and_index():
     assert (INDEX / "packages" / "fracmon_ros").is_file()
     assert (INDEX / "packages" / "fracmon_msgs").is_file()
     share = PREFIX / "share" / "fracmon_ros"
-    assert (share / "package.xml").read_bytes() == (REPO / "package.xml").read_bytes()
+    assert (share / "package.xml").read_bytes() == (
+        REPO / "ros_package" / "package.xml").read_bytes()
     for pattern, sub in (("config/*.yaml", "config"), ("launch/*.launch.xml", "launch")):
         expected = sorted(p.name for p in REPO.glob(pattern))
         assert expected, pattern
