@@ -40,6 +40,7 @@ from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
 from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.identification.fit import order_grid
+from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
@@ -153,6 +154,26 @@ PARAMS = (
           "dropped (counted, reported).", low=1, high=1000000),
     _config_param("max_block_samples", "Longest block accepted (samples); longer ones are "
                   "rejected as too_long.", low=1, high=1 << 26),
+    Param("excitation", "planned", "planned: measure on the plan published on excitation/plan "
+          "(multisine, stepped sine or chirp); unplanned: H1 with Welch averaging of whatever "
+          "force arrives (broadband or operational), plans ignored.",
+          choices=("planned", "unplanned")),
+    _config_param("chirp_bands_per_decade", "Chirp plans: log-spaced bands per decade the "
+                  "response is reported on.", low=1, high=100),
+    _config_param("unplanned_segment_samples", "Unplanned: samples per Welch segment (sets the "
+                  "resolution 2π/(L·Δt)).", low=16, high=1 << 24),
+    _config_param("unplanned_segments", "Unplanned: segments per window (50 % overlapped).",
+                  low=2, high=10000),
+    _config_param("unplanned_min_coherence", "Unplanned: lines fitted need at least this "
+                  "coherence in the first window.", low=0.0, high=1.0),
+    _config_param("unplanned_max_drop_db", "Unplanned: lines fitted are excited at most this "
+                  "far below the median excited line.", low=0.0, high=200.0),
+    _config_param("unplanned_lines_per_decade", "Unplanned: lines kept per decade (log "
+                  "thinning).", low=1, high=10000),
+    Param("unplanned_band_low", 0.0, "Unplanned: lowest line fitted (rad/s); 0 = no limit.",
+          low=0.0, high=1e9),
+    Param("unplanned_band_high", 0.0, "Unplanned: highest line fitted (rad/s); 0 = no limit.",
+          low=0.0, high=1e9),
     *NETWORK_PARAMS,
 )
 
@@ -167,8 +188,10 @@ def monitor_config(p) -> MonitorConfig:
     # each value as its field's type (a params file may give 4 for 4.0)
     same = {s.name: type(getattr(_DEFAULTS, s.name))(getattr(p, s.name))
             for s in PARAMS if isinstance(s, _ConfigParam)}
+    low, high = float(p.unplanned_band_low), float(p.unplanned_band_high)
+    band = (low or 1e-300, high or 1e300) if low or high else None
     return MonitorConfig(**same, hold=None if p.hold == "none" else str(p.hold),
-                         network=str(p.network_name), network_spec=spec)
+                         network=str(p.network_name), network_spec=spec, unplanned_band=band)
 
 
 class IdentifierNode(Node):
@@ -184,6 +207,8 @@ class IdentifierNode(Node):
                 f"baseline loaded from {self.baseline_path}: dominant order "
                 f"{baseline.dominant_order:.3g}, mean order {baseline.mean_order:.3f}")
         self.monitor = OrderMonitor(monitor_config(self.p), baseline)
+        self.unplanned = self.monitor.unplanned = self.p.excitation == "unplanned"
+        self.signatures_pending = self.unplanned
         self.snapshot = MonitorSnapshot(Counter())
         self.last_valid_wall: float | None = None
         self.last_arrival_wall: float | None = None
@@ -246,6 +271,9 @@ class IdentifierNode(Node):
             det.magnitude_deadband_db = cfg.magnitude_deadband_db
 
     def _plan(self, msg: ExcitationPlan) -> None:
+        if self.unplanned:
+            self.monitor.counters["ignored_plans"] += 1
+            return
         try:
             plan = plan_from_msg(msg)
             if not self.network and msg.header.frame_id:
@@ -260,21 +288,33 @@ class IdentifierNode(Node):
             self._take_snapshot()
             return
         if new and self.p.classification == "model":
-            self._signatures(plan)
+            self._signatures(self.monitor.lines)
         if new:
             for out in self.monitor.replay_early():
                 self._report_block(out)
+            lines = self.monitor.lines
+            every = self.monitor.source.window_samples * plan.sample_period
+            if isinstance(plan, Multisine):
+                every /= self.monitor.config.hops * self.monitor.config.window_periods
             self.get_logger().info(
-                f"plan {msg.plan_id}: {plan.frequencies.size} lines "
-                f"{plan.frequencies[0]:.4g}…{plan.frequencies[-1]:.4g} rad/s, period "
-                f"{plan.period:.6g} s; estimates every {plan.period / self.monitor.config.hops:.4g}"
-                " s of sample time")
+                f"plan {msg.plan_id} ({type(plan).__name__}): {lines.size} lines "
+                f"{lines[0]:.4g}…{lines[-1]:.4g} rad/s, period {plan.period:.6g} s; "
+                f"estimates every {every:.4g} s of sample time")
         self._take_snapshot()
 
-    def _signatures(self, plan) -> None:
+    def _start_unplanned(self, sample_period: float) -> None:
+        """No plan: H1 by Welch averaging on whatever force arrives (``excitation: unplanned``)."""
+        self.monitor.set_unplanned(sample_period)
+        src = self.monitor.source
+        self.get_logger().info(
+            f"unplanned excitation: H1 on windows of {src.window_samples} samples "
+            f"({src.window_samples * sample_period:.4g} s), an estimate every "
+            f"{src.hop * sample_period:.4g} s; lines fixed by the first window's coherence")
+
+    def _signatures(self, lines) -> None:
         model = network_model(self.p)
         cfg = self.monitor.config
-        sigs = model_signatures(model.compliance, plan.frequencies, model.input_address,
+        sigs = model_signatures(model.compliance, lines, model.input_address,
                                 resolution=cfg.resolution, max_order=cfg.max_order,
                                 tie_ratio=cfg.tie_ratio)
         self.monitor.set_signatures(sigs)
@@ -285,12 +325,18 @@ class IdentifierNode(Node):
 
     def _ingest(self, msg: SampleBlock, arrival: float) -> None:
         block = block_from_msg(msg)
+        if self.unplanned and self.monitor.source is None:
+            self._start_unplanned(block.sample_period)
         out = self.monitor.ingest(block)
+        if self.unplanned and self.signatures_pending and self.monitor.source.lines is not None:
+            self.signatures_pending = False  # the first window fixed the lines
+            if self.p.classification == "model":
+                self._signatures(self.monitor.source.line_frequencies)
         for end in out.completed:
             self.arrivals[end] = arrival
         if out.rejected is None and not out.deferred:
             self.newest_sample_time = self.monitor.plan_start_time + (
-                self.monitor.expected_index - 1) * self.monitor.plan.sample_period
+                self.monitor.expected_index - 1) * self.monitor.source.sample_period
         self._report_block(out)
 
     def _report_block(self, out) -> None:
@@ -322,7 +368,7 @@ class IdentifierNode(Node):
 
     def _forget_unqueued(self) -> None:
         """Drop the arrival times of windows no longer queued (estimated or skipped)."""
-        queued = {end for end, _ in self.monitor.windows}
+        queued = {w.end for w in self.monitor.windows}
         self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
 
     def _publish(self, out) -> None:

@@ -25,7 +25,7 @@ from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleB
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.diagnosis.alerts import Alert
-from fracmon_ros.core.errors import InputDataError
+from fracmon_ros.core.errors import FracmonError, InputDataError
 from fracmon_ros.core.identification.order_spectrum import unwrapped_phase
 from fracmon_ros.core.online.monitor import Block, EstimateResult
 
@@ -155,23 +155,60 @@ def plan_msg(plan, kind: str = "multisine", plan_id: int = 0, start_time: float 
 
 
 def plan_from_msg(msg: ExcitationPlan):
-    """The core Multisine of a plan message; InputDataError (with the reason) for other kinds or an
-    inconsistent plan."""
-    from fracmon_ros.core.measurement.excitation import Multisine
+    """The core plan of a plan message (Multisine, SteppedSine or LogChirp); InputDataError with
+    the reason for an inconsistent one.
 
-    if msg.kind != ExcitationPlan.KIND_MULTISINE:
-        raise InputDataError(f"plan kind {msg.kind} is not a multisine; the identifier needs a "
-                             "multisine excitation")
-    n = int(msg.samples_per_period)
+    A stepped sine's message carries the mean dwell (``dwell_time``) and the sweep (``period``)
+    only, not each line's dwell and settling periods: they are recovered as the same number of
+    periods for every line (what ``sweep_excitation`` sends), and refused when that does not
+    reproduce both numbers to the sample.
+    """
+    from fracmon_ros.core.measurement.excitation import LogChirp, Multisine, SteppedSine
+
     dt = float(msg.sample_period)
-    if n < 3 or not (math.isfinite(dt) and dt > 0):
-        raise InputDataError(f"plan with {n} samples per period of {dt} s")
-    period = n * dt
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputDataError(f"plan with sample period {dt} s")
     w = np.frombuffer(msg.frequencies, dtype=np.float64) if len(msg.frequencies) else np.zeros(0)
-    h = np.rint(w * period / (2 * math.pi)).astype(np.int64)
-    plan = Multisine(w.copy(), h, np.array(msg.amplitudes, dtype=float),
-                     np.array(msg.phases, dtype=float), period, dt, n)
-    return plan
+    if msg.kind == ExcitationPlan.KIND_MULTISINE:
+        n = int(msg.samples_per_period)
+        if n < 3:
+            raise InputDataError(f"plan with {n} samples per period of {dt} s")
+        period = n * dt
+        h = np.rint(w * period / (2 * math.pi)).astype(np.int64)
+        return Multisine(w.copy(), h, np.array(msg.amplitudes, dtype=float),
+                         np.array(msg.phases, dtype=float), period, dt, n)
+    if msg.kind == ExcitationPlan.KIND_CHIRP:
+        amplitude = float(msg.amplitudes[0]) if len(msg.amplitudes) else float("nan")
+        plan = LogChirp(float(msg.chirp_f0), float(msg.chirp_f1), float(msg.period), amplitude,
+                        dt)
+        if plan.samples_per_period != int(msg.samples_per_period):
+            raise InputDataError(f"chirp plan: {msg.samples_per_period} samples per period, but "
+                                 f"a period of {msg.period} s at {dt} s has "
+                                 f"{plan.samples_per_period}")
+        return plan
+    if msg.kind != ExcitationPlan.KIND_STEPPED_SINE:
+        raise InputDataError(f"plan kind {msg.kind} is none of multisine (0), stepped sine (1), "
+                             "chirp (2)")
+    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise InputDataError("stepped-sine plan without valid line frequencies")
+    periods = 2 * math.pi / w
+    amplitudes = np.array(msg.amplitudes, dtype=float)
+    dwell0 = float(msg.dwell_time) / float(np.mean(periods))
+    for digits in range(7):  # the coarsest numbers of periods that give the message's times
+        dwell = round(dwell0, digits)
+        dwell_total = float(np.sum(np.round(dwell * periods / dt))) * dt
+        settle = round(max(float(msg.period) - dwell_total, 0.0) / float(np.sum(periods)), digits)
+        try:
+            plan = SteppedSine(w.copy(), amplitudes, np.full(w.size, dwell),
+                               np.full(w.size, settle), dt)
+        except FracmonError:
+            continue
+        if abs(plan.period - float(msg.period)) <= dt / 2 and abs(
+                float(np.mean(plan.dwell_samples)) * dt - float(msg.dwell_time)) <= 1e-9 * dt:
+            return plan
+    raise InputDataError("stepped-sine plan: its lines' dwell and settling times differ from "
+                         "line to line, which the plan message cannot carry (it holds their "
+                         "mean only)")
 
 
 def estimate_msg(result: EstimateResult, network: str = "",

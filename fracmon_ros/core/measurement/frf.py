@@ -65,6 +65,7 @@ __all__ = [
     "Hold",
     "NoiseMethod",
     "StreamingMultisineFRF",
+    "chirp_band_centres",
     "estimate_frf_chirp",
     "estimate_frf_stepped",
     "estimate_multisine_frf",
@@ -523,6 +524,21 @@ def estimate_frf_stepped(
 
 
 # --------------------------------------------------------------------------- log chirp
+def _chirp_harmonics(plan: LogChirp) -> npt.NDArray[np.int64]:
+    """Harmonics of ``2π/T`` inside the sweep that the period's DFT resolves (1 … N/2)."""
+    harm = plan.band_harmonics()
+    return harm[(harm >= 1) & (2 * harm < plan.samples_per_period)]
+
+
+def chirp_band_centres(plan: LogChirp, bands: int | npt.ArrayLike) -> FloatArray:
+    """The frequencies (rad/s) :func:`estimate_frf_chirp` reports with ``bands`` (per decade,
+    or the centres themselves) for ``plan``."""
+    w_h = _TWO_PI * _chirp_harmonics(plan) / plan.period
+    if w_h.size == 0:
+        raise ConfigurationError("the chirp has no harmonic inside its sweep")
+    return _band_centres(bands, float(w_h[0]), float(w_h[-1]))
+
+
 def _band_centres(bands: int | npt.ArrayLike, lo: float, hi: float) -> FloatArray:
     if np.ndim(bands) == 0:
         per_decade = _check_index(bands, "bands")
@@ -585,8 +601,7 @@ def estimate_frf_chirp(
     deg = _check_index(degree, "degree")
     if deg < 0:
         raise ConfigurationError(f"degree must be ≥ 0, got {degree!r}")
-    harm = plan.band_harmonics()
-    harm = harm[(harm >= 1) & (2 * harm < n)]
+    harm = _chirp_harmonics(plan)
     w_h = _TWO_PI * harm / plan.period
     hold_h = hold_response(w_h, plan.sample_period, hold)
     fp = np.empty((len(windows), harm.size), dtype=complex)

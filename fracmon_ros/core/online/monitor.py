@@ -110,7 +110,13 @@ from fracmon_ros.core.online.block_guard import (
     BlockVerdict,
     GuardLimits,
 )
-from fracmon_ros.core.online.windows import Window, WindowSettings, WindowSource, window_source
+from fracmon_ros.core.online.windows import (
+    Window,
+    WindowSettings,
+    WindowSource,
+    plan_lines,
+    window_source,
+)
 
 Plan = Multisine | SteppedSine | LogChirp
 """The excitation plans the monitor measures on (no plan: :meth:`OrderMonitor.set_unplanned`)."""
@@ -278,6 +284,11 @@ class OrderMonitor:
         self.plan: Plan | None = None
         self.plan_id: int | None = None
         self.plan_start_time = 0.0
+        self.lines: np.ndarray | None = None
+        """The lines (rad/s) of the plan's windows (None: no plan, or not known yet)."""
+        self.unplanned = False
+        """No plan is expected: :meth:`set_unplanned` (a node may set it before the first block,
+        whose sample period the source needs)."""
         self.source: WindowSource | None = None
         """Where the windows come from (:mod:`.windows`): the plan's, or H1 with no plan."""
         self.fixed_baseline = baseline is not None
@@ -355,17 +366,19 @@ class OrderMonitor:
             if (plan_id is not None and plan_id == self.plan_id and same) or (
                     plan_id is None and same):
                 return False
-        if self.baseline is not None and not _lines_match(plan, self.baseline):
+        lines = plan_lines(plan, self.config.window_settings)
+        if self.baseline is not None and not _lines_match(lines, self.baseline):
             if self.fixed_baseline:
                 raise ConfigurationError(
                     f"the loaded baseline has {self.baseline.frequencies.size} lines "
                     f"{_band(self.baseline.frequencies)}, the excitation plan "
-                    f"{np.size(plan.frequencies)} lines {_band(plan.frequencies)}")
+                    f"{lines.size} lines {_band(lines)}")
             self._relearn()
-        if self.plan is None or not _same_lines(plan, self.plan):
+        if self.plan is None or not _same_lines(lines, self.lines):
             self.band, self._band_tried, self.candidates = None, False, None
             self._band_search = None
         self.plan, self.plan_id, self.plan_start_time = plan, plan_id, float(start_time)
+        self.lines = lines
         self.source = window_source(plan, self.config.window_settings)
         self.guard.start(plan.sample_period)
         self.windows.clear()
@@ -378,7 +391,8 @@ class OrderMonitor:
         if self.baseline is not None and not self.fixed_baseline:
             self._relearn()
         self.band, self._band_tried, self.candidates, self._band_search = None, False, None, None
-        self.plan, self.plan_id, self.plan_start_time = None, None, 0.0
+        self.plan, self.plan_id, self.plan_start_time, self.lines = None, None, 0.0, None
+        self.unplanned = True
         self.source = window_source(None, self.config.window_settings, sample_period)
         self.guard.start(sample_period)
         self.windows.clear()
@@ -653,12 +667,8 @@ def _band(w) -> str:
     return f"{w.min():.4g}…{w.max():.4g} rad/s" if w.size else "(none)"
 
 
-def _lines_match(plan, baseline: Baseline) -> bool:
-    """The plan's lines are the baseline's (a chirp's bands are known only from its windows:
-    not a match)."""
-    if getattr(plan, "frequencies", None) is None:
-        return False
-    w = np.sort(np.asarray(plan.frequencies, float))
+def _lines_match(lines: np.ndarray, baseline: Baseline) -> bool:
+    w = np.sort(np.asarray(lines, float))
     return w.size == baseline.frequencies.size and bool(
         np.allclose(w, baseline.frequencies, rtol=1e-6))
 
@@ -673,11 +683,9 @@ def _same_plan(a, b) -> bool:
             and abs(a.sample_period - b.sample_period) <= 1e-15)
 
 
-def _same_lines(a, b) -> bool:
-    if getattr(a, "frequencies", None) is None or getattr(b, "frequencies", None) is None:
-        return type(a) is type(b) and a == b
-    return (np.size(a.frequencies) == np.size(b.frequencies)
-            and np.allclose(a.frequencies, b.frequencies, rtol=1e-12))
+def _same_lines(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return (a is not None and b is not None and np.size(a) == np.size(b)
+            and bool(np.allclose(a, b, rtol=1e-12)))
 
 
 def _spectrum(w, g, sm, sp) -> OrderSpectrum | None:

@@ -28,7 +28,6 @@ import numpy as np
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES, LEVEL_OK, LEVEL_WARN, Alert
 from fracmon_ros.core.diagnosis.detection import Assessment, Baseline
 from fracmon_ros.core.diagnosis.localization import Localization
-from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.online.block_guard import REJECT_REASONS
 from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor
 
@@ -53,7 +52,10 @@ class MonitorSnapshot:
     baseline: Baseline | None = None
     alert: Alert | None = None
     active: bool = False
-    plan: Multisine | None = None
+    lines: np.ndarray | None = None
+    """The lines the windows are measured on (None: no plan yet, or not fixed yet)."""
+    unplanned: bool = False
+    """No plan is expected (the monitor estimates by H1 whatever arrives)."""
     localization: Localization | None = None
     learned: int = 0
     to_learn: int = 0
@@ -75,7 +77,8 @@ class MonitorSnapshot:
         last = monitor.last_estimate
         return cls(
             Counter(monitor.counters), last, None if det is None else det.last,
-            monitor.baseline, monitor.last_alert, monitor.active, monitor.plan,
+            monitor.baseline, monitor.last_alert, monitor.active, _lines(monitor),
+            monitor.unplanned,
             monitor.last_localization, monitor.learner.count - monitor.learner.remaining,
             monitor.learner.count, float(lat[-1]), float(np.median(lat)),
             float(np.percentile(lat, 99)), max_latency if latencies else float("nan"),
@@ -115,7 +118,7 @@ class StatusReport:
 
 def _estimate_values(snap: MonitorSnapshot) -> dict[str, object]:
     values: dict[str, object] = {}
-    last, loc, plan = snap.last, snap.localization, snap.plan
+    last, loc, lines = snap.last, snap.localization, snap.lines
     if last is not None:
         values.update(order=last.fit.dominant_order, mean_order=last.fit.mean_order,
                       J=last.fit.J, band_low=float(last.fit.frequencies.min()),
@@ -139,9 +142,8 @@ def _estimate_values(snap: MonitorSnapshot) -> dict[str, object]:
     if loc is not None:
         values["suspected_components"] = ", ".join(
             f"{c.component} x{c.factor:.3g} ({c.likelihood:.2f})" for c in loc.top(3))
-    elif plan is not None:
-        values.update(band_low=float(plan.frequencies.min()),
-                      band_high=float(plan.frequencies.max()))
+    elif lines is not None and np.size(lines):
+        values.update(band_low=float(np.min(lines)), band_high=float(np.max(lines)))
     base = snap.baseline
     if base is not None:
         values.update(baseline_order=base.dominant_order, baseline_mean_order=base.mean_order)
@@ -178,7 +180,7 @@ def _stale(snap: MonitorSnapshot, node: NodeState, now: float) -> str | None:
     if not (arrived is None or now - arrived > after or (
             queued == 0 and (valid is None or now - valid > after))):
         return None
-    if snap.plan is None:
+    if snap.lines is None and not snap.unplanned:
         return "no excitation plan yet"
     if arrived is None:
         return "no response blocks yet"
@@ -216,3 +218,10 @@ def identifier_status(snap: MonitorSnapshot, node: NodeState, now: float) -> Sta
     if problems:
         return StatusReport(LEVEL_WARN, f"{text}; " + "; ".join(problems), values, reported)
     return StatusReport(LEVEL_OK, text, values, reported)
+
+
+def _lines(monitor: OrderMonitor) -> np.ndarray | None:
+    """The plan's lines, or with no plan those the first window fixed (None before)."""
+    if monitor.lines is not None:
+        return monitor.lines
+    return getattr(monitor.source, "line_frequencies", None)

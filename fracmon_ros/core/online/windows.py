@@ -43,12 +43,13 @@ from fracmon_ros.core.measurement.excitation import LogChirp, Multisine, Stepped
 from fracmon_ros.core.measurement.frf import (
     FrequencyResponse,
     StreamingMultisineFRF,
+    chirp_band_centres,
     estimate_frf_chirp,
     estimate_frf_stepped,
 )
 
 __all__ = ["Window", "WindowSource", "WindowSettings", "MultisineWindows", "SweepWindows",
-           "BroadbandWindows", "window_source"]
+           "BroadbandWindows", "window_source", "plan_lines"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,6 +208,8 @@ class BroadbandWindows:
         self.lines: np.ndarray | None = None
         """Mask (over the Welch bins) of the lines fitted: the first window's selection."""
         self.band: tuple[float, float] | None = None
+        self.line_frequencies: np.ndarray | None = None
+        """The fitted lines (rad/s), once the first window fixed them."""
         self.stream = StreamingWelchFRF(
             self.sample_period, self.window_samples, seg, self.hop, hold=settings.hold,
             min_coherence=settings.unplanned_min_coherence,
@@ -233,6 +236,7 @@ class BroadbandWindows:
                     continue  # nothing coherent yet: wait for a window with lines to fit
                 self.lines = w.selection.mask.copy()
                 self.band = (w.selection.low, w.selection.high)
+                self.line_frequencies = w.estimate.frf.frequencies[self.lines]
             frf = w.estimate.frf
             keep = self.lines
             response = FrequencyResponse(frf.frequencies[keep], frf.response[keep],
@@ -255,3 +259,11 @@ def window_source(plan: Multisine | SteppedSine | LogChirp | None, settings: Win
     if isinstance(plan, (SteppedSine, LogChirp)):
         return SweepWindows(plan, settings, base)
     raise ConfigurationError(f"no window source for a {type(plan).__name__} plan")
+
+
+def plan_lines(plan: Multisine | SteppedSine | LogChirp, settings: WindowSettings) -> np.ndarray:
+    """The lines (rad/s) every window of ``plan`` reports: a multisine's or stepped sine's own,
+    a chirp's band centres."""
+    if isinstance(plan, LogChirp):
+        return chirp_band_centres(plan, settings.chirp_bands_per_decade)
+    return np.asarray(plan.frequencies, dtype=float)

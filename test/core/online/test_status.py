@@ -30,13 +30,19 @@ def _node(arrival=NOW - 0.1, valid=NOW - 0.1, queued=0, **kw) -> NodeState:
 
 
 def _snap(**kw) -> MonitorSnapshot:
-    base = dict(counters=Counter(), plan=PLAN, learned=1, to_learn=3)
+    base = dict(counters=Counter(), lines=PLAN.frequencies, learned=1, to_learn=3)
     return MonitorSnapshot(**(base | kw))
 
 
 def test_stale_before_the_plan():
-    report = identifier_status(_snap(plan=None), _node(arrival=None, valid=None), NOW)
+    report = identifier_status(_snap(lines=None), _node(arrival=None, valid=None), NOW)
     assert (report.level, report.message) == (LEVEL_STALE, "no excitation plan yet")
+
+
+def test_stale_without_a_plan_waits_for_blocks_not_for_a_plan():
+    report = identifier_status(_snap(lines=None, unplanned=True),
+                               _node(arrival=None, valid=None), NOW)
+    assert (report.level, report.message) == (LEVEL_STALE, "no response blocks yet")
 
 
 def test_stale_before_the_first_block():
