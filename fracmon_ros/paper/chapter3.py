@@ -47,6 +47,7 @@ from fracmon_ros.core.networks.tree import (
 from fracmon_ros.core.simulation.simulator import simulate
 
 from .chapter4 import TREE_BAND, identify, tree_case
+from .chapter5 import local_order
 from .report import PartWriter, bode_axes, bode_grid, db, fmt, part, phase_deg, plt
 
 __all__ = ["TREE_BAND", "tree_band_table", "band_width_fit", "RootMotionRun",
@@ -441,11 +442,6 @@ def infinite_tree_admittance(s: np.ndarray, k: float = 2.0, b: float = 1.0,
     return series(k1, y_inf) + series(b1, y_inf)
 
 
-def _local_order(y: np.ndarray) -> np.ndarray:
-    """Phase-implied order of the compliance ``1/Y``: −phase/90°."""
-    return -np.degrees(np.angle(1.0 / y)) / 90.0
-
-
 @part("ch3-infinite", "Infinite tree with its first layer changed")
 def part_infinite(out: PartWriter) -> None:
     """The infinite tree with its first spring or damper sent to 0 or ∞ and swept."""
@@ -460,7 +456,7 @@ def part_infinite(out: PartWriter) -> None:
         y = infinite_tree_admittance(s, k, b, fk, fb)
         ax.mag.plot(w, db(1 / y), label=label)
         ax.phase.plot(w, phase_deg(1 / y), label=label)
-        order = _local_order(y)
+        order = local_order(1.0 / y)
         rows.append([label, fmt(order[0], 3), fmt(order[np.argmin(np.abs(w - k / b))], 3),
                      fmt(order[-1], 3)])
     ax.mag.legend(fontsize=8)
@@ -481,7 +477,7 @@ def part_infinite(out: PartWriter) -> None:
             fk, fb = (f, 1.0) if element == "spring" else (1.0, f)
             y = infinite_tree_admittance(1j * w_wide, k, b, fk, fb)
             axes[0, col_idx].plot(w_wide, db(1 / y), color=col, label=f"×{f:g}")
-            axes[1, col_idx].plot(w_wide, _local_order(y), color=col)
+            axes[1, col_idx].plot(w_wide, local_order(1.0 / y), color=col)
         axes[0, col_idx].set_title(f"first {element} × 10^−4 … 10^4", fontsize=9)
         axes[1, col_idx].axhline(0.5, color="k", lw=0.6, ls=":")
     axes[0, 1].legend(fontsize=7, ncol=3)
