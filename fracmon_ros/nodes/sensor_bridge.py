@@ -226,3 +226,7 @@ class SensorBridgeNode(Node):
 
 def main(args=None) -> int:
     return run_node(SensorBridgeNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
