@@ -67,16 +67,16 @@ def _link(path: Path, target: Path) -> None:
 def link_executables() -> list[str]:
     """``lib/fracmon_ros/<exe>`` for every executable; returns their names."""
     libexec = PREFIX / "lib" / PACKAGE
-    nodes = executables()
+    scripts = executables()
     for stale in libexec.glob("*") if libexec.is_dir() else ():
-        if stale.is_symlink() and stale.name not in nodes:
+        if stale.is_symlink() and stale.name not in scripts:
             stale.unlink()
-    for name, script in sorted(nodes.items()):
+    for name, script in sorted(scripts.items()):
         if not os.access(script, os.X_OK):
             raise SystemExit(f"error: {script} is not an executable: is {PACKAGE} installed "
                              "into this venv?")
         _link(libexec / name, Path(os.path.relpath(script, libexec)))
-    return sorted(nodes)
+    return sorted(scripts)
 
 
 def link_share() -> None:
@@ -162,11 +162,11 @@ def patch_activate() -> None:
 
 
 def main() -> int:
-    nodes = link_executables()
+    names = link_executables()
     link_share()
     write_setup_files()
     patch_activate()
-    print(f"ROS prefix {PREFIX}: lib/{PACKAGE}/{{{','.join(nodes)}}}, share/{PACKAGE}, "
+    print(f"ROS prefix {PREFIX}: lib/{PACKAGE}/{{{','.join(names)}}}, share/{PACKAGE}, "
           "setup.sh, bin/activate")
     return 0
 
