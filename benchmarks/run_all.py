@@ -31,6 +31,7 @@ TITLES = {
     "localization": "Localisation and the order bootstrap",
     "recorder": "Recorder: loss under load and capacity",
     "load": "The graph under load: a saturated machine, many formations",
+    "excitation": "Detection delay by kind of excitation",
 }
 
 

@@ -10,13 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, add_measurement_noise
+from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
-from fracmon_ros.core.online.block_guard import Block
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
+from fracmon_ros.core.online.scenario import run_scenario
 from fracmon_ros.core.online.windows import BroadbandWindows, SweepWindows
-from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 pytestmark = pytest.mark.slow  # each case simulates and fits 40–80 min of sample time (2 s)
 
@@ -27,20 +26,11 @@ LINES = 10 ** (np.arange(13) / 5 - 0.8)  # 0.16 … 40 rad/s, 0.2 decade apart
 
 
 def _run(monitor: OrderMonitor, force: np.ndarray, inject: int, snr_db: float = 60.0):
-    """Simulate the tree on ``force`` (spring:1:1 = 0.1 from ``inject``), push it in blocks."""
-    sim = NetworkSimulator(tree_network(TREE), DT)
-    rng = np.random.default_rng(11)
-    estimates, alerts = [], []
-    for i in range(0, force.size, BLOCK):
-        if i == inject:
-            sim.set_network(tree_network(TREE.with_damage(["spring:1:1=0.1"])))
-        f = force[i:i + BLOCK]
-        x = add_measurement_noise(sim.step_block(f), snr_db, rng)
-        out = monitor.push(Block(i, DT, f, x, i * DT, i // BLOCK, "test"))
-        assert out.rejected is None
-        estimates += out.estimates
-        alerts += out.alerts
-    return estimates, alerts
+    """The tree on ``force``, spring:1:1 = 0.1 from sample ``inject``."""
+    out = run_scenario(monitor, force, DT, tree_network(TREE),
+                       tree_network(TREE.with_damage(["spring:1:1=0.1"])), inject, BLOCK,
+                       snr_db, seed=11)
+    return out.estimates, out.alerts
 
 
 def _check(estimates, alerts, inject: int, within: float):
