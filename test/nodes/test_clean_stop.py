@@ -4,8 +4,8 @@ process group); nothing is published after the context is shut down; the recorde
 complete (its summary written, metadata.yaml counting every message in the file).
 
 Each case runs one busy graph: a formation (excitation, simulator, identifier, recorder) under
-``/stop`` that has published estimates, the walker, and ``bag_player`` looping the committed
-bag; then the signal goes to all of them at once, as launch sends it."""
+``/stop`` that has published estimates, the walker, ``bag_player`` looping the committed bag and
+an idle ``sensor_bridge``; then the signal goes to all of them at once, as launch sends it."""
 
 from __future__ import annotations
 
@@ -49,6 +49,9 @@ def _start(spawn, bag: Path) -> dict:
         "bag_player": spawn(_node("bag_player") + [
             "-p", f"bag:={DATA / 'coverage_small'}", "-p", "loop:=true",
             "-r", "__ns:=/stop_player"], name="bag_player"),
+        # waiting for sensor messages (none come): its timers and diagnostics still run
+        "sensor_bridge": spawn(_node("sensor_bridge") + ["-r", "__ns:=/stop_bridge"],
+                               name="sensor_bridge"),
     }
 
 
