@@ -129,12 +129,6 @@ def _suspects(msg) -> str:
         msg.suspected_components, msg.estimated_factors, msg.likelihoods, strict=False))
 
 
-def _is_update(msg, earlier) -> bool:
-    """An alert re-published with a better localisation (same detection)."""
-    return any(a.level > 0 and a.detection_sample_time == msg.detection_sample_time
-               for a in earlier)
-
-
 def _draw_order_spectrum(estimates: list, n_baseline: int, path: Path) -> Path | None:
     """PNG of the local order across the band (phase and slope) of the last baseline estimate
     and of the last estimate, from the OrderEstimate fields: which band moved."""
@@ -233,7 +227,7 @@ def run(args: argparse.Namespace) -> int:
         watch.alerts.append(msg)
         if watch.alert_wall is None and msg.level > 0:
             watch.alert_wall = time.monotonic()
-        label = "UPDATE" if msg.level > 0 and _is_update(msg, watch.alerts[:-1]) else "ALERT"
+        label = "UPDATE" if msg.update_of else "ALERT"
         say(f"  {label} [{('OK', 'WARN', 'ERROR')[min(msg.level, 2)]}] {msg.kind_name}: "
             f"{msg.message}")
         if msg.suspected_components:
@@ -345,14 +339,14 @@ def run(args: argparse.Namespace) -> int:
             elif expected_kind is not None and watch.alerts[0].kind_name != expected_kind:
                 outcome = f"alert kind {watch.alerts[0].kind_name}, expected {expected_kind}"
             first = next((a for a in watch.alerts if a.level > 0), None)
-            if first is not None and first.suspected_components:
+            if first is not None and first.preliminary:
                 # the identifier localises again on the first window after the change and
-                # re-publishes the alert (same detection): wait up to two periods for it
+                # publishes an update of the alert: wait up to two periods for it
                 until = from_time(first.header.stamp) + 2 * (
                     watch.plan_period if math.isfinite(watch.plan_period) else 100.0)
                 spin_until(lambda: sample_now() >= until or any(
-                    _is_update(a, watch.alerts[:i]) for i, a in enumerate(watch.alerts)
-                    if a.level > 0), 30.0, "the localisation update")
+                    a.update_of == first.alert_id for a in watch.alerts),
+                    30.0, "the localisation update")
             spin_until(lambda: watch.applied_at is not None, 3.0, "damage_applied_at")
             spin(0.3)
         else:
@@ -398,7 +392,7 @@ def run(args: argparse.Namespace) -> int:
                     "suspected_components": list(a.suspected_components),
                     "estimated_factors": list(a.estimated_factors),
                     "likelihoods": list(a.likelihoods),
-                    "update": _is_update(a, alerts[:i])} for i, a in enumerate(alerts)],
+                    "update": a.update_of > 0} for a in alerts],
         "detection_delay_s": delay,
         "detection_delay_periods": (delay / watch.plan_period
                                     if delay is not None and watch.plan_period > 0 else None),

@@ -259,6 +259,8 @@ def estimate_msg(result: EstimateResult, network: str = "",
 
 
 def alert_msg(alert: Alert, network: str = "") -> DamageAlert:
+    """``DamageAlert`` of an :class:`~fracmon_ros.core.diagnosis.alerts.Alert`, provenance
+    fields included."""
     msg = DamageAlert()
     msg.header.stamp = to_time(alert.sample_time)
     msg.header.frame_id = network
@@ -274,5 +276,11 @@ def alert_msg(alert: Alert, network: str = "") -> DamageAlert:
     msg.estimated_factors = f64(alert.estimated_factors)
     msg.likelihoods = f64(alert.likelihoods)
     msg.detection_sample_time = float(alert.detection_sample_time)
+    msg.alert_id = int(alert.alert_id)
+    msg.update_of = int(alert.update_of)
+    msg.preliminary = bool(alert.preliminary)
+    msg.localization_window_start, msg.localization_window_end = (
+        float(t) for t in alert.localization_window)
+    msg.classification_source = alert.classification_source
     msg.message = alert.message
     return msg

@@ -48,5 +48,26 @@ float64[] likelihoods
 # Sample time at which the change was first detected (s).
 float64 detection_sample_time
 
+# Number of this alert, unique per identifier run, counting from 1.
+uint32 alert_id
+
+# 0 for a new alert; else the alert_id of the alert this one refines (the same
+# detection, same detection_sample_time, localised again from a later window).
+uint32 update_of
+
+# The localisation comes from a window that straddles the change (its factors
+# lie between the old and the new value): an update follows.
+bool preliminary
+
+# Sample time of the first and the last sample of the window the localisation
+# was made from (s); NaN when the alert carries no localisation.
+float64 localization_window_start
+float64 localization_window_end
+
+# Where kind comes from: "order_signature" (the signs of the order and magnitude
+# shifts), "localization" (the kind the localisation's candidates name) or
+# "none" (a return to the baseline).
+string classification_source
+
 # Human-readable summary.
 string message

@@ -209,10 +209,10 @@ def test_damage_alert(spawn, observer, overrides, no_band_overrides, damage, kin
     # a preliminary localisation (the window straddles the change) is re-published with that
     # of the first window after the change; an identifier that skipped stale windows may have
     # confirmed the detection on such a window already
-    if "preliminary" in alert.message:
+    if alert.preliminary:
         obs.spin_until(lambda: len(obs.alerts) >= 2, 60, "the localisation update", procs)
         update = obs.alerts[1]
-        assert update.message.startswith("update: ")
+        assert update.update_of == alert.alert_id and not update.preliminary
     else:
         update = alert
     assert update.detection_sample_time == alert.detection_sample_time

@@ -119,7 +119,9 @@ _FRF_RELATIVE = ("magnitude", "magnitude_uncertainty")
 _FRF_ABSOLUTE = ("phase", "local_order_phase", "local_order_slope")
 _EXACT_ALERT = ("stamp", "frame_id", "level", "kind", "kind_name", "baseline_order",
                 "current_order", "order_shift", "suspected_components",
-                "detection_sample_time")  # decisions, grid orders and their difference
+                "detection_sample_time", "alert_id", "update_of", "preliminary",
+                "localization_window_start", "localization_window_end",
+                "classification_source")  # decisions, grid orders and their difference, times
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 

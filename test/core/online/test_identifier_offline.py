@@ -121,9 +121,16 @@ def test_healthy_baseline_and_spring_alert(plan, healthy_run):
     assert len(alert.estimated_factors) == len(alert.likelihoods) == 3
     assert 0.1 <= dict(zip(alert.suspected_components, alert.estimated_factors,
                            strict=True))["spring:1:1"] < 0.5  # preliminary: a mixed window
-    assert "preliminary" in alert.message and "uncertainty test" in alert.message
+    assert alert.preliminary and "uncertainty test" in alert.message
+    assert (alert.alert_id, alert.update_of) == (1, 0)
+    assert (update.alert_id, update.update_of) == (2, alert.alert_id) and not update.preliminary
     assert update.detection_sample_time == alert.detection_sample_time
-    assert update.sample_time > alert.sample_time and update.message.startswith("update: ")
+    assert update.sample_time > alert.sample_time
+    # each localised from its own window: the first straddles the change, the second is after it
+    assert alert.localization_window[0] <= alert.detection_sample_time
+    assert alert.localization_window[1] == alert.sample_time
+    assert update.localization_window[0] > alert.detection_sample_time
+    assert update.localization_window[1] == update.sample_time
     assert update.suspected_components[0] == "spring:1:1"
     assert update.estimated_factors[0] == pytest.approx(0.1, rel=0.05)
     assert update.likelihoods[0] > 0.9

@@ -2,26 +2,26 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    fracmon.loss: '{"/coverage/damage_alert":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":2,"restarts":0,"undecodable":0},"/coverage/excitation/force":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":13,"restarts":0,"undecodable":0},"/coverage/excitation/plan":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":1,"restarts":0,"undecodable":0},"/coverage/order_estimate":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":11,"restarts":0,"undecodable":0},"/coverage/response":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":13,"restarts":0,"undecodable":0},"/diagnostics":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":73,"restarts":0,"undecodable":0},"/parameter_events":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":1,"restarts":0,"undecodable":0}}'
+    fracmon.loss: '{"/coverage/damage_alert":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":2,"restarts":0,"undecodable":0},"/coverage/excitation/force":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":12,"restarts":0,"undecodable":0},"/coverage/excitation/plan":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":1,"restarts":0,"undecodable":0},"/coverage/order_estimate":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":10,"restarts":0,"undecodable":0},"/coverage/response":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":12,"restarts":0,"undecodable":0},"/diagnostics":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":74,"restarts":0,"undecodable":0},"/parameter_events":{"before_start":0,"before_start_samples":0,"dds_lost":0,"lost":0,"lost_messages":0,"lost_samples":0,"received":1,"restarts":0,"undecodable":0}}'
     fracmon.recorder: /coverage/recorder
   duration:
-    nanoseconds: 18475441335
+    nanoseconds: 18529768235
   files:
   - duration:
-      nanoseconds: 18475441335
-    message_count: 114
+      nanoseconds: 18529768235
+    message_count: 112
     path: coverage_small.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797565961940168884
-  message_count: 114
+      nanoseconds_since_epoch: 1797574543196283715
+  message_count: 112
   relative_file_paths:
   - coverage_small.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797565961940168884
+    nanoseconds_since_epoch: 1797574543196283715
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 13
+  - message_count: 12
     topic_metadata:
       name: /coverage/excitation/force
       offered_qos_profiles:
@@ -44,7 +44,7 @@ rosbag2_bagfile_information:
       type: fracmon_msgs/msg/SampleBlock
       type_description_hash: 
         RIHS01_2922d3944f84b1f750dcf3eadf0bc3ff3c60abc66b0720a35ba224823158828c
-  - message_count: 13
+  - message_count: 12
     topic_metadata:
       name: /coverage/response
       offered_qos_profiles:
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: fracmon_msgs/msg/SampleBlock
       type_description_hash: 
         RIHS01_2922d3944f84b1f750dcf3eadf0bc3ff3c60abc66b0720a35ba224823158828c
-  - message_count: 73
+  - message_count: 74
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
@@ -199,6 +199,21 @@ rosbag2_bagfile_information:
           nsec: 854775807
           sec: 9223372036
         reliability: reliable
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: rcl_interfaces/msg/ParameterEvent
       type_description_hash: 
@@ -225,7 +240,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: fracmon_msgs/msg/DamageAlert
       type_description_hash: 
-        RIHS01_602ad4649f85271d0d9d8786634cd4ea9a91a8b92cc592eed6401f109b7fed35
+        RIHS01_b664c13f4e2d84deec409e6d3aa9edea671135921848b48ddd1a67ca89a9cbab
   - message_count: 1
     topic_metadata:
       name: /coverage/excitation/plan
@@ -249,7 +264,7 @@ rosbag2_bagfile_information:
       type: fracmon_msgs/msg/ExcitationPlan
       type_description_hash: 
         RIHS01_7e974c8dc8fe4ca8ade237c3ccee7a92a415ad19bcd5a9efdc39b46a5a7bfb08
-  - message_count: 11
+  - message_count: 10
     topic_metadata:
       name: /coverage/order_estimate
       offered_qos_profiles:
