@@ -34,6 +34,12 @@ balance of a tree needs spring and damper admittances of equal weight, and a spr
 raises the compliance order, while an extreme damper leaves the spring branch (order 0) in charge.
 The magnitude separates weakening from strengthening.
 
+The second classification, :func:`classify_localization`, reads the kind off a decisive
+localisation (the element and the direction of the factor of the candidates holding most of the
+likelihood); the online monitor uses it in place of the signs where it is decisive.  The alerts
+made from an assessment, their provenance fields and their text are
+:mod:`~fracmon_ros.core.diagnosis.alerts`.
+
 Everything here is plain Python/numpy; the identifier node calls exactly these functions.
 """
 

@@ -45,14 +45,14 @@ once per plan
   (:func:`~fracmon_ros.core.diagnosis.localization.localize`), with their factors and relative
   likelihoods.  The window that confirms a detection usually straddles the change (a mixture of
   the old and the new response: the right component, but a factor between the two), so that
-  localisation is marked preliminary; the first later window lying entirely after the window
-  where the change was first seen is localised again and published as an update of the same
-  alert (same ``detection_sample_time``, message starting ``update:``).  When the localisation
-  is decisive (candidates naming one kind hold ≥ 90 % of the likelihood, clear evidence of a
-  change, the best candidate identifiable) it also names the kind — a spring below its nominal
-  value is a stiffness loss, etc. — in place of the order/magnitude classification, which fails
-  on a window that straddles the change (on the ladder it called the first spring's loss a
-  damping loss there) and for mild damage.
+  localisation is marked ``preliminary``; the first later window lying entirely after the
+  window where the change was first seen is localised again and published as an update of the
+  same alert (a new ``alert_id``, ``update_of`` the preliminary one's, the same
+  ``detection_sample_time``; see :mod:`~fracmon_ros.core.diagnosis.alerts`).  When the
+  localisation is decisive
+  (:func:`~fracmon_ros.core.diagnosis.detection.classify_localization`) it also names the
+  kind, in place of the order/magnitude classification, which fails on a window that straddles
+  the change and for mild damage (``classification_source`` says which one named it).
 
 The bootstrap costs ~0.35 s per estimate on the tree's 25 lines (100 replicates; ~1.5 s on the
 ladder's 16 lines, whose refits converge slowly), the automatic band ~4 s once: at 100× real
