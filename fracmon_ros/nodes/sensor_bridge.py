@@ -10,10 +10,14 @@ interpolation, gaps, clock resets), and publishes ``SampleBlock``s on ``response
 ``network_sim`` publishes — so the identifier works unchanged.
 
 Subscriptions are best effort (they match reliable and best-effort sensor drivers alike) with a
-deep history.  Nothing is dropped silently: late, duplicated, non-finite, unstamped, wrong-frame
-and unreadable messages, gaps and clock resets are counted on ``/diagnostics`` (WARN while they
-keep occurring), the node goes STALE when no block could be published for ``stale_after`` s, and
-it warns when an input arrives slower than the output grid (interpolation then invents samples).
+deep history, and each callback drains what else is waiting (up to ``DRAIN`` messages): the
+executor's per-message cost (a wait set per message: 2–3 ms on a loaded 2-core machine, against
+0.1 ms taking them in a loop) would otherwise cap the bridge at a few hundred messages a second
+(measured: 300 against 7200 WrenchStamped per second).  Nothing is dropped silently: late,
+duplicated, non-finite, unstamped, wrong-frame and unreadable messages, gaps and clock resets
+are counted on ``/diagnostics`` (WARN while they keep occurring), the node goes STALE when no
+block could be published for ``stale_after`` s, and it warns when an input arrives slower than
+the output grid (interpolation then invents samples).
 Frames: ``force_frame`` / ``displacement_frame`` empty accept the first frame seen and then
 only that one.
 """
@@ -45,6 +49,9 @@ from ..ros.sensors import (
 from ._common import run_node
 
 __all__ = ["SensorBridgeNode", "main", "PARAMS", "sensor_qos"]
+
+DRAIN = 2000
+"""Messages taken per callback at most (the executor's other work waits that long)."""
 
 SENSOR_DEPTH = 20000
 """Reader history of the sensor subscriptions: 100 s of a 200 Hz sensor, so a busy executor or
@@ -128,10 +135,13 @@ class SensorBridgeNode(Node):
         self._reported = dict.fromkeys(_PROBLEMS, 0)
         self.pub = self.create_publisher(SampleBlock, RESPONSE_TOPIC, BLOCK_QOS)
         qos = sensor_qos(self.p.reliability)
-        self.create_subscription(WrenchStamped, self.p.force_topic,
-                                 lambda m: self._on("force", self._read_force, m), qos)
-        self.create_subscription(msg_type, self.p.displacement_topic,
-                                 lambda m: self._on("displacement", self._read_disp, m), qos)
+        self._subs = {
+            "force": self.create_subscription(
+                WrenchStamped, self.p.force_topic,
+                lambda m: self._drain("force", self._read_force, m), qos),
+            "displacement": self.create_subscription(
+                msg_type, self.p.displacement_topic,
+                lambda m: self._drain("displacement", self._read_disp, m), qos)}
         self.timer = self.create_timer(min(0.05, max(0.005, 0.25 * dt * int(self.p.block_size))),
                                        self._publish)
         self.diag = DiagnosticsReporter(self, hardware_id=self.p.label)
@@ -141,6 +151,18 @@ class SensorBridgeNode(Node):
             f"{self.p.force_scale:g}); displacement: {self.p.displacement_topic} "
             f"({self.p.displacement_type}) × {self.p.displacement_scale:g}; "
             f"grid {dt} s, blocks of {self.p.block_size} on {self.pub.topic_name}")
+
+    def _drain(self, stream: str, read, msg) -> None:
+        """The executor's message, then those already waiting on the same subscription (taken
+        as rclpy's own ``wait_for_message`` takes them)."""
+        self._on(stream, read, msg)
+        sub = self._subs[stream]
+        with sub.handle:
+            for _ in range(DRAIN):
+                info = sub.handle.take_message(sub.msg_type, sub.raw)
+                if info is None:
+                    break
+                self._on(stream, read, info[0])
 
     def _on(self, stream: str, read, msg) -> None:
         try:
