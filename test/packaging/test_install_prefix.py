@@ -45,7 +45,8 @@ def test_share_directory_and_index():
         # real directories (ros2 launch searches share/<pkg> with os.walk, which does not
         # enter linked directories)
         assert not (share / sub).is_symlink() and (share / sub).is_dir()
-        assert sorted(p.name for p in (share / sub).iterdir()) == expected
+        assert sorted(p.name for p in (share / sub).iterdir()) == expected, (
+            f"{share / sub} is not what the repository has: run make venv")
 
 
 def test_interfaces_are_indexed():
