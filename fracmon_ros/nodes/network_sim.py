@@ -36,13 +36,12 @@ import numpy as np
 from fracmon_msgs.msg import ExcitationPlan, SampleBlock
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
 from fracmon_ros.core.networks.damage import parse_damages
 from fracmon_ros.core.online.block_guard import BlockGuard, GuardLimits
-from fracmon_ros.core.simulation.sensors import SensorMessages, SensorReadout
+from fracmon_ros.core.simulation.sensors import SensorReadout
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 from ..ros.blocks import (
@@ -58,8 +57,8 @@ from ..ros.blocks import (
 )
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
-from ..ros.sensors import DISPLACEMENT_TYPES, displacement_message, force_message
 from ._common import NETWORK_PARAMS, Worker, damage_list, network_model, run_node
+from ._sensor_output import SENSOR_OUTPUT_PARAMS, SensorPublisher
 
 __all__ = ["NetworkSimNode", "main", "PARAMS"]
 
@@ -90,26 +89,8 @@ PARAMS = (
     Param("seed", 0, "Seed of the measurement noise.", low=0, high=2**31 - 1),
     Param("hold", "foh", "Inter-sample force: foh (linear, no bias) or zoh (constant).",
           choices=("foh", "zoh")),
-    Param("output", "sample_block", "Publish response SampleBlocks, or what a rig's sensors "
-          "would (WrenchStamped on force, displacement_type on displacement).",
-          choices=("sample_block", "sensors")),
-    Param("sensor_rate", 200.0, "Sensor output: message rate of each sensor (Hz).", low=1e-3,
-          high=1e6),
-    Param("sensor_jitter", 0.0, "Sensor output: timing jitter, uniform, as a fraction of the "
-          "period.", low=0.0, high=0.49),
-    Param("sensor_drop", 0.0, "Sensor output: probability that a message is lost.", low=0.0,
-          high=0.99),
-    Param("displacement_type", "joint_state", "Sensor output: message of the displacement "
-          "sensor.", choices=tuple(t for t in DISPLACEMENT_TYPES if t != "pose")),
+    *SENSOR_OUTPUT_PARAMS,
 )
-
-SENSOR_QOS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
-"""Sensor output: reliable (a reliable subscriber loses nothing) with a writer history deep
-enough for a whole force block's messages, which are published at once."""
-SENSOR_FORCE_TOPIC = "force"
-SENSOR_DISPLACEMENT_TOPIC = "displacement"
-SENSOR_JOINT = "drive"
 
 
 class NetworkSimNode(Node):
@@ -140,12 +121,8 @@ class NetworkSimNode(Node):
             if self.p.hold != "foh":
                 raise ConfigurationError("output = sensors needs hold = foh (the sensors read the "
                                          "force between samples as the simulation holds it)")
-            self.force_pub = self.create_publisher(type(force_message(0.0, 0.0)),
-                                                   SENSOR_FORCE_TOPIC, SENSOR_QOS)
-            self.disp_pub = self.create_publisher(
-                type(displacement_message(self.p.displacement_type, 0.0, 0.0)),
-                SENSOR_DISPLACEMENT_TOPIC, SENSOR_QOS)
-            self.counters["sensor_messages"] = 0
+            self.sensor_pub = SensorPublisher(self, self.p.displacement_type,
+                                              f"{self.model.name}/drive")
         self.pub = self.create_publisher(SampleBlock, RESPONSE_TOPIC, BLOCK_QOS)
         self.create_subscription(SampleBlock, FORCE_TOPIC, self._on_force, BLOCK_SUB_QOS)
         self.create_subscription(ExcitationPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
@@ -321,7 +298,7 @@ class NetworkSimNode(Node):
         if self.readout is not None:
             messages = self.readout.step_block(self._start_time + first * dt, f, self._noise)
             self.sim_seconds += time.perf_counter() - t
-            self._publish_sensors(messages)
+            self.sensor_pub.publish(messages)
             self.counters["blocks"] += 1
             self.counters["samples"] += f.size
             return
@@ -346,21 +323,6 @@ class NetworkSimNode(Node):
             ref = math.sqrt(self.running_square / self.running_count)
         return add_measurement_noise(x, snr, self.rng, reference_rms=ref)
 
-    def _publish_sensors(self, m: SensorMessages) -> None:
-        """Both sensors' messages of one block, in stamp order (as they would arrive)."""
-        frame = f"{self.model.name}/drive"
-        kind = self.p.displacement_type
-        events = sorted([(t, 0, v) for t, v in zip(m.force_stamps, m.force, strict=True)]
-                        + [(t, 1, v) for t, v in zip(m.displacement_stamps, m.displacement,
-                                                     strict=True)])
-        for stamp, which, value in events:
-            if which == 0:
-                self.force_pub.publish(force_message(stamp, value, "force.x", frame))
-            else:
-                self.disp_pub.publish(displacement_message(kind, stamp, value, "x",
-                                                           SENSOR_JOINT, frame))
-        self.counters["sensor_messages"] += len(events)
-
     # -- diagnostics ----------------------------------------------------------------------------
     def _status(self) -> Status:
         c = dict(self.counters)
@@ -381,9 +343,8 @@ class NetworkSimNode(Node):
             "noise_snr_db": float(self.p.noise_snr_db),
         }
         if self.readout is not None:
-            values["sensor_messages"] = c["sensor_messages"]
-            values["sensor_dropped"] = (self.readout.force_sensor.dropped
-                                        + self.readout.displacement_sensor.dropped)
+            values["sensor_messages"] = self.sensor_pub.sent
+            values["sensor_dropped"] = self.readout.sensors.dropped
         if self.last_error and c["rejected"]:
             values["last_rejected"] = self.last_error
         level, text = OK, "simulating" if c["blocks"] else "waiting for force blocks"

@@ -22,6 +22,11 @@ publishes, relative to the node's namespace:
 ``/diagnostics``   ``diagnostic_msgs/DiagnosticArray``  ``<ns>/walker_sim: walker``, 1 Hz
 =================  ===============================  ==========================================
 
+``output: sensors`` (both modes) publishes the response's two channels as a rig's sensors would
+instead of ``response`` blocks — the force channel on ``force`` (WrenchStamped) and ``h`` on
+``displacement`` (JointState joint ``drive``), at ``sensor_rate`` with ``sensor_jitter`` and
+``sensor_drop`` (:mod:`fracmon_ros.nodes._sensor_output`), for ``sensor_bridge``.
+
 Every stamp is **sample time** (s since the start of the run; a block's stamp is that of its
 first sample), so a run is the same at any ``real_time_factor`` and a recorded bag replays
 identically.
@@ -90,6 +95,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 
 from ..core.errors import ConfigurationError, FracmonError
+from ..core.simulation.sensors import SensorPair
 from ..core.walker import (
     DEFAULT_KD,
     DEFAULT_KP,
@@ -118,6 +124,7 @@ from ..ros.blocks import (
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
 from ._common import run_node
+from ._sensor_output import SENSOR_OUTPUT_PARAMS, SensorPublisher
 
 __all__ = [
     "GAIT_TOPIC",
@@ -221,6 +228,7 @@ PARAMS = (
     Param("probe_rms", 0.01, "controller_probe: RMS of the multisine h (rad).", low=1e-12,
           high=10.0),
     Param("rtol", 1e-10, "Integrator tolerance (rtol = atol).", low=1e-13, high=1e-4),
+    *SENSOR_OUTPUT_PARAMS,
 )
 
 _CONTROLLER_PARAMS = ("q", "kp", "kd", "pade_order", "s0")
@@ -284,6 +292,18 @@ def response_msg(block: StreamBlock, sequence: int, force: str = "minus_v",
     """The block as a ``SampleBlock``: force = ``−v`` (``minus_v`` or ``auto``), hip torque
     (``torque``) or the controller's ``D^q h`` estimate ``(−v − K_P h)/K_D`` (``derivative``,
     needs ``gains = (K_P, K_D)``); displacement = ``h``."""
+    values, name, unit = response_force_values(block, force, gains)
+    msg = block_msg(block.first_index, block.sample_period, 0.0, values, block.h, sequence,
+                    FRAME, "walker_sim")
+    msg.force_name, msg.force_unit = name, unit
+    msg.displacement_name, msg.displacement_unit = "h", "rad"
+    return msg
+
+
+def response_force_values(block: StreamBlock, force: str = "minus_v",
+                          gains: tuple[float, float] | None = None
+                          ) -> tuple[np.ndarray, str, str]:
+    """The force channel of :func:`response_msg`: values, name and unit."""
     if force in ("minus_v", "auto"):
         values, name, unit = -block.v, "-v", "rad/s^2"
     elif force == "torque":
@@ -294,11 +314,7 @@ def response_msg(block: StreamBlock, sequence: int, force: str = "minus_v",
         values, name, unit = derivative_term(block.v, block.h, *gains), "D^q h", "rad/s^q"
     else:
         raise ConfigurationError(f"response_force must be one of {RESPONSE_FORCES}, got {force!r}")
-    msg = block_msg(block.first_index, block.sample_period, 0.0, values, block.h, sequence,
-                    FRAME, "walker_sim")
-    msg.force_name, msg.force_unit = name, unit
-    msg.displacement_name, msg.displacement_unit = "h", "rad"
-    return msg
+    return values, name, unit
 
 
 def probe_response_msg(block: ProbeBlock, sequence: int, force: str = "derivative"
@@ -351,10 +367,17 @@ class WalkerSimNode(Node):
             self.plan_id = int.from_bytes(os.urandom(4), "little")
             self.plan_pub = self.create_publisher(ExcitationPlan, PLAN_TOPIC, PLAN_QOS)
         self.response_pub = self.create_publisher(SampleBlock, RESPONSE_TOPIC, BLOCK_QOS)
+        self.sensors: SensorPair | None = None
+        data_pubs = [self.response_pub]
+        if self.p.output == "sensors":  # h and the force channel as a rig's sensors would
+            self.sensors = SensorPair(float(self.p.sensor_rate), float(self.p.sensor_jitter),
+                                      float(self.p.sensor_drop))
+            self.sensor_pub = SensorPublisher(self, self.p.displacement_type, f"{FRAME}/h")
+            data_pubs = [self.sensor_pub.force_pub, self.sensor_pub.disp_pub]
         # min_subscribers counts wait_pub's subscribers; the other data topics must each be
         # matched too (a recorder discovers topics one by one, so gait_metrics alone can race)
-        self.wait_pub = self.gait_pub if self.stream is not None else self.response_pub
-        self.other_pubs = [] if self.stream is None else [self.joint_pub, self.response_pub]
+        self.wait_pub = self.gait_pub if self.stream is not None else data_pubs[0]
+        self.other_pubs = data_pubs[1:] if self.stream is None else [self.joint_pub, *data_pubs]
         if self.probe is not None:
             self.plan_pub.publish(plan_msg(self.probe.plan, "multisine", self.plan_id, 0.0,
                                            FRAME))
@@ -512,10 +535,21 @@ class WalkerSimNode(Node):
                 return
 
     def _publish_probe(self, block: ProbeBlock) -> None:
-        if block.count:
+        if not block.count:
+            return
+        if self.sensors is not None:
+            self._publish_sensors(block, block.force(self.force))
+        else:
             self.response_pub.publish(probe_response_msg(block, self.seq, self.force))
-            self.seq += 1
-            self.counts["blocks"] += 1
+        self.seq += 1
+        self.counts["blocks"] += 1
+
+    def _publish_sensors(self, block: StreamBlock | ProbeBlock, force: np.ndarray) -> None:
+        """Sensor output: the block's force channel and ``h`` read at the sensors' instants
+        (the signals are known on the sample grid: linear interpolation between samples)."""
+        assert self.sensors is not None
+        self.sensor_pub.publish(self.sensors.read(block.first_index * block.sample_period,
+                                                  block.sample_period, force, block.h))
 
     def _publish(self, block: StreamBlock) -> None:
         log = self.get_logger()
@@ -534,8 +568,11 @@ class WalkerSimNode(Node):
                 self.counts["joint_states"] += 1
             assert self.stream is not None
             ctrl = self.stream.controller
-            self.response_pub.publish(response_msg(block, self.seq, self.force,
-                                                   (float(ctrl.kp), float(ctrl.kd))))
+            gains = (float(ctrl.kp), float(ctrl.kd))
+            if self.sensors is not None:
+                self._publish_sensors(block, response_force_values(block, self.force, gains)[0])
+            else:
+                self.response_pub.publish(response_msg(block, self.seq, self.force, gains))
             self.seq += 1
             self.counts["blocks"] += 1
         for step in block.steps:

@@ -96,3 +96,25 @@ def test_sensor_messages_give_the_same_orders_and_alert(spawn, observer, rig_ove
     assert int(values["late"]) == 0
     assert 190 < float(values["force_rate_hz"]) < 210
     assert all(p.popen.poll() is None for p in procs)
+
+
+def test_walker_probe_through_sensor_messages(spawn, observer, tmp_path):  # noqa: F811
+    """walker_sim's controller probe as sensors (h and D^q h at 200 Hz, jitter and losses):
+    through the bridge the identifier recovers the controller order q = 0.93 as from blocks."""
+    probe = CONFIG.parent / "walker_probe.yaml"
+    overrides = write_overrides(tmp_path / "probe.yaml", {
+        "walker_sim": {"output": "sensors", "sensor_rate": 200.0, "sensor_jitter": 0.05,
+                       "sensor_drop": 0.01, "real_time_factor": 10.0, "min_subscribers": 1},
+        "sensor_bridge": {"joint_name": "drive", "label": "walker", "reliability": "reliable",
+                          "block_size": 100}})
+    ns = "/rig_walker"
+    obs = observer(ns)
+    procs = []
+    for name in ("identifier", "sensor_bridge", "walker_sim"):
+        cmd = node_cmd(name, ns, overrides)
+        cmd[cmd.index(str(CONFIG))] = str(probe)
+        procs.append(spawn(cmd, name=name))
+    obs.spin_until(lambda: len(obs.estimates) >= 3, 90, "three estimates", procs)
+    # as from the SampleBlock path (test_walker_probe): within 0.05 of q
+    assert all(abs(e.dominant_order - 0.93) <= 0.05 for e in obs.estimates[:3])
+    assert int(obs.values("sensor_bridge: sensor bridge").get("gaps", 1)) == 0

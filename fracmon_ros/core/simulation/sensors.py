@@ -27,7 +27,7 @@ from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-__all__ = ["SensorSampler", "SensorReadout", "SensorMessages"]
+__all__ = ["SensorSampler", "SensorPair", "SensorReadout", "SensorMessages"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -108,15 +108,43 @@ class SensorMessages:
     displacement: FloatArray
 
 
+class SensorPair:
+    """A force sensor and a displacement sensor reading two signals on one grid: the
+    displacement sensor's instants at phase ½ of the force sensor's, each with its own jitter and
+    drops (seeds from ``seed``).  For signals known only on the grid the readout error is the
+    grid's linear-interpolation error, ``h² max|y''|/8`` (grid spacing ``h``)."""
+
+    def __init__(self, rate: float, jitter: float = 0.0, drop: float = 0.0,
+                 seed: int = 0) -> None:
+        seeds = np.random.SeedSequence(seed).spawn(2)
+        self.force = SensorSampler(rate, jitter, drop, 0.0, seeds[0])
+        self.displacement = SensorSampler(rate, jitter, drop, 0.5, seeds[1])
+
+    @property
+    def dropped(self) -> int:
+        """Messages both sensors lost so far."""
+        return self.force.dropped + self.displacement.dropped
+
+    def reset(self) -> None:
+        self.force.reset()
+        self.displacement.reset()
+
+    def read(self, start_time: float, grid_period: float, force: npt.ArrayLike,
+             displacement: npt.ArrayLike) -> SensorMessages:
+        """The messages of one block of grid samples (see :meth:`SensorSampler.sample`)."""
+        fs, fv = self.force.sample(start_time, grid_period, force)
+        xs, xv = self.displacement.sample(start_time, grid_period, displacement)
+        return SensorMessages(fs, fv, xs, xv)
+
+
 class SensorReadout:
-    """A network driven by force blocks and read out by a force and a displacement sensor.
+    """A network driven by force blocks and read out by a :class:`SensorPair`.
 
     The force samples (period ``dt``, first-order hold) are interpolated linearly onto a grid
-    ``oversample`` times finer, the network is simulated exactly on it — the same values at the
-    coarse samples as a simulation at ``dt`` — and both signals are read out by a
-    :class:`SensorSampler` each (the displacement sensor's stamps at phase ½ of the force's, with
-    its own jitter and drops).  ``oversample`` defaults to the smallest integer giving a fine
-    grid of at most a quarter of the sensor period.
+    ``oversample`` times finer and the network is simulated exactly on it — the same values at
+    the coarse samples as a simulation at ``dt`` — so the sensors read the response between the
+    samples to ``h² max|x''|/8`` on the fine grid.  ``oversample`` defaults to the smallest
+    integer giving a fine grid of at most a quarter of the sensor period.
     """
 
     def __init__(self, network: Network, dt: float, rate: float, jitter: float = 0.0,
@@ -129,15 +157,12 @@ class SensorReadout:
         self.dt = float(dt)
         self.oversample = int(oversample)
         self.simulator = NetworkSimulator(network, self.dt / self.oversample, hold="foh")
-        seeds = np.random.SeedSequence(seed).spawn(2)
-        self.force_sensor = SensorSampler(rate, jitter, drop, 0.0, seeds[0])
-        self.displacement_sensor = SensorSampler(rate, jitter, drop, 0.5, seeds[1])
+        self.sensors = SensorPair(rate, jitter, drop, seed)
         self._last: tuple[float, float] | None = None  # time and value of the last force sample
 
     def restart(self) -> None:
         """A restarted sample clock: the sensors' streams restart (the state carries on)."""
-        self.force_sensor.reset()
-        self.displacement_sensor.reset()
+        self.sensors.reset()
         self._last = None
 
     def step_block(self, start_time: float, force: npt.ArrayLike,
@@ -153,8 +178,7 @@ class SensorReadout:
             fine_t = self._last[0] + h * np.arange(1, self.oversample * f.size + 1)
         else:  # first block, or after a gap: the streams start again at this block
             if self._last is not None:
-                self.force_sensor.reset()
-                self.displacement_sensor.reset()
+                self.sensors.reset()
             t_src, f_src = t, f
             fine_t = start_time + h * np.arange(self.oversample * (f.size - 1) + 1)
         fine_f = np.interp(fine_t, t_src, f_src)
@@ -162,6 +186,4 @@ class SensorReadout:
         if displacement_noise is not None:
             fine_x = displacement_noise(fine_x)
         self._last = (float(t[-1]), float(f[-1]))
-        fs, fv = self.force_sensor.sample(fine_t[0], h, fine_f)
-        xs, xv = self.displacement_sensor.sample(fine_t[0], h, fine_x)
-        return SensorMessages(fs, fv, xs, xv)
+        return self.sensors.read(float(fine_t[0]), h, fine_f, fine_x)
