@@ -3,6 +3,7 @@
 #   make venv    create .venv/ (pinned ROS 2 Kilted wheels + tools), build and install the
 #                fracmon_msgs interface wheel, install fracmon_ros editable
 #   make test    pytest (isolated ROS domain, localhost discovery) + ruff
+#   make quick   the quick unit run: pytest -m "not graph and not slow"
 #   make demo    run the monitoring demo (fracmon demo)
 #   make bench   run benchmarks/run_all.py if present
 #   make clean   remove the venv and all build products
@@ -37,10 +38,10 @@ MSG_INPUTS := msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/pyproject.to
 PKG_INPUTS := pyproject.toml ros_package/package.xml ros_package/resource/fracmon_ros \
 	tools/ros_prefix.py $(wildcard config/*.yaml) $(wildcard launch/*.xml)
 
-.PHONY: help venv test demo bench clean
+.PHONY: help venv test quick demo bench clean
 
 help:
-	@sed -n '3,9p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,10p' Makefile | sed 's/^# \{0,1\}//'
 
 venv: $(STAMP_PKG)
 
@@ -87,6 +88,11 @@ test: venv
 	$(VPY) -m pytest -q test $(PYTEST_ARGS) || rc=$$?; \
 	$(VENV)/bin/ruff check . || rc=$$((rc == 0 ? 1 : rc)); \
 	exit $$rc
+
+# The quick unit run: no ROS processes, no long offline studies (under a minute on 2 cores).
+quick: venv
+	@export ROS_DOMAIN_ID=$$(( $$$$ % 101 + 1 )) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; \
+	$(VPY) -m pytest -q test -m "not graph and not slow" $(PYTEST_ARGS)
 
 demo: venv
 	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
