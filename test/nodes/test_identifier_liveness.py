@@ -120,8 +120,9 @@ def test_second_identifier_in_namespace_is_warned(spawn, observer, quick_overrid
 
 
 def test_refused_plan_is_counted_on_diagnostics(spawn, observer, quick_overrides):
-    """An excitation plan the identifier cannot use (a chirp) is refused: counted as
-    ``rejected_plans`` with the reason in ``last_error`` on /diagnostics, and the node goes on."""
+    """An excitation plan the identifier cannot use (a chirp without its band) is refused:
+    counted as ``rejected_plans`` with the reason in ``last_error`` on /diagnostics, and the node
+    goes on."""
     from fracmon_msgs.msg import ExcitationPlan
 
     from fracmon_ros.ros.blocks import PLAN_QOS, PLAN_TOPIC
@@ -135,6 +136,7 @@ def test_refused_plan_is_counted_on_diagnostics(spawn, observer, quick_overrides
     obs.spin_until(lambda: int(obs.values(NAME).get("rejected_plans", 0)) == 1, 30,
                    "the refused plan on /diagnostics", [ident])
     v = obs.values(NAME)
-    assert "plan refused" in v["last_error"] and "multisine" in v["last_error"]
+    assert "plan refused" in v["last_error"] and "f0 must be finite and positive" in v[
+        "last_error"]
     assert int(v["internal_errors"]) == 0
     assert ident.popen.poll() is None
