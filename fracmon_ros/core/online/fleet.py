@@ -1,0 +1,185 @@
+"""Fleet health: every formation's state in one line, from the nodes' ``/diagnostics`` statuses.
+
+What ``diagnostic_aggregator`` does for a robot, for a fleet of formations.  A status is named
+``"<namespace>/<node>: <what>"``; its *formation* is the namespace without the leading ``/``
+(``/f1/identifier: fractional order`` → ``f1``).  Statuses of nodes in the global namespace
+(the recorder) belong to no formation.
+
+:func:`merge` keeps the latest record per status name: a record replaces the one held unless it
+was stamped earlier (an array overtaken on the way) while the held one is still fresh, so
+reordered and duplicated arrays change nothing and a node whose clock restarted is still heard.
+Records with a name of another shape or a level outside OK … STALE are ignored and counted.
+
+:func:`fleet_summary` then rates each formation at wall time ``now``, first match:
+
+STALE   every status of the formation is older than ``stale_after`` s (it stopped reporting:
+        "no status from any node for N s", no worst node);
+worst   otherwise the worst of its statuses, a status older than ``stale_after`` s counting as
+        STALE ("<node>: no status for N s"); severity ERROR > STALE > WARN > OK — a confirmed
+        fault first, then lost information (which may hide one), then warnings.
+
+The formation's message is the worst status's, prefixed with its node; the order and baseline
+are the identifier's (its ``order`` and ``baseline_order`` key-values), the alert count is
+given by the caller (the alerts of ``<formation>/damage_alert``).  Formations are listed worst
+first, then by name (``f2`` before ``f10``); the fleet's level is the worst formation's.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+from fracmon_ros.core.diagnosis.alerts import LEVEL_ERROR as ERROR
+from fracmon_ros.core.diagnosis.alerts import LEVEL_OK as OK
+from fracmon_ros.core.diagnosis.alerts import LEVEL_WARN as WARN
+from fracmon_ros.core.online.status import LEVEL_STALE as STALE
+
+__all__ = ["LEVEL_NAMES", "SEVERITY", "StatusRecord", "FormationHealth", "FleetSummary",
+           "parse_name", "merge", "fleet_summary"]
+
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
+"""Rank of a level when formations are compared (higher: worse)."""
+
+_NAME = re.compile(r"^(?P<ns>(?:/[A-Za-z0-9_~]+)*)/(?P<node>[A-Za-z0-9_]+): (?P<what>.+)$")
+
+
+@dataclass(frozen=True)
+class StatusRecord:
+    """One ``DiagnosticStatus`` as received."""
+
+    name: str
+    level: int
+    message: str
+    stamp: float
+    """The array's header stamp (s, the publishing node's clock)."""
+    received: float
+    """Arrival time (s, the receiver's monotonic clock; ``now`` is on the same clock)."""
+    values: Mapping[str, str] = field(default_factory=dict)
+    hardware_id: str = ""
+
+
+@dataclass(frozen=True)
+class FormationHealth:
+    """One formation's line of the summary."""
+
+    formation: str
+    level: int
+    message: str
+    worst_node: str
+    order: float
+    """The identifier's last dominant order (nan: none yet)."""
+    baseline: float
+    """The identifier's baseline dominant order (nan: not learned yet)."""
+    alerts: int
+    nodes: int
+    """Statuses heard from the formation."""
+    age: float
+    """Seconds since its newest status arrived."""
+    hardware_id: str = ""
+
+    @property
+    def level_name(self) -> str:
+        return LEVEL_NAMES[self.level]
+
+
+@dataclass(frozen=True)
+class FleetSummary:
+    level: int
+    message: str
+    formations: tuple[FormationHealth, ...]
+    """Worst first."""
+
+    @property
+    def level_name(self) -> str:
+        return LEVEL_NAMES[self.level]
+
+
+def parse_name(name: str) -> tuple[str, str, str] | None:
+    """``(formation, node, what)`` of a status name (formation ``""``: the global namespace),
+    or None when the name is not ``"<namespace>/<node>: <what>"``."""
+    m = _NAME.match(name) if isinstance(name, str) else None
+    if m is None:
+        return None
+    return m["ns"].lstrip("/"), m["node"], m["what"]
+
+
+def _valid(rec: object) -> bool:
+    return (isinstance(rec, StatusRecord) and parse_name(rec.name) is not None
+            and isinstance(rec.level, int) and rec.level in LEVEL_NAMES
+            and all(math.isfinite(t) for t in (rec.stamp, rec.received)))
+
+
+def merge(latest: Mapping[str, StatusRecord], records: Iterable[object], stale_after: float
+          ) -> tuple[dict[str, StatusRecord], int]:
+    """``latest`` updated with ``records`` (module docstring) and how many were ignored."""
+    out = dict(latest)
+    ignored = 0
+    for rec in records:
+        if not _valid(rec):
+            ignored += 1
+            continue
+        held = out.get(rec.name)
+        if (held is None or rec.stamp >= held.stamp
+                or rec.received - held.received > stale_after):
+            out[rec.name] = rec
+    return out, ignored
+
+
+def _number(values: Mapping[str, str], key: str) -> float:
+    try:
+        return float(values[key])
+    except (KeyError, TypeError, ValueError):
+        return math.nan
+
+
+def _natural(name: str) -> list[object]:
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name)]
+
+
+def _formation(name: str, records: list[StatusRecord], alerts: int, now: float,
+               stale_after: float) -> FormationHealth:
+    rated = []  # (level, node, message) with silence as STALE
+    for rec in records:
+        node = parse_name(rec.name)[1]
+        silent = now - rec.received
+        rated.append((STALE, node, f"no status for {silent:.1f} s") if silent > stale_after
+                     else (rec.level, node, rec.message))
+    age = now - max(r.received for r in records)
+    level, node, text = max(rated, key=lambda r: SEVERITY[r[0]])
+    more = sum(1 for r in rated if r[0] == level) - 1
+    message = f"{node}: {text}" + (f" (+{more} more {LEVEL_NAMES[level]})" if more else "")
+    if age > stale_after:
+        node, message = "", f"no status from any node for {age:.1f} s"
+    with_order = sorted((r for r in records if "order" in r.values), key=lambda r: r.name)
+    ident = with_order[0] if with_order else None
+    values = ident.values if ident is not None else {}
+    hardware = ident.hardware_id if ident is not None else records[0].hardware_id
+    return FormationHealth(name, level, message, node, _number(values, "order"),
+                           _number(values, "baseline_order"), alerts, len(records), age,
+                           hardware)
+
+
+def fleet_summary(latest: Mapping[str, StatusRecord], now: float, stale_after: float,
+                  alerts: Mapping[str, int] | None = None) -> FleetSummary:
+    """Each formation's health at ``now``, worst first, and the fleet's (module docstring);
+    ``alerts``: damage alerts per formation."""
+    groups: dict[str, list[StatusRecord]] = {}
+    for rec in sorted(latest.values(), key=lambda r: r.name):
+        parsed = parse_name(rec.name)
+        if parsed is not None and parsed[0]:
+            groups.setdefault(parsed[0], []).append(rec)
+    alerts = alerts or {}
+    rows = [_formation(f, recs, int(alerts.get(f, 0)), now, stale_after)
+            for f, recs in groups.items()]
+    rows.sort(key=lambda h: (-SEVERITY[h.level], _natural(h.formation)))
+    if not rows:
+        return FleetSummary(STALE, "no formation reports", ())
+    counts = Counter(h.level for h in rows)
+    text = ", ".join(f"{counts[lv]} {LEVEL_NAMES[lv]}" for lv in sorted(
+        counts, key=lambda lv: -SEVERITY[lv]))
+    noun = "formation" if len(rows) == 1 else "formations"
+    return FleetSummary(rows[0].level, f"{len(rows)} {noun}: {text}", tuple(rows))
