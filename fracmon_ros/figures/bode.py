@@ -1,4 +1,5 @@
-"""Bode plot of a network's exact response against its identified fractional model."""
+"""Bode plot of a network's exact response, or of measured points, against the identified
+fractional model."""
 
 from __future__ import annotations
 
@@ -14,20 +15,22 @@ from . import plt, save
 __all__ = ["plot_bode"]
 
 
-def plot_bode(fit: FitResult, w: np.ndarray, response: np.ndarray, label: str,
+def plot_bode(fit: FitResult, w: np.ndarray, response: np.ndarray | None, label: str,
               path: str | Path) -> Path:
-    """PNG: magnitude and phase of the network (``response`` at ``w``, rad/s), of the model
-    ``fit`` on the same frequencies and the points it was fitted to; titled ``label``."""
+    """PNG: magnitude and phase of the network (``response`` at ``w``, rad/s; None: measured
+    data, no exact response), of the model ``fit`` on the same frequencies and the points it was
+    fitted to; titled ``label``."""
     model = fit.evaluate(w)
     fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    ax_m.semilogx(w, 20 * np.log10(np.abs(response)), label="network")
+    if response is not None:
+        ax_m.semilogx(w, 20 * np.log10(np.abs(response)), label="network")
+        ax_p.semilogx(w, np.degrees(np.angle(response)))
     ax_m.semilogx(w, 20 * np.log10(np.abs(model)), "--", label="identified model")
     ax_m.semilogx(fit.frequencies, 20 * np.log10(np.abs(fit.response)), "o", ms=3,
                   label="fitted points")
     ax_m.set_ylabel("|G| (dB re 1 m/N)")
     ax_m.legend()
     ax_m.grid(True, which="both", alpha=0.3)
-    ax_p.semilogx(w, np.degrees(np.angle(response)))
     ax_p.semilogx(w, np.degrees(np.angle(model)), "--")
     ax_p.semilogx(fit.frequencies, np.degrees(np.angle(fit.response)), "o", ms=3)
     ax_p.set_ylabel("phase (deg)")
