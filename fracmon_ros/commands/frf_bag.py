@@ -29,12 +29,14 @@ RESPONSE = "/response"
 @dataclass(frozen=True)
 class BagWindow:
     """One completed window of a bag: samples ``start … end`` (inclusive, the estimate's
-    ``window_start_index``/``window_end_index``), its sample time (s) and its response."""
+    ``window_start_index``/``window_end_index``), its sample time (s, the estimate's stamp), the
+    sample period (s) and its response."""
 
     number: int
     start: int
     end: int
     sample_time: float
+    sample_period: float
     frequencies: np.ndarray
     response: np.ndarray
 
@@ -105,7 +107,7 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
                 win = monitor.windows.popleft()
                 windows.append(BagWindow(
                     len(windows), win.start, win.end - 1,
-                    monitor.plan_start_time + (win.end - 1) * dt,
+                    monitor.plan_start_time + (win.end - 1) * dt, dt,
                     np.asarray(win.response.frequencies, float),
                     np.asarray(win.response.response, complex)))
 
@@ -129,15 +131,14 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
 def pick_window(windows: list[BagWindow], number: int | None = None,
                 sample_time: float | None = None) -> BagWindow:
     """The window ``number`` (from 0; negative counts from the end), or the one whose sample
-    time is ``sample_time`` (the nearest, within half the spacing of the windows), or else
-    the last one."""
+    time is ``sample_time`` (within half a sample period), or else the last one."""
     if sample_time is not None:
-        dt = (windows[1].sample_time - windows[0].sample_time) if len(windows) > 1 else 1.0
         best = min(windows, key=lambda win: abs(win.sample_time - sample_time))
-        if abs(best.sample_time - sample_time) > 0.5 * abs(dt):
-            raise UsageError(f"--window-end {sample_time:g}: no window ends there; windows end "
-                             f"at {windows[0].sample_time:g} … {windows[-1].sample_time:g} s "
-                             f"every {dt:g} s")
+        if not abs(best.sample_time - sample_time) <= 0.5 * best.sample_period:
+            times = [f"{win.sample_time:.6g}" for win in windows]
+            ends = ", ".join(times if len(times) <= 6 else [*times[:3], "…", *times[-2:]])
+            raise UsageError(f"--window-end {sample_time:g}: no window ends there; the "
+                             f"{len(windows)} windows end at {ends} s")
         return best
     if number is None:
         return windows[-1]
