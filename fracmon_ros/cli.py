@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "roc": "fracmon_ros.commands.roc",
     "demo": "fracmon_ros.commands.demo",
     "topic": "fracmon_ros.commands.topic",
+    "fleet": "fracmon_ros.commands.fleet",
     "param": "fracmon_ros.commands.param",
     "node": "fracmon_ros.commands.node",
     "interface": "fracmon_ros.commands.interface",

@@ -21,7 +21,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fracmon_msgs.msg import DamageAlert
 from rclpy.node import Node
 
-from fracmon_ros.core.online.fleet import StatusRecord, fleet_summary, merge, parse_name
+from fracmon_ros.core.online.fleet import (
+    StatusRecord,
+    fleet_summary,
+    is_detection,
+    merge,
+    parse_name,
+)
 
 from ..ros.blocks import ALERT_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, RESULT_QOS
 from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status, status_name
@@ -83,7 +89,7 @@ class FleetMonitorNode(Node):
             lambda m, f=formation: self._on_alert(f, m), RESULT_QOS)
 
     def _on_alert(self, formation: str, msg: DamageAlert) -> None:
-        if msg.level > OK and msg.update_of == 0:  # a detection, not its update or clearing
+        if is_detection(msg.level, msg.update_of):
             self._alerts[formation].add(int(msg.alert_id))
 
     def _summary(self):

@@ -22,6 +22,9 @@ The formation's message is the worst status's, prefixed with its node; the order
 are the identifier's (its ``order`` and ``baseline_order`` key-values), the alert count is
 given by the caller (the alerts of ``<formation>/damage_alert``).  Formations are listed worst
 first, then by name (``f2`` before ``f10``); the fleet's level is the worst formation's.
+
+:class:`FormationTimeline` holds one formation's estimates and alerts over sample time, e.g.
+read from a bag (``<formation>/order_estimate``, ``<formation>/damage_alert``).
 """
 
 from __future__ import annotations
@@ -38,7 +41,8 @@ from fracmon_ros.core.diagnosis.alerts import LEVEL_WARN as WARN
 from fracmon_ros.core.online.status import LEVEL_STALE as STALE
 
 __all__ = ["LEVEL_NAMES", "SEVERITY", "StatusRecord", "FormationHealth", "FleetSummary",
-           "parse_name", "merge", "fleet_summary"]
+           "parse_name", "merge", "fleet_summary", "TimelineAlert", "FormationTimeline",
+           "formation_of_topic", "is_detection"]
 
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
@@ -183,3 +187,58 @@ def fleet_summary(latest: Mapping[str, StatusRecord], now: float, stale_after: f
         counts, key=lambda lv: -SEVERITY[lv]))
     noun = "formation" if len(rows) == 1 else "formations"
     return FleetSummary(rows[0].level, f"{len(rows)} {noun}: {text}", tuple(rows))
+
+
+def formation_of_topic(topic: str, leaf: str) -> str | None:
+    """``"f1"`` for ``("/f1/order_estimate", "order_estimate")``; None when ``topic`` is not
+    ``<namespace>/<leaf>`` with a namespace."""
+    head, sep, tail = topic.rpartition("/")
+    return head.lstrip("/") if sep and tail == leaf and head.strip("/") else None
+
+
+def is_detection(level: int, update_of: int) -> bool:
+    """Whether a ``DamageAlert`` is a new damage alert (not an update of one, nor a clearing)."""
+    return level > OK and update_of == 0
+
+
+@dataclass(frozen=True)
+class TimelineAlert:
+    time: float
+    """Detection sample time (s)."""
+    level: int
+    kind: str
+    preliminary: bool
+    update_of: int
+
+    @property
+    def is_detection(self) -> bool:
+        return is_detection(self.level, self.update_of)
+
+
+@dataclass
+class FormationTimeline:
+    """One formation's dominant orders (with their confidence interval, nan: none) and alerts
+    against sample time, in arrival order."""
+
+    times: list[float] = field(default_factory=list)
+    orders: list[float] = field(default_factory=list)
+    ci_low: list[float] = field(default_factory=list)
+    ci_high: list[float] = field(default_factory=list)
+    alerts: list[TimelineAlert] = field(default_factory=list)
+    baseline: float = math.nan
+    """The baseline dominant order the alerts were raised against (nan: no alert)."""
+
+    def add_estimate(self, time: float, order: float, low: float, high: float) -> None:
+        self.times.append(time)
+        self.orders.append(order)
+        self.ci_low.append(low)
+        self.ci_high.append(high)
+
+    def add_alert(self, alert: TimelineAlert, baseline: float) -> None:
+        self.alerts.append(alert)
+        if math.isfinite(baseline):
+            self.baseline = baseline
+
+    @property
+    def detections(self) -> int:
+        return sum(a.is_detection for a in self.alerts)
