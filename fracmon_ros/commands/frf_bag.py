@@ -86,6 +86,7 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
     from rclpy.serialization import deserialize_message
 
     from fracmon_ros.bagio import BagReader
+    from fracmon_ros.core.errors import FracmonError
     from fracmon_ros.core.online.monitor import OrderMonitor
     from fracmon_ros.nodes.identifier import monitor_config
     from fracmon_ros.ros.blocks import block_from_msg, plan_from_msg
@@ -96,6 +97,7 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
     monitor = OrderMonitor(monitor_config(params))
     unplanned = params.excitation == "unplanned"
     windows: list[BagWindow] = []
+    refused: list[str] = []
 
     def collect(blocks) -> None:
         for block in blocks:
@@ -118,13 +120,21 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
             msg = deserialize_message(data, types[topic.name])
             if topic.name == ns + RESPONSE:
                 collect([block_from_msg(msg)])
-            elif not unplanned and monitor.set_plan(plan_from_msg(msg), int(msg.plan_id),
-                                                    float(msg.start_time)):
+                continue
+            if unplanned:
+                continue
+            try:  # the node refuses an inconsistent plan and goes on, so do we
+                new = monitor.set_plan(plan_from_msg(msg), int(msg.plan_id),
+                                       float(msg.start_time))
+            except FracmonError as exc:
+                refused.append(str(exc))
+                continue
+            if new:
                 collect(monitor.guard.take_early())
     if not windows:
-        raise UsageError(f"--bag {bag}: no complete window in {ns}{RESPONSE}"
-                         + ("" if unplanned or monitor.plan is not None
-                            else f" (no {ns}{PLAN} message)"))
+        why = "" if unplanned or monitor.plan is not None else \
+            f" (plan refused: {refused[-1]})" if refused else f" (no {ns}{PLAN} message)"
+        raise UsageError(f"--bag {bag}: no complete window in {ns}{RESPONSE}{why}")
     return ns, windows
 
 

@@ -56,7 +56,8 @@ def _add_fit_arguments(parser: argparse.ArgumentParser) -> None:
                        help="spacing of the order grid, e.g. 1/6 or 0.01 (default 1/6; with "
                             "--bag the identifier's)")
     group.add_argument("--max-order", default=None,
-                       help="highest order on the grid (default 13/6, or 2.2 at resolution 0.01)")
+                       help="highest order on the grid (default 13/6, or 2.2 at resolution 0.01; "
+                            "with --bag and no --resolution the identifier's)")
     group.add_argument("--numerator-orders", default="0",
                        help="comma-separated numerator orders, starting at 0 (default 0)")
 

@@ -189,3 +189,37 @@ def test_bag_refit_with_other_settings(capsys):
     out = identify_json(capsys, "--bag", str(BAG), "--params-file", str(BAG_PARAMS),
                         "--resolution", "1/3", "--max-order", "2")
     assert out["grid"] == pytest.approx([i / 3 for i in range(7)])
+
+
+def test_bag_with_several_formations(tmp_path, capsys):
+    """A bag of three formations (/a and /b: the committed bag's plan and response blocks, /c:
+    its response blocks only) needs --namespace; /a gives the committed bag's last estimate
+    and /c, with no plan, no window."""
+    from fracmon_ros.bagio import BagReader, BagWriter, TypeDefinitions
+
+    types = TypeDefinitions()
+    bag = BagWriter(tmp_path / "three")
+    bag.open()
+    with BagReader(BAG) as reader:
+        by_name = {t.name: t for t in reader.topics}
+        sources = {"/coverage/excitation/plan": ("/a", "/b"),
+                   "/coverage/response": ("/a", "/b", "/c")}
+        topics = {}
+        for source, namespaces in sources.items():
+            kind = by_name[source].typename
+            for ns in namespaces:
+                name = ns + source.removeprefix("/coverage")
+                topics[name] = bag.add_topic(name, types.definition(kind), typename=kind,
+                                             offered_qos=list(by_name[source].qos))
+        for topic, log_ns, data in reader.messages(set(sources)):
+            for ns in sources[topic.name]:
+                bag.write(topics[ns + topic.name.removeprefix("/coverage")], log_ns, data)
+    bag.close()
+    path = str(tmp_path / "three")
+    assert "3 formations (/a, /b, /c); choose one with --namespace" in \
+        one_error_line(capsys, "identify", "--bag", path)
+    out = identify_json(capsys, "--bag", path, "--namespace", "a", "--params-file",
+                        str(BAG_PARAMS))
+    assert out["J"] == pytest.approx(recorded_estimates()[-1].cost_j, rel=1e-9)
+    assert "no complete window in /c/response (no /c/excitation/plan message)" in \
+        one_error_line(capsys, "identify", "--bag", path, "--namespace", "/c")
