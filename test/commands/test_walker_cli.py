@@ -4,9 +4,12 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from fracmon_ros.cli import main
 
 
+@pytest.mark.slow
 def test_walker_study_json(tmp_path):
     out = tmp_path / "study"
     proc = subprocess.run(

@@ -45,6 +45,8 @@ import pytest
 import yaml
 from conftest import PYTHON
 
+pytestmark = pytest.mark.slow  # replays the whole committed recording (~25 s)
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 BAG = DATA / "coverage_small"
 NS = "/coverage"

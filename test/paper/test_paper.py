@@ -109,6 +109,7 @@ def test_sine_run_matches_magnitude_and_phase_at_the_drive_frequency():
 QUICK_PARTS = ["ch3-bode", "ch3-band", "ch3-infinite", "ch4-tree", "ch5-tree"]
 
 
+@pytest.mark.slow
 def test_report_subset_writes_every_figure(tmp_path):
     result = run_report(tmp_path, QUICK_PARTS, Progress(enabled=False))
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
@@ -169,6 +170,7 @@ def test_localization_trials_find_the_true_component():
         assert row["median_factor_error"] < 0.2
 
 
+@pytest.mark.slow
 def test_cli_list_and_errors(tmp_path):
     proc = _fracmon("--list")
     assert proc.returncode == 0, proc.stderr
@@ -183,6 +185,7 @@ def test_cli_list_and_errors(tmp_path):
     assert proc.returncode == 2 and "unknown part" in proc.stderr
 
 
+@pytest.mark.slow
 def test_cli_progress_for_one_part(tmp_path):
     proc = _fracmon("--out", str(tmp_path), "--only", "ch3-band")
     assert proc.returncode == 0, proc.stderr

@@ -59,6 +59,7 @@ def test_grid_of_factors_has_the_same_values(tree_set):
         np.testing.assert_allclose(grid[:, k], tree_set.response(np.full(254, f[k])), rtol=1e-14)
 
 
+@pytest.mark.slow
 def test_critical_single_damage_at_40_db_is_found(tree_set):
     """Target: true component in the top three in ≥ 90 % of seeded trials, factor within
     20 % — every critical component, factors 0.5 and two log-uniform draws in [0.05, 0.5]."""
@@ -80,6 +81,7 @@ def test_critical_single_damage_at_40_db_is_found(tree_set):
     assert len(errors) == total
 
 
+@pytest.mark.slow
 def test_likelihoods_and_intervals(tree_set):
     sigma = line_noise_std(40.0, TREE_W.size)
     g = tree_compliance(TreeSpec(7, damage=("damper:1:1=0.3",)), TREE_W)

@@ -15,6 +15,7 @@ def small_table():
     return roc_table(snr_db=(20.0, 60.0), factors=(0.99, 0.5), trials=12, n_boot=20, rng=1)
 
 
+@pytest.mark.slow
 def test_table_rows_and_trends(small_table):
     t = small_table
     assert t.snrs() == [20.0, 60.0]
@@ -35,6 +36,7 @@ def test_table_rows_and_trends(small_table):
         assert set(r.by_statistic) == {"dominant", "mean", "continuous"}
 
 
+@pytest.mark.slow
 def test_markdown_json_and_figure(small_table, tmp_path):
     md = small_table.to_markdown()
     assert "**spring:1:1**" in md and "| ×0.5 |" in md and "false alarm" in md
@@ -50,6 +52,7 @@ def test_errors():
         roc_table(trials=0)
 
 
+@pytest.mark.slow
 def test_cli_roc_writes_files(tmp_path, capsys):
     out = tmp_path / "roc"
     assert main(["roc", "--snr", "40", "--factors", "0.5", "--trials", "3", "--n-boot", "10",

@@ -20,6 +20,7 @@ def test_windows_respect_minimum_width():
     assert len(band_windows(TREE_W, edge_step=2)) < len(wins) / 2
 
 
+@pytest.mark.slow
 def test_never_outside_the_excited_lines():
     """Non-excited lines carry garbage; no window ever fitted may contain one."""
     rng = np.random.default_rng(0)
@@ -46,6 +47,7 @@ def test_never_outside_the_excited_lines():
     np.testing.assert_array_equal(choice.frequencies, w[choice.indices])
 
 
+@pytest.mark.slow
 def test_tree_choices():
     healthy = tree_compliance(TreeSpec(7), TREE_W)
     c = choose_band(TREE_W, healthy, edge_step=3)

@@ -83,6 +83,7 @@ def test_order_confidence_fields_and_errors():
         order_confidence(TREE_W, g, SIGMA_40, SIGMA_40, method="bca")
 
 
+@pytest.mark.slow
 def test_confidence_interval_coverage():
     """90 % intervals (default method, n_boot = 40) of the mean and continuous orders cover the
     noise-free values in 80–97 % of 100 noisy trials at 40 dB (binomial ±3σ around 0.9, with
@@ -103,6 +104,7 @@ def test_confidence_interval_coverage():
     assert 0.80 <= cover_cont / trials <= 0.97
 
 
+@pytest.mark.slow
 def test_false_alarms_in_1000_healthy_estimates():
     """Target: fewer than one false alarm in 1000 healthy estimates at 40 dB (design
     1e-4 per estimate).  Estimates by the fast warm-started refits (equal to the full fit,
@@ -130,6 +132,7 @@ def test_false_alarms_in_1000_healthy_estimates():
     assert largest < 1.0
 
 
+@pytest.mark.slow
 def test_detection_of_half_strength_first_spring_and_damper():
     """Target: k₁₁ ≤ 0.5k or b₁₁ ≤ 0.5b detected in ≥ 99 % of trials within two
     estimates (two excitation periods) at 40 dB."""

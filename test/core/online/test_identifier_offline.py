@@ -73,6 +73,7 @@ def _run(monitor, blocks):
     return estimates, alerts, rejected
 
 
+@pytest.mark.slow
 def test_healthy_baseline_and_spring_alert(plan, healthy_run):
     force, _, damaged, inject = healthy_run
     # 20 replicates keep the test fast (the node's default is 100)
@@ -140,6 +141,7 @@ def test_healthy_baseline_and_spring_alert(plan, healthy_run):
     assert late[-1].fit.J == pytest.approx(1.3219, abs=0.02)
 
 
+@pytest.mark.slow
 def test_damper_alert_localised(plan, healthy_run):
     """The first damper at 10 %: a damping loss, localised to damper:1:1 (without bootstrap
     the threshold detector alone detects it; the localisation needs no intervals)."""
@@ -157,6 +159,7 @@ def test_damper_alert_localised(plan, healthy_run):
     assert update.estimated_factors[0] == pytest.approx(0.1, rel=0.05)
 
 
+@pytest.mark.slow
 def test_bad_blocks_are_counted_and_skipped(plan, healthy_run):
     """NaN, inf, mismatched lengths, dt ≤ 0, backwards time, duplicates and a gap: the
     estimates stay those of the clean stream."""
@@ -299,6 +302,7 @@ def test_plan_change_keeps_matching_baseline(plan, tmp_path):
         monitor.set_plan(other, 3)
 
 
+@pytest.mark.slow
 def test_ladder_signatures_name_spring_loss():
     """On the ladder a weaker first spring lowers the order: the sign table would call it a
     damping loss; the model signatures call it what it is."""
@@ -318,6 +322,7 @@ def test_ladder_signatures_name_spring_loss():
 
 
 # -- bounded lag, absurd data, sequence glitches ----------------------------------------------
+@pytest.mark.slow
 def test_skipping_stale_windows_keeps_the_detection(plan, healthy_run):
     """A consumer that falls behind ingests every block but estimates only the newest window:
     the skips are counted, each estimate says how many it follows, and the spring damage is
@@ -347,6 +352,7 @@ def test_skipping_stale_windows_keeps_the_detection(plan, healthy_run):
     assert estimates[0].window_end_index == 2 * n - 1 + (estimates[0].skipped_before * n) // 4
 
 
+@pytest.mark.slow
 def test_replay_of_a_run_that_skipped_gives_its_estimates(plan, healthy_run):
     """``estimate(ends=...)`` makes exactly the windows a live run made, with its results."""
     force, _, damaged, _ = healthy_run
@@ -424,6 +430,7 @@ def test_a_new_amplitude_level_is_accepted(plan, healthy_run):
     assert monitor.counters["level_changes"] == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("odd", [0, 1000], ids=["reset", "jump"])
 def test_one_sequence_glitch_is_not_a_restart(plan, healthy_run, odd):
     """A single block whose sequence resets (or jumps by 1000) while its samples continue the
@@ -446,6 +453,7 @@ def test_one_sequence_glitch_is_not_a_restart(plan, healthy_run, odd):
     assert [e.window_end_index for e in estimates] == [e.window_end_index for e in expected]
 
 
+@pytest.mark.slow
 def test_band_search_spread_over_estimates_finds_the_same_band(plan, healthy_run):
     """The identifier node spreads the automatic-band search (a few window fits per estimate):
     the band is reported later, and it is the band the whole search at once finds."""

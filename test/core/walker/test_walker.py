@@ -261,6 +261,7 @@ def pd_disturbance() -> object:
     )
 
 
+@pytest.mark.slow
 def test_periodic_gait_fixed_point(gait: object) -> None:
     """Poincaré-map root (own Newton/hybr solve) matches docs/science.md#walker."""
     fp = gait
@@ -275,6 +276,7 @@ def test_periodic_gait_fixed_point(gait: object) -> None:
     assert fp.stable  # type: ignore[attr-defined]
 
 
+@pytest.mark.slow
 def test_steady_gait_twenty_steps(gait: object) -> None:
     """From the post-impact point of the orbit, PD walks ≥ 20 identical steps."""
     th_m = np.array(gait.state_minus[:2])  # type: ignore[attr-defined]
@@ -291,6 +293,7 @@ def test_steady_gait_twenty_steps(gait: object) -> None:
         assert st.int_abs_h > 0.0 and st.int_abs_u > 0.0 and st.peak_abs_u > 0.0
 
 
+@pytest.mark.slow
 def test_disturbance_case_recovers_under_pd(pd_disturbance: object, gait: object) -> None:
     """θ̇2 raised to 4.2 rad/s: PD (400, 60) takes ten steps and converges back to the orbit."""
     run = pd_disturbance
@@ -360,6 +363,7 @@ def test_poincare_map_rejects_stateful_controller() -> None:
         poincare_map([0.22, -0.45, 0.95], FractionalPDController(q=0.95))
 
 
+@pytest.mark.slow
 def test_fractional_pd_tends_to_pd_as_q_tends_to_1(pd_disturbance: object) -> None:
     """q = 1 is PD exactly; as q → 1 PD^q converges to PD (error ∝ 1 − q)."""
     pd = pd_disturbance
@@ -400,6 +404,7 @@ def test_continuous_v_through_impacts() -> None:
 # --------------------------------------------------------------------------- study
 
 
+@pytest.mark.slow
 def test_walker_study_small_sweep(tmp_path: object) -> None:
     """Sweep q ∈ {0.94, 0.96, 0.97, 1} at (400, 60); expected 26–37 % less ∫|h| for 0.94…0.97."""
     res = run_walker_study(

@@ -69,6 +69,7 @@ def _probe(q: float, pade_order: int) -> ControllerProbe:
 
 
 # ------------------------------------------------------------------ offline: the probe core
+@pytest.mark.slow
 @pytest.mark.parametrize("q, pade_order", [(0.93, 3), (0.96, 3), (0.93, 1), (0.96, 1)])
 def test_probe_blocks_give_the_controller_order(q, pade_order):
     probe = _probe(q, pade_order)
