@@ -31,7 +31,7 @@ def test_a_bug_is_not_reported_as_a_usage_error(monkeypatch, exc):
     def broken(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(identify_module, "fit_fractional_model", broken)
+    monkeypatch.setattr(identify_module, "identify_frf", broken)
     with pytest.raises(type(exc)):
         main(["identify"])
 
@@ -39,7 +39,7 @@ def test_a_bug_is_not_reported_as_a_usage_error(monkeypatch, exc):
 def test_a_bug_shows_its_traceback():
     code = ("import sys\n"
             "import fracmon_ros.commands.identify as m\n"
-            "m.fit_fractional_model = lambda *a, **k: 1 / 0\n"
+            "m.identify_frf = lambda *a, **k: 1 / 0\n"
             "from fracmon_ros.cli import main\n"
             "sys.exit(main(['identify']))\n")
     proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=120)
