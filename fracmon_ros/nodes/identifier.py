@@ -209,6 +209,7 @@ class IdentifierNode(Node):
         self.monitor = OrderMonitor(monitor_config(self.p), baseline)
         self.unplanned = self.monitor.unplanned = self.p.excitation == "unplanned"
         self.signatures_pending = self.unplanned
+        self.unplanned_refused = False
         self.snapshot = MonitorSnapshot(Counter())
         self.last_valid_wall: float | None = None
         self.last_arrival_wall: float | None = None
@@ -302,14 +303,24 @@ class IdentifierNode(Node):
                 f"estimates every {every:.4g} s of sample time")
         self._take_snapshot()
 
-    def _start_unplanned(self, sample_period: float) -> None:
-        """No plan: H1 by Welch averaging on whatever force arrives (``excitation: unplanned``)."""
-        self.monitor.set_unplanned(sample_period)
+    def _start_unplanned(self, sample_period: float) -> bool:
+        """No plan: H1 by Welch averaging on whatever force arrives (``excitation: unplanned``).
+        False (logged once, on /diagnostics as ``last_error``) when the settings cannot measure
+        blocks of this sample period (e.g. a band beyond its Nyquist frequency)."""
+        try:
+            self.monitor.set_unplanned(sample_period)
+        except FracmonError as exc:
+            self.unplanned_refused = True
+            self.last_error = f"unplanned mode refused: {exc}"
+            self.get_logger().error(self.last_error)
+            self._take_snapshot()
+            return False
         src = self.monitor.source
         self.get_logger().info(
             f"unplanned excitation: H1 on windows of {src.window_samples} samples "
             f"({src.window_samples * sample_period:.4g} s), an estimate every "
             f"{src.hop * sample_period:.4g} s; lines fixed by the first window's coherence")
+        return True
 
     def _signatures(self, lines) -> None:
         model = network_model(self.p)
@@ -326,7 +337,8 @@ class IdentifierNode(Node):
     def _ingest(self, msg: SampleBlock, arrival: float) -> None:
         block = block_from_msg(msg)
         if self.unplanned and self.monitor.source is None:
-            self._start_unplanned(block.sample_period)
+            if self.unplanned_refused or not self._start_unplanned(block.sample_period):
+                return
         out = self.monitor.ingest(block)
         if self.unplanned and self.signatures_pending and self.monitor.source.lines is not None:
             self.signatures_pending = False  # the first window fixed the lines
