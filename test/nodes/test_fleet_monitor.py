@@ -30,6 +30,10 @@ def _formation(spawn, ns: str, overrides: Path) -> list:
             for name in ("identifier", "network_sim", "sweep_excitation")]
 
 
+def _get(formations: dict, name: str, key: str) -> str | None:
+    return formations.get(name, {}).get(key)
+
+
 def _wait_summary(viewer, wanted, timeout: float, what: str, procs) -> dict:
     """The first summary (a line of ``fracmon fleet --json``) for which ``wanted`` holds, given
     its formations by name."""
@@ -57,14 +61,14 @@ def test_two_formations_damage_first_then_stale(spawn, run, tmp_path):
     viewer = spawn([*FRACMON, "fleet", "--json"], name="fracmon fleet")
 
     learned = _wait_summary(
-        viewer, lambda fs: all(fs.get(f, {}).get("baseline") == "1/2" for f in ("f1", "f2")),
+        viewer, lambda fs: all(_get(fs, f, "baseline") == "1/2" for f in ("f1", "f2")),
         150, "both baselines learned", procs)
     assert learned["fleet"]["name"] == "/fleet"
     assert {f["nodes"] for f in learned["formations"]} == {"3"}
 
     done = run([*FRACMON, "param", "set", "/f2/network_sim", "damage", "spring:1:1=0.1"])
     assert done.returncode == 0, done.stdout + done.stderr
-    alarm = _wait_summary(viewer, lambda fs: fs["f2"]["level"] == "ERROR", 120,
+    alarm = _wait_summary(viewer, lambda fs: _get(fs, "f2", "level") == "ERROR", 120,
                           "/f2 in ERROR", procs)
     first, second = alarm["formations"]
     assert (first["formation"], first["level"], first["worst_node"]) == ("f2", "ERROR",
@@ -82,8 +86,8 @@ def test_two_formations_damage_first_then_stale(spawn, run, tmp_path):
 
     for proc in f1:
         proc.stop()
-    stale = _wait_summary(viewer, lambda fs: fs["f1"]["level"] == "STALE", 30,
-                          "/f1 STALE", procs)
+    stale = _wait_summary(viewer, lambda fs: _get(fs, "f1", "worst_node") == "", 30,
+                          "/f1 silent", procs)
     assert [(f["formation"], f["level"]) for f in stale["formations"]] == [
         ("f2", "ERROR"), ("f1", "STALE")]
     assert stale["formations"][1]["message"].startswith("no status from any node for")
