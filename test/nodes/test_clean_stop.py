@@ -52,6 +52,8 @@ def _start(spawn, bag: Path) -> dict:
         # waiting for sensor messages (none come): its timers and diagnostics still run
         "sensor_bridge": spawn(_node("sensor_bridge") + ["-r", "__ns:=/stop_bridge"],
                                name="sensor_bridge"),
+        # summarising the formations above (and subscribed to their alerts)
+        "fleet_monitor": spawn(_node("fleet_monitor"), name="fleet_monitor"),
     }
 
 
