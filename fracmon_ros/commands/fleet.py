@@ -19,6 +19,7 @@ import time
 
 from ..errors import UsageError
 from .common import check_output_file
+from .topic import positive_float
 
 __all__ = ["register", "format_table", "read_timelines"]
 
@@ -37,20 +38,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "live table, or draw a bag's orders and alerts per formation.")
     p.add_argument("--once", action="store_true", help="print one summary and exit")
     p.add_argument("--json", action="store_true", help="one JSON object per summary")
-    p.add_argument("--timeout", type=_positive_float, default=None, metavar="S",
+    p.add_argument("--timeout", type=positive_float, default=None, metavar="S",
                    help="give up after S seconds without a summary (exit 1)")
     p.add_argument("--bag", default=None, metavar="PATH",
                    help="draw the timeline of this bag instead (with --out)")
-    p.add_argument("--out", default="fleet_timeline.png", metavar="PNG",
+    p.add_argument("--out", default=None, metavar="PNG",
                    help="timeline file of --bag (default fleet_timeline.png)")
     p.set_defaults(func=run)
-
-
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
 
 
 def format_table(fleet: dict[str, str], formations: list[dict[str, str]]) -> str:
@@ -66,7 +60,11 @@ def format_table(fleet: dict[str, str], formations: list[dict[str, str]]) -> str
 
 def run(args: argparse.Namespace) -> int:
     if args.bag is not None:
+        if args.once or args.json or args.timeout is not None:
+            raise UsageError("--once, --json and --timeout are for the live table, not --bag")
         return run_bag(args)
+    if args.out is not None:
+        raise UsageError("--out is the timeline of --bag")
     return run_live(args)
 
 
@@ -144,7 +142,7 @@ def read_timelines(path: str) -> dict:
 
 def run_bag(args: argparse.Namespace) -> int:
     """``--bag``: the timeline PNG and one line per formation."""
-    out = check_output_file(args.out)
+    out = check_output_file(args.out or "fleet_timeline.png")
     timelines = read_timelines(args.bag)
     if not timelines:
         raise UsageError(f"{args.bag}: no <formation>/order_estimate or damage_alert topics")

@@ -14,7 +14,7 @@ import time
 
 from ..errors import UsageError
 
-__all__ = ["register"]
+__all__ = ["register", "positive_float"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     echo.add_argument("--once", action="store_true", help="print one message and exit")
     echo.add_argument("--count", type=_positive_int, default=None, metavar="N",
                       help="exit after N messages")
-    echo.add_argument("--timeout", type=_positive_float, default=None, metavar="S",
+    echo.add_argument("--timeout", type=positive_float, default=None, metavar="S",
                       help="give up after S seconds without the wanted messages (exit 1)")
     echo.add_argument("--json", action="store_true", help="one JSON object per line")
     echo.add_argument("--csv", action="store_true",
@@ -63,9 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="statistics over the last N messages (default 10000)")
     hz.add_argument("--count", type=_window, default=None, metavar="N",
                     help="exit after N messages")
-    hz.add_argument("--duration", type=_positive_float, default=None, metavar="S",
+    hz.add_argument("--duration", type=positive_float, default=None, metavar="S",
                     help="exit after S seconds of measuring")
-    hz.add_argument("--timeout", type=_positive_float, default=None, metavar="S",
+    hz.add_argument("--timeout", type=positive_float, default=None, metavar="S",
                     help="give up when the topic has no publisher after S seconds (exit 1)")
     hz.add_argument("--json", action="store_true", help="print reports as JSON lines")
     hz.set_defaults(func=run_hz)
@@ -85,7 +85,8 @@ def _window(text: str) -> int:
     return value
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """An argparse type: a number of seconds (or other quantity) that must be > 0."""
     value = float(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
@@ -93,7 +94,7 @@ def _positive_float(text: str) -> float:
 
 
 def _spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=_positive_float, default=1.5, metavar="S",
+    parser.add_argument("--spin-time", type=positive_float, default=1.5, metavar="S",
                         help="seconds of discovery before answering (default 1.5)")
 
 

@@ -113,6 +113,9 @@ def test_bag_without_formation_topics(run, tmp_path):
     done = run([*FRACMON, "fleet", "--bag", str(tmp_path / "missing"), "--out",
                 str(tmp_path / "t.png")])
     assert done.returncode == 2 and done.stderr.startswith("fracmon fleet: error:")
+    for wrong in (["--out", "t.png"], ["--bag", str(BAG), "--once"]):
+        done = run([*FRACMON, "fleet", *wrong], cwd=tmp_path)
+        assert done.returncode == 2 and "fracmon fleet: error: --" in done.stderr, done.stderr
 
 
 def test_table_layout():
