@@ -29,10 +29,11 @@ from fracmon_ros.core.online.fleet import (
     parse_name,
 )
 
-from ..ros.blocks import ALERT_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, RESULT_QOS
+from ..ros.blocks import ALERT_TOPIC, DIAGNOSTICS_TOPIC, RESULT_QOS
 from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status, status_name
 from ..ros.fleet import (
     AGG_TOPIC,
+    DIAGNOSTICS_SUB_QOS,
     FLEET_QOS,
     TOPLEVEL_TOPIC,
     fleet_array,
@@ -59,11 +60,11 @@ class FleetMonitorNode(Node):
         self._latest: dict[str, StatusRecord] = {}
         self._ignored = 0
         self._reported_ignored = 0
-        self._alerts: dict[str, set[int]] = {}
+        self._alerts: dict[str, set[tuple[int, float]]] = {}
         self._alert_subs: dict[str, object] = {}
         self._own = status_name(self, "")
         self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
-                                 DIAGNOSTICS_QOS)
+                                 DIAGNOSTICS_SUB_QOS)
         self.agg_pub = self.create_publisher(DiagnosticArray, AGG_TOPIC, FLEET_QOS)
         self.top_pub = self.create_publisher(DiagnosticStatus, TOPLEVEL_TOPIC, FLEET_QOS)
         self.timer = self.create_timer(float(self.p.publish_period), self._publish)
@@ -90,7 +91,9 @@ class FleetMonitorNode(Node):
 
     def _on_alert(self, formation: str, msg: DamageAlert) -> None:
         if is_detection(msg.level, msg.update_of):
-            self._alerts[formation].add(int(msg.alert_id))
+            # a restarted identifier numbers its alerts from 1 again; a redelivered
+            # (transient-local) alert is the same pair
+            self._alerts[formation].add((int(msg.alert_id), float(msg.detection_sample_time)))
 
     def _summary(self):
         return fleet_summary(self._latest, time.monotonic(), float(self.p.stale_after),

@@ -20,7 +20,8 @@ from fracmon_ros.core.online.fleet import LEVEL_NAMES, FleetSummary, StatusRecor
 
 from .blocks import from_time, to_time
 
-__all__ = ["AGG_TOPIC", "TOPLEVEL_TOPIC", "FLEET_QOS", "FLEET_PREFIX", "records_of",
+__all__ = ["AGG_TOPIC", "TOPLEVEL_TOPIC", "FLEET_QOS", "DIAGNOSTICS_SUB_QOS", "FLEET_PREFIX",
+           "records_of",
            "fleet_array", "toplevel_status", "fleet_rows"]
 
 AGG_TOPIC = "/diagnostics_agg"
@@ -30,6 +31,12 @@ FLEET_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL,
                        history=HistoryPolicy.KEEP_LAST)
 """The latest summary, also for a viewer that starts later."""
+DIAGNOSTICS_SUB_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.VOLATILE,
+                                 history=HistoryPolicy.KEEP_LAST)
+"""The aggregator's ``/diagnostics`` subscription: every node of every formation publishes its
+array about the same second, so a shallow reader history would drop arrays while the executor
+works through a burst (keep-last discards the oldest unread one)."""
 
 
 def _level(raw: object) -> int:

@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "demo.yaml"
 BAG = ROOT / "test" / "data" / "coverage_small"
 FRACMON = [sys.executable, "-m", "fracmon_ros.cli"]
+HELPERS = ROOT / "test" / "helpers"
 STALE_AFTER = 3.0
 
 
@@ -92,6 +93,34 @@ def test_two_formations_damage_first_then_stale(spawn, run, tmp_path):
         ("f2", "ERROR"), ("f1", "STALE")]
     assert stale["formations"][1]["message"].startswith("no status from any node for")
     assert stale["formations"][1]["order"] == "1/2"  # the last known order is kept
+
+
+def test_many_formations_garbage_and_silence(spawn):
+    """40 synthetic formations (helpers/fleet_statuses.py): the ERROR and WARN ones first, the
+    rest OK in name order; garbage and an overtaken array change nothing but the monitor's own
+    count; two formations that stop reporting go STALE, second only to the ERROR."""
+    source = spawn([sys.executable, str(HELPERS / "fleet_statuses.py"), "--formations", "40",
+                    "--silent-after", "s7=6", "s31=6"], name="fleet_statuses")
+    source.wait_for("ready", timeout=30)
+    monitor = spawn(_node("fleet_monitor", "-p", f"stale_after:={STALE_AFTER}",
+                          "-p", "publish_period:=0.5"), name="fleet_monitor")
+    viewer = spawn([*FRACMON, "fleet", "--json"], name="fracmon fleet")
+    procs = [source, monitor]
+    live = _wait_summary(viewer, lambda fs: len(fs) == 40 and _get(fs, "s40", "nodes") == "3",
+                         30, "all 40 formations", procs)
+    order = [(f["formation"], f["level"]) for f in live["formations"]]
+    assert order[:2] == [("s2", "ERROR"), ("s3", "WARN")]
+    assert order[2:] == [(f"s{i}", "OK") for i in range(1, 41) if i not in (2, 3)]
+    assert live["fleet"]["message"] == "40 formations: 1 ERROR, 1 WARN, 38 OK"
+    assert live["formations"][0]["message"] == "identifier: damage"
+    stale = _wait_summary(viewer, lambda fs: _get(fs, "s31", "level") == "STALE", 30,
+                          "the silent formations STALE", procs)
+    order = [(f["formation"], f["level"]) for f in stale["formations"]]
+    assert order[:4] == [("s2", "ERROR"), ("s7", "STALE"), ("s31", "STALE"), ("s3", "WARN")]
+    assert all(level == "OK" for _, level in order[4:]) and len(order) == 40
+    assert ("s1", "OK") in order  # the overtaken ERROR array did not replace the newer OK
+    monitor.stop()
+    assert monitor.popen.returncode == 0, monitor.describe()
 
 
 def test_no_fleet_monitor_times_out(run):
