@@ -103,9 +103,13 @@ class FleetSummary:
 
 
 def parse_name(name: str) -> tuple[str, str, str] | None:
-    """``(formation, node, what)`` of a status name (formation ``""``: the global namespace),
-    or None when the name is not ``"<namespace>/<node>: <what>"``."""
-    m = _NAME.match(name) if isinstance(name, str) else None
+    """``(formation, node, what)`` of a status name (formation ``""``: the global namespace,
+    also for ``diagnostic_updater``'s ``"<node>: <what>"``), or None when the name is not
+    ``"<namespace>/<node>: <what>"``."""
+    if not isinstance(name, str):
+        return None
+    # diagnostic_updater names its statuses "<node>: <what>", without the namespace
+    m = _NAME.match(name if name.startswith("/") else "/" + name)
     if m is None:
         return None
     return m["ns"].lstrip("/"), m["node"], m["what"]

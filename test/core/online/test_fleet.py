@@ -39,7 +39,8 @@ def test_parse_name():
         "coverage", "identifier", "fractional order")
     assert parse_name("/site/a/identifier: fractional order")[0] == "site/a"
     assert parse_name("/recorder: bag") == ("", "recorder", "bag")
-    for bad in ("identifier: x", "/f1/identifier", "", "/f1/identifier:x", None, 3):
+    assert parse_name("talker: Frequency") == ("", "talker", "Frequency")
+    for bad in ("/f1/identifier", "", "/f1/identifier:x", "/f1//x: y", "/f-1/x: y", None, 3):
         assert parse_name(bad) is None
 
 
