@@ -18,7 +18,8 @@ worst   otherwise the worst of its statuses, a status older than ``stale_after``
         STALE ("<node>: no status for N s"); severity ERROR > STALE > WARN > OK — a confirmed
         fault first, then lost information (which may hide one), then warnings.
 
-The formation's message is the worst status's, prefixed with its node; the order and baseline
+The formation's message is the worst status's, prefixed with its node (and how many more are at
+that level, unless OK); the order and baseline
 are the identifier's (its ``order`` and ``baseline_order`` key-values), the alert count is
 given by the caller (the alerts of ``<formation>/damage_alert``).  Formations are listed worst
 first, then by name (``f2`` before ``f10``); the fleet's level is the worst formation's.
@@ -158,7 +159,7 @@ def _formation(name: str, records: list[StatusRecord], alerts: int, now: float,
                      else (rec.level, node, rec.message))
     age = now - max(r.received for r in records)
     level, node, text = max(rated, key=lambda r: SEVERITY[r[0]])
-    more = sum(1 for r in rated if r[0] == level) - 1
+    more = sum(1 for r in rated if r[0] == level) - 1 if level != OK else 0
     message = f"{node}: {text}" + (f" (+{more} more {LEVEL_NAMES[level]})" if more else "")
     if age > stale_after:
         node, message = "", f"no status from any node for {age:.1f} s"

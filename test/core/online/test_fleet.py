@@ -51,6 +51,7 @@ def test_one_healthy_formation():
     assert (f1.formation, f1.level_name, f1.order, f1.baseline, f1.alerts, f1.nodes) == (
         "f1", "OK", 0.5, 0.5, 0, 3)
     assert f1.hardware_id == "f1-net" and math.isclose(f1.age, 1.0)
+    assert f1.message == "identifier: fine" and f1.worst_node == "identifier"
 
 
 def test_many_formations_worst_first_then_natural_name_order():
