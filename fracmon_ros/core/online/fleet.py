@@ -18,11 +18,11 @@ worst   otherwise the worst of its statuses, a status older than ``stale_after``
         STALE ("<node>: no status for N s"); severity ERROR > STALE > WARN > OK — a confirmed
         fault first, then lost information (which may hide one), then warnings.
 
-The formation's message is the worst status's, prefixed with its node (and how many more are at
-that level, unless OK); the order and baseline
-are the identifier's (its ``order`` and ``baseline_order`` key-values), the alert count is
-given by the caller (the alerts of ``<formation>/damage_alert``).  Formations are listed worst
-first, then by name (``f2`` before ``f10``); the fleet's level is the worst formation's.
+The formation's message is the worst status's, prefixed with its node (and how many more are
+at that level, unless OK); the order and baseline are the identifier's (its ``order`` and
+``baseline_order`` key-values), the alert count is given by the caller (the alerts of
+``<formation>/damage_alert``).  Formations are listed worst first, then by name (``f2`` before
+``f10``); the fleet's level is the worst formation's.
 
 :class:`FormationTimeline` holds one formation's estimates and alerts over sample time, e.g.
 read from a bag (``<formation>/order_estimate``, ``<formation>/damage_alert``).
