@@ -1,9 +1,11 @@
-"""The identifier online on every kind of excitation (real processes).
+"""The identifier online on the other kinds of excitation (real processes).
 
-sweep_excitation with ``kind`` stepped_sine, chirp, or random (no plan published, identifier in
-``excitation: unplanned``) drives network_sim; the identifier measures on the kind's windows and
-gives the healthy order 1/2.  The alerts of each kind (and their delays) are checked offline on
-the same code path in test/core/online/test_windows.py and benchmarked in bench_excitation.
+sweep_excitation with ``kind: stepped_sine`` (whole-sweep windows of a published plan) or
+``kind: random`` (no plan published, identifier in ``excitation: unplanned``) drives
+network_sim; the identifier measures on the kind's windows and gives the healthy order 1/2.  A
+chirp plan takes the stepped sine's path online (the same sweep windows; its message round trip
+is test/ros/test_plan_from_msg.py); every kind's alert and delay are checked offline on the
+node's code path in test/core/online/test_windows.py and benchmarked in bench_excitation.
 """
 
 from __future__ import annotations
@@ -23,7 +25,6 @@ KINDS = {
     "stepped_sine": ({"kind": "stepped_sine", "n_lines": 7, "dwell_periods": 2.0,
                       "settle_periods": 1.0, "amplitudes": "flat"},
                      {"discard_periods": 0.0}),
-    "chirp": ({"kind": "chirp", "chirp_duration": 400.0}, {"chirp_bands_per_decade": 5}),
     "random": ({"kind": "random", "seed": 3},
                {"excitation": "unplanned", "unplanned_band_low": 0.158,
                 "unplanned_band_high": 39.9}),
@@ -46,8 +47,6 @@ def test_identifier_measures_each_kind(spawn, observer, tmp_path, kind):  # noqa
     values = obs.values("identifier: fractional order")
     assert int(values.get("rejected_plans", 0)) == 0
     est = obs.estimates[0]
-    if kind == "chirp":
-        assert len(est.frequencies) == 12  # 5 bands per decade inside the sweep
     if kind == "random":
         assert 20 <= len(est.frequencies) <= 26  # 10 per decade, coherent, inside the band
         assert 0.158 <= min(est.frequencies) and max(est.frequencies) <= 39.9

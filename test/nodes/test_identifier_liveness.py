@@ -49,8 +49,12 @@ def test_huge_block_keeps_services_and_shutdown_live(spawn, observer, quick_over
     obs.spin_until(lambda: any(e.window_start_index >= huge_end for e in obs.estimates), 60,
                    "an estimate of a window after the huge block", [ident, src])
     assert all(e.dominant_order == pytest.approx(0.5) for e in obs.estimates)
-    skipped = [e.skipped_windows for e in obs.estimates]
-    assert max(skipped) > 400 and sum(skipped) == int(obs.values(NAME)["skipped_windows"])
+    # /diagnostics is published once a second from a snapshot: wait for the one that follows
+    # the last estimate (a window may be skipped after the huge block too)
+    obs.spin_until(lambda: sum(e.skipped_windows for e in obs.estimates)
+                   == int(obs.values(NAME)["skipped_windows"]), 10,
+                   "/diagnostics to count the skipped windows the estimates report")
+    assert max(e.skipped_windows for e in obs.estimates) > 400
     assert not obs.alerts
     # /diagnostics kept coming while it worked: STALE only once the data stopped
     ident.send(signal.SIGINT)
