@@ -1,7 +1,8 @@
 """A rig's standard sensor messages through ``sensor_bridge`` into the identifier (real processes).
 
 network_sim in sensor output mode plays a rig: WrenchStamped force and JointState displacement at
-200 Hz, 5 % timing jitter, 1 % of the messages lost.  sensor_bridge resamples them onto the
+100 Hz (the grid's rate: the bridge interpolates between jittered stamps), 5 % timing jitter, 1 %
+of the messages lost.  sensor_bridge resamples them onto the
 plan's 0.01 s grid; the identifier then gives the same baseline (1/2) and the same alert as the
 SampleBlock path of test_graph_integration.  Garbage on the sensor topics (NaN, a foreign frame,
 a JointState without the joint) is counted on /diagnostics and changes nothing else.
@@ -30,10 +31,10 @@ PERIOD = 89.42  # the demo plan's period (s of sample time)
 @pytest.fixture(scope="module")
 def rig_overrides(tmp_path_factory) -> Path:
     return write_overrides(tmp_path_factory.mktemp("params") / "rig.yaml", {
-        "network_sim": {"output": "sensors", "sensor_rate": 200.0, "sensor_jitter": 0.05,
+        "network_sim": {"output": "sensors", "sensor_rate": 100.0, "sensor_jitter": 0.05,
                         "sensor_drop": 0.01},
-        # 10× real time: 4000 sensor messages per wall second through Python on both ends
-        "sweep_excitation": {"real_time_factor": 10.0, "min_response_subscribers": 1},
+        # 20× real time: 4000 sensor messages per wall second through Python on both ends
+        "sweep_excitation": {"real_time_factor": 20.0, "min_response_subscribers": 1},
         "identifier": {"stale_timeout": 5.0, "auto_band": False},
         "sensor_bridge": {"joint_name": "drive", "label": "tree7", "reliability": "reliable"}})
 
@@ -94,7 +95,7 @@ def test_sensor_messages_give_the_same_orders_and_alert(spawn, observer, rig_ove
     assert int(sim["sensor_dropped"]) > 0  # the simulated losses happened ...
     assert int(values["gaps"]) == 0 and int(values["restarts"]) == 0  # ... and cost no gap
     assert int(values["late"]) == 0
-    assert 190 < float(values["force_rate_hz"]) < 210
+    assert 95 < float(values["force_rate_hz"]) < 105
     assert all(p.popen.poll() is None for p in procs)
 
 
