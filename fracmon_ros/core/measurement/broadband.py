@@ -43,13 +43,14 @@ fit.  The band actually used (first and last kept line) is part of the result.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.frf import FrequencyResponse, Hold, hold_response
+from fracmon_ros.core.measurement.sliding import SlidingWindows
 
 __all__ = ["HANN_OVERLAP_CORRELATION", "BroadbandEstimate", "BroadbandWindow", "LineSelection",
            "StreamingWelchFRF", "estimate_welch_frf", "select_lines"]
@@ -219,19 +220,15 @@ class BroadbandWindow:
 
     @property
     def response(self) -> FrequencyResponse:
-        frf, keep = self.estimate.frf, self.selection.mask
-        return replace(frf, frequencies=frf.frequencies[keep], response=frf.response[keep],
-                       magnitude_std=frf.magnitude_std[keep], phase_std=frf.phase_std[keep],
-                       coherence=frf.coherence[keep], noise_variance=frf.noise_variance[keep])
+        return self.estimate.frf.at_lines(self.selection.mask)
 
 
 class StreamingWelchFRF:
     """Broadband FRF of a block stream: a Welch H1 estimate of every window of ``window``
-    samples ending on a multiple of ``hop`` (sample indices, so a replay gives the same windows),
-    with its line selection (:func:`select_lines` keyword arguments in ``selection``).
-
-    Only the last ``window`` samples are kept.  A block that does not continue the previous one
-    (a gap or an overlap) restarts the accumulation at that block: no window spans a gap.
+    samples ending on a multiple of ``hop`` (sample indices, so a replay gives the same windows:
+    :class:`~.sliding.SlidingWindows`), with its line selection (:func:`select_lines` keyword
+    arguments in ``selection``).  A block that does not continue the previous one (a gap or an
+    overlap) restarts the accumulation at that block: no window spans a gap.
     """
 
     def __init__(self, sample_period: float, window: int, segment: int, hop: int,
@@ -250,48 +247,29 @@ class StreamingWelchFRF:
         self.overlap, self.hold, self.selection = float(overlap), hold, selection
         select_lines(estimate_welch_frf(np.zeros(window), np.zeros(window), sample_period,
                                         segment, overlap), **selection)  # check the settings
-        self._f = np.zeros(0)
-        self._x = np.zeros(0)
-        self._next: int | None = None
-        self.restarts = 0
+        self._windows = SlidingWindows(self.window, self.hop)
 
     @property
     def next_index(self) -> int | None:
         """Index the next block must start at to continue the stream (None before the first)."""
-        return self._next
+        return self._windows.next_index
+
+    @property
+    def restarts(self) -> int:
+        """Blocks that did not continue the stream (the accumulation restarted there)."""
+        return self._windows.discontinuities
 
     def reset(self) -> None:
         """Forget the accumulated samples (the next block starts a new stream)."""
-        self._f, self._x, self._next = np.zeros(0), np.zeros(0), None
+        self._windows.reset()
 
     def push(self, force: npt.ArrayLike, displacement: npt.ArrayLike,
              first_index: int) -> list[BroadbandWindow]:
         """Add a block; the windows it completes, oldest first."""
-        f = np.asarray(force, dtype=float)
-        x = np.asarray(displacement, dtype=float)
-        if f.ndim != 1 or f.shape != x.shape:
-            raise InputDataError(f"force and displacement must be 1-D of one length, got "
-                                 f"shapes {f.shape} and {x.shape}")
-        start = int(first_index)
-        if self._next is not None and start != self._next:
-            self.restarts += 1
-            self.reset()
-        if self._next is None:
-            self._f, self._x = np.zeros(0), np.zeros(0)
-        buf_start = start - self._f.size  # sample index of the buffer's first sample
-        self._f = np.concatenate((self._f, f))
-        self._x = np.concatenate((self._x, x))
-        stop = start + f.size
         out = []
-        first_end = max(buf_start + self.window, -(-(start + 1) // self.hop) * self.hop)
-        first_end = -(-first_end // self.hop) * self.hop
-        for end in range(first_end, stop + 1, self.hop):
-            a = end - self.window - buf_start
-            est = estimate_welch_frf(self._f[a:a + self.window], self._x[a:a + self.window],
-                                     self.sample_period, self.segment, self.overlap, self.hold)
-            out.append(BroadbandWindow(end - self.window, end, est,
+        for start, f, x in self._windows.push(force, displacement, first_index):
+            est = estimate_welch_frf(f, x, self.sample_period, self.segment, self.overlap,
+                                     self.hold)
+            out.append(BroadbandWindow(start, start + self.window, est,
                                        select_lines(est, **self.selection)))
-        keep = min(self._f.size, self.window)
-        self._f, self._x = self._f[-keep:], self._x[-keep:]
-        self._next = stop
         return out

@@ -109,6 +109,12 @@ class FrequencyResponse:
         """``∠G`` (rad, in (−π, π])."""
         return np.angle(self.response)
 
+    def at_lines(self, keep: npt.ArrayLike) -> FrequencyResponse:
+        """The response at the lines ``keep`` selects (a boolean mask or indices)."""
+        return FrequencyResponse(self.frequencies[keep], self.response[keep],
+                                 self.magnitude_std[keep], self.phase_std[keep],
+                                 self.coherence[keep], self.periods, self.noise_variance[keep])
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python description (magnitude and phase instead of complex numbers)."""
         return {

@@ -47,6 +47,7 @@ from fracmon_ros.core.measurement.frf import (
     estimate_frf_chirp,
     estimate_frf_stepped,
 )
+from fracmon_ros.core.measurement.sliding import SlidingWindows
 
 __all__ = ["Window", "WindowSource", "WindowSettings", "MultisineWindows", "SweepWindows",
            "BroadbandWindows", "window_source", "plan_lines"]
@@ -144,14 +145,11 @@ class SweepWindows:
         self.restart(base)
 
     def restart(self, base: int) -> None:
-        self._grid = base + int(round(self.settings.discard_periods * self.sweep))
-        self._buf_f = np.zeros(0)
-        self._buf_x = np.zeros(0)
-        self._buf_start: int | None = None
-        self._done = -1  # end of the last window given out
+        grid = base + int(round(self.settings.discard_periods * self.sweep))
+        self._windows = SlidingWindows(self.window_samples, self.sweep, origin=grid)
 
     def resync(self, first_index: int) -> None:
-        self._buf_f, self._buf_x, self._buf_start = np.zeros(0), np.zeros(0), None
+        self._windows.reset()
 
     def _response(self, f: np.ndarray, x: np.ndarray, start: int) -> FrequencyResponse:
         hold = self.settings.hold
@@ -163,32 +161,13 @@ class SweepWindows:
 
     def push(self, force: np.ndarray, displacement: np.ndarray,
              first_index: int) -> list[Window]:
-        if self._buf_start is None:
-            self._buf_start = first_index
-        elif first_index != self._buf_start + self._buf_f.size:
-            self.resync(first_index)
-            self._buf_start = first_index
-        self._buf_f = np.concatenate((self._buf_f, force))
-        self._buf_x = np.concatenate((self._buf_x, displacement))
-        stop = self._buf_start + self._buf_f.size
-        # window ends: on the sweep grid, after the discard, with a whole window buffered
-        first_end = max(self._grid + self.window_samples, self._buf_start + self.window_samples,
-                        self._done + 1)
-        first_end = self._grid + -(-(first_end - self._grid) // self.sweep) * self.sweep
         out = []
-        for end in range(first_end, stop + 1, self.sweep):
-            a = end - self.window_samples - self._buf_start
+        for start, f, x in self._windows.push(force, displacement, first_index):
             try:
-                frf = self._response(self._buf_f[a:a + self.window_samples],
-                                     self._buf_x[a:a + self.window_samples],
-                                     end - self.window_samples)
+                frf = self._response(f, x, start)
             except InputDataError:
                 continue  # a window the plan cannot estimate (counted by the caller as none)
-            out.append(Window(end - self.window_samples, end, frf))
-            self._done = end
-        keep = min(self._buf_f.size, self.window_samples)
-        self._buf_start = stop - keep
-        self._buf_f, self._buf_x = self._buf_f[-keep:], self._buf_x[-keep:]
+            out.append(Window(start, start + self.window_samples, frf))
         return out
 
 
@@ -250,13 +229,7 @@ class BroadbandWindows:
                 self.lines = w.selection.mask.copy()
                 self.band = (w.selection.low, w.selection.high)
                 self.line_frequencies = w.estimate.frf.frequencies[self.lines]
-            frf = w.estimate.frf
-            keep = self.lines
-            response = FrequencyResponse(frf.frequencies[keep], frf.response[keep],
-                                         frf.magnitude_std[keep], frf.phase_std[keep],
-                                         frf.coherence[keep], frf.periods,
-                                         frf.noise_variance[keep])
-            out.append(Window(w.start_index, w.end_index, response))
+            out.append(Window(w.start_index, w.end_index, w.estimate.frf.at_lines(self.lines)))
         return out
 
 
