@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 import numpy as np
 from fracmon_msgs.msg import SampleBlock
@@ -128,7 +129,8 @@ class SensorBridgeNode(Node):
         self._counts = dict.fromkeys(("wrong_frame", "unreadable", "unstamped"), 0)
         self._last_error = ""
         self._last_stamp = {"force": -math.inf, "displacement": -math.inf}
-        self._spacing = {"force": [], "displacement": []}  # recent input spacings (s)
+        self._spacing = {s: deque(maxlen=200) for s in ("force", "displacement")}
+        """The last input spacings (s) of each stream."""
         self._seq = 0
         self._published = 0
         self._last_block_wall = time.monotonic()
@@ -184,9 +186,7 @@ class SensorBridgeNode(Node):
         last = self._last_stamp[stream]
         if stamp > last:
             if math.isfinite(last):
-                spacing = self._spacing[stream]
-                spacing.append(stamp - last)
-                del spacing[:-200]
+                self._spacing[stream].append(stamp - last)
             self._last_stamp[stream] = stamp
         self.resampler.push(stream, stamp, value * self._scale[stream])
 
