@@ -28,6 +28,7 @@ namespace (a second identifier) is reported as WARN.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections import Counter, deque
@@ -189,7 +190,7 @@ def monitor_config(p) -> MonitorConfig:
     same = {s.name: type(getattr(_DEFAULTS, s.name))(getattr(p, s.name))
             for s in PARAMS if isinstance(s, _ConfigParam)}
     low, high = float(p.unplanned_band_low), float(p.unplanned_band_high)
-    band = (low or 1e-300, high or 1e300) if low or high else None
+    band = (low, high or math.inf) if low or high else None  # 0: that side open
     return MonitorConfig(**same, hold=None if p.hold == "none" else str(p.hold),
                          network=str(p.network_name), network_spec=spec, unplanned_band=band)
 

@@ -167,6 +167,7 @@ def select_lines(estimate: BroadbandEstimate, min_coherence: float = 0.9, max_dr
     """Lines fit to: coherence and excitation-level thresholds, band, log thinning (module
     docstring).
 
+    ``band`` ``(low, high)`` in rad/s; ``low`` 0 or ``high`` ∞ leaves that side open.
     Thinning keeps, of the lines that pass, the one nearest (in log ω) to each of
     ``lines_per_decade`` log-spaced targets per decade; ``None`` keeps all."""
     if not 0.0 <= min_coherence <= 1.0:
@@ -185,8 +186,8 @@ def select_lines(estimate: BroadbandEstimate, min_coherence: float = 0.9, max_dr
     outside = 0
     if band is not None:
         low, high = float(band[0]), float(band[1])
-        if not (0 < low < high and math.isfinite(high)):
-            raise ConfigurationError(f"band must be 0 < low < high, got {band!r}")
+        if not 0 <= low < high:
+            raise ConfigurationError(f"band must be 0 ≤ low < high, got {band!r}")
         inside = (w >= low) & (w <= high)
         outside = int((keep & ~inside).sum())
         keep &= inside

@@ -184,7 +184,8 @@ class MonitorConfig(GuardLimits):
     unplanned_max_drop_db: float = 20.0
     unplanned_lines_per_decade: int = 10
     unplanned_band: tuple[float, float] | None = None
-    """No-plan mode: only lines inside (low, high) rad/s; None: wherever they pass."""
+    """No-plan mode: only lines inside (low, high) rad/s (low 0 or high ∞: that side open);
+    None: wherever they pass."""
 
     @property
     def window_settings(self) -> WindowSettings:

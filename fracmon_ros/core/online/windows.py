@@ -186,13 +186,13 @@ class BroadbandWindows:
         resolution = 2.0 * math.pi / (seg * self.sample_period)
         nyquist = math.pi / self.sample_period
         band = settings.unplanned_band
-        if band is not None and band[0] < 2.0 * resolution and band[0] > 1e-200:
+        if band is not None and 0 < band[0] < 2.0 * resolution:
             need = 2 ** math.ceil(math.log2(4.0 * math.pi / (band[0] * self.sample_period)))
             raise ConfigurationError(
                 f"unplanned band from {band[0]:.4g} rad/s: the Welch lines are "
                 f"2π/(L·Δt) = {resolution:.4g} rad/s apart, fewer than two lie below it; use "
                 f"unplanned_segment_samples ≥ {need}")
-        if band is not None and nyquist < band[1] < 1e200:
+        if band is not None and nyquist < band[1] < math.inf:
             raise ConfigurationError(
                 f"unplanned band up to {band[1]:.4g} rad/s is above the Nyquist frequency "
                 f"π/Δt = {nyquist:.4g} rad/s of blocks sampled every {self.sample_period:g} s")

@@ -149,3 +149,11 @@ def test_streaming_refuses_impossible_windows():
         StreamingWelchFRF(DT, 300, 256, 10)
     with pytest.raises(ConfigurationError, match="min_coherence"):
         StreamingWelchFRF(DT, 1024, 256, 10, min_coherence=2.0)
+
+
+def test_an_open_band_selects_as_no_band(runs):
+    force, healthy, _ = runs
+    est = estimate_welch_frf(force, healthy, DT, SEGMENT)
+    assert np.array_equal(select_lines(est, band=(0.0, np.inf)).mask, select_lines(est).mask)
+    assert np.array_equal(select_lines(est, band=(BAND[0], np.inf)).mask,
+                          select_lines(est, band=(BAND[0], 1e9)).mask)

@@ -22,3 +22,9 @@ def test_unplanned_band_below_the_welch_resolution_or_above_nyquist():
 def test_no_plan_needs_the_sample_period():
     with pytest.raises(ConfigurationError, match="sample period"):
         window_source(None, WindowSettings())
+
+
+def test_an_open_side_of_the_band_is_not_checked():
+    # the identifier's unplanned_band_low/high = 0 leave that side open (0, ∞)
+    assert BroadbandWindows(0.01, WindowSettings(unplanned_band=(0.0, 10.0))).hop == 16384
+    assert BroadbandWindows(0.01, WindowSettings(unplanned_band=(0.2, float("inf")))).hop == 16384
