@@ -3,6 +3,7 @@ by ``fracmon demo``, the walker demo and the script that records the committed t
 
 from __future__ import annotations
 
+import re
 import shutil
 import signal
 import subprocess
@@ -10,8 +11,8 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-__all__ = ["NodeProcess", "config_dir", "node_command", "node_params", "write_overrides",
-           "stop_nodes"]
+__all__ = ["NodeProcess", "config_dir", "node_command", "node_name_matches", "node_params",
+           "params_for", "write_overrides", "stop_nodes"]
 
 
 def config_dir() -> Path:
@@ -27,16 +28,33 @@ def config_dir() -> Path:
         return Path(sys.prefix) / "share" / "fracmon_ros" / "config"
 
 
-def node_params(path: Path, node: str) -> dict:
-    """The parameters a params file gives ``node``: its ``/**`` (all nodes), ``/**/<node>`` and
-    ``<node>`` sections merged, later ones winning, as the node would see them."""
+def node_name_matches(key: str, fqn: str) -> bool:
+    """Whether the params-file key ``key`` (a node name, ``*`` one token, ``**`` any number of
+    tokens, a name without a leading ``/`` taken from the root) names the node ``fqn``."""
+    pattern = ""
+    for token in key.strip("/").split("/"):
+        pattern += {"**": "(?:/[^/]+)*", "*": "/[^/]+"}.get(token, "/" + re.escape(token))
+    return re.fullmatch(pattern, fqn) is not None
+
+
+def params_for(data: dict, node: str, namespace: str = "/") -> dict:
+    """The parameters the parsed params file ``data`` gives ``node`` in ``namespace``: every
+    entry whose key names the node merged in the file's order, later entries winning (rcl's
+    rule: ``/f1/identifier`` above ``/**/identifier`` loses to it)."""
+    fqn = namespace.rstrip("/") + "/" + node
+    out: dict = {}
+    for key, entry in data.items():
+        if isinstance(key, str) and node_name_matches(key, fqn):
+            out.update((entry or {}).get("ros__parameters", {}) or {})
+    return out
+
+
+def node_params(path: Path, node: str, namespace: str = "/") -> dict:
+    """The parameters the params file ``path`` gives ``node`` in ``namespace``, as the node
+    would see them (:func:`params_for`)."""
     import yaml
 
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    out: dict = {}
-    for key in ("/**", f"/**/{node}", node):
-        out.update((data.get(key) or {}).get("ros__parameters", {}) or {})
-    return out
+    return params_for(yaml.safe_load(path.read_text(encoding="utf-8")) or {}, node, namespace)
 
 
 def write_overrides(path: Path, values: dict[str, dict]) -> Path:
@@ -74,6 +92,11 @@ class NodeProcess:
         self.popen = subprocess.Popen(argv, env=env, stdout=self.log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL, start_new_session=True)
 
+    @property
+    def kind(self) -> str:
+        """The executable's name: ``name`` without a formation prefix (``f2/identifier``)."""
+        return self.name.rsplit("/", 1)[-1]
+
     def alive(self) -> bool:
         return self.popen.poll() is None
 
@@ -108,19 +131,19 @@ def stop_nodes(children: Sequence[NodeProcess], first: Sequence[str] = (),
                settle: Callable[[], None] | None = None) -> dict[str, int]:
     """Stop a graph of child nodes; each one's exit status by name.
 
-    SIGINT goes to the nodes named in ``first``, in that order (the data sources before their
-    consumers), then to the other nodes but the recorder; ``settle()`` runs (e.g. the caller
-    spins to take what they still publish) and each is awaited (10 s).  The recorder is stopped
-    last (15 s), so that it records the tail.
+    SIGINT goes to the nodes whose :attr:`~NodeProcess.kind` is named in ``first``, in that
+    order (the data sources before their consumers), then to the other nodes but the recorder;
+    ``settle()`` runs (e.g. the caller spins to take what they still publish) and each is
+    awaited (10 s).  The recorder is stopped last (15 s), so that it records the tail.
     """
     rank = {name: i for i, name in enumerate(first)}
-    producers = [c for c in children if c.name != "recorder"]
-    for child in sorted(producers, key=lambda c: rank.get(c.name, len(rank))):
+    producers = [c for c in children if c.kind != "recorder"]
+    for child in sorted(producers, key=lambda c: rank.get(c.kind, len(rank))):
         child.interrupt()
     if settle is not None:
         settle()
     codes = {child.name: child.wait(10.0) for child in producers}
     for child in children:
-        if child.name == "recorder":
+        if child.kind == "recorder":
             codes[child.name] = child.stop(15.0)
     return codes

@@ -23,3 +23,50 @@ def test_overrides_read_back_per_node(tmp_path):
 def test_shipped_walker_config_has_its_disturbance():
     params = node_params(config_dir() / "walker.yaml", "walker_sim")
     assert "disturbance_time" in params and "disturbance_size" in params
+
+
+RCL_CASE = """/f1/identifier:
+  ros__parameters: {a: 1, c: 10}
+/**:
+  ros__parameters: {a: 0, b: 0, c: 0}
+/**/identifier:
+  ros__parameters: {a: 2, b: 2}
+/f1/**:
+  ros__parameters: {d: 5}
+/*/identifier:
+  ros__parameters: {e: 7}
+/**/f1/identifier:
+  ros__parameters: {f: 8}
+f1/identifier:
+  ros__parameters: {g: 9}
+identifier:
+  ros__parameters: {h: 10}
+"""
+
+
+def test_params_for_matches_rcl(tmp_path):
+    """Wildcards, names without a leading slash and the file order (a later entry wins, even
+    a wildcard over a full name) give what rcl gives the node itself."""
+    import rclpy
+    from rclpy.context import Context
+
+    from fracmon_ros.commands.processes import node_name_matches
+
+    path = tmp_path / "p.yaml"
+    path.write_text(RCL_CASE, encoding="utf-8")
+    context = Context()
+    rclpy.init(args=["--ros-args", "--params-file", str(path)], context=context)
+    try:
+        for namespace in ("/f1", "/", "/f2", "/f1/x"):
+            node = rclpy.create_node("identifier", namespace=namespace, context=context,
+                                     start_parameter_services=False, enable_rosout=False)
+            try:
+                rcl = {k: v.value for k, v in node._parameter_overrides.items()}
+            finally:
+                node.destroy_node()
+            assert node_params(path, "identifier", namespace) == rcl, namespace
+    finally:
+        rclpy.shutdown(context=context)
+    assert node_params(path, "identifier", "/f1") == {"a": 2, "b": 2, "c": 0, "d": 5, "e": 7,
+                                                      "f": 8, "g": 9}
+    assert node_name_matches("/**", "/a/b/c") and not node_name_matches("/*", "/a/b")

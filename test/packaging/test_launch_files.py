@@ -145,6 +145,8 @@ def check_launch_file(path: Path, given: dict[str, str]) -> None:
             if "if" in node.attrib:
                 assert substitute(node.get("if"), values) in ("true", "false")
         for include in root.iter("include"):
+            if "if" in include.attrib:
+                assert substitute(include.get("if"), values) in ("true", "false")
             target = Path(substitute(include.get("file"), values))
             assert target.is_file(), f"{path.name}: included {target} missing"
             inner = _arguments(ET.parse(target).getroot())
@@ -158,8 +160,8 @@ def check_launch_file(path: Path, given: dict[str, str]) -> None:
 
 def test_launch_files_exist():
     names = {p.name for p in LAUNCH_FILES}
-    assert {"formation.launch.xml", "formations.launch.xml", "walker.launch.xml",
-            "replay.launch.xml"} <= names
+    assert {"formation.launch.xml", "formations.launch.xml", "fleet.launch.xml",
+            "walker.launch.xml", "replay.launch.xml"} <= names
 
 
 @pytest.mark.parametrize("path", LAUNCH_FILES, ids=lambda p: p.name)
@@ -185,3 +187,22 @@ def test_substitution_quoting():
     assert substitute("$(eval '\\'a\\' if \\'$(var x)\\' == \\'1\\' else \\'b\\'')",
                       {"x": "1"}) == "a"
     assert substitute("pre/$(var x)/post", {"x": "v"}) == "pre/v/post"
+
+
+@pytest.mark.parametrize("count", [1, 2, 4, 8])
+def test_fleet_starts_the_formations_asked_for(count: int):
+    """``formations:=N`` starts /f1 … /fN, each with the fleet params file, and one recorder
+    that every formation's excitation waits for."""
+    root = ET.parse(REPO / "launch" / "fleet.launch.xml").getroot()
+    values = _evaluate(root, {"formations": str(count)})
+    assert Path(values["params_file"]) == _share("fracmon_ros") / "config" / "fleet.yaml"
+    started = []
+    for include in root.iter("include"):
+        if substitute(include.get("if"), values) == "true":
+            passed = {a.get("name"): substitute(a.get("value"), values)
+                      for a in include.findall("arg")}
+            assert passed["params_file"] == values["params_file"]
+            assert passed["record"] == "true" and passed["start_recorder"] == "false"
+            started.append(passed["namespace"])
+    assert started == [f"/f{k}" for k in range(1, count + 1)]
+    assert [n.get("exec") for n in root.iter("node")] == ["recorder", "fleet_monitor"]
