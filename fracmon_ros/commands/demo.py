@@ -326,10 +326,8 @@ def _drive(runs: list[FormationRun], children: list[NodeProcess],
             if child.name in dead or child.alive():
                 continue
             dead.add(child.name)
-            reason = (f"{child.name} exited (status {child.popen.returncode}):\n"
-                      f"{child.tail()}")
             for r in runs if owner.get(child.name) is None else [owner[child.name]]:
-                r.fail(reason)
+                r.fail(f"{child.name} exited (status {child.popen.returncode})", child.tail())
         for r in runs:
             r.step(now)
         if now >= deadline:
@@ -342,6 +340,8 @@ def _print_formation(summary: dict, alerts: list, logs: Path) -> None:
     """The summary of a single-formation run, as text."""
     print()
     print(f"summary ({summary['scenario']}): {summary['outcome']}")
+    if summary["failure_details"]:
+        print("\n".join("    " + line for line in summary["failure_details"].splitlines()))
     if summary["baseline_order"] is not None:
         print(f"  baseline order      {format_order(summary['baseline_order'], digits=3)}")
     if summary["damage"]:
@@ -389,7 +389,7 @@ def _print_fleet(summary: dict, logs: Path) -> None:
                      format_order(s["baseline_order"], digits=3),
                      ", ".join(s["damage"]) or "none", kinds,
                      "-" if delay is None else f"{delay:.0f} s ({periods:.2f} periods)",
-                     s["outcome"].splitlines()[0]))
+                     s["outcome"]))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     print()
     n, ok = len(summary["formations"]), summary["formations_ok"]
@@ -399,8 +399,9 @@ def _print_fleet(summary: dict, logs: Path) -> None:
         print("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True))
               .rstrip())
     for s in summary["formations"]:
-        if s["outcome"].startswith("failed") and "\n" in s["outcome"]:
-            print(f"\n  {s['namespace']}: {s['outcome']}")
+        if s["failure_details"]:
+            print(f"  {s['namespace']}: {s['outcome']}:")
+            print("\n".join("    " + line for line in s["failure_details"].splitlines()))
     if summary["bag"]:
         print(f"  bag                 {summary['bag']} (every formation)")
     print(f"  node logs           {logs}")

@@ -119,6 +119,7 @@ class FormationRun:
         self.seen = _Seen()
         self.phase = "baseline"
         self.outcome: str | None = None
+        self.details = ""
         self.baseline_time: float | None = None
         self.injected_wall: float | None = None
         self.injected_sample: float | None = None
@@ -202,8 +203,11 @@ class FormationRun:
             self.outcome = outcome
             self.phase = "done"
 
-    def fail(self, reason: str) -> None:
-        """The formation could not be run to its verdict."""
+    def fail(self, reason: str, details: str = "") -> None:
+        """The formation could not be run to its verdict (``reason`` one line, ``details``
+        e.g. the end of a node's log)."""
+        if not self.done:
+            self.details = details
         self.finish(f"failed: {reason}")
 
     def timed_out(self, seconds: float) -> None:
@@ -334,6 +338,7 @@ class FormationRun:
             "network": plan.network,
             "expect": plan.expect,
             "outcome": self.outcome or "interrupted",
+            "failure_details": self.details or None,
             "baseline_order": self.baseline_order,
             "damage": list(plan.damage),
             "inject_after_periods": plan.inject_after_periods if plan.damage else None,
