@@ -95,8 +95,11 @@
     inject_after_periods: 1.0
     expect: damping_loss
 
-# /f4: the driving ladder of config/ladder.yaml (1000 vehicles, k = 100 N/m, its own band and
-# 1000x real time), first spring at 10 % (order 1/2 -> 1/3: a stiffness loss)
+# /f4: the driving ladder of config/ladder.yaml (1000 vehicles, k = 100 N/m, its own band),
+# first spring at 10 % (order 1/2 -> 1/3: a stiffness loss).  At 250x real time, not the 1000x
+# of ladder.yaml: a period then takes 6.3 s of wall time, the tree's 3.6 s, so the ladder's
+# identifier does not need more CPU than a tree's beside them (at 1000x, with six formations
+# on two cores, it fell hundreds of windows behind)
 /f4/**:
   ros__parameters:
     network: ladder
@@ -109,7 +112,7 @@
     n_lines: 16
     sample_period: 0.1
     block_size: 2000
-    real_time_factor: 1000.0
+    real_time_factor: 250.0
 /f4/identifier:
   ros__parameters:
     discard_periods: 3.0

@@ -51,6 +51,7 @@ from pathlib import Path
 
 import yaml
 
+from fracmon_ros.core.errors import FracmonError
 from fracmon_ros.core.identification.formatting import format_order
 
 from ..errors import UsageError
@@ -243,16 +244,25 @@ def run(args: argparse.Namespace) -> int:
                 by_namespace[ns].on_status(name, {kv.key: kv.value for kv in st.values})
 
     runs[0].node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
+    aggregated: list = []  # the fleet_monitor's summaries
+    if fleet:
+        from ..ros.fleet import AGG_TOPIC, FLEET_QOS
+
+        runs[0].node.create_subscription(DiagnosticArray, AGG_TOPIC, aggregated.append,
+                                         FLEET_QOS)
 
     children: list[NodeProcess] = []
-    owner: dict[str, FormationRun | None] = {}
+    owner: dict[str, FormationRun] = {}
+    fleet_view = None
     try:
         if not args.no_record:
             children.append(NodeProcess("recorder", node_command("recorder") + [
                 "--ros-args", "-p", f"output:={bag}"]
                 + ([] if fleet else ["-r", f"__ns:={plans[0].namespace}"]), env,
                 logs / "recorder.log"))
-            owner["recorder"] = None
+        if fleet:  # `fracmon fleet` shows the fleet live meanwhile
+            children.append(NodeProcess("fleet_monitor", node_command("fleet_monitor"), env,
+                                        logs / "fleet_monitor.log"))
         for r in runs:
             ns = r.plan.namespace
             for name in NODES:
@@ -262,10 +272,15 @@ def run(args: argparse.Namespace) -> int:
                     logs / f"{label.replace('/', '_')}.log"))
                 owner[label] = r
         started = (", ".join(c.name for c in children) if not fleet else
-                   "recorder, " * (not args.no_record) + f"{len(runs)} × ({', '.join(NODES)})")
+                   ", ".join(c.name for c in children if c.name not in owner)
+                   + f", {len(runs)} × ({', '.join(NODES)})")
         say(f"  graph started ({started}); learning the healthy baseline{'s' * fleet} from "
             f"{plans[0].baseline_estimates} estimates")
         _drive(runs, children, owner, executor, wall0 + timeout, timeout)
+        if aggregated:
+            from ..ros.fleet import fleet_rows
+
+            fleet_view = fleet_rows(aggregated[-1])
     except KeyboardInterrupt:
         for r in runs:
             r.finish("interrupted")
@@ -295,7 +310,14 @@ def run(args: argparse.Namespace) -> int:
         verdict = "ok" if not failed else ", ".join(f"{s['namespace']} {s['outcome']}"
                                                     for s in failed)
         summary = {"formations": summaries, "outcome": verdict,
-                   "formations_ok": len(summaries) - len(failed), **common}
+                   "formations_ok": len(summaries) - len(failed),
+                   "fleet_monitor": None if fleet_view is None else {
+                       "level": fleet_view[0].get("level"),
+                       "message": fleet_view[0].get("message"),
+                       "formations": {f["formation"]: f["level"] for f in fleet_view[1]}},
+                   "fleet_timeline_png": (None if args.no_record else
+                                          _fleet_timeline(bag, run_dir / "fleet_timeline.png")),
+                   **common}
     else:
         summary = {"scenario": args.scenario or "tree_spring", **summaries[0], **common}
     if args.json:
@@ -313,11 +335,26 @@ def _spin(executor, seconds: float) -> None:
         executor.spin_once(timeout_sec=min(0.05, left))
 
 
+def _fleet_timeline(bag: Path, png: Path) -> str | None:
+    """``fracmon fleet --bag``'s timeline of the run's bag (None if the bag has no estimates)."""
+    from ..figures.fleet import plot_fleet_timeline
+    from .fleet import read_timelines
+
+    try:
+        timelines = read_timelines(str(bag))
+    except (OSError, FracmonError):
+        return None
+    if not timelines:
+        return None
+    plot_fleet_timeline(timelines, png)
+    return str(png)
+
+
 def _drive(runs: list[FormationRun], children: list[NodeProcess],
-           owner: dict[str, FormationRun | None], executor, deadline: float,
-           timeout: float) -> None:
+           owner: dict[str, FormationRun], executor, deadline: float, timeout: float) -> None:
     """Spin until every formation has its verdict: each one's schedule stepped, a node that
-    exits fails its formation (the recorder: all of them), the deadline times out the rest."""
+    exits fails its formation (the recorder: all of them; the fleet_monitor: none), the
+    deadline times out the rest."""
     dead: set[str] = set()
     while not all(r.done for r in runs):
         executor.spin_once(timeout_sec=0.05)
@@ -326,7 +363,9 @@ def _drive(runs: list[FormationRun], children: list[NodeProcess],
             if child.name in dead or child.alive():
                 continue
             dead.add(child.name)
-            for r in runs if owner.get(child.name) is None else [owner[child.name]]:
+            affected = runs if child.kind == "recorder" else (
+                [owner[child.name]] if child.name in owner else [])
+            for r in affected:
                 r.fail(f"{child.name} exited (status {child.popen.returncode})", child.tail())
         for r in runs:
             r.step(now)
@@ -402,7 +441,14 @@ def _print_fleet(summary: dict, logs: Path) -> None:
         if s["failure_details"]:
             print(f"  {s['namespace']}: {s['outcome']}:")
             print("\n".join("    " + line for line in s["failure_details"].splitlines()))
+    monitor = summary["fleet_monitor"]
+    if monitor is not None:
+        print(f"  fleet_monitor       {monitor['level']} — {monitor['message']} "
+              "(/diagnostics_agg; live: fracmon fleet)")
     if summary["bag"]:
         print(f"  bag                 {summary['bag']} (every formation)")
+    if summary["fleet_timeline_png"]:
+        print(f"  fleet timeline      {summary['fleet_timeline_png']} (orders and alerts "
+              "per formation)")
     print(f"  node logs           {logs}")
     print(f"  wall time           {summary['wall_time_s']:.1f} s")

@@ -11,8 +11,9 @@ hold       until the stream is ``inject_after_periods`` periods past the baselin
 catch_up   until the identifier lags less than one period behind the stream (at most
            ``catch_up`` s: a busy machine delays the injection, not the verdict);
 injecting  the ``damage`` parameter set through ``network_sim``'s parameter service;
-alert      until the first alert, missed after :data:`MISS_PERIODS` periods of estimates
-           without one; then, after a preliminary alert, up to two periods for its update;
+alert      until the first alert, missed after :data:`MISS_ESTIMATES` estimates of windows
+           entirely after the injection without one; then, after a preliminary alert, up to
+           two periods for its update;
 silence    (``expect: none``) ``watch_periods`` periods of estimates after the baseline or the
            injection without an alert.
 
@@ -33,11 +34,12 @@ from fracmon_ros.core.identification.formatting import format_order
 
 from .formations import FormationPlan
 
-__all__ = ["MISS_PERIODS", "FormationRun", "suspects"]
+__all__ = ["MISS_ESTIMATES", "FormationRun", "suspects"]
 
-MISS_PERIODS = 4.0
-"""Excitation periods of estimates after the injection without an alert: the damage is missed
-(a detection takes at most two)."""
+MISS_ESTIMATES = 8
+"""Estimates of windows entirely after the injection without an alert: the damage is missed
+(a detection takes two; counted in estimates, not sample time, because an identifier that
+falls behind skips windows)."""
 
 _PERIOD_FALLBACK = 100.0
 """Sample seconds taken as the period while no excitation plan has arrived."""
@@ -275,7 +277,9 @@ class FormationRun:
             first = self._first_alert()
             start = seen.applied_at if seen.applied_at is not None else self.injected_sample
             if first is None:
-                if self.sample_now() >= start + MISS_PERIODS * self.period:
+                window = float(plan.params["identifier"].get("window_periods", 1)) * self.period
+                after = sum(from_time(e.header.stamp) >= start + window for e in seen.estimates)
+                if after >= MISS_ESTIMATES:
                     self.finish("missed")
                 return
             self.phase, self._deadline = "update", now + 30.0
@@ -363,6 +367,8 @@ class FormationRun:
             "identifier_max_latency_s": number(seen.identifier.get("latency_max_s")),
             "identifier_skipped_windows": number(seen.identifier.get("skipped_windows")),
             "identifier_dropped_blocks": number(seen.identifier.get("dropped_blocks")),
+            "baseline_time": self.baseline_time,
+            "last_estimate_time": self.sample_now() if seen.estimates else None,
             "estimates": len(seen.estimates),
             "final_order": seen.estimates[-1].dominant_order if seen.estimates else None,
             "order_spectrum_png": None if spectrum_png is None else str(spectrum_png),

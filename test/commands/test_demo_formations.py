@@ -1,7 +1,8 @@
 """``fracmon demo --formations 3 --json`` end to end with the shipped fleet file and one
 formation broken on purpose: the spring-damaged tree alerts, the healthy one stays silent, the
 one whose identifier cannot start is reported failed (exit status 1: not every formation as
-expected), and the one bag holds every formation's topics (read with the ``mcap`` reader)."""
+expected), the fleet_monitor summarises them, and the one bag holds every formation's topics
+(read with the ``mcap`` reader)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ FORMATION_FIELDS = {
     "baseline_order", "damage", "inject_after_periods", "injected_at", "alerts",
     "detection_delay_s", "detection_delay_periods", "detection_wall_delay_s", "period_s",
     "identifier_lag_at_injection_s", "identifier_max_latency_s", "identifier_skipped_windows",
-    "identifier_dropped_blocks", "estimates", "final_order", "order_spectrum_png"}
+    "identifier_dropped_blocks", "baseline_time", "last_estimate_time", "estimates",
+    "final_order", "order_spectrum_png"}
 
 
 def _bag_topics(bag: Path) -> Counter:
@@ -62,7 +64,8 @@ def test_three_formations_one_broken(run, tmp_path):
 
     assert f2["outcome"] == "ok" and f2["expect"] == "none", f2
     assert f2["alerts"] == [] and f2["injected_at"] is None
-    assert f2["estimates"] >= 3 + 3 * 4 - 1  # baseline, then three periods of 4 estimates
+    # watched three periods past the baseline (windows skipped under load do not matter)
+    assert f2["last_estimate_time"] - f2["baseline_time"] >= 3 * f2["period_s"]
 
     assert f3["outcome"] == "failed: f3/identifier exited (status 2)", f3
     assert "hops" in f3["failure_details"] and f3["baseline_order"] is None
@@ -75,14 +78,21 @@ def test_three_formations_one_broken(run, tmp_path):
         assert counts[f"{ns}/order_estimate"] >= f["estimates"] - 1
     assert counts["/f1/damage_alert:stiffness_loss"] >= 1 and "/f2/damage_alert" not in counts
     assert "/f3/response" not in counts  # its excitation waited for the missing identifier
-    assert counts["/diagnostics"] > 0
+    assert counts["/diagnostics"] > 0 and counts["/diagnostics_agg"] > 0
+
+    # the fleet_monitor's last summary: the damaged formation ERROR, the healthy one OK
+    monitor = out["fleet_monitor"]
+    assert monitor["level"] == "ERROR", monitor
+    assert monitor["formations"]["f1"] == "ERROR" and monitor["formations"]["f2"] == "OK"
+    png = Path(out["fleet_timeline_png"]).read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
     # the nodes were started with what was planned for them
     data = yaml.safe_load(Path(out["node_params_file"]).read_text(encoding="utf-8"))
     assert params_for(data, "network_sim", "/f2")["seed"] == 2
     assert params_for(data, "identifier", "/f3")["hops"] == 0
     assert params_for(data, "sweep_excitation", "/f1")["min_subscribers"] == 2
-    assert set(out["exit_codes"]) == {"recorder"} | {
+    assert set(out["exit_codes"]) == {"recorder", "fleet_monitor"} | {
         f"f{k}/{n}" for k in (1, 2, 3) for n in ("identifier", "network_sim", "sweep_excitation")}
     assert out["exit_codes"]["f3/identifier"] == 2
     assert all(code == 0 for name, code in out["exit_codes"].items() if name != "f3/identifier")
