@@ -64,7 +64,7 @@ from .formations import (
     read_params_file,
     resolved_entries,
 )
-from .processes import NodeProcess, config_dir, node_command, stop_nodes
+from .processes import NodeProcess, config_dir, new_run_dir, node_command, stop_nodes
 
 __all__ = ["SCENARIOS", "Scenario", "formation_count", "register", "run"]
 
@@ -144,16 +144,6 @@ def formation_count(text: str) -> int:
     return value
 
 
-def _run_dir(out: Path) -> Path:
-    """A new ``<out>/<YYYYmmdd-HHMMSS>[-N]`` directory with its ``logs/``."""
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    run_dir, suffix = out / stamp, 1
-    while run_dir.exists():
-        run_dir, suffix = out / f"{stamp}-{suffix}", suffix + 1
-    (run_dir / "logs").mkdir(parents=True)
-    return run_dir
-
-
 def _plans(args: argparse.Namespace) -> tuple[str, Path, list[FormationPlan]]:
     """The run's title, params file and formations, from the command line."""
     if args.formations is not None:
@@ -192,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
             print(text, file=out, flush=True)
 
     wall0 = time.monotonic()
-    run_dir = _run_dir(args.out)
+    run_dir = new_run_dir(args.out)
     logs, bag = run_dir / "logs", run_dir / "bag"
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

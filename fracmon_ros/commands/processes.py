@@ -8,11 +8,12 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-__all__ = ["NodeProcess", "config_dir", "node_command", "node_name_matches", "node_params",
-           "params_for", "write_overrides", "stop_nodes"]
+__all__ = ["NodeProcess", "config_dir", "node_command", "new_run_dir", "node_name_matches",
+           "node_params", "params_for", "write_overrides", "stop_nodes"]
 
 
 def config_dir() -> Path:
@@ -26,6 +27,16 @@ def config_dir() -> Path:
         return Path(get_package_share_directory("fracmon_ros")) / "config"
     except Exception:
         return Path(sys.prefix) / "share" / "fracmon_ros" / "config"
+
+
+def new_run_dir(out: Path) -> Path:
+    """A new ``<out>/<YYYYmmdd-HHMMSS>[-N]`` directory of a demo run, with its ``logs/``."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir, suffix = out / stamp, 1
+    while run_dir.exists():
+        run_dir, suffix = out / f"{stamp}-{suffix}", suffix + 1
+    (run_dir / "logs").mkdir(parents=True)
+    return run_dir
 
 
 def node_name_matches(key: str, fqn: str) -> bool:

@@ -27,6 +27,7 @@ from ..errors import UsageError
 from .processes import (
     NodeProcess,
     config_dir,
+    new_run_dir,
     node_command,
     node_params,
     stop_nodes,
@@ -67,13 +68,8 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
     say = (lambda *a, **k: None) if as_json else (lambda *a, **k: print(*a, **k, flush=True))
 
     wall0 = time.monotonic()
-    out = Path(getattr(args, "out", None) or "runs")
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    run_dir, suffix = out / stamp, 1
-    while run_dir.exists():
-        run_dir, suffix = out / f"{stamp}-{suffix}", suffix + 1
+    run_dir = new_run_dir(Path(getattr(args, "out", None) or "runs"))
     logs = run_dir / "logs"
-    logs.mkdir(parents=True)
     bag = run_dir / "bag"
     # a node-specific params-file entry beats `-p`: overrides go in a second params file
     overrides: dict[str, object] = {"min_subscribers": 1 if no_record else 2}

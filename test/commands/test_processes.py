@@ -70,3 +70,11 @@ def test_params_for_matches_rcl(tmp_path):
     assert node_params(path, "identifier", "/f1") == {"a": 2, "b": 2, "c": 0, "d": 5, "e": 7,
                                                       "f": 8, "g": 9}
     assert node_name_matches("/**", "/a/b/c") and not node_name_matches("/*", "/a/b")
+
+
+def test_new_run_dir_never_reuses_one(tmp_path):
+    from fracmon_ros.commands.processes import new_run_dir
+
+    first, second = new_run_dir(tmp_path), new_run_dir(tmp_path)
+    assert first != second and (first / "logs").is_dir() and (second / "logs").is_dir()
+    assert first.parent == second.parent == tmp_path
