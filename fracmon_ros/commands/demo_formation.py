@@ -103,13 +103,14 @@ class FormationRun:
     """One formation of a demo run (module docstring).
 
     ``say`` prints a progress line (already prefixed for this formation), ``verbose`` also
-    every estimate; ``catch_up`` is the wall time to wait for the identifier before injecting.
+    every estimate; ``catch_up`` is the wall time to wait for the identifier before injecting;
+    ``client`` sets ``network_sim``'s parameters (default: an ``AsyncParameterClient`` of
+    ``<namespace>/network_sim`` on ``node``).
     """
 
     def __init__(self, node, plan: FormationPlan, say: Callable[[str], None],
-                 verbose: bool = True, catch_up: float = 20.0) -> None:
+                 verbose: bool = True, catch_up: float = 20.0, client=None) -> None:
         from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate
-        from rclpy.parameter_client import AsyncParameterClient
 
         from ..ros.blocks import PLAN_QOS, RESULT_QOS
 
@@ -129,7 +130,11 @@ class FormationRun:
         self._deadline = math.inf
         self._until = math.inf
         self._future = None
-        self._client = AsyncParameterClient(node, f"{plan.namespace}/network_sim")
+        if client is None:
+            from rclpy.parameter_client import AsyncParameterClient
+
+            client = AsyncParameterClient(node, f"{plan.namespace}/network_sim")
+        self._client = client
         node.create_subscription(ExcitationPlan, "excitation/plan", self._on_plan, PLAN_QOS)
         node.create_subscription(OrderEstimate, "order_estimate", self._on_estimate, RESULT_QOS)
         node.create_subscription(DamageAlert, "damage_alert", self._on_alert, RESULT_QOS)
