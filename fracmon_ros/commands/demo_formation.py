@@ -305,6 +305,8 @@ class FormationRun:
             ok = plan.expect in ("alert", kind)
             self.finish("ok" if ok else f"wrong kind: {kind}, expected {plan.expect}")
         if self.phase == "silence" and self.sample_now() >= self._until:
+            self.say(f"no alert up to t = {self.sample_now():.1f} s "
+                     f"({plan.watch_periods:g} periods watched)")
             self.finish("ok")
 
     def _inject(self, now: float, lag: float | None) -> None:

@@ -11,19 +11,29 @@ from fracmon_ros.core.online.fleet import FormationTimeline
 
 from . import plt, save
 
-__all__ = ["plot_fleet_timeline"]
+__all__ = ["plot_fleet_timeline", "share_time_axis"]
 
 _ALERT_COLORS = {1: "tab:orange", 2: "tab:red"}
 """Alert level (WARN, ERROR) → colour of its marker."""
 
 
+def share_time_axis(timelines: Mapping[str, FormationTimeline]) -> bool:
+    """Whether the panels share one time axis: unless the formations' sample-time spans differ
+    by more than 3× (a ladder's excitation period is 18× a tree's: on a shared axis the tree's
+    whole run would be a sliver at the left)."""
+    ends = [max([*tl.times, *(a.time for a in tl.alerts)]) for tl in timelines.values()
+            if tl.times or tl.alerts]
+    return not ends or min(ends) <= 0 or max(ends) <= 3 * min(ends)
+
+
 def plot_fleet_timeline(timelines: Mapping[str, FormationTimeline], path: str | Path) -> Path:
-    """PNG: one panel per formation (shared time axis): the dominant order of each estimate
-    with its confidence interval shaded, the baseline dashed, each alert a vertical line at its
-    detection sample time in its level's colour (dotted: preliminary)."""
+    """PNG: one panel per formation (a shared time axis when :func:`share_time_axis`): the
+    dominant order of each estimate with its confidence interval shaded, the baseline dashed,
+    each alert a vertical line at its detection sample time in its level's colour (dotted:
+    preliminary)."""
     names = list(timelines) or [""]
-    fig, axes = plt.subplots(len(names), 1, figsize=(8, 1.2 + 2.0 * len(names)), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 1.2 + 2.0 * len(names)),
+                             sharex=share_time_axis(timelines), squeeze=False)
     for ax, name in zip(axes[:, 0], names, strict=True):
         tl = timelines.get(name)
         ax.set_ylabel(f"{name or '(none)'}\norder", fontsize=9)

@@ -155,3 +155,19 @@ def test_table_layout():
     assert columns.split("  ")[:4] == ["FORMATION", "LEVEL", "ORDER", "BASELINE"]
     assert row.index("OK") == columns.index("LEVEL") and row.index("1/2") == columns.index(
         "ORDER") and row.index("m") == columns.index("MESSAGE")
+
+
+def test_timeline_shares_its_time_axis_unless_the_spans_differ():
+    from fracmon_ros.core.online.fleet import FormationTimeline
+    from fracmon_ros.figures.fleet import share_time_axis
+
+    def timeline(*times: float) -> FormationTimeline:
+        tl = FormationTimeline()
+        for t in times:
+            tl.add_estimate(t, 0.5, 0.49, 0.51)
+        return tl
+
+    trees = {"f1": timeline(200.0, 1800.0), "f2": timeline(200.0, 1500.0)}
+    assert share_time_axis(trees)
+    assert share_time_axis({**trees, "f3": FormationTimeline()})  # an empty one does not count
+    assert not share_time_axis({**trees, "f4": timeline(6000.0, 17000.0)})  # a ladder beside
