@@ -38,6 +38,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -108,9 +109,12 @@ class DiagnosticsLog:
             except json.JSONDecodeError:
                 continue
             for st in msg.get("status", []) if isinstance(msg, dict) else []:
+                if not isinstance(st, dict) or not isinstance(st.get("values"), list):
+                    continue  # (a truncated print)
                 level = st["level"][0] if isinstance(st["level"], list) else int(st["level"])
                 self.latest[st["name"]] = {"level": level, "message": st["message"],
-                                           **{kv["key"]: kv["value"] for kv in st["values"]}}
+                                           **{kv["key"]: kv["value"] for kv in st["values"]
+                                              if isinstance(kv, dict)}}
                 changes = self.changes.setdefault(st["name"], [])
                 if not changes or changes[-1][1] != level:
                     changes.append((now, level))
@@ -139,6 +143,9 @@ class Graph:
     """Formations ``/f…`` (or one named one), one recorder, a ``/diagnostics`` log and
     optionally a transit probe, placed by a :class:`Place`; logs under ``out``."""
 
+    started: list[NodeProcess] = []
+    """Every process of every graph (:meth:`kill_all` when the benchmark stops early)."""
+
     def __init__(self, place: Place, out: Path, rec_host: str, overrides: Path,
                  probe: tuple[str, str] | None = None) -> None:
         self.place, self.out, self.overrides = place, out, overrides
@@ -147,7 +154,8 @@ class Graph:
         self.formations: list[str] = []
         fracmon = node_command("fracmon")
         echo = self._start("diagnostics/echo", rec_host,
-                           [*fracmon, "topic", "echo", "/diagnostics", "--json"])
+                           [*fracmon, "topic", "echo", "/diagnostics", "--json",
+                            "--full-length"])
         self.diag = DiagnosticsLog(echo.log_path)
         self.bag = out / "bag"
         self.recorder = self._start("recorder", rec_host, [
@@ -164,7 +172,16 @@ class Graph:
         proc = NodeProcess(name, self.place.argv(host, argv), self.place.env,
                            self.out / f"{name.replace('/', '_')}.log")
         self.procs.append(proc)
+        Graph.started.append(proc)
         return proc
+
+    @staticmethod
+    def kill_all() -> None:
+        """Kill what is still running of any graph (a run that failed half-way)."""
+        for proc in Graph.started:
+            if proc.alive():
+                proc.popen.kill()
+                proc.wait(5.0)
 
     def add_formation(self, ns: str, sim_host: str, ident_host: str) -> None:
         self.formations.append(ns)
@@ -325,7 +342,7 @@ def capacity(place: Place, out: Path, count: int, host_of: Callable[[int], str],
         group = names[first:first + batch]
         for i, ns in enumerate(group, start=first):
             graph.add_formation(ns, host_of(i), host_of(i))
-        up = graph.diag.wait(lambda g=group: graph.nodes_up(g), 180, graph.procs) and up
+        up = graph.diag.wait(lambda g=group: graph.nodes_up(g), 90, graph.procs) and up
     startup = time.monotonic() - started
 
     def exciting() -> bool:
@@ -389,54 +406,79 @@ def main() -> int:
     parser.add_argument("--counts", type=int, nargs=2, default=(10, 24),
                         metavar=("LOW", "HIGH"), help="capacity bisection range: the first "
                         "run is at its middle")
-    parser.add_argument("--runs", type=int, default=3, help="capacity runs per layout")
+    parser.add_argument("--runs", type=int, default=3, help="capacity runs on one host")
+    parser.add_argument("--runs-two", type=int, default=2, help="capacity runs on two hosts "
+                        "(the first at the largest count that passed on one)")
+    parser.add_argument("--render", action="store_true", help="print the section of "
+                        "benchmarks/results/hosts.json again, measuring nothing")
     args = parser.parse_args()
+    signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
+    try:
+        return _main(args)
+    finally:
+        Graph.kill_all()
+
+
+def _main(args: argparse.Namespace) -> int:
+    if args.render:
+        payload = json.loads((HERE / "results" / "hosts.json").read_text())
+        print_section(payload, HERE / "results" / "hosts.json")
+        return 0
     env = graph_env(150 + os.getpid() % 40)
     reason = unavailable()
-    payload: dict = {"netns": reason or "available", "cores": os.cpu_count()}
+    cases: dict[str, dict] = {}
+    payload: dict = {"netns": reason or "available", "cores": os.cpu_count(),
+                     "loss_latency": cases}
+
+    def log(text: str) -> None:
+        print(f"[hosts] {text}", file=sys.stderr, flush=True)
+        write_results("hosts", payload)  # what is measured so far survives an interruption
+
+    three = ("sim", "ident", "rec")
     with tempfile.TemporaryDirectory(prefix="bench_hosts_") as tmp:
         out = Path(tmp)
-        solo = ("h", "h", "h")
-        print("[hosts] one host, default transports", file=sys.stderr, flush=True)
-        cases = {"one host (shared memory)": one_formation(Place(env), out / "shm", solo)}
+        log("one host, default transports")
+        cases["one host (shared memory)"] = one_formation(Place(env), out / "shm", ("h",) * 3)
         if reason is None:
-            print("[hosts] one host, UDPv4", file=sys.stderr, flush=True)
+            log("one host, UDPv4")
             with Hosts(["h"]) as h:
-                cases["one host (UDPv4)"] = one_formation(Place(env, h), out / "udp", solo)
-            print("[hosts] three hosts", file=sys.stderr, flush=True)
-            with Hosts(["sim", "ident", "rec"]) as h:
-                cases["three hosts (UDPv4, bridge)"] = one_formation(
-                    Place(env, h), out / "three", ("sim", "ident", "rec"))
-            with Hosts(["sim", "ident", "rec"]) as h:
+                cases["one host (UDPv4)"] = one_formation(Place(env, h), out / "udp",
+                                                          ("h",) * 3)
+            log("three hosts")
+            with Hosts(three) as h:
+                cases["three hosts (UDPv4, bridge)"] = one_formation(Place(env, h),
+                                                                     out / "three", three)
+            with Hosts(three) as h:
                 cases["three hosts, netem 5 ms 1 %"] = one_formation(
-                    Place(env, h), out / "netem", ("sim", "ident", "rec"),
-                    netem="delay 5ms loss 1%")
+                    Place(env, h), out / "netem", three, netem="delay 5ms loss 1%")
             payload["outage"] = []
             for block in (500, 100):
-                print(f"[hosts] outage, blocks of {block}", file=sys.stderr, flush=True)
-                with Hosts(["sim", "ident", "rec"]) as h:
+                log(f"outage, blocks of {block}")
+                with Hosts(three) as h:
                     payload["outage"].append(outage(h, env, out / f"outage{block}", block))
-        payload["loss_latency"] = cases
         if not args.quick:
             low, high = args.counts
+            payload["capacity_one_host"] = []
+            payload["capacity_two_hosts"] = []
 
             def one_host(n: int) -> dict:
-                print(f"[hosts] capacity: {n} formations, one host", file=sys.stderr,
-                      flush=True)
-                return capacity(Place(env), out / f"cap1_{n}", n, lambda i: "h", "h")
+                log(f"capacity: {n} formations, one host")
+                run = capacity(Place(env), out / f"cap1_{n}", n, lambda i: "h", "h")
+                payload["capacity_one_host"].append(run)
+                return run
             # bench_load measured LOW formations at 1x with 0 loss (all started at once)
-            payload["capacity_one_host"] = bisect(one_host, (low + high + 1) // 2, low,
-                                                  high + 1, args.runs)
+            bisect(one_host, (low + high + 1) // 2, low, high + 1, args.runs)
             best = max([r["N"] for r in payload["capacity_one_host"] if r["ok"]], default=low)
+
+            def two_hosts(n: int) -> dict:
+                log(f"capacity: {n} formations, two hosts")
+                with Hosts(["h1", "h2"]) as h:
+                    run = capacity(Place(env, h), out / f"cap2_{n}", n,
+                                   lambda i: "h1" if i % 2 == 0 else "h2", "h1")
+                payload["capacity_two_hosts"].append(run)
+                return run
             if reason is None:
-                def two_hosts(n: int) -> dict:
-                    print(f"[hosts] capacity: {n} formations, two hosts", file=sys.stderr,
-                          flush=True)
-                    with Hosts(["h1", "h2"]) as h:
-                        return capacity(Place(env, h), out / f"cap2_{n}", n,
-                                        lambda i: "h1" if i % 2 == 0 else "h2", "h1")
-                payload["capacity_two_hosts"] = bisect(two_hosts, best, 0, high + 1,
-                                                       max(1, args.runs - 1))
+                bisect(two_hosts, best, 0, high + 1, args.runs_two)
     path = write_results("hosts", payload)
     print_section(payload, path)
     return 0

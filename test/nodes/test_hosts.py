@@ -28,7 +28,7 @@ from pathlib import Path
 import pytest
 
 from fracmon_ros.bagio.loss import block_header
-from fracmon_ros.commands.processes import write_overrides
+from fracmon_ros.commands.processes import node_command, write_overrides
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
 import netns  # noqa: E402
@@ -88,8 +88,9 @@ class Diagnostics:
         return next(s for s in self.parse(line, name) if predicate(s))
 
 
-def _bag(path: Path) -> tuple[list[tuple[int, int, int]], list, dict]:
-    """The bag's response block headers, order estimates and loss record of the response."""
+def _bag(path: Path) -> tuple[list[tuple[int, int, int]], list, dict, int | None]:
+    """The bag's response block headers, order estimates, loss record of the response and
+    number of alerts (None: the alert topic was not recorded)."""
     from fracmon_msgs.msg import OrderEstimate
     from rclpy.serialization import deserialize_message
 
@@ -100,7 +101,8 @@ def _bag(path: Path) -> tuple[list[tuple[int, int, int]], list, dict]:
         estimates = [deserialize_message(data, OrderEstimate)
                      for _, _, data in bag.messages({f"{NS}/order_estimate"})]
         loss = json.loads(bag.summary.custom_data["fracmon.loss"])[f"{NS}/response"]
-    return blocks, estimates, loss
+        alerts = {t.name: t.count for t in bag.topics}.get(f"{NS}/damage_alert")
+    return blocks, estimates, loss, alerts
 
 
 def test_a_host_dropping_off_the_network(hosts, spawn, ros_env, tmp_path):
@@ -110,11 +112,11 @@ def test_a_host_dropping_off_the_network(hosts, spawn, ros_env, tmp_path):
         "sweep_excitation": {"block_size": BLOCK, "real_time_factor": 25.0,
                              # the simulator and the recorder; the identifier and the recorder
                              "min_subscribers": 2, "min_response_subscribers": 2}})
-    fracmon = Path(sys.executable).with_name("fracmon")
-    diag = Diagnostics(spawn(hosts.command("rec", [fracmon, "topic", "echo", "/diagnostics",
-                                                   "--json"]), env=env,
+    fracmon = node_command("fracmon")
+    diag = Diagnostics(spawn(hosts.command("rec", [*fracmon, "topic", "echo", "/diagnostics",
+                                                   "--json", "--full-length"]), env=env,
                              name="diagnostics"))
-    alerts = spawn(hosts.command("rec", [fracmon, "topic", "echo", f"{NS}/damage_alert",
+    alerts = spawn(hosts.command("rec", [*fracmon, "topic", "echo", f"{NS}/damage_alert",
                                          "--json"]), env=env, name="alerts")
     bag = tmp_path / "bag"
     recorder = spawn(hosts.command("rec", [*node_cmd("recorder", NS, overrides), "-p",
@@ -147,7 +149,7 @@ def test_a_host_dropping_off_the_network(hosts, spawn, ros_env, tmp_path):
     assert recorder.popen.returncode == 0, recorder.describe()
     after = hosts.counters("sim")
 
-    blocks, estimates, loss = _bag(bag)
+    blocks, estimates, loss, recorded_alerts = _bag(bag)
     # the data crossed the veth: the sim host sent more than the response blocks' samples
     # (two float64 channels, to two readers) while the identifier resumed
     sent_blocks = int(resumed["blocks"])
@@ -173,5 +175,5 @@ def test_a_host_dropping_off_the_network(hosts, spawn, ros_env, tmp_path):
     # no false alarm: after the baseline only OK and STALE, no alert at all
     levels = {s["level"] for s in diag.statuses(IDENT) if "baseline_order" in s}
     assert levels == {OK, STALE}, levels
-    assert alerts.lines() == [], alerts.stdout
+    assert alerts.lines() == [] and recorded_alerts == 0, (alerts.stdout, recorded_alerts)
     assert all(abs(e.dominant_order - 0.5) < 0.1 for e in estimates)
