@@ -34,12 +34,15 @@ from fracmon_ros.core.identification.formatting import format_order
 
 from .formations import FormationPlan
 
-__all__ = ["MISS_ESTIMATES", "FormationRun", "suspects"]
+__all__ = ["MISS_ESTIMATES", "SILENT_WARNING", "FormationRun", "suspects"]
 
 MISS_ESTIMATES = 8
 """Estimates of windows entirely after the injection without an alert: the damage is missed
 (a detection takes two; counted in estimates, not sample time, because an identifier that
 falls behind skips windows)."""
+
+SILENT_WARNING = 30.0
+"""Wall seconds without an estimate after which the demo says what the formation lacks."""
 
 _PERIOD_FALLBACK = 100.0
 """Sample seconds taken as the period while no excitation plan has arrived."""
@@ -130,6 +133,8 @@ class FormationRun:
         self._deadline = math.inf
         self._until = math.inf
         self._future = None
+        self._started: float | None = None
+        self._warned = False
         if client is None:
             from rclpy.parameter_client import AsyncParameterClient
 
@@ -237,7 +242,15 @@ class FormationRun:
         if self.done:
             return
         plan, seen = self.plan, self.seen
+        if self._started is None:
+            self._started = now
         if self.phase == "baseline":
+            if not seen.estimates and not self._warned and now - self._started >= SILENT_WARNING:
+                self._warned = True
+                lacks = ("no excitation plan yet: is its sweep_excitation still waiting for "
+                         "subscribers?" if not math.isfinite(seen.plan_period) else
+                         "the excitation runs; its identifier has not estimated yet")
+                self.say(f"no estimate after {SILENT_WARNING:.0f} s: {lacks}")
             if len(seen.estimates) < plan.baseline_estimates:
                 return
             self.baseline_time = from_time(seen.estimates[plan.baseline_estimates - 1]

@@ -9,7 +9,7 @@ from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
 
-from fracmon_ros.commands.demo_formation import MISS_ESTIMATES, FormationRun
+from fracmon_ros.commands.demo_formation import MISS_ESTIMATES, SILENT_WARNING, FormationRun
 from fracmon_ros.commands.formations import plan_formation
 
 PERIOD = 100.0
@@ -190,6 +190,18 @@ def test_refused_damage_and_time_out_fail_with_the_reason():
     h.inject()
     h.run.timed_out(60.0)
     assert h.run.outcome == "missed"
+
+
+def test_formation_without_estimates_is_pointed_out_once():
+    f = Formation()
+    f.node.callbacks["excitation/plan"](ExcitationPlan(period=float("nan")))
+    f.step(0.0)
+    f.step(SILENT_WARNING - 1.0)
+    assert not f.lines
+    f.step(2.0)
+    f.step(10.0)
+    assert f.lines == [f"no estimate after {SILENT_WARNING:.0f} s: no excitation plan yet: is "
+                       "its sweep_excitation still waiting for subscribers?"]
 
 
 def test_identifier_behind_delays_the_injection_at_most_catch_up():
