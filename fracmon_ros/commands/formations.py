@@ -45,7 +45,7 @@ from fracmon_ros.core.networks.model import NetworkModel, parse_network
 from .processes import params_for
 
 __all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "listed_formations",
-           "plan_formations", "plan_formation", "resolved_entries"]
+           "plan_formations", "plan_formation", "read_params_file", "resolved_entries"]
 
 DEMO_NODE = "fracmon_demo"
 """Name of the demo's node in each formation namespace; its entry holds the schedule."""
