@@ -271,16 +271,19 @@ def one_formation(place: Place, out: Path, hosts: tuple[str, str, str], periods:
     finished = graph.diag.wait(lambda: graph.diag.latest.get(sweep(ns, "sweep_excitation"), {})
                                .get("message") == "excitation finished", 120 + periods * 4,
                                graph.procs)
-    graph.diag.wait(lambda: graph.diag.value(sweep(ns, "identifier"), "blocks")
-                    >= graph.diag.value(sweep(ns, "network_sim"), "blocks"), 10.0)
     took = time.monotonic() - start
+    # a busy identifier may still be working through its queue: not a loss, but reported
+    caught_up = graph.diag.wait(lambda: graph.diag.value(sweep(ns, "identifier"), "blocks")
+                                >= graph.diag.value(sweep(ns, "network_sim"), "blocks"), 60.0)
+    behind_s = time.monotonic() - start - took
     cpu = {k: (v - cpu0[k]) / took for k, v in graph.cpu().items()}
     sent = (place.hosts.counters(sim_host)["tx_bytes"] - before["tx_bytes"]
             if before is not None else None)
     codes = graph.stop()
     row = graph.rows()[0]
     transit = json.loads(graph.transit_file.read_text()) if graph.transit_file.exists() else {}
-    return {**row, "finished": finished, "exit_codes": codes,
+    return {**row, "finished": finished, "exit_codes": codes, "caught_up": caught_up,
+            "identifier_behind_s": behind_s,
             "transit_s": _percentiles(transit.get(f"{ns}/response", [])),
             "identifier_cpu_percent": 100 * cpu.get("hx/identifier", float("nan")),
             "sim_host_sent_mb": None if sent is None else sent / 1e6}
@@ -409,6 +412,10 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=3, help="capacity runs on one host")
     parser.add_argument("--runs-two", type=int, default=2, help="capacity runs on two hosts "
                         "(the first at the largest count that passed on one)")
+    parser.add_argument("--repeats", type=int, default=2, help="runs of each one-formation "
+                        "layout (interleaved)")
+    parser.add_argument("--merge", action="store_true", help="with --quick: keep the capacity "
+                        "results of benchmarks/results/hosts.json")
     parser.add_argument("--render", action="store_true", help="print the section of "
                         "benchmarks/results/hosts.json again, measuring nothing")
     args = parser.parse_args()
@@ -437,25 +444,34 @@ def _main(args: argparse.Namespace) -> int:
     three = ("sim", "ident", "rec")
     with tempfile.TemporaryDirectory(prefix="bench_hosts_") as tmp:
         out = Path(tmp)
-        log("one host, default transports")
-        cases["one host (shared memory)"] = one_formation(Place(env), out / "shm", ("h",) * 3)
-        if reason is None:
-            log("one host, UDPv4")
+        for k in range(args.repeats):  # interleaved: the machine's load changes meanwhile
+            log(f"one host, default transports (#{k + 1})")
+            cases.setdefault("one host (shared memory)", []).append(
+                one_formation(Place(env), out / f"shm{k}", ("h",) * 3))
+            if reason is not None:
+                continue
+            log(f"one host, UDPv4 (#{k + 1})")
             with Hosts(["h"]) as h:
-                cases["one host (UDPv4)"] = one_formation(Place(env, h), out / "udp",
-                                                          ("h",) * 3)
-            log("three hosts")
+                cases.setdefault("one host (UDPv4)", []).append(
+                    one_formation(Place(env, h), out / f"udp{k}", ("h",) * 3))
+            log(f"three hosts (#{k + 1})")
             with Hosts(three) as h:
-                cases["three hosts (UDPv4, bridge)"] = one_formation(Place(env, h),
-                                                                     out / "three", three)
+                cases.setdefault("three hosts (UDPv4, bridge)", []).append(
+                    one_formation(Place(env, h), out / f"three{k}", three))
+        if reason is None:
             with Hosts(three) as h:
-                cases["three hosts, netem 5 ms 1 %"] = one_formation(
-                    Place(env, h), out / "netem", three, netem="delay 5ms loss 1%")
+                cases["three hosts, netem 5 ms 1 %"] = [one_formation(
+                    Place(env, h), out / "netem", three, netem="delay 5ms loss 1%")]
             payload["outage"] = []
             for block in (500, 100):
                 log(f"outage, blocks of {block}")
                 with Hosts(three) as h:
                     payload["outage"].append(outage(h, env, out / f"outage{block}", block))
+        if args.quick and args.merge:
+            kept = json.loads((HERE / "results" / "hosts.json").read_text())
+            for key in ("capacity_one_host", "capacity_two_hosts"):
+                if key in kept:
+                    payload[key] = kept[key]
         if not args.quick:
             low, high = args.counts
             payload["capacity_one_host"] = []
@@ -497,21 +513,27 @@ def print_section(payload: dict, path: Path) -> None:
     print("One formation (`config/demo.yaml`, 25× real time, 8 excitation periods), side by "
           "side: on one host as started by a user (shared memory), on one host over UDPv4, on "
           "three hosts (sweep + simulator, identifier, recorder: network namespaces on a "
-          "bridge, UDPv4, multicast discovery). Transit = reception at the identifier's host "
-          "minus the DDS source timestamp (same clock).\n")
+          "bridge, UDPv4, multicast discovery); the layouts take turns. Transit = reception at "
+          "the identifier's host minus the DDS source timestamp (same clock); the identifier's "
+          "blocks are counted once it has worked through its queue (done = seconds after the "
+          "excitation ended); sent = bytes out of the sim host's veth (one host: its traffic "
+          "stays on loopback).\n")
     print("| layout | blocks published / identifier / bag | gaps (identifier) | transit p50 / "
-          "p99 / max (ms) | identifier latency p50 / p99 (s) | identifier CPU % | sim host "
-          "sent (MB) |")
-    print("|---|---|---|---|---|---|---|")
-    for name, r in payload["loss_latency"].items():
+          "p99 / max (ms) | identifier latency p50 / p99 (s) | identifier done (s) | "
+          "identifier CPU % | sent (MB) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, r in [(f"{name}" + (f" #{k + 1}" if len(runs) > 1 else ""), r)
+                     for name, runs in payload["loss_latency"].items()
+                     for k, r in enumerate([runs] if isinstance(runs, dict) else runs)]:
         if "unavailable" in r:
-            print(f"| {name} | not measured: {r['unavailable']} | | | | | |")
+            print(f"| {label} | not measured: {r['unavailable']} | | | | | | |")
             continue
         t = r["transit_s"]
-        print(f"| {name} | {_f(r['published'], '.0f')} / {_f(r['blocks'], '.0f')} / "
+        print(f"| {label} | {_f(r['published'], '.0f')} / {_f(r['blocks'], '.0f')} / "
               f"{r['in_bag']} | {_f(r['gaps'], '.0f')} | {_f(1e3 * t['p50'], '.1f')} / "
               f"{_f(1e3 * t['p99'], '.1f')} / {_f(1e3 * t['max'], '.1f')} | "
               f"{_f(r['latency_p50_s'])} / {_f(r['latency_p99_s'])} | "
+              f"{_f(r.get('identifier_behind_s'), '.1f')} | "
               f"{_f(r['identifier_cpu_percent'], '.0f')} | {_f(r['sim_host_sent_mb'], '.1f')} |")
     if payload.get("outage"):
         print("\nThe sim host unplugged (bridge side of its veth down) for 10 s after the "
