@@ -17,7 +17,8 @@ alert      until the first alert, missed after :data:`MISS_ESTIMATES` estimates 
 silence    (``expect: none``) ``watch_periods`` periods of estimates after the baseline or the
            injection without an alert.
 
-An alert before the injection (or during a silence) is a false alarm.  Detection delay: sample
+An alert before the injection, or any alert of a formation expected silent (even after its
+watch, while the run goes on), is a false alarm.  Detection delay: sample
 time of the alert (the end of the window that confirmed it) minus the sample time at which
 ``network_sim`` applied the damage (its ``/diagnostics`` key ``damage_applied_at``).
 """
@@ -195,6 +196,9 @@ class FormationRun:
             self.seen.alert_wall = time.monotonic()
         if not self.done and self.phase in ("baseline", "hold", "catch_up", "silence"):
             self.finish("false alarm")
+        elif self.outcome == "ok" and self.plan.expect == "none":
+            # its watch is over but the run goes on (other formations): still a false alarm
+            self.outcome = "false alarm"
 
     def on_status(self, name: str, values: dict[str, str]) -> None:
         """One of the formation's ``/diagnostics`` statuses (``name`` without the namespace)."""

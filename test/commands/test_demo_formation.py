@@ -173,6 +173,9 @@ def test_healthy_formation_watched_in_silence():
     g.baseline()
     g.feed(alert(230.0))
     assert g.run.outcome == "false alarm"
+    # an alert after the watch, while other formations still run, is one too
+    f.feed(alert(450.0))
+    assert f.run.outcome == "false alarm"
 
 
 def test_refused_damage_and_time_out_fail_with_the_reason():
