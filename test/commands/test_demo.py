@@ -69,7 +69,9 @@ def test_demo_no_damage(run, tmp_path):
     assert out["outcome"] == "ok"
     assert out["alerts"] == []
     assert out["injected_at"] is None and out["detection_delay_s"] is None
-    assert out["estimates"] >= 3 + 3 * 4 - 1  # baseline, then three periods of 4 estimates
+    # watched three periods past the baseline (however many stale windows a busy identifier
+    # skipped on the way)
+    assert out["last_estimate_time"] - out["baseline_time"] >= 3 * out["period_s"]
     counts = _read_bag(Path(out["bag"]))
     assert counts["/coverage/response"] > 0 and "/coverage/damage_alert" not in counts
 
