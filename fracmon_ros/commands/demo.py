@@ -22,6 +22,11 @@ every formation's outcome is ok.  Each node is started with ``<run>/params.yaml`
 parameters planned for it (the params file's entries resolved for its namespace, plus the
 demo's overrides), so a cycled copy gets its formation's settings.
 
+``--attach`` starts no node: the schedules run against formations already running (e.g.
+``ros2 launch fracmon_ros fleet.launch.xml``, which starts them with ``config/fleet.yaml``),
+the baseline being the first estimates the demo hears; the fleet_monitor's summary is in the
+result if one runs.
+
 ``--scenario walker`` runs the walker instead (:mod:`.walker_demo`: ``walker_sim`` and the
 recorder with ``config/walker.yaml``, a kick mid-stride, the summary once the step length has
 recovered); it takes the same ``--params-file``, ``--json``, ``--out``, ``--no-record``,
@@ -111,6 +116,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "damage schedules from one params file (default "
                              "config/fleet.yaml; formations beyond those it lists cycle "
                              "through them), one recorder for all; a summary per formation")
+    parser.add_argument("--attach", action="store_true",
+                        help="start no node: run the schedules against formations already "
+                             "running with the same params file (e.g. ros2 launch fracmon_ros "
+                             "fleet.launch.xml); the baseline is the first estimates heard")
     parser.add_argument("--params-file", type=Path, default=None,
                         help="ROS params file instead of the scenario's config/*.yaml (or "
                              "of config/fleet.yaml with --formations)")
@@ -169,11 +178,18 @@ def _plans(args: argparse.Namespace) -> tuple[str, Path, list[FormationPlan]]:
 
 def run(args: argparse.Namespace) -> int:
     if args.scenario == "walker" and args.formations is None:
+        if args.attach:
+            raise UsageError("--attach runs damage schedules: not the walker's")
         from .walker_demo import run_walker_demo
 
         return run_walker_demo(args)
     title, params_file, plans = _plans(args)
     fleet = args.formations is not None
+    attach = bool(args.attach)
+    if attach and args.real_time_factor is not None:
+        raise UsageError("--attach starts no node: the running ones keep their "
+                         "real_time_factor")
+    record = not (args.no_record or attach)
     timeout = args.timeout if args.timeout is not None else 90.0 + 30.0 * len(plans)
     out = sys.stdout if not args.json else None
 
@@ -190,13 +206,14 @@ def run(args: argparse.Namespace) -> int:
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
     # the excitation starts when the simulator, the identifier (and the recorder) listen, so
     # no block is lost; each node gets exactly its planned parameters from one file
-    listeners = 1 if args.no_record else 2
+    listeners = 2 if record else 1
     sweep = {"min_subscribers": listeners, "min_response_subscribers": listeners}
     if args.real_time_factor is not None:
         sweep["real_time_factor"] = float(args.real_time_factor)
-    node_file = run_dir / "params.yaml"
-    node_file.write_text(yaml.safe_dump(resolved_entries(plans, {"sweep_excitation": sweep}),
-                                        sort_keys=False), encoding="utf-8")
+    node_file = None if attach else run_dir / "params.yaml"
+    if node_file is not None:
+        node_file.write_text(yaml.safe_dump(resolved_entries(
+            plans, {"sweep_excitation": sweep}), sort_keys=False), encoding="utf-8")
 
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -207,7 +224,8 @@ def run(args: argparse.Namespace) -> int:
 
     say(f"fracmon demo: {title}")
     where = plans[0].namespace if not fleet else f"{plans[0].namespace} … {plans[-1].namespace}"
-    say(f"  params {params_file} (as each node gets them: {node_file}), namespace{'s' * fleet} "
+    given = f" (as each node gets them: {node_file})" if node_file else ""
+    say(f"  params {params_file}{given}, namespace{'s' * fleet} "
         f"{where}, ROS_DOMAIN_ID {env.get('ROS_DOMAIN_ID', '0 (default)')}, run directory "
         f"{run_dir}")
     if fleet:
@@ -245,26 +263,15 @@ def run(args: argparse.Namespace) -> int:
     owner: dict[str, FormationRun] = {}
     fleet_view = None
     try:
-        if not args.no_record:
-            children.append(NodeProcess("recorder", node_command("recorder") + [
-                "--ros-args", "-p", f"output:={bag}"]
-                + ([] if fleet else ["-r", f"__ns:={plans[0].namespace}"]), env,
-                logs / "recorder.log"))
-        if fleet:  # `fracmon fleet` shows the fleet live meanwhile
-            children.append(NodeProcess("fleet_monitor", node_command("fleet_monitor"), env,
-                                        logs / "fleet_monitor.log"))
-        for r in runs:
-            ns = r.plan.namespace
-            for name in NODES:
-                label = f"{ns.strip('/')}/{name}" if fleet else name
-                children.append(NodeProcess(label, node_command(name) + [
-                    "--ros-args", "--params-file", str(node_file), "-r", f"__ns:={ns}"], env,
-                    logs / f"{label.replace('/', '_')}.log"))
-                owner[label] = r
+        if node_file is not None:
+            _start_graph(runs, children, owner, node_file, env, logs,
+                         bag if record else None, fleet)
         started = (", ".join(c.name for c in children) if not fleet else
                    ", ".join(c.name for c in children if c.name not in owner)
                    + f", {len(runs)} × ({', '.join(NODES)})")
-        say(f"  graph started ({started}); learning the healthy baseline{'s' * fleet} from "
+        say((f"  graph started ({started})" if children else
+             "  attached to the running formations (no node started)")
+            + f"; learning the healthy baseline{'s' * fleet} from "
             f"{plans[0].baseline_estimates} estimates")
         _drive(runs, children, owner, executor, wall0 + timeout, timeout)
         if aggregated:
@@ -292,8 +299,9 @@ def run(args: argparse.Namespace) -> int:
         name = f"{r.plan.namespace.strip('/')}_" * fleet + "order_spectrum.png"
         png = draw_order_spectrum(r.seen.estimates, r.plan.baseline_estimates, run_dir / name)
         summaries.append(r.summary(png))
-    common = {"bag": None if args.no_record else str(bag), "run_dir": str(run_dir),
-              "params_file": str(params_file), "node_params_file": str(node_file),
+    common = {"bag": str(bag) if record else None, "run_dir": str(run_dir),
+              "params_file": str(params_file),
+              "node_params_file": None if node_file is None else str(node_file),
               "exit_codes": codes, "wall_time_s": wall}
     if fleet:
         failed = [s for s in summaries if s["outcome"] != "ok"]
@@ -305,8 +313,8 @@ def run(args: argparse.Namespace) -> int:
                        "level": fleet_view[0].get("level"),
                        "message": fleet_view[0].get("message"),
                        "formations": {f["formation"]: f["level"] for f in fleet_view[1]}},
-                   "fleet_timeline_png": (None if args.no_record else
-                                          _fleet_timeline(bag, run_dir / "fleet_timeline.png")),
+                   "fleet_timeline_png": (_fleet_timeline(bag, run_dir / "fleet_timeline.png")
+                                          if record else None),
                    **common}
     else:
         summary = {"scenario": args.scenario or "tree_spring", **summaries[0], **common}
@@ -323,6 +331,30 @@ def _spin(executor, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while (left := deadline - time.monotonic()) > 0:
         executor.spin_once(timeout_sec=min(0.05, left))
+
+
+def _start_graph(runs: list[FormationRun], children: list[NodeProcess],
+                 owner: dict[str, FormationRun], node_file: Path, env: dict, logs: Path,
+                 bag: Path | None, fleet: bool) -> None:
+    """Start the recorder (into ``bag``, unless None), the fleet_monitor of a fleet, and each
+    formation's nodes with ``node_file``; ``children`` and ``owner`` (node → its formation)
+    are filled in as they start, so that a failure part-way still stops what has started."""
+    if bag is not None:
+        children.append(NodeProcess("recorder", node_command("recorder") + [
+            "--ros-args", "-p", f"output:={bag}"]
+            + ([] if fleet else ["-r", f"__ns:={runs[0].plan.namespace}"]), env,
+            logs / "recorder.log"))
+    if fleet:  # `fracmon fleet` shows the fleet live meanwhile
+        children.append(NodeProcess("fleet_monitor", node_command("fleet_monitor"), env,
+                                    logs / "fleet_monitor.log"))
+    for r in runs:
+        ns = r.plan.namespace
+        for name in NODES:
+            label = f"{ns.strip('/')}/{name}" if fleet else name
+            children.append(NodeProcess(label, node_command(name) + [
+                "--ros-args", "--params-file", str(node_file), "-r", f"__ns:={ns}"], env,
+                logs / f"{label.replace('/', '_')}.log"))
+            owner[label] = r
 
 
 def _fleet_timeline(bag: Path, png: Path) -> str | None:

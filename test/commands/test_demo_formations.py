@@ -96,3 +96,24 @@ def test_three_formations_one_broken(run, tmp_path):
         f"f{k}/{n}" for k in (1, 2, 3) for n in ("identifier", "network_sim", "sweep_excitation")}
     assert out["exit_codes"]["f3/identifier"] == 2
     assert all(code == 0 for name, code in out["exit_codes"].items() if name != "f3/identifier")
+
+
+def test_attach_to_a_running_formation(spawn, run, tmp_path):
+    """``--attach`` starts nothing: the schedule of /f1 (its first spring at 10 %) runs against
+    the nodes started here as fleet.launch.xml would (no recorder), and is judged as usual."""
+    from fracmon_ros.commands.processes import node_command, write_overrides
+
+    fleet = config_dir() / "fleet.yaml"
+    alone = write_overrides(tmp_path / "alone.yaml", {"sweep_excitation": {
+        "min_subscribers": 1, "min_response_subscribers": 1}})
+    for name in ("identifier", "network_sim", "sweep_excitation"):
+        spawn([*node_command(name), "--ros-args", "--params-file", str(fleet), "--params-file",
+               str(alone), "-r", "__ns:=/f1"], name=name)
+    proc = run([*FRACMON, "demo", "--formations", "1", "--attach", "--json", "--out",
+                str(tmp_path / "runs")], timeout=180, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = json.loads(proc.stdout)
+    (f1,) = out["formations"]
+    assert f1["outcome"] == "ok" and f1["alerts"][0]["kind"] == "stiffness_loss", f1
+    assert f1["injected_at"] is not None and f1["detection_delay_s"] > 0
+    assert out["exit_codes"] == {} and out["bag"] is None and out["node_params_file"] is None
