@@ -12,7 +12,8 @@
      settings (the healthy 7-layer tree).  `fracmon demo` with N formations cycles through the
      listed formations instead and writes the file each node got to runs/STAMP/params.yaml, which
      starts the same N formations here.  The damage schedules (the /fK/fracmon_demo entries)
-     are run by `fracmon demo`; with this launch file inject by hand, e.g.
+     are run by `fracmon demo`: against formations launched here by `fracmon demo` with
+     N formations and attach (see `fracmon demo help`), or inject by hand, e.g.
        fracmon param set /f1/network_sim damage "[spring:1:1=0.1]"  -->
 <launch>
   <arg name="formations" default="4" description="number of formations /f1 … /fN (1 … 8)"/>
