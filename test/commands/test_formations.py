@@ -164,3 +164,13 @@ def test_cli_formations_exclude_scenario_and_damage(capsys, tmp_path):
     line = _one_line_error(capsys, ["demo", "--formations", "2", "--damage", "spring:1:1=0.1",
                                     "--out", str(tmp_path)])
     assert "no --scenario or --damage" in line
+
+
+def test_cli_attach_takes_no_rate_and_no_walker(capsys, tmp_path):
+    line = _one_line_error(capsys, ["demo", "--formations", "2", "--attach",
+                                    "--real-time-factor", "50", "--out", str(tmp_path)])
+    assert line == ("fracmon demo: error: --attach starts no node: the running ones keep their "
+                    "real_time_factor")
+    line = _one_line_error(capsys, ["demo", "--scenario", "walker", "--attach", "--out",
+                                    str(tmp_path)])
+    assert "--attach" in line and "walker" in line
