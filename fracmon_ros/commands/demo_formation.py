@@ -232,9 +232,23 @@ class FormationRun:
             self.fail(f"no baseline within {seconds:.0f} s ({len(self.seen.estimates)} of "
                       f"{self.plan.baseline_estimates} estimates: see its node logs)")
         elif self.phase == "alert":
-            self.finish("missed")
+            # not missed: too few estimates after the injection to say so
+            self.fail(f"out of time after {seconds:.0f} s with {self._estimates_after()} of "
+                      f"{MISS_ESTIMATES} estimates after the injection and no alert yet (the "
+                      "identifier is behind)")
         else:
             self.fail(f"out of time after {seconds:.0f} s while in phase {self.phase}")
+
+    def _estimates_after(self) -> int:
+        """Estimates of windows wholly after the injection (sample time)."""
+        from ..ros.blocks import from_time
+
+        if self.injected_sample is None:
+            return 0
+        start = self.seen.applied_at if self.seen.applied_at is not None \
+            else self.injected_sample
+        window = float(self.plan.params["identifier"].get("window_periods", 1)) * self.period
+        return sum(from_time(e.header.stamp) >= start + window for e in self.seen.estimates)
 
     def _first_alert(self):
         return next((a for a in self.seen.alerts if a.level > 0), None)
@@ -297,11 +311,8 @@ class FormationRun:
                 self.phase = "alert"
         if self.phase == "alert":
             first = self._first_alert()
-            start = seen.applied_at if seen.applied_at is not None else self.injected_sample
             if first is None:
-                window = float(plan.params["identifier"].get("window_periods", 1)) * self.period
-                after = sum(from_time(e.header.stamp) >= start + window for e in seen.estimates)
-                if after >= MISS_ESTIMATES:
+                if self._estimates_after() >= MISS_ESTIMATES:
                     self.finish("missed")
                 return
             self.phase, self._deadline = "update", now + 30.0

@@ -191,8 +191,11 @@ def test_refused_damage_and_time_out_fail_with_the_reason():
     assert g.run.outcome.startswith("failed: no baseline within 60 s (1 of 3 estimates")
     h = Formation()
     h.inject()
+    h.feed(estimate(310.0))
     h.run.timed_out(60.0)
-    assert h.run.outcome == "missed"
+    assert h.run.outcome == (f"failed: out of time after 60 s with 1 of {MISS_ESTIMATES} "
+                             "estimates after the injection and no alert yet (the identifier "
+                             "is behind)")
 
 
 def test_formation_without_estimates_is_pointed_out_once():
