@@ -28,7 +28,8 @@ UDP instead of shared memory), not more hardware.
 
 Uses ``ROS_DOMAIN_ID`` from the environment (else 150 + pid mod 40).  Needs root (network
 namespaces); without, the section says why and measures only what runs on one host.
-``--quick``: parts 1 and 2 only.  Prints a Markdown section, writes
+``--only PART …`` measures some parts and keeps the others' results.  Prints a Markdown section,
+writes
 ``benchmarks/results/hosts.json``.
 """
 
@@ -405,17 +406,16 @@ def bisect(run: Callable[[int], dict], first: int, good: int, bad: int,
 # -- main -------------------------------------------------------------------------------------
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="parts 1 and 2 only")
     parser.add_argument("--counts", type=int, nargs=2, default=(10, 24),
                         metavar=("LOW", "HIGH"), help="capacity bisection range: the first "
                         "run is at its middle")
-    parser.add_argument("--runs", type=int, default=3, help="capacity runs on one host")
-    parser.add_argument("--runs-two", type=int, default=2, help="capacity runs on two hosts "
-                        "(the first at the largest count that passed on one)")
+    parser.add_argument("--runs", type=int, default=2, help="capacity runs per layout")
+    parser.add_argument("--first", type=int, default=None, help="the first capacity count "
+                        "(default: the middle of --counts)")
+    parser.add_argument("--only", nargs="*", choices=PARTS, default=None, help="measure only "
+                        "these parts, keeping the others of benchmarks/results/hosts.json")
     parser.add_argument("--repeats", type=int, default=2, help="runs of each one-formation "
                         "layout (interleaved)")
-    parser.add_argument("--merge", action="store_true", help="with --quick: keep the capacity "
-                        "results of benchmarks/results/hosts.json")
     parser.add_argument("--render", action="store_true", help="print the section of "
                         "benchmarks/results/hosts.json again, measuring nothing")
     args = parser.parse_args()
@@ -426,75 +426,82 @@ def main() -> int:
         Graph.kill_all()
 
 
+PARTS = ("loss", "outage", "one_host", "one_host_subnet", "two_hosts")
+"""``--only`` choices: the one-formation layouts, the outage, the capacity layouts."""
+
+
 def _main(args: argparse.Namespace) -> int:
+    results = HERE / "results" / "hosts.json"
     if args.render:
-        payload = json.loads((HERE / "results" / "hosts.json").read_text())
-        print_section(payload, HERE / "results" / "hosts.json")
+        print_section(json.loads(results.read_text()), results)
         return 0
     env = graph_env(150 + os.getpid() % 40)
     reason = unavailable()
-    cases: dict[str, dict] = {}
-    payload: dict = {"netns": reason or "available", "cores": os.cpu_count(),
-                     "loss_latency": cases}
+    parts = set(args.only or PARTS)
+    payload: dict = {}
+    if args.only and results.exists():  # the parts not measured now are kept
+        payload = json.loads(results.read_text())
+        payload.pop("machine", None)
+    payload.update({"netns": reason or "available", "cores": os.cpu_count()})
 
     def log(text: str) -> None:
         print(f"[hosts] {text}", file=sys.stderr, flush=True)
         write_results("hosts", payload)  # what is measured so far survives an interruption
 
     three = ("sim", "ident", "rec")
+    netns_parts = {"outage", "one_host_subnet", "two_hosts"}
     with tempfile.TemporaryDirectory(prefix="bench_hosts_") as tmp:
         out = Path(tmp)
-        for k in range(args.repeats):  # interleaved: the machine's load changes meanwhile
-            log(f"one host, default transports (#{k + 1})")
-            cases.setdefault("one host (shared memory)", []).append(
-                one_formation(Place(env), out / f"shm{k}", ("h",) * 3))
-            if reason is not None:
-                continue
-            log(f"one host, UDPv4 (#{k + 1})")
-            with Hosts(["h"]) as h:
-                cases.setdefault("one host (UDPv4)", []).append(
-                    one_formation(Place(env, h), out / f"udp{k}", ("h",) * 3))
-            log(f"three hosts (#{k + 1})")
-            with Hosts(three) as h:
-                cases.setdefault("three hosts (UDPv4, bridge)", []).append(
-                    one_formation(Place(env, h), out / f"three{k}", three))
-        if reason is None:
-            with Hosts(three) as h:
-                cases["three hosts, netem 5 ms 1 %"] = [one_formation(
-                    Place(env, h), out / "netem", three, netem="delay 5ms loss 1%")]
+        if "loss" in parts:
+            cases: dict[str, list] = {}
+            payload["loss_latency"] = cases
+            for k in range(args.repeats):  # interleaved: the machine's load changes meanwhile
+                log(f"one host, default transports (#{k + 1})")
+                cases.setdefault("one host (shared memory)", []).append(
+                    one_formation(Place(env), out / f"shm{k}", ("h",) * 3))
+                if reason is not None:
+                    continue
+                log(f"one host, UDPv4 (#{k + 1})")
+                with Hosts(["h"]) as h:
+                    cases.setdefault("one host (UDPv4)", []).append(
+                        one_formation(Place(env, h), out / f"udp{k}", ("h",) * 3))
+                log(f"three hosts (#{k + 1})")
+                with Hosts(three) as h:
+                    cases.setdefault("three hosts (UDPv4, bridge)", []).append(
+                        one_formation(Place(env, h), out / f"three{k}", three))
+            if reason is None:
+                with Hosts(three) as h:
+                    cases["three hosts, netem 5 ms 1 %"] = [one_formation(
+                        Place(env, h), out / "netem", three, netem="delay 5ms loss 1%")]
+        if reason is not None:
+            parts -= netns_parts
+        if "outage" in parts:
             payload["outage"] = []
             for block in (500, 100):
                 log(f"outage, blocks of {block}")
                 with Hosts(three) as h:
                     payload["outage"].append(outage(h, env, out / f"outage{block}", block))
-        if args.quick and args.merge:
-            kept = json.loads((HERE / "results" / "hosts.json").read_text())
-            for key in ("capacity_one_host", "capacity_two_hosts"):
-                if key in kept:
-                    payload[key] = kept[key]
-        if not args.quick:
-            low, high = args.counts
-            payload["capacity_one_host"] = []
-            payload["capacity_two_hosts"] = []
+        low, high = args.counts
+        first = args.first or (low + high + 1) // 2
+        for part, hosts_of in (("one_host", None), ("one_host_subnet", ["h"]),
+                               ("two_hosts", ["h1", "h2"])):
+            if part not in parts:
+                continue
+            runs: list[dict] = []
+            payload[f"capacity_{part}"] = runs
 
-            def one_host(n: int) -> dict:
-                log(f"capacity: {n} formations, one host")
-                run = capacity(Place(env), out / f"cap1_{n}", n, lambda i: "h", "h")
-                payload["capacity_one_host"].append(run)
-                return run
+            def run(n: int, part=part, hosts_of=hosts_of, runs=runs) -> dict:
+                log(f"capacity: {n} formations, {part}")
+                if hosts_of is None:
+                    result = capacity(Place(env), out / f"{part}{n}", n, lambda i: "h", "h")
+                else:
+                    with Hosts(hosts_of) as h:
+                        result = capacity(Place(env, h), out / f"{part}{n}", n,
+                                          lambda i: hosts_of[i % len(hosts_of)], hosts_of[0])
+                runs.append(result)
+                return result
             # bench_load measured LOW formations at 1x with 0 loss (all started at once)
-            bisect(one_host, (low + high + 1) // 2, low, high + 1, args.runs)
-            best = max([r["N"] for r in payload["capacity_one_host"] if r["ok"]], default=low)
-
-            def two_hosts(n: int) -> dict:
-                log(f"capacity: {n} formations, two hosts")
-                with Hosts(["h1", "h2"]) as h:
-                    run = capacity(Place(env, h), out / f"cap2_{n}", n,
-                                   lambda i: "h1" if i % 2 == 0 else "h2", "h1")
-                payload["capacity_two_hosts"].append(run)
-                return run
-            if reason is None:
-                bisect(two_hosts, best, 0, high + 1, args.runs_two)
+            bisect(run, first, low, high + 1, args.runs)
     path = write_results("hosts", payload)
     print_section(payload, path)
     return 0
@@ -551,25 +558,33 @@ def print_section(payload: dict, path: Path) -> None:
                   f"{r['alerts']} | {lost:.0f} ({r['bag_reported_lost']}) | "
                   f"{_f(r['lost_samples'] / r['block_size'], '.0f')} | "
                   f"{'yes' if r['resumed'] else 'no'} |")
-    for key, title in (("capacity_one_host", "one host (root namespace, shared memory)"),
-                       ("capacity_two_hosts", "two hosts (namespaces, UDPv4; recorder on the "
-                                              "first)")):
+    for key, title in (
+            ("capacity_one_host", "one host as a user starts it (root namespace, localhost "
+                                  "discovery, shared memory)"),
+            ("capacity_one_host_subnet", "one host with multicast discovery (one namespace, "
+                                         "UDPv4)"),
+            ("capacity_two_hosts", "two hosts (namespaces on a bridge, UDPv4, multicast "
+                                   "discovery; formations alternate, the recorder on the "
+                                   "first)")):
         runs = payload.get(key)
         if not runs:
             continue
         print(f"\nCapacity at 1× real time, {title}: formations started five at a time, "
-              "measured until every identifier had 3 estimates:\n")
-        print("| N | start-up (s) | measured (s) | blocks published | lost in bag | lost by "
-              "identifiers | p99 latency (s, worst) | CPU % identifier / sim / sweep / "
-              "recorder / observer | CPU % per formation | load | ok |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "measured until every identifier had 3 estimates (never started = sweeps still "
+              "waiting for their subscribers when the measurement ended):\n")
+        print("| N | processes | start-up (s) | measured (s) | never started | blocks published "
+              "| lost in bag | lost by identifiers | p99 latency (s, worst) | CPU % identifier / "
+              "sim / sweep / recorder / observer | CPU % per formation | load | ok |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in sorted(runs, key=lambda r: r["N"]):
             k = r["per_kind_cpu_percent"]
-            print(f"| {r['N']} | {r['startup_s']:.0f} | {r['measured_s']:.0f} | "
-                  f"{r['published']:.0f} | {r['bag_lost']:.0f} | "
-                  f"{r['identifier_lost_blocks']:.0f} | {_f(r['latency_p99_s'])} | "
-                  f"{k['identifier']:.1f} / {k['network_sim']:.1f} / "
-                  f"{k['sweep_excitation']:.1f} / {k['recorder']:.1f} / {k['observer']:.1f} | "
+            idle = sum(1 for row in r["rows"] if not row["published"] > 0)
+            print(f"| {r['N']} | {3 * r['N'] + 2} | {r['startup_s']:.0f} | "
+                  f"{r['measured_s']:.0f} | {idle} | {r['published']:.0f} | "
+                  f"{r['bag_lost']:.0f} | {r['identifier_lost_blocks']:.0f} | "
+                  f"{_f(r['latency_p99_s'])} | {k['identifier']:.1f} / "
+                  f"{k['network_sim']:.1f} / {k['sweep_excitation']:.1f} / "
+                  f"{k['recorder']:.1f} / {k['observer']:.1f} | "
                   f"{r['cpu_per_formation_percent']:.1f} | {r['load_average']:.1f} | "
                   f"{'yes' if r['ok'] else 'no'} |")
         good = [r for r in runs if r["ok"]]
@@ -582,6 +597,17 @@ def print_section(payload: dict, path: Path) -> None:
                   f"{best['cpu_per_formation_percent']:.1f} % of one core per formation, "
                   f"{cores} cores would carry about "
                   f"{100 * cores / best['cpu_per_formation_percent']:.0f} by CPU alone.")
+    if payload.get("capacity_one_host"):
+        print("\nWith `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (what `fracmon demo`, the tests "
+              "and `bench_load` use), rmw_fastrtps switches multicast off and announces each "
+              "participant to the first 32 participant ports of 127.0.0.1 only "
+              "(`maxInitialPeersRange` 32): two processes of one domain whose participant ids "
+              "are both 32 or more never discover each other. A formation is 3 processes, so "
+              "about 10 formations (plus a recorder and an observer) is where sweeps start "
+              "waiting forever for their simulator or recorder — why `bench_load`'s 20 "
+              "formations never published a block. It is a discovery limit, not a CPU one: "
+              "multicast discovery (`SUBNET`) or an XML profile with a larger "
+              "`maxInitialPeersRange` lifts it.")
     if payload.get("capacity_two_hosts"):
         print("\nThe two hosts are namespaces of this one machine: they share its "
               f"{payload['cores']} cores, so splitting the formations over them adds no CPU; "
