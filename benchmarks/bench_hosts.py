@@ -593,7 +593,9 @@ def print_section(payload: dict, path: Path) -> None:
         else:
             best = max(good, key=lambda r: r["N"])
             cores = payload["cores"]
-            print(f"\nLargest N measured with 0 loss and bounded lag: **{best['N']}**; at "
+            tried = max(r["N"] for r in runs)
+            more = " (the largest count tried: the limit is higher)" if best["N"] == tried else ""
+            print(f"\nLargest N measured with 0 loss and bounded lag: **{best['N']}**{more}; at "
                   f"{best['cpu_per_formation_percent']:.1f} % of one core per formation, "
                   f"{cores} cores would carry about "
                   f"{100 * cores / best['cpu_per_formation_percent']:.0f} by CPU alone.")
