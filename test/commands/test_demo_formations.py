@@ -104,8 +104,9 @@ def test_attach_to_a_running_formation(spawn, run, tmp_path):
     from fracmon_ros.commands.processes import node_command, write_overrides
 
     fleet = config_dir() / "fleet.yaml"
+    # no recorder to wait for; twice the shipped rate (a period in 1.8 s of wall time)
     alone = write_overrides(tmp_path / "alone.yaml", {"sweep_excitation": {
-        "min_subscribers": 1, "min_response_subscribers": 1}})
+        "min_subscribers": 1, "min_response_subscribers": 1, "real_time_factor": 50.0}})
     for name in ("identifier", "network_sim", "sweep_excitation"):
         spawn([*node_command(name), "--ros-args", "--params-file", str(fleet), "--params-file",
                str(alone), "-r", "__ns:=/f1"], name=name)
