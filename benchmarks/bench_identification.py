@@ -1,10 +1,19 @@
-"""Benchmark: analytic-gradient SQP vs finite-difference SQP for the fractional fit.
+"""Benchmark: the fractional fit against the fit it replaced, and against Levy / Vinagre.
 
-Both runs use the same algorithm, starts and stopping rules (``fit_fractional_model`` with
-``gradient="analytic"`` or ``"numeric"``); only the gradient differs, so the ratio is the price of
-finite differences.  Cases: the three 7-layer tree reference cases at resolution 1/6 and the
-1000-vehicle ladder (healthy and first spring at 10 %) at resolution 1/6 and 0.01 (221 orders).
-Goal: resolution 0.01 in under 1 s per fit, same J.
+``fit_fractional_model`` (convex equation-error starts, SQP on J, pruning; see
+:mod:`fracmon_ros.core.identification.fit`) side by side, in the same run, with
+
+* **before**: the fit as it was at commit ``BASELINE_COMMIT`` (single-order starts and SQP only),
+  loaded from git history into a scratch module — the same data, grid and machine;
+* **Levy** and **Vinagre** (:mod:`fracmon_ros.paper.baselines`): the linear equation-error
+  methods on the 1/6 grid, scored by the same J (eq. 4.2).
+
+Cases: exact data of ``1/(s^½ + 1)`` on 41 lines over 10^-2…10^2 and 10^-3…10^3 (``(jω)^½``
+computed as a power and in polar form — the same numbers up to the last bit), the same with 1 %
+complex noise (three seeds, with J of the true model on the noisy data), ``2/(s^1.5 + 0.78 s^½ +
+1)`` with 1 % noise on 61 lines, and the dissertation's tree and ladder cases.  Resolutions 1/6
+(to 13/6) and 0.01 (to 2.2).  Goal: < 1 s per fit at resolution 0.01, J never above the
+baseline's.
 
 Usage: ``.venv/bin/python benchmarks/bench_identification.py`` — prints a markdown table and
 writes ``benchmarks/results/identification.json``.
@@ -12,7 +21,10 @@ writes ``benchmarks/results/identification.json``.
 
 from __future__ import annotations
 
+import importlib.util
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,42 +32,102 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, write_results  # noqa: E402
 
-from fracmon_ros.core.identification.fit import fit_fractional_model  # noqa: E402
+from fracmon_ros.core.identification.fit import cost_j, fit_fractional_model  # noqa: E402
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance  # noqa: E402
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance  # noqa: E402
+from fracmon_ros.paper.baselines import levy_fit, vinagre_fit  # noqa: E402
+
+BASELINE_COMMIT = "692836b"
+"""The last commit with the fit that had no convex starts and no pruning."""
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def baseline_fit():
+    """``fit_fractional_model`` as of BASELINE_COMMIT, imported from ``git show`` output."""
+    source = subprocess.run(
+        ["git", "-C", str(REPO), "show",
+         f"{BASELINE_COMMIT}:fracmon_ros/core/identification/fit.py"],
+        check=True, capture_output=True, text=True).stdout
+    path = Path(tempfile.mkdtemp()) / "fit_baseline.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("fit_baseline", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while it executes
+    spec.loader.exec_module(module)
+    return module.fit_fractional_model
+
+
+def complex_noise(seed: int, n: int) -> np.ndarray:
+    """Unit-variance circular complex Gaussian noise."""
+    rng = np.random.default_rng(seed)
+    return (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / np.sqrt(2)
+
+
+def cases() -> list[dict]:
+    out = []
+    for lo, hi in ((-2, 2), (-3, 3)):
+        w = np.logspace(lo, hi, 41)
+        power = 1 / ((1j * w) ** 0.5 + 1)
+        polar = 1 / (w**0.5 * np.exp(1j * np.pi / 4) + 1)
+        out.append({"case": f"1/(s^½+1) exact 10^{lo}…10^{hi}", "w": w, "g": power, "true": power})
+        out.append({"case": f"1/(s^½+1) exact 10^{lo}…10^{hi}, polar", "w": w, "g": polar,
+                    "true": polar})
+    w = np.logspace(-2, 2, 41)
+    true = 1 / ((1j * w) ** 0.5 + 1)
+    for seed in range(3):
+        noise = complex_noise(seed, w.size)
+        out.append({"case": f"1/(s^½+1) 1 % noise 10^-2…10^2, seed {seed}", "w": w,
+                    "g": true * (1 + 0.01 * noise), "true": true})
+    w61 = np.logspace(-2, 2, 61)
+    s = 1j * w61
+    true61 = 2 / (s**1.5 + 0.78 * s**0.5 + 1)
+    noise = complex_noise(7, w61.size)
+    out.append({"case": "2/(s^1.5+0.78s^½+1) 1 % noise, 61 lines", "w": w61,
+                "g": true61 * (1 + 0.01 * noise), "true": true61})
+    tree_w = 10 ** np.linspace(-0.8, 1.6, 25)
+    for dmg in ((), ("spring:1:1=0.1",), ("damper:1:1=0.1",)):
+        out.append({"case": f"tree 7 {' '.join(dmg) or 'healthy'}", "w": tree_w,
+                    "g": tree_compliance(TreeSpec(7, damage=dmg), tree_w), "true": None})
+    ladder_w = 10 ** np.linspace(-3.4, 0.6, 41)
+    for dmg in ((), ("spring:1=0.1",)):
+        out.append({"case": f"ladder 1000 {' '.join(dmg) or 'healthy'}", "w": ladder_w,
+                    "g": ladder_compliance(LadderSpec(1000, damage=dmg), ladder_w), "true": None})
+    return out
 
 
 def main() -> None:
-    tree_w = 10 ** np.linspace(-0.8, 1.6, 25)
-    ladder_w = 10 ** np.linspace(-3.4, 0.6, 41)
-    cases = []
-    for dmg in ((), ("spring:1:1=0.1",), ("damper:1:1=0.1",)):
-        cases.append((f"tree 7 {' '.join(dmg) or 'healthy'}", tree_w,
-                      tree_compliance(TreeSpec(7, damage=dmg), tree_w), "1/6", "13/6"))
-    for dmg in ((), ("spring:1=0.1",)):
-        g = ladder_compliance(LadderSpec(1000, damage=dmg), ladder_w)
-        label = f"ladder 1000 {' '.join(dmg) or 'healthy'}"
-        cases.append((label, ladder_w, g, "1/6", "13/6"))
-        cases.append((label, ladder_w, g, "0.01", "2.2"))
+    before = baseline_fit()
     rows = []
-    for name, w, g, res, top in cases:
-        out = {}
-        for grad in ("analytic", "numeric"):
-            fit = fit_fractional_model(w, g, resolution=res, max_order=top, gradient=grad)
-            seconds = best_time(lambda w=w, g=g, res=res, top=top, grad=grad: fit_fractional_model(
-                w, g, resolution=res, max_order=top, gradient=grad), repeats=2 if grad ==
-                "analytic" else 1)
-            out[grad] = {"seconds": seconds, "J": fit.J, "dominant": fit.dominant_order}
-        rows.append({"case": name, "resolution": res, **out,
-                     "speedup": out["numeric"]["seconds"] / out["analytic"]["seconds"]})
-        print(f"done {name} {res}", file=sys.stderr)
-    write_results("identification", {"rows": rows})
-    print("| case | resolution | analytic s | J | finite-diff s | J | speed-up |")
-    print("|---|---|---:|---:|---:|---:|---:|")
+    for case in cases():
+        w, g = case["w"], case["g"]
+        j_true = cost_j(case["true"], g) if case["true"] is not None else None
+        levy = levy_fit(w, g).J
+        vinagre = vinagre_fit(w, g).J
+        for res, top in (("1/6", "13/6"), ("0.01", "2.2")):
+            row = {"case": case["case"], "resolution": res, "lines": int(w.size),
+                   "J_true": j_true, "J_levy": levy, "J_vinagre": vinagre}
+            for label, fit in (("new", fit_fractional_model), ("before", before)):
+                result = fit(w, g, resolution=res, max_order=top)
+                seconds = best_time(lambda fit=fit, w=w, g=g, res=res, top=top: fit(
+                    w, g, resolution=res, max_order=top), repeats=2)
+                row[label] = {"seconds": seconds, "J": result.J,
+                              "terms": int(np.count_nonzero(result.coefficients)),
+                              "dominant": result.dominant_order}
+            rows.append(row)
+            print(f"done {case['case']} {res}", file=sys.stderr)
+    write_results("identification", {"baseline_commit": BASELINE_COMMIT, "rows": rows})
+    print("| case | resolution | new s | new J | terms | before s | before J | terms | "
+          "J true model | J Levy (1/6) | J Vinagre (1/6) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        a, n = r["analytic"], r["numeric"]
-        print(f"| {r['case']} | {r['resolution']} | {a['seconds']:.3f} | {a['J']:.4f} | "
-              f"{n['seconds']:.3f} | {n['J']:.4f} | {r['speedup']:.1f}× |")
+        n, b = r["new"], r["before"]
+        true = "" if r["J_true"] is None else f"{r['J_true']:.4g}"
+        print(f"| {r['case']} | {r['resolution']} | {n['seconds']:.3f} | {n['J']:.4g} | "
+              f"{n['terms']} | {b['seconds']:.3f} | {b['J']:.4g} | {b['terms']} | {true} | "
+              f"{r['J_levy']:.4g} | {r['J_vinagre']:.4g} |")
+    worst = max(r["new"]["seconds"] for r in rows if r["resolution"] == "0.01")
+    print(f"\nslowest fit at resolution 0.01: {worst:.3f} s")
 
 
 if __name__ == "__main__":

@@ -14,17 +14,30 @@ for any useful fit) and fit the non-negative denominator coefficients ``d_k`` �
 models, without the flat direction.  Optional further numerator orders ``β_j`` add ``n_j s^{β_j}``
 (``n_j ≥ 0``).
 
-Conditioning (docs/science.md): the columns ``(jω)^α`` span many decades when the band is far from
-1 rad/s, and plain SQP then lands in different local minima on float rounding alone.  We therefore
-fit in the normalised frequency ``ŝ = s/ω₀`` (ω₀ = geometric centre of the band; coefficients map
-back as ``d_k = d̂_k ω₀^(−α_k)``), start from single-order models matched in gain at ω₀ (the
-half-order one first, as the dissertation does) and keep the lowest ``J``.  The gradient of (4.2)
-is analytic: with ``r_i = (F_i − G_i)/|G_i|``, ``∂J/∂θ = Σ_i Re( conj(r_i)/|r_i| ∂F_i/∂θ )/|G_i|``.
+Conditioning and starts (docs/science.md): the columns ``(jω)^α`` span many decades when the band
+is far from 1 rad/s, and plain SQP then lands in different local minima on float rounding alone.
+We therefore fit in the normalised frequency ``ŝ = s/ω₀`` (ω₀ = geometric centre of the band;
+coefficients map back as ``d_k = d̂_k ω₀^(−α_k)``) and run SQP from several starts, keeping the
+lowest ``J``:
 
-Reported coefficients are scaled so the highest order present in the denominator has coefficient
-1 (the dissertation's convention); shares are the denominator coefficients over their sum, in the
-original frequency units; the dominant order has the largest share, and orders whose share is
-within ``tie_ratio`` of it are reported with it.
+1. the convex equation-error fit (:mod:`.equation_error`: NNLS on ``N − G·D``, re-weighted
+   Sanathanan–Koerner / L1 style), which is exact on exact data whose orders are on the grid, on
+   any band, whatever the last bits of the input;
+2. on grids of up to ``working_set_above`` coefficients, single-order models matched in gain at
+   ω₀ (the half-order one first, as the dissertation does);
+3. on finer grids, the finished fits on the NESTED_RESOLUTIONS grids they contain (0.1 and 1/6),
+   which makes a finer grid never end with a higher J than those.
+
+Each start and its SQP end point are candidates.  The gradient of (4.2) is analytic: with
+``r_i = (F_i − G_i)/|G_i|``, ``∂J/∂θ = Σ_i Re( conj(r_i)/|r_i| ∂F_i/∂θ )/|G_i|``.
+
+Readable coefficients: terms below ACTIVE_THRESHOLD of their polynomial everywhere on the band are
+SQP crumbs and are zeroed; terms below PRUNE_SHARE (1 %) everywhere are dropped one at a time,
+smallest first, re-fitting the others, while J stays within PRUNE_J_RTOL (1 %) of the best fit.
+Reported coefficients are then scaled so the highest order present in the denominator has
+coefficient 1 (the dissertation's convention); shares are the denominator coefficients over their
+sum, in the original frequency units; the dominant order has the largest share, and orders whose
+share is within ``tie_ratio`` of it are reported with it.
 """
 
 from __future__ import annotations
@@ -33,13 +46,14 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-from scipy.optimize import approx_fprime, minimize
+from scipy.optimize import minimize
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
+from fracmon_ros.core.identification.equation_error import equation_error_fit
 from fracmon_ros.core.identification.formatting import format_transfer_function
 
-__all__ = ["FitResult", "order_grid", "parse_order", "fit_fractional_model", "cost_j",
-           "check_frequency_response"]
+__all__ = ["FitResult", "FitProblem", "order_grid", "parse_order", "fit_fractional_model",
+           "cost_j", "check_frequency_response", "refine"]
 
 _BAD_COST = 1e6
 
@@ -158,7 +172,7 @@ def cost_j(model: np.ndarray, data: np.ndarray) -> float:
     return float(np.sum(np.abs(model - data) / np.abs(data)))
 
 
-class _Problem:
+class FitProblem:
     """J(θ) and its gradient in normalised frequency; θ = [d̂ (den), n̂ (numerator extras)]."""
 
     def __init__(self, w_hat: np.ndarray, g: np.ndarray, orders: np.ndarray,
@@ -172,23 +186,39 @@ class _Problem:
         self.den_stack = _stack(np.power.outer(s, orders))            # (2 nf, nd)
         self.num_stack = _stack(np.power.outer(s, num_orders[1:]))    # constant fixed at 1
 
-    def restricted(self, den_idx: np.ndarray) -> _Problem:
+    def with_data(self, g: np.ndarray) -> FitProblem:
+        """The same frequencies and orders fitted to other data ``g`` (bootstrap replicates)."""
+        other = object.__new__(FitProblem)
+        other.__dict__.update(self.__dict__)
+        other.g = np.asarray(g, dtype=complex)
+        other.inv_abs_g = 1.0 / np.abs(other.g)
+        return other
+
+    def restricted(self, den_idx: np.ndarray) -> FitProblem:
         """The same problem on the denominator columns ``den_idx`` (numerator terms kept)."""
-        sub = object.__new__(_Problem)
+        sub = object.__new__(FitProblem)
         sub.g, sub.inv_abs_g = self.g, self.inv_abs_g
         sub.nd = den_idx.size
         sub.den_stack = self.den_stack[:, den_idx]
         sub.num_stack = self.num_stack
         return sub
 
-    def _complex(self, stacked: np.ndarray) -> np.ndarray:
-        half = stacked.size // 2
+    @staticmethod
+    def columns(stacked: np.ndarray) -> np.ndarray:
+        """The complex columns ``ŝ^α`` back from ``[Re C; Im C]``."""
+        half = stacked.shape[0] // 2
         return stacked[:half] + 1j * stacked[half:]
 
+    def term_sizes(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``|θ_k ŝ_i^{α_k}|`` (nf × nd) and the numerator's, constant 1 first (nf × 1 + nn)."""
+        den = np.abs(self.columns(self.den_stack)) * theta[: self.nd]
+        num = np.abs(self.columns(self.num_stack)) * theta[self.nd:]
+        return den, np.hstack([np.ones((den.shape[0], 1)), num])
+
     def model(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        den = self._complex(self.den_stack @ theta[: self.nd])
+        den = self.columns(self.den_stack @ theta[: self.nd])
         den = np.where(den == 0, 1e-300, den)  # all-zero trial points of the line search
-        num = 1.0 + self._complex(self.num_stack @ theta[self.nd:])
+        num = 1.0 + self.columns(self.num_stack @ theta[self.nd:])
         return num / den, num, den
 
     def __call__(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
@@ -224,11 +254,11 @@ def _gain_at_centre(w_hat: np.ndarray, g: np.ndarray) -> float:
     return float(np.exp(np.interp(0.0, np.log(w_hat), np.log(np.abs(g)))))
 
 
-def _starts(orders: np.ndarray, num_orders: np.ndarray, dissertation_coef: float) -> list:
+def _starts(orders: np.ndarray, nn: int, dissertation_coef: float) -> list:
     """Single-order starting models for gain-normalised data (|G| = 1 at ω̂ = 1): the ½-order
     model matched in gain, the dissertation's ``1/s^½`` (coefficient ``dissertation_coef`` in
-    these units), then every order on a 1/6 sub-grid, matched in gain."""
-    nn = num_orders.size - 1
+    these units), then every order on a 1/6 sub-grid, matched in gain; ``nn`` numerator
+    coefficients (zero) follow the denominator's."""
     starts: list[np.ndarray] = []
 
     def single(alpha: float, coef: float) -> None:
@@ -240,8 +270,6 @@ def _starts(orders: np.ndarray, num_orders: np.ndarray, dissertation_coef: float
 
     single(0.5, 1.0)
     single(0.5, dissertation_coef)  # b1 = 0, a1 = −1, a_½ = 1 in the raw units
-    for alpha in np.arange(0, orders.max() + 1e-9, 1 / 6):
-        single(float(alpha), 1.0)
     return starts
 
 
@@ -250,133 +278,205 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
                          max_order: str | float | Fraction = Fraction(13, 6),
                          numerator_orders: tuple[float, ...] = (0.0,),
                          tie_ratio: float = 0.8, max_iter: int = 2000,
-                         gradient: str = "analytic", normalise: bool = True,
                          orders: np.ndarray | None = None,
                          working_set_above: int = 40) -> FitResult:
-    """Fit model (4.1) to ``G(jω)`` samples by SQP on eq. (4.2); see the module docstring.
+    """Fit model (4.1) to ``G(jω)`` samples: convex starts, then SQP on eq. (4.2); see the module
+    docstring.  ``orders`` replaces the grid built from ``resolution`` and ``max_order``.
 
     Grids with more than ``working_set_above`` coefficients (e.g. resolution 0.01) are solved by
     SQP on a working set of orders grown until the KKT conditions of the full grid hold (every
     absent order has ``∂J/∂d_k ≥ 0``): the same optimality conditions as SQP on all orders at
     once, at a cost set by the few orders present rather than by the grid.
-    ``gradient="numeric"`` uses SLSQP's finite differences (the dissertation's set-up, kept as the
-    benchmark baseline); ``normalise=False`` fits in raw rad/s from the dissertation's start only.
     """
     w, g = check_frequency_response(w, g)
-    if gradient not in ("analytic", "numeric"):
-        raise ConfigurationError(f"gradient {gradient!r} is not 'analytic' or 'numeric'")
     grid = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
+    if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
+        raise ConfigurationError("orders must be a non-empty 1-D array of finite orders ≥ 0")
     num_orders = np.asarray(numerator_orders, dtype=float)
     if (num_orders.size == 0 or num_orders[0] != 0.0 or not np.all(np.diff(num_orders) > 0)
             or not np.isfinite(num_orders[-1])):
         raise ConfigurationError("numerator_orders must be finite, start at 0 and increase")
 
-    omega0 = float(np.exp(np.mean(np.log(w)))) if normalise else 1.0
+    omega0 = float(np.exp(np.mean(np.log(w))))
     w_hat = w / omega0
     # J is invariant to a common gain, the optimiser is not: fit G/|G(ω₀)| and scale back.
-    gain = _gain_at_centre(w_hat, g) if normalise else 1.0
-    g_unit = g / gain
-    problem = _Problem(w_hat, g_unit, grid, num_orders)
-    dissertation_coef = gain * omega0**0.5
-    if not normalise:
-        starts = _starts(grid, num_orders, dissertation_coef)[1:2]
-    elif grid.size + num_orders.size <= working_set_above:
-        starts = _starts(grid, num_orders, dissertation_coef)
-    else:
-        starts = _coarse_starts(w_hat, g_unit, grid, num_orders, dissertation_coef, max_iter)
-
-    if gradient == "analytic":
-        fun, jac = problem, True
-    else:
-        fun, jac = (lambda th: problem(th)[0]), None
-    solve = _full_sqp if grid.size + num_orders.size <= working_set_above else _working_set_sqp
-
-    best_theta, best_j, total_iter = None, np.inf, 0
-    for theta0 in starts:
-        theta, nit = solve(fun, jac, problem, theta0, max_iter)
-        total_iter += nit
-        j, _ = problem(theta)
-        if j < best_j:
-            best_theta, best_j = theta, j
-    assert best_theta is not None
-    return _result(best_theta, grid, num_orders, omega0, gain, w, g, tie_ratio,
-                   total_iter, len(starts))
+    gain = _gain_at_centre(w_hat, g)
+    problem = FitProblem(w_hat, g / gain, grid, num_orders)
+    solver = _Solver(problem, grid, gain * omega0**0.5, max_iter, working_set_above)
+    theta, _ = solver.solve(np.arange(grid.size))
+    fit = _result(theta, grid, num_orders, omega0, gain, w, g, tie_ratio, solver.iterations,
+                  solver.starts)
+    fit.extra["J_unpruned"] = float(solver.unpruned_j)
+    return fit
 
 
-def _coarse_starts(w_hat: np.ndarray, g: np.ndarray, grid: np.ndarray, num_orders: np.ndarray,
-                   dissertation_coef: float, max_iter: int,
-                   keep: int = 5) -> list[np.ndarray]:
-    """Starts for a fine grid: the best few local minima on the 1/6 grid, each coefficient moved
-    to the nearest fine-grid order (normalised units, so ``ŝ^α`` barely changes near ω̂ = 1)."""
-    coarse = np.array([a for a in np.arange(0, grid.max() + 1e-9, 1 / 6)])
-    problem = _Problem(w_hat, g, coarse, num_orders)
-    minima = []
-    for theta0 in _starts(coarse, num_orders, dissertation_coef):
-        theta, _ = _full_sqp(problem, True, problem, theta0, max_iter)
-        minima.append((problem(theta)[0], theta))
-    minima.sort(key=lambda t: t[0])
-    starts = []
-    for _, theta in minima[:keep]:
-        fine = np.zeros(grid.size + num_orders.size - 1)
-        for alpha, c in zip(coarse, theta[: coarse.size], strict=True):
-            fine[int(np.argmin(np.abs(grid - alpha)))] += c
-        fine[grid.size:] = theta[coarse.size:]
-        starts.append(fine)
-    return starts
+NESTED_RESOLUTIONS = (Fraction(1, 10), Fraction(1, 6))
+"""A grid of more than ``working_set_above`` coefficients that contains the grid of one of these
+resolutions (same top order rounded down) also starts from that grid's own fit, so a finer grid
+never ends with a higher J than these coarser ones on the same data."""
+
+PRUNE_SHARE = 1e-2
+"""A term whose size ``|c_k ŝ^{α_k}|`` stays below this fraction of ``Σ_m |c_m ŝ^{α_m}|`` (its
+polynomial's terms) at every frequency of the band is dropped if J allows (see ``_prune``)."""
+
+PRUNE_J_RTOL = 1e-2
+"""Dropping negligible terms (and re-fitting the rest) may raise J by this fraction at most."""
 
 
-def _full_sqp(fun, jac, problem: _Problem, theta0: np.ndarray,
-              max_iter: int) -> tuple[np.ndarray, int]:
-    """SLSQP on every coefficient at once, bounds ``θ ≥ 0``."""
-    res = minimize(fun, theta0, jac=jac, method="SLSQP", bounds=[(0.0, None)] * theta0.size,
-                   options={"maxiter": max_iter, "ftol": 1e-13})
-    return np.clip(res.x, 0.0, None), int(res.nit)
+class _Solver:
+    """Starts, SQP and pruning on sub-grids of one :class:`FitProblem` (indices into the grid)."""
 
+    def __init__(self, problem: FitProblem, grid: np.ndarray, dissertation_coef: float,
+                 max_iter: int, working_set_above: int) -> None:
+        self.problem = problem
+        self.grid = grid
+        self.dissertation_coef = dissertation_coef
+        self.max_iter = max_iter
+        self.working_set_above = working_set_above
+        self.nn = problem.num_stack.shape[1]
+        self.iterations = 0
+        self.starts = 0
+        self.unpruned_j = np.inf
+        """J of the best model before pruning, of the last grid solved (the full one at the end)."""
+        self._solved: dict[bytes, tuple[np.ndarray, float]] = {}
 
-def _working_set_sqp(fun, jac, problem: _Problem, theta0: np.ndarray, max_iter: int,
-                     add_per_round: int = 8, max_rounds: int = 40) -> tuple[np.ndarray, int]:
-    """SLSQP restricted to a working set ``W``; grow ``W`` by the absent coefficients with the
-    most negative gradient until none is negative (KKT of the bound-constrained full problem)."""
-    theta = np.clip(theta0, 0.0, None)
-    work = set(np.flatnonzero(theta > 0).tolist())
-    total = 0
-    for _ in range(max_rounds):
-        den_idx = np.array(sorted(i for i in work if i < problem.nd), dtype=int)
-        sub = problem.restricted(den_idx)
-        idx = np.concatenate([den_idx, np.arange(problem.nd, theta.size)])
-        if jac is True:
-            sub_fun, sub_jac = sub, True
+    def solve(self, den_idx: np.ndarray) -> tuple[np.ndarray, float]:
+        """The best model on the orders ``grid[den_idx]`` (θ on the full grid, its J)."""
+        key = den_idx.tobytes()
+        if key in self._solved:
+            return self._solved[key]
+        sub = self.problem.restricted(den_idx)
+        orders = self.grid[den_idx]
+        large = den_idx.size + self.nn + 1 > self.working_set_above
+        starts = [self._embed(den_idx, self._convex_start(sub))]
+        if large:
+            starts += [self.solve(nested)[0] for nested in self._nested(den_idx)]
         else:
-            def sub_fun(x: np.ndarray, sub: _Problem = sub) -> float:
-                return sub(x)[0]
-            sub_jac = None
-        res = minimize(sub_fun, theta[idx], jac=sub_jac, method="SLSQP",
-                       bounds=[(0.0, None)] * idx.size,
-                       options={"maxiter": max_iter, "ftol": 1e-13})
-        total += int(res.nit)
-        theta = np.zeros_like(theta)
-        theta[idx] = np.clip(res.x, 0.0, None)
-        if jac is True:
-            j, grad = problem(theta)
-        else:  # the finite-difference baseline checks optimality with finite differences too
-            j = fun(theta)
-            grad = approx_fprime(theta, fun, 1.49e-8)
-        absent = np.flatnonzero(theta == 0)
-        tol = 1e-7 * max(1.0, j)
-        violating = absent[grad[absent] < -tol]
-        work = {int(i) for i in np.flatnonzero(theta > 0)}
+            starts += [self._embed(den_idx, t)
+                       for t in _starts(orders, self.nn, self.dissertation_coef)]
+        candidates = [self._clean(theta0) for theta0 in starts]
+        if large:  # working-set SQP is the expensive part: refine the best start only
+            candidates.sort(key=lambda c: c[1])
+            candidates = candidates[:1]
+        for theta0, _ in list(candidates):
+            self.starts += 1
+            candidates.append(self._clean(self._sqp(theta0, den_idx, large)))
+        best_theta, best_j = min(candidates, key=lambda c: c[1])
+        self.unpruned_j = best_j
+        theta, j = self._prune(best_theta, best_j)
+        if large:  # never worse than a nested grid's own (readable) fit
+            nested = [self.solve(idx) for idx in self._nested(den_idx)]
+            theta, j = min([(theta, j), *nested], key=lambda t: t[1])
+        self._solved[key] = (theta, j)
+        return theta, j
+
+    def _embed(self, den_idx: np.ndarray, theta_sub: np.ndarray) -> np.ndarray:
+        theta = np.zeros(self.problem.nd + self.nn)
+        theta[den_idx] = theta_sub[: den_idx.size]
+        theta[self.problem.nd:] = theta_sub[den_idx.size:]
+        return theta
+
+    def _convex_start(self, sub: FitProblem) -> np.ndarray:
+        return equation_error_fit(sub.columns(sub.den_stack), sub.columns(sub.num_stack), sub.g,
+                                  lambda theta: sub(theta)[0])[0]
+
+    def _nested(self, den_idx: np.ndarray) -> list[np.ndarray]:
+        """Index sets of the NESTED_RESOLUTIONS grids contained in ``grid[den_idx]``."""
+        orders = self.grid[den_idx]
+        out = []
+        for res in NESTED_RESOLUTIONS:
+            coarse = np.array([float(i * res) for i in range(int(orders.max() / res) + 1)])
+            hit = np.flatnonzero(np.isin(orders, coarse))
+            if 2 <= hit.size == coarse.size < den_idx.size:
+                out.append(den_idx[hit])
+        return out
+
+    def _sqp(self, theta0: np.ndarray, den_idx: np.ndarray, large: bool) -> np.ndarray:
+        solve = _working_set_sqp if large else refine
+        theta, nit = solve(self.problem, theta0, self.max_iter, den_idx)
+        self.iterations += nit
+        return theta
+
+    def _clean(self, theta: np.ndarray) -> tuple[np.ndarray, float]:
+        """Zero the terms below ACTIVE_THRESHOLD (SQP's crumbs, 1e-16 s^(21/20) …); with J."""
+        theta = theta.copy()
+        den_terms, num_terms = self.problem.term_sizes(theta)
+        theta[: self.problem.nd][_below(den_terms, ACTIVE_THRESHOLD)] = 0.0
+        theta[self.problem.nd:][_below(num_terms, ACTIVE_THRESHOLD)[1:]] = 0.0
+        return theta, self.problem(theta)[0]
+
+    def _prune(self, theta: np.ndarray, j: float) -> tuple[np.ndarray, float]:
+        """Drop the terms below PRUNE_SHARE one at a time, smallest first, re-fitting the rest
+        each time, as long as J stays within PRUNE_J_RTOL of the unpruned ``j``."""
+        p = self.problem
+        limit = j * (1 + PRUNE_J_RTOL)
+        den_terms, num_terms = p.term_sizes(theta)
+        share = np.concatenate([_max_share(den_terms), _max_share(num_terms)[1:]])
+        for k in np.argsort(share):
+            if not (theta[k] > 0 and share[k] < PRUNE_SHARE):
+                continue
+            trial = theta.copy()
+            trial[k] = 0.0
+            keep = np.flatnonzero(trial[: p.nd] > 0)
+            if keep.size == 0:
+                continue
+            refit, nit = refine(p, trial, self.max_iter, keep)
+            self.iterations += nit
+            refit, j_refit = self._clean(refit)
+            if j_refit <= limit:
+                theta, j = refit, j_refit
+        return theta, j
+
+
+def _max_share(terms: np.ndarray) -> np.ndarray:
+    """Each column's largest fraction of its row sum over the band (``terms``: nf × n sizes)."""
+    total = terms.sum(axis=1, keepdims=True)
+    return np.max(terms / np.where(total > 0, total, 1.0), axis=0)
+
+
+def _below(terms: np.ndarray, share: float) -> np.ndarray:
+    """Columns of ``terms`` (nf × n, term sizes) below ``share`` of their row sum everywhere."""
+    return _max_share(terms) < share
+
+
+def refine(problem: FitProblem, theta0: np.ndarray, max_iter: int,
+           den_idx: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """SLSQP on J from ``theta0`` over the denominator orders ``den_idx`` (default all) and the
+    numerator terms, bounds ``θ ≥ 0``; returns θ and the iteration count."""
+    if den_idx is None:
+        den_idx = np.arange(problem.nd)
+    idx = np.concatenate([den_idx, np.arange(problem.nd, theta0.size)])
+    res = minimize(problem.restricted(den_idx), theta0[idx], jac=True, method="SLSQP",
+                   bounds=[(0.0, None)] * idx.size, options={"maxiter": max_iter, "ftol": 1e-10})
+    theta = np.zeros_like(theta0)
+    theta[idx] = np.clip(res.x, 0.0, None)
+    return theta, int(res.nit)
+
+
+def _working_set_sqp(problem: FitProblem, theta0: np.ndarray, max_iter: int, allowed: np.ndarray,
+                     add_per_round: int = 8, max_rounds: int = 40) -> tuple[np.ndarray, int]:
+    """SLSQP restricted to a working set ``W`` ⊂ ``allowed``; grow ``W`` by the absent allowed
+    coefficients with the most negative gradient until none is negative (KKT of the
+    bound-constrained problem on ``allowed``)."""
+    theta = np.clip(theta0, 0.0, None)
+    candidates = np.zeros(theta.size, dtype=bool)
+    candidates[allowed] = True
+    candidates[problem.nd:] = True
+    total = 0
+    work = np.flatnonzero(theta[: problem.nd] > 0)
+    for _ in range(max_rounds):
+        theta, nit = refine(problem, theta, max_iter, work)
+        total += nit
+        j, grad = problem(theta)
+        absent = np.flatnonzero(candidates & (theta == 0))
+        absent = absent[absent < problem.nd]
+        violating = absent[grad[absent] < -1e-7 * max(1.0, j)]
+        work = np.flatnonzero(theta[: problem.nd] > 0)
         if violating.size == 0:
             break
-        order = violating[np.argsort(grad[violating])][:add_per_round]
-        work |= {int(i) for i in order}
+        add = violating[np.argsort(grad[violating])][:add_per_round]
+        work = np.union1d(work, add)
     return theta, total
-
-
-def _negligible(coef: np.ndarray, orders: np.ndarray, w_hat: np.ndarray) -> np.ndarray:
-    """Terms ``c_k ŝ^α_k`` whose size stays below ACTIVE_THRESHOLD · Σ_k |c_k ŝ^α_k| on the band."""
-    terms = np.abs(coef)[None, :] * w_hat[:, None] ** orders[None, :]
-    total = terms.sum(axis=1, keepdims=True)
-    return np.all(terms < ACTIVE_THRESHOLD * total, axis=0)
 
 
 def _result(theta: np.ndarray, grid: np.ndarray, num_orders: np.ndarray, omega0: float,
@@ -385,11 +485,6 @@ def _result(theta: np.ndarray, grid: np.ndarray, num_orders: np.ndarray, omega0:
     nd = grid.size
     d_hat = theta[:nd].copy()
     n_hat = np.concatenate([[1.0], theta[nd:]])
-    # A term is absent when it never reaches ACTIVE_THRESHOLD of its polynomial anywhere in the
-    # band: SQP leaves such crumbs (1e-12 s^(4/3) …) and scaling by one would blow the rest up.
-    w_hat = w / omega0
-    d_hat[_negligible(d_hat, grid, w_hat)] = 0.0
-    n_hat[_negligible(n_hat, num_orders, w_hat)] = 0.0
     # back to rad/s: s^α = ω₀^α ŝ^α, so d_k = d̂_k ω₀^(−α_k)
     den = d_hat * omega0 ** (-grid)
     num = gain * n_hat * omega0 ** (-num_orders)

@@ -78,12 +78,17 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-from scipy.optimize import minimize
 from scipy.stats import norm
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.continuous import ContinuousFit, fit_continuous_orders
-from fracmon_ros.core.identification.fit import FitResult, fit_fractional_model, order_grid
+from fracmon_ros.core.identification.fit import (
+    FitProblem,
+    FitResult,
+    fit_fractional_model,
+    order_grid,
+    refine,
+)
 
 __all__ = [
     "REFERENCE_SAMPLES_PER_PERIOD",
@@ -170,9 +175,8 @@ class GridRefit:
         self.orders = order_grid(resolution, max_order) if orders is None else np.asarray(
             orders, dtype=float)
         self.omega0 = float(np.exp(np.mean(np.log(w))))
-        cols = np.power.outer(1j * w / self.omega0, self.orders)
-        self._stack = np.ascontiguousarray(np.vstack([cols.real, cols.imag]))
-        self._nf = w.size
+        self._problem = FitProblem(w / self.omega0, np.ones(w.size, dtype=complex), self.orders,
+                                   np.array([0.0]))
         self.tie_ratio = float(tie_ratio)
         self.max_iter = int(max_iter)
 
@@ -183,21 +187,6 @@ class GridRefit:
             raise InputDataError("the fit has another grid, band or numerator than this refitter")
         return fit.coefficients / fit.numerator * self.omega0 ** self.orders
 
-    def _cost(self, theta: np.ndarray, g: np.ndarray, inv: np.ndarray) -> tuple[float, np.ndarray]:
-        den_s = self._stack @ theta
-        den = den_s[: self._nf] + 1j * den_s[self._nf:]
-        den = np.where(den == 0, 1e-300, den)
-        f = 1.0 / den
-        r = (f - g) * inv
-        mag = np.abs(r)
-        unit = np.where(mag > 0, np.conj(r) / np.where(mag > 0, mag, 1.0), 0.0) * inv
-        v = unit * (-f / den)
-        grad = np.concatenate([v.real, -v.imag]) @ self._stack
-        j = float(mag.sum())
-        if not np.isfinite(j) or not np.all(np.isfinite(grad)):
-            return 1e6, np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0)
-        return j, grad
-
     def refit(self, g: np.ndarray, theta0: np.ndarray) -> GridEstimate:
         """One SLSQP run from ``theta0`` (bounds θ ≥ 0)."""
         g = np.asarray(g, dtype=complex)
@@ -205,14 +194,9 @@ class GridRefit:
         # are O(1) whatever the unit of the response
         c = float(np.exp(np.mean(np.log(np.abs(g)))))
         gn = g / c
-        inv = 1.0 / np.abs(gn)
-        theta0 = np.asarray(theta0, float)
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            res = minimize(self._cost, theta0 * c, args=(gn, inv), jac=True,
-                           method="SLSQP", bounds=[(0.0, None)] * theta0.size,
-                           options={"maxiter": self.max_iter, "ftol": 1e-13})
-        theta = np.clip(res.x, 0.0, None) / c
-        return self.statistics(theta, float(res.fun))
+        problem = self._problem.with_data(gn)
+        theta, _ = refine(problem, np.asarray(theta0, float) * c, self.max_iter)
+        return self.statistics(theta / c, problem(theta)[0])
 
     def statistics(self, theta: np.ndarray, j: float = float("nan")) -> GridEstimate:
         """Dominant order(s) and share-weighted mean order of normalised coefficients θ̂."""

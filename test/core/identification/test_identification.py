@@ -5,7 +5,7 @@ import pytest
 from scipy.optimize import approx_fprime
 
 from fracmon_ros.core.identification.fit import (
-    _Problem,
+    FitProblem,
     fit_fractional_model,
     format_transfer_function,
     order_grid,
@@ -103,17 +103,11 @@ def test_analytic_gradient_matches_finite_differences():
     rng = np.random.default_rng(3)
     g = tree_compliance(TreeSpec(7), TREE_W)
     grid = order_grid()
-    problem = _Problem(TREE_W / 3.0, g, grid, np.array([0.0, 0.5]))
+    problem = FitProblem(TREE_W / 3.0, g, grid, np.array([0.0, 0.5]))
     theta = rng.uniform(0.1, 2.0, grid.size + 1)
     _, grad = problem(theta)
     numeric = approx_fprime(theta, lambda t: problem(t)[0], 1e-7)
     np.testing.assert_allclose(grad, numeric, rtol=1e-4, atol=1e-6)
-
-
-def test_numeric_gradient_reaches_the_same_minimum():
-    g = tree_compliance(TreeSpec(7), TREE_W)
-    assert fit_fractional_model(TREE_W, g, gradient="numeric").J == pytest.approx(
-        fit_fractional_model(TREE_W, g).J, abs=2e-3)
 
 
 def test_order_grid():
