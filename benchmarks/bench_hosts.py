@@ -21,8 +21,9 @@ UDP instead of shared memory), not more hardware.
    identifier, what the recorder's loss record says.
 3. **Capacity.**  ``N`` formations at 1× real time with one recorder, started five at a time;
    measured once every identifier has 3 estimates: 0 loss (bag and identifiers) and bounded
-   lag (p99 block-to-estimate latency below one excitation period) — on one host (root
-   namespace, default transports), then split over two hosts (the recorder on the first).
+   lag (p99 block-to-estimate latency below one excitation period) — on one host as a user
+   starts it (root namespace, localhost discovery, shared memory), on one host with multicast
+   discovery (a namespace, UDPv4), and split over two hosts (the recorder on the first).
    CPU per formation (its three processes plus its share of the recorder, % of one core) and
    the extrapolation ``100 × cores / CPU per formation``.
 
