@@ -13,17 +13,19 @@ from typing import Any
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-def best_time(func: Callable[[], Any], repeats: int = 3, min_seconds: float = 0.0) -> float:
-    """Best wall time (s) of ``repeats`` calls; a call is repeated inside a timing until it has
-    taken at least ``min_seconds`` so that microsecond-scale calls are measured reliably."""
+def best_time(func: Callable[[], Any], repeats: int = 3, min_seconds: float = 0.0,
+              clock: Callable[[], float] = time.perf_counter) -> float:
+    """Best time (s) of ``repeats`` calls by ``clock`` (wall time; ``time.process_time`` for this
+    process's CPU time, steadier on a busy machine); a call is repeated inside a timing until it
+    has taken at least ``min_seconds`` so that microsecond-scale calls are measured reliably."""
     best = float("inf")
     for _ in range(repeats):
         count = 0
-        start = time.perf_counter()
+        start = clock()
         while True:
             func()
             count += 1
-            elapsed = time.perf_counter() - start
+            elapsed = clock() - start
             if elapsed >= min_seconds:
                 break
         best = min(best, elapsed / count)

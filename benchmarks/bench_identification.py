@@ -25,6 +25,7 @@ import importlib.util
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -109,25 +110,29 @@ def main() -> None:
                    "J_true": j_true, "J_levy": levy, "J_vinagre": vinagre}
             for label, fit in (("new", fit_fractional_model), ("before", before)):
                 result = fit(w, g, resolution=res, max_order=top)
-                seconds = best_time(lambda fit=fit, w=w, g=g, res=res, top=top: fit(
-                    w, g, resolution=res, max_order=top), repeats=2)
-                row[label] = {"seconds": seconds, "J": result.J,
+                def call(fit=fit, w=w, g=g, res=res, top=top):
+                    return fit(w, g, resolution=res, max_order=top)
+                seconds = best_time(call, repeats=2)
+                cpu = best_time(call, repeats=2, clock=time.process_time)
+                row[label] = {"seconds": seconds, "cpu_seconds": cpu, "J": result.J,
                               "terms": int(np.count_nonzero(result.coefficients)),
                               "dominant": result.dominant_order}
             rows.append(row)
             print(f"done {case['case']} {res}", file=sys.stderr)
     write_results("identification", {"baseline_commit": BASELINE_COMMIT, "rows": rows})
-    print("| case | resolution | new s | new J | terms | before s | before J | terms | "
-          "J true model | J Levy (1/6) | J Vinagre (1/6) |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| case | resolution | new CPU s (wall) | new J | terms | before CPU s (wall) | "
+          "before J | terms | speed-up | J true model | J Levy (1/6) | J Vinagre (1/6) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         n, b = r["new"], r["before"]
         true = "" if r["J_true"] is None else f"{r['J_true']:.4g}"
-        print(f"| {r['case']} | {r['resolution']} | {n['seconds']:.3f} | {n['J']:.4g} | "
-              f"{n['terms']} | {b['seconds']:.3f} | {b['J']:.4g} | {b['terms']} | {true} | "
-              f"{r['J_levy']:.4g} | {r['J_vinagre']:.4g} |")
-    worst = max(r["new"]["seconds"] for r in rows if r["resolution"] == "0.01")
-    print(f"\nslowest fit at resolution 0.01: {worst:.3f} s")
+        print(f"| {r['case']} | {r['resolution']} | {n['cpu_seconds']:.3f} ({n['seconds']:.3f}) | "
+              f"{n['J']:.4g} | {n['terms']} | {b['cpu_seconds']:.3f} ({b['seconds']:.3f}) | "
+              f"{b['J']:.4g} | {b['terms']} | {b['cpu_seconds'] / n['cpu_seconds']:.1f}× | "
+              f"{true} | {r['J_levy']:.4g} | {r['J_vinagre']:.4g} |")
+    fine = [r["new"] for r in rows if r["resolution"] == "0.01"]
+    print(f"\nslowest fit at resolution 0.01: {max(f['cpu_seconds'] for f in fine):.3f} s CPU, "
+          f"{max(f['seconds'] for f in fine):.3f} s wall")
 
 
 if __name__ == "__main__":

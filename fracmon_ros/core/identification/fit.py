@@ -143,7 +143,7 @@ class FitResult:
             "grid": self.orders.tolist(),
             "omega0": self.omega0,
             "transfer_function": format_transfer_function(self),
-        }
+        } | ({"J_unpruned": self.extra["J_unpruned"]} if "J_unpruned" in self.extra else {})
 
 
 def check_frequency_response(w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
