@@ -71,7 +71,8 @@ from .formations import (
 )
 from .processes import NodeProcess, config_dir, new_run_dir, node_command, stop_nodes
 
-__all__ = ["SCENARIOS", "Scenario", "formation_count", "register", "run"]
+__all__ = ["LOCALHOST_PARTICIPANTS", "SCENARIOS", "Scenario", "discovery_warning",
+           "formation_count", "register", "run"]
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,11 @@ SCENARIOS = {
 }
 
 NODES = FORMATION_NODES
+
+LOCALHOST_PARTICIPANTS = 32
+"""ROS processes of one domain that find each other with ``ROS_AUTOMATIC_DISCOVERY_RANGE``
+``LOCALHOST`` on one machine (rmw_fastrtps announces to the first 32 participant ports of
+127.0.0.1, without multicast)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -153,6 +159,15 @@ def formation_count(text: str) -> int:
     return value
 
 
+def discovery_warning(processes: int, discovery_range: str) -> str | None:
+    """Why ``processes`` ROS processes may not all find each other, or None."""
+    if discovery_range != "LOCALHOST" or processes <= LOCALHOST_PARTICIPANTS:
+        return None
+    return (f"{processes} ROS processes with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, which "
+            f"finds only about {LOCALHOST_PARTICIPANTS} on one machine: some formations may "
+            "never come up (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET finds them all)")
+
+
 def _plans(args: argparse.Namespace) -> tuple[str, Path, list[FormationPlan]]:
     """The run's title, params file and formations, from the command line."""
     if args.formations is not None:
@@ -204,6 +219,12 @@ def run(args: argparse.Namespace) -> int:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env["PYTHONUNBUFFERED"] = "1"
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    # the formations' nodes (started here or, with --attach, by a launch file), the recorder,
+    # the fleet_monitor and this demo
+    warning = discovery_warning(len(plans) * len(NODES) + (not args.no_record) + fleet + 1,
+                                env["ROS_AUTOMATIC_DISCOVERY_RANGE"])
+    if warning:
+        print(f"fracmon demo: warning: {warning}", file=sys.stderr)
     # the excitation starts when the simulator, the identifier (and the recorder) listen, so
     # no block is lost; each node gets exactly its planned parameters from one file
     listeners = 2 if record else 1

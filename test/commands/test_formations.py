@@ -174,3 +174,14 @@ def test_cli_attach_takes_no_rate_and_no_walker(capsys, tmp_path):
     line = _one_line_error(capsys, ["demo", "--scenario", "walker", "--attach", "--out",
                                     str(tmp_path)])
     assert "--attach" in line and "walker" in line
+
+
+
+def test_localhost_discovery_warning_beyond_what_it_finds():
+    from fracmon_ros.commands.demo import LOCALHOST_PARTICIPANTS, discovery_warning
+
+    assert discovery_warning(LOCALHOST_PARTICIPANTS, "LOCALHOST") is None
+    assert discovery_warning(LOCALHOST_PARTICIPANTS + 1, "SUBNET") is None
+    line = discovery_warning(36, "LOCALHOST")
+    assert line.startswith("36 ROS processes with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST")
+    assert "ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET" in line
