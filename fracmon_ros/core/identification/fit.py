@@ -447,7 +447,7 @@ def refine(problem: FitProblem, theta0: np.ndarray, max_iter: int,
         den_idx = np.arange(problem.nd)
     idx = np.concatenate([den_idx, np.arange(problem.nd, theta0.size)])
     res = minimize(problem.restricted(den_idx), theta0[idx], jac=True, method="SLSQP",
-                   bounds=[(0.0, None)] * idx.size, options={"maxiter": max_iter, "ftol": 1e-10})
+                   bounds=[(0.0, None)] * idx.size, options={"maxiter": max_iter, "ftol": 1e-13})
     theta = np.zeros_like(theta0)
     theta[idx] = np.clip(res.x, 0.0, None)
     return theta, int(res.nit)
