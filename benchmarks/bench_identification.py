@@ -115,24 +115,33 @@ def main() -> None:
                 seconds = best_time(call, repeats=2)
                 cpu = best_time(call, repeats=2, clock=time.process_time)
                 row[label] = {"seconds": seconds, "cpu_seconds": cpu, "J": result.J,
+                              "J_unpruned": result.extra.get("J_unpruned", result.J),
                               "terms": int(np.count_nonzero(result.coefficients)),
                               "dominant": result.dominant_order}
             rows.append(row)
             print(f"done {case['case']} {res}", file=sys.stderr)
     write_results("identification", {"baseline_commit": BASELINE_COMMIT, "rows": rows})
-    print("| case | resolution | new CPU s (wall) | new J | terms | before CPU s (wall) | "
-          "before J | terms | speed-up | J true model | J Levy (1/6) | J Vinagre (1/6) |")
+    print("| case | resolution | new CPU s (wall) | new J (unpruned) | terms | before CPU s (wall) "
+          "| before J | terms | speed-up | J true model | J Levy (1/6) | J Vinagre (1/6) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         n, b = r["new"], r["before"]
         true = "" if r["J_true"] is None else f"{r['J_true']:.4g}"
         print(f"| {r['case']} | {r['resolution']} | {n['cpu_seconds']:.3f} ({n['seconds']:.3f}) | "
-              f"{n['J']:.4g} | {n['terms']} | {b['cpu_seconds']:.3f} ({b['seconds']:.3f}) | "
+              f"{n['J']:.4g} ({n['J_unpruned']:.4g}) | {n['terms']} | "
+              f"{b['cpu_seconds']:.3f} ({b['seconds']:.3f}) | "
               f"{b['J']:.4g} | {b['terms']} | {b['cpu_seconds'] / n['cpu_seconds']:.1f}× | "
               f"{true} | {r['J_levy']:.4g} | {r['J_vinagre']:.4g} |")
     fine = [r["new"] for r in rows if r["resolution"] == "0.01"]
-    print(f"\nslowest fit at resolution 0.01: {max(f['cpu_seconds'] for f in fine):.3f} s CPU, "
-          f"{max(f['seconds'] for f in fine):.3f} s wall")
+    print(f"\nSlowest fit at resolution 0.01: {max(f['cpu_seconds'] for f in fine):.3f} s CPU, "
+          f"{max(f['seconds'] for f in fine):.3f} s wall; total CPU new "
+          f"{sum(r['new']['cpu_seconds'] for r in rows):.2f} s, before "
+          f"{sum(r['before']['cpu_seconds'] for r in rows):.2f} s.  'before' is the fit of "
+          f"commit {BASELINE_COMMIT} (single-order starts, SQP, no pruning); J in parentheses is "
+          "the new fit's best J before dropping negligible terms (at most 1 % lower).  Levy and "
+          "Vinagre fit signed coefficients on the 1/6 grid (a larger model set than a_k ≥ 0, "
+          "hence their low J on the trees) by an unweighted or ω-weighted equation error, which "
+          "fails on wide noisy bands.")
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ TITLES = {
     "freqresp": "Exact frequency response: recursion vs nodal solves",
     "simulation": "Time-domain simulation: exact discretisation vs solve_ivp",
     "grunwald": "Grünwald–Letnikov: FFT vs direct sum",
-    "identification": "Identification: analytic-gradient vs finite-difference SQP",
+    "identification": "Identification: the fit against the fit it replaced, and Levy / Vinagre",
     "walker": "Walker simulation speed",
     "graph": "End-to-end ROS graph",
     "localization": "Localisation and the order bootstrap",
