@@ -43,11 +43,12 @@ dominant order is discrete: its interval is always the percentile interval of th
 distribution, which is reported too.
 
 **Fast refits.**  A replicate is refitted by one SLSQP run of the grid model started from the
-point estimate's solution (warm start, no multi-start) with the analytic gradient of J — the
-same cost function, bounds and normalisation as
-:func:`~fracmon_ros.core.identification.fit.fit_fractional_model`; small-noise replicates stay in
-the
-point estimate's basin, so this reproduces the full multi-start fit at a fraction of the cost
+point estimate's solution (warm start, no further starts) — the fit's own machinery:
+:func:`~fracmon_ros.core.identification.fit.refine` on the
+:class:`~fracmon_ros.core.identification.fit.FitProblem` of the replicate (same cost, analytic
+gradient, bounds and normalisation as
+:func:`~fracmon_ros.core.identification.fit.fit_fractional_model`); small-noise replicates stay
+in the point estimate's basin, so this reproduces the full fit at a fraction of the cost
 (checked in the tests).  The continuous order is refitted from the point estimate likewise.
 
 **Alert thresholds.**  :func:`shift_test` compares an estimate with the baseline.  For each
