@@ -362,6 +362,14 @@ class _Solver:
             self.starts += 1
             candidates.append(self._clean(self._sqp(theta0, den_idx, large)))
         best_theta, best_j = min(candidates, key=lambda c: c[1])
+        # SLSQP restarted from its own end point (a fresh Hessian estimate) gets further down the
+        # flat bottom of J; without it, data that differ by rounding alone end visibly apart
+        support = np.flatnonzero(best_theta[: self.problem.nd] > 0) if large else den_idx
+        polished, nit = refine(self.problem, best_theta, self.max_iter, support)
+        self.iterations += nit
+        polished, j_polished = self._clean(polished)
+        if j_polished < best_j:
+            best_theta, best_j = polished, j_polished
         self.unpruned_j = best_j
         theta, j = self._prune(best_theta, best_j)
         if large:  # never worse than a nested grid's own (readable) fit
