@@ -24,6 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from fracmon_msgs.msg import DamageAlert, OrderEstimate  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
 
 from fracmon_ros.commands.processes import write_overrides  # noqa: E402
 from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS, RESULT_QOS, from_time  # noqa: E402
@@ -84,10 +85,13 @@ class Observer:
         self.estimates: list[OrderEstimate] = []
         self.alerts: list[DamageAlert] = []
         self.status: dict[str, object] = {}
+        # RESULT_QOS with a deep reader history: the observer spins only inside spin_until, and
+        # a test that waits on something else meanwhile must not lose all but the last 10
+        results = QoSProfile(depth=10000, reliability=RESULT_QOS.reliability,
+                             durability=RESULT_QOS.durability, history=RESULT_QOS.history)
         self.node.create_subscription(OrderEstimate, "order_estimate", self.estimates.append,
-                                      RESULT_QOS)
-        self.node.create_subscription(DamageAlert, "damage_alert", self.alerts.append,
-                                      RESULT_QOS)
+                                      results)
+        self.node.create_subscription(DamageAlert, "damage_alert", self.alerts.append, results)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._diag,
                                       DIAGNOSTICS_QOS)
 

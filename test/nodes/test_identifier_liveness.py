@@ -53,7 +53,8 @@ def test_huge_block_keeps_services_and_shutdown_live(spawn, observer, quick_over
     # the last estimate (a window may be skipped after the huge block too)
     obs.spin_until(lambda: sum(e.skipped_windows for e in obs.estimates)
                    == int(obs.values(NAME)["skipped_windows"]), 10,
-                   "/diagnostics to count the skipped windows the estimates report")
+                   "/diagnostics to count the skipped windows the estimates report",
+                   [ident, src])
     assert max(e.skipped_windows for e in obs.estimates) > 400
     assert not obs.alerts
     # /diagnostics kept coming while it worked: STALE only once the data stopped
