@@ -23,8 +23,8 @@ lowest ``J``:
 1. the convex equation-error fit (:mod:`.equation_error`: NNLS on ``N − G·D``, re-weighted
    Sanathanan–Koerner / L1 style), which is exact on exact data whose orders are on the grid, on
    any band, whatever the last bits of the input;
-2. on grids of up to ``working_set_above`` coefficients, single-order models matched in gain at
-   ω₀ (the half-order one first, as the dissertation does);
+2. on grids of up to ``working_set_above`` coefficients, the half-order model matched in gain
+   at ω₀ and the dissertation's own start ``1/s^½``;
 3. on finer grids, the finished fits on the NESTED_RESOLUTIONS grids they contain (0.1 and 1/6),
    which makes a finer grid never end with a higher J than those.
 
@@ -254,22 +254,16 @@ def _gain_at_centre(w_hat: np.ndarray, g: np.ndarray) -> float:
     return float(np.exp(np.interp(0.0, np.log(w_hat), np.log(np.abs(g)))))
 
 
-def _starts(orders: np.ndarray, nn: int, dissertation_coef: float) -> list:
-    """Single-order starting models for gain-normalised data (|G| = 1 at ω̂ = 1): the ½-order
-    model matched in gain, the dissertation's ``1/s^½`` (coefficient ``dissertation_coef`` in
-    these units), then every order on a 1/6 sub-grid, matched in gain; ``nn`` numerator
-    coefficients (zero) follow the denominator's."""
-    starts: list[np.ndarray] = []
-
-    def single(alpha: float, coef: float) -> None:
-        idx = int(np.argmin(np.abs(orders - alpha)))
+def _starts(orders: np.ndarray, nn: int, dissertation_coef: float) -> list[np.ndarray]:
+    """The half-order starting models for gain-normalised data (|G| = 1 at ω̂ = 1): matched in
+    gain, and the dissertation's ``1/s^½`` (coefficient ``dissertation_coef`` in these units)
+    unless it is the same; ``nn`` numerator coefficients (zero) follow the denominator's."""
+    half = int(np.argmin(np.abs(orders - 0.5)))
+    starts = []
+    for coef in dict.fromkeys((1.0, dissertation_coef)):  # b1 = 0, a1 = −1, a_½ = 1 raw
         theta = np.zeros(orders.size + nn)
-        theta[idx] = coef
-        if not any(np.array_equal(theta, t) for t in starts):
-            starts.append(theta)
-
-    single(0.5, 1.0)
-    single(0.5, dissertation_coef)  # b1 = 0, a1 = −1, a_½ = 1 in the raw units
+        theta[half] = coef
+        starts.append(theta)
     return starts
 
 
@@ -467,17 +461,15 @@ def _working_set_sqp(problem: FitProblem, theta0: np.ndarray, max_iter: int, all
     coefficients with the most negative gradient until none is negative (KKT of the
     bound-constrained problem on ``allowed``)."""
     theta = np.clip(theta0, 0.0, None)
-    candidates = np.zeros(theta.size, dtype=bool)
-    candidates[allowed] = True
-    candidates[problem.nd:] = True
+    may_enter = np.zeros(problem.nd, dtype=bool)
+    may_enter[allowed] = True
     total = 0
     work = np.flatnonzero(theta[: problem.nd] > 0)
     for _ in range(max_rounds):
         theta, nit = refine(problem, theta, max_iter, work)
         total += nit
         j, grad = problem(theta)
-        absent = np.flatnonzero(candidates & (theta == 0))
-        absent = absent[absent < problem.nd]
+        absent = np.flatnonzero(may_enter & (theta[: problem.nd] == 0))
         violating = absent[grad[absent] < -1e-7 * max(1.0, j)]
         work = np.flatnonzero(theta[: problem.nd] > 0)
         if violating.size == 0:
