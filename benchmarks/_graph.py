@@ -60,7 +60,7 @@ class DiagnosticsWatch:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.signals import SignalHandlerOptions
 
-        from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS
+        from fracmon_ros.ros.topics import DIAGNOSTICS_QOS
 
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name, start_parameter_services=False)

@@ -26,7 +26,7 @@ def main() -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from fracmon_ros.ros.blocks import BLOCK_SUB_QOS
+    from fracmon_ros.ros.topics import BLOCK_SUB_QOS
 
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):

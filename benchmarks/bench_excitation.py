@@ -19,7 +19,7 @@ from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, desig
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
-from fracmon_ros.core.online.scenario import run_scenario
+from fracmon_ros.testing.scenario import run_scenario
 
 TREE = TreeSpec(7, 2.0, 1.0)
 DT = 0.01

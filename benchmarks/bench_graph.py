@@ -67,7 +67,7 @@ def throughput(env: dict, periods: float, lead: int) -> dict:
     from fracmon_msgs.msg import SampleBlock
     from rclpy.signals import SignalHandlerOptions
 
-    from fracmon_ros.ros.blocks import BLOCK_QOS, DIAGNOSTICS_QOS
+    from fracmon_ros.ros.topics import BLOCK_QOS, DIAGNOSTICS_QOS
 
     ns = "/bench"
     duration = periods * 89.42
@@ -99,7 +99,7 @@ def throughput(env: dict, periods: float, lead: int) -> dict:
                        "-r", f"__ns:={ns}"])
     start("identifier", _cmd("identifier", ns))
     start("network_sim", _cmd("network_sim", ns))
-    from fracmon_ros.commands.processes import write_overrides
+    from fracmon_ros.commands.demos.processes import write_overrides
 
     overrides = write_overrides(tmp / "overrides.yaml", {"sweep_excitation": {
         "real_time_factor": 0.0, "max_lead_blocks": lead, "duration": duration,

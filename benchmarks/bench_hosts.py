@@ -1,6 +1,6 @@
 """The graph across hosts: loss and latency against one host, a host unplugged, capacity.
 
-Hosts are Linux network namespaces on one bridge (``test/helpers/netns.py``, shared with the
+Hosts are Linux network namespaces on one bridge (``fracmon_ros/testing/netns.py``, shared with the
 test): Fast DDS over UDPv4 only, discovery by multicast on the subnet.  The namespaces share
 this machine's 2 cores and its clock: what is measured is the network path (veths, a bridge,
 UDP instead of shared memory), not more hardware.
@@ -52,19 +52,18 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(ROOT / "test" / "helpers"))
 sys.path.insert(0, str(ROOT))
 from _common import write_results  # noqa: E402
 from _graph import bag_blocks, bag_loss_record, cpu_seconds, graph_env  # noqa: E402
-from netns import Hosts, unavailable  # noqa: E402
 
-from fracmon_ros.commands.processes import (  # noqa: E402
+from fracmon_ros.commands.demos.processes import (  # noqa: E402
     NodeProcess,
     config_dir,
     node_command,
     stop_nodes,
     write_overrides,
 )
+from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
 CONFIG = config_dir() / "demo.yaml"
 PERIOD = 89.42

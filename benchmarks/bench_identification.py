@@ -5,8 +5,8 @@
 
 * **before**: the fit as it was at commit ``BASELINE_COMMIT`` (single-order starts and SQP only),
   loaded from git history into a scratch module — the same data, grid and machine;
-* **Levy** and **Vinagre** (:mod:`fracmon_ros.paper.baselines`): the linear equation-error
-  methods on the 1/6 grid, scored by the same J (eq. 4.2).
+* **Levy** and **Vinagre** (:mod:`fracmon_ros.core.identification.baselines`): the linear
+  equation-error methods on the 1/6 grid, scored by the same J (eq. 4.2).
 
 Cases: exact data of ``1/(s^½ + 1)`` on 41 lines over 10^-2…10^2 and 10^-3…10^3 (``(jω)^½``
 computed as a power and in polar form — the same numbers up to the last bit), the same with 1 %
@@ -33,10 +33,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, write_results  # noqa: E402
 
+from fracmon_ros.core.identification.baselines import levy_fit, vinagre_fit  # noqa: E402
 from fracmon_ros.core.identification.fit import cost_j, fit_fractional_model  # noqa: E402
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance  # noqa: E402
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance  # noqa: E402
-from fracmon_ros.paper.baselines import levy_fit, vinagre_fit  # noqa: E402
 
 BASELINE_COMMIT = "692836b"
 """The last commit with the fit that had no convex starts and no pruning."""

@@ -41,7 +41,7 @@ from _graph import (  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from fracmon_ros.commands.processes import NodeProcess, config_dir, node_command  # noqa: E402
+from fracmon_ros.commands.demos.processes import NodeProcess, config_dir, node_command  # noqa: E402
 
 CONFIG = config_dir() / "demo.yaml"
 PERIOD = 89.42

@@ -38,7 +38,7 @@ from _graph import DiagnosticsWatch, bag_blocks, bag_loss_record, cpu_seconds, g
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from fracmon_ros.commands.processes import NodeProcess, config_dir, node_command  # noqa: E402
+from fracmon_ros.commands.demos.processes import NodeProcess, config_dir, node_command  # noqa: E402
 
 CONFIG = config_dir() / "demo.yaml"
 

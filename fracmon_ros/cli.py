@@ -20,19 +20,19 @@ from fracmon_ros.errors import UsageError
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
 
 COMMANDS: dict[str, str] = {
-    "identify": "fracmon_ros.commands.identify",
-    "bode": "fracmon_ros.commands.identify",
-    "localize": "fracmon_ros.commands.localize",
-    "roc": "fracmon_ros.commands.roc",
-    "demo": "fracmon_ros.commands.demo",
-    "topic": "fracmon_ros.commands.topic",
-    "fleet": "fracmon_ros.commands.fleet",
-    "param": "fracmon_ros.commands.param",
-    "node": "fracmon_ros.commands.node",
-    "interface": "fracmon_ros.commands.interface",
-    "bag": "fracmon_ros.commands.bag",
-    "walker-study": "fracmon_ros.commands.walker_study",
-    "paper": "fracmon_ros.commands.paper",
+    "identify": "fracmon_ros.commands.analysis.identify",
+    "bode": "fracmon_ros.commands.analysis.identify",
+    "localize": "fracmon_ros.commands.analysis.localize",
+    "roc": "fracmon_ros.commands.analysis.roc",
+    "demo": "fracmon_ros.commands.demos.demo",
+    "topic": "fracmon_ros.commands.ros_tools.topic",
+    "fleet": "fracmon_ros.commands.demos.fleet",
+    "param": "fracmon_ros.commands.ros_tools.param",
+    "node": "fracmon_ros.commands.ros_tools.node",
+    "interface": "fracmon_ros.commands.ros_tools.interface",
+    "bag": "fracmon_ros.commands.ros_tools.bag",
+    "walker-study": "fracmon_ros.commands.analysis.walker_study",
+    "paper": "fracmon_ros.commands.analysis.paper",
 }
 """Sub-command name → module whose ``register`` adds it."""
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fracmon_ros.core.online.fleet import FormationTimeline
+from fracmon_ros.core.fleet.summary import FormationTimeline
 
 from . import plt, save
 

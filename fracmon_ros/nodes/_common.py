@@ -20,8 +20,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
-from ..ros.graph import StopSignals
 from ..ros.params import Param
+from ..ros.runtime import StopSignals
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
 
@@ -163,7 +163,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
 
     rclpy's own signal handlers are off: they shut the context down at the signal, while a worker
     thread may still publish and ``close`` still logs (``publisher's context is invalid``). A
-    signal only ends the spin (:class:`~fracmon_ros.ros.graph.StopSignals`); then the node is
+    signal only ends the spin (:class:`~fracmon_ros.ros.runtime.StopSignals`); then the node is
     closed and destroyed, and the context shut down last. An invalid parameter (from the command
     line or a params file) ends the process with status 2 and the reason on stderr.
     """
@@ -191,7 +191,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
 
 def _close(node: Node | None, stop: StopSignals) -> None:
     """Close and destroy ``node`` and shut rclpy down, ignoring SIGINT and SIGTERM from now on
-    (:meth:`~fracmon_ros.ros.graph.StopSignals.ignore`)."""
+    (:meth:`~fracmon_ros.ros.runtime.StopSignals.ignore`)."""
     stop.ignore()
     if node is not None:
         close = getattr(node, "close", None)

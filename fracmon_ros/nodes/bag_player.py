@@ -27,7 +27,7 @@ use the recorded offered QoS (reliable unless all recorded publishers were best 
 local if any was). Reliable publishers never overwrite unacknowledged messages: every
 ``ack_every`` messages (at most ``queue_depth // 2``) on a topic the player waits for its
 subscribers' acknowledgements (the process uses a 20 ms Fast DDS heartbeat so that takes
-milliseconds, see :func:`fracmon_ros.ros.graph.use_fast_heartbeat`). An acknowledgement means the
+milliseconds, see :func:`fracmon_ros.ros.runtime.use_fast_heartbeat`). An acknowledgement means the
 message reached the subscriber's history, not that the subscriber processed it: a subscriber with
 a keep-last depth smaller than what arrives before it catches up still drops the oldest, so play
 at ``rate`` 0 only into subscribers that keep up (or use a rate they can follow).
@@ -58,7 +58,7 @@ from rclpy.signals import SignalHandlerOptions
 from ..bagio import BagError, BagReader, PlaybackClock, TopicSummary
 from ..bagio.select import TopicFilter
 from ..core.errors import ConfigurationError
-from ..ros.graph import (
+from ..ros.runtime import (
     StopSignals,
     import_message_type,
     playback_qos,

@@ -8,7 +8,7 @@ the namespace is the formation) and, for each formation heard, to ``<formation>/
 status (``/fleet``) and one ``/fleet/<formation>`` status per formation, worst first (ERROR,
 STALE, WARN, OK; STALE when a formation's statuses stop arriving for ``stale_after`` s), and the
 fleet's status alone on ``/diagnostics_toplevel_state``
-(:func:`fracmon_ros.core.online.fleet.fleet_summary`, :mod:`fracmon_ros.ros.fleet`).  Its own
+(:func:`fracmon_ros.core.fleet.summary.fleet_summary`, :mod:`fracmon_ros.ros.fleet`).  Its own
 ``/diagnostics`` status counts the formations and the ignored (malformed) statuses (WARN while
 new ones keep arriving).
 """
@@ -21,7 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fracmon_msgs.msg import DamageAlert
 from rclpy.node import Node
 
-from fracmon_ros.core.online.fleet import (
+from fracmon_ros.core.fleet.summary import (
     StatusRecord,
     fleet_summary,
     is_detection,
@@ -29,7 +29,6 @@ from fracmon_ros.core.online.fleet import (
     parse_name,
 )
 
-from ..ros.blocks import ALERT_TOPIC, DIAGNOSTICS_TOPIC, RESULT_QOS
 from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status, status_name
 from ..ros.fleet import (
     AGG_TOPIC,
@@ -41,6 +40,7 @@ from ..ros.fleet import (
     toplevel_status,
 )
 from ..ros.params import Param, declare
+from ..ros.topics import ALERT_TOPIC, DIAGNOSTICS_TOPIC, RESULT_QOS
 from ._common import run_node
 
 __all__ = ["FleetMonitorNode", "main", "PARAMS"]

@@ -45,7 +45,9 @@ from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
-from ..ros.blocks import (
+from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
+from ..ros.params import Param, declare
+from ..ros.topics import (
     ALERT_TOPIC,
     BLOCK_SUB_QOS,
     ESTIMATE_TOPIC,
@@ -58,8 +60,6 @@ from ..ros.blocks import (
     estimate_msg,
     plan_from_msg,
 )
-from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
-from ..ros.params import Param, declare
 from ._common import NETWORK_PARAMS, Worker, network_model, run_node
 
 __all__ = ["IdentifierNode", "main", "PARAMS", "monitor_config"]

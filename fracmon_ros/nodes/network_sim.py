@@ -44,7 +44,9 @@ from fracmon_ros.core.online.block_guard import BlockGuard, GuardLimits
 from fracmon_ros.core.simulation.sensors import SensorReadout
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-from ..ros.blocks import (
+from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.params import Param, declare
+from ..ros.topics import (
     BLOCK_QOS,
     BLOCK_SUB_QOS,
     FORCE_TOPIC,
@@ -55,8 +57,6 @@ from ..ros.blocks import (
     block_msg,
     plan_from_msg,
 )
-from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.params import Param, declare
 from ._common import NETWORK_PARAMS, Worker, damage_list, network_model, run_node
 from ._sensor_output import SENSOR_OUTPUT_PARAMS, SensorPublisher
 

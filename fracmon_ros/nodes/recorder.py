@@ -69,7 +69,7 @@ from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import RecordedTopic
 from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status
-from ..ros.graph import (
+from ..ros.runtime import (
     StopSignals,
     bag_qos,
     import_message_type,

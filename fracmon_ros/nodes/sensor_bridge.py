@@ -37,7 +37,6 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.resampling import ResampledBlock, StreamResampler
 
-from ..ros.blocks import BLOCK_QOS, RESPONSE_TOPIC, block_msg
 from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
 from ..ros.sensors import (
@@ -47,6 +46,7 @@ from ..ros.sensors import (
     displacement_reader,
     force_reader,
 )
+from ..ros.topics import BLOCK_QOS, RESPONSE_TOPIC, block_msg
 from ._common import run_node
 
 __all__ = ["SensorBridgeNode", "main", "PARAMS", "sensor_qos"]

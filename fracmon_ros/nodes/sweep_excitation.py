@@ -32,7 +32,9 @@ from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, desig
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 
 from ..core.errors import ConfigurationError
-from ..ros.blocks import (
+from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
+from ..ros.params import Param, declare
+from ..ros.topics import (
     BLOCK_QOS,
     FORCE_TOPIC,
     PLAN_QOS,
@@ -41,8 +43,6 @@ from ..ros.blocks import (
     block_msg,
     plan_msg,
 )
-from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
-from ..ros.params import Param, declare
 from ._common import NETWORK_PARAMS, network_model, run_node
 
 __all__ = ["SweepExcitationNode", "main", "PARAMS", "design_plan"]

@@ -112,7 +112,9 @@ from ..core.walker.stream import (
     WalkerStream,
     initial_walker_state,
 )
-from ..ros.blocks import (
+from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.params import Param, declare
+from ..ros.topics import (
     BLOCK_QOS,
     PLAN_QOS,
     PLAN_TOPIC,
@@ -121,8 +123,6 @@ from ..ros.blocks import (
     plan_msg,
     to_time,
 )
-from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.params import Param, declare
 from ._common import run_node
 from ._sensor_output import SENSOR_OUTPUT_PARAMS, SensorPublisher
 

@@ -30,7 +30,7 @@ from fracmon_ros.core.networks.ladder import LadderSpec
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 from fracmon_ros.core.networks.tree import TreeSpec
 
-from .baselines import (
+from ..core.identification.baselines import (
     METHODS,
     LinearFit,
     from_fit_result,
@@ -324,7 +324,7 @@ def part_ladder(out: PartWriter) -> None:
         "moving ground, force and displacement at vehicle 1), exact response by Möbius powers of "
         "the recursion. Our fit: SQP on J over orders 0 … 13/6 in steps of 1/6 (or 0 … 2.2 in "
         "steps of 0.01). Integer-order fit: the same SQP on orders 0 … 4. Minimax LP: "
-        "Oustaloup's linearised minimax on the 1/6 grid (`paper.baselines`).")
+        "Oustaloup's linearised minimax on the 1/6 grid (`core.identification.baselines`).")
     rows = []
     done = 0
     for case in ladder_setting_cases():

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from .blocks import DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC
+from .topics import DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC
 
 __all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "DiagnosticsReporter", "status_name"]
 

@@ -15,10 +15,10 @@ from collections.abc import Iterator
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from fracmon_ros.core.fleet.summary import LEVEL_NAMES, FleetSummary, StatusRecord
 from fracmon_ros.core.identification.formatting import format_order
-from fracmon_ros.core.online.fleet import LEVEL_NAMES, FleetSummary, StatusRecord
 
-from .blocks import from_time, to_time
+from .topics import from_time, to_time
 
 __all__ = ["AGG_TOPIC", "TOPLEVEL_TOPIC", "FLEET_QOS", "DIAGNOSTICS_SUB_QOS", "FLEET_PREFIX",
            "records_of",

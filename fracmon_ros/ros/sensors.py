@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 
-from .blocks import from_time, to_time
+from .topics import from_time, to_time
 
 __all__ = ["FORCE_COMPONENTS", "DISPLACEMENT_TYPES", "AXES", "SensorMessageError",
            "force_reader", "displacement_reader", "force_message", "displacement_message"]

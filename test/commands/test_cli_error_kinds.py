@@ -9,7 +9,7 @@ import subprocess
 import pytest
 from conftest import PYTHON
 
-import fracmon_ros.commands.identify as identify_module
+import fracmon_ros.commands.analysis.identify as identify_module
 from fracmon_ros.cli import main
 
 
@@ -38,7 +38,7 @@ def test_a_bug_is_not_reported_as_a_usage_error(monkeypatch, exc):
 
 def test_a_bug_shows_its_traceback():
     code = ("import sys\n"
-            "import fracmon_ros.commands.identify as m\n"
+            "import fracmon_ros.commands.analysis.identify as m\n"
             "m.identify_frf = lambda *a, **k: 1 / 0\n"
             "from fracmon_ros.cli import main\n"
             "sys.exit(main(['identify']))\n")

@@ -154,7 +154,7 @@ def test_invalid_names_are_one_line(capsys, argv, message):
 def test_parse_value_like_ros2_param_set():
     from rcl_interfaces.msg import ParameterType as P
 
-    from fracmon_ros.ros.param_client import ValueNotSendable, parse_value
+    from fracmon_ros.ros_cli.param_client import ValueNotSendable, parse_value
 
     # dynamically typed: the type ros2 param set would send
     assert parse_value("[spring:1:1=0.1]", P.PARAMETER_STRING, True) == ["spring:1:1=0.1"]

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
-from fracmon_ros.commands.processes import NodeProcess, node_command
+from fracmon_ros.commands.demos.processes import NodeProcess, node_command
 
 HERE = Path(__file__).resolve().parent
 PARAMS_FILE = HERE / "coverage_small.yaml"
@@ -94,8 +94,8 @@ class Replay:
 def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
     """Feed the bag's plan and response blocks through the identifier's core, as the node does.
 
-    The identifier node converts each message with :func:`~fracmon_ros.ros.blocks.plan_from_msg`
-    / :func:`~fracmon_ros.ros.blocks.block_from_msg`, calls
+    The identifier node converts each message with :func:`~fracmon_ros.ros.topics.plan_from_msg`
+    / :func:`~fracmon_ros.ros.topics.block_from_msg`, calls
     :meth:`~fracmon_ros.core.online.monitor.OrderMonitor.set_plan` (then ``replay_early``, with the
     damage signatures of its network model when ``classification: model``) and ``push``, in
     arrival order; this does the same in the bag's log-time order.
@@ -108,7 +108,7 @@ def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
     from fracmon_ros.core.online.monitor import OrderMonitor
     from fracmon_ros.nodes._common import network_model
     from fracmon_ros.nodes.identifier import monitor_config
-    from fracmon_ros.ros.blocks import block_from_msg, plan_from_msg
+    from fracmon_ros.ros.topics import block_from_msg, plan_from_msg
 
     p = identifier_params(params_file)
     out = Replay(network=str(p.network_name))
@@ -160,8 +160,8 @@ def record(work: Path, bag: Path, after: int, timeout: float) -> dict:
     from rclpy.parameter_client import AsyncParameterClient
     from rclpy.signals import SignalHandlerOptions
 
-    from fracmon_ros.commands.processes import write_overrides
-    from fracmon_ros.ros.blocks import BLOCK_SUB_QOS, DIAGNOSTICS_QOS, RESULT_QOS
+    from fracmon_ros.commands.demos.processes import write_overrides
+    from fracmon_ros.ros.topics import BLOCK_SUB_QOS, DIAGNOSTICS_QOS, RESULT_QOS
 
     n_baseline = int(identifier_params().baseline_estimates)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -271,7 +271,7 @@ def check(bag: Path) -> None:
         if not counts.get(topic):
             raise RuntimeError(f"no messages on {topic}")
     replay = replay_offline(bag)
-    from fracmon_ros.ros.blocks import estimate_msg
+    from fracmon_ros.ros.topics import estimate_msg
 
     skipped = sum(int(e.skipped_windows) for e in replay.recorded_estimates)
     if skipped:

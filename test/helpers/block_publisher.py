@@ -37,7 +37,7 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=30.0)
     args = parser.parse_args()
 
-    from fracmon_ros.ros.graph import use_fast_heartbeat
+    from fracmon_ros.ros.runtime import use_fast_heartbeat
 
     use_fast_heartbeat()
     import numpy as np

@@ -53,7 +53,7 @@ def main() -> int:
     from fracmon_ros.core.measurement.excitation import design_multisine
     from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
     from fracmon_ros.core.simulation.simulator import NetworkSimulator
-    from fracmon_ros.ros.blocks import (
+    from fracmon_ros.ros.topics import (
         BLOCK_QOS,
         PLAN_QOS,
         PLAN_TOPIC,
@@ -154,7 +154,7 @@ def attack(args, node, pub, force, disp, stop, huge_at: int) -> int:
     """Stream healthy blocks with the one attack of ``args.attack``; the blocks sent."""
     import rclpy
 
-    from fracmon_ros.ros.blocks import block_msg
+    from fracmon_ros.ros.topics import block_msg
 
     wall0 = time.monotonic()
     seq, first, sent = 0, 0, 0

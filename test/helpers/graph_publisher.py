@@ -56,7 +56,7 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=30.0)
     args = parser.parse_args()
 
-    from fracmon_ros.ros.graph import use_fast_heartbeat
+    from fracmon_ros.ros.runtime import use_fast_heartbeat
 
     use_fast_heartbeat()  # wait_for_all_acked in ms, not up to 3 s
     import rclpy

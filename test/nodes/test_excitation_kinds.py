@@ -18,7 +18,7 @@ rclpy = pytest.importorskip("rclpy")
 
 from test_graph_integration import node_cmd, observer  # noqa: E402, F401
 
-from fracmon_ros.commands.processes import write_overrides  # noqa: E402
+from fracmon_ros.commands.demos.processes import write_overrides  # noqa: E402
 
 KINDS = {
     # 7 lines 0.4 decade apart, 2 measured + 1 settling periods each: a 198 s sweep

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from fracmon_ros.commands.fleet import format_table
-from fracmon_ros.commands.processes import write_overrides
+from fracmon_ros.commands.demos.fleet import format_table
+from fracmon_ros.commands.demos.processes import write_overrides
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "demo.yaml"
@@ -158,7 +158,7 @@ def test_table_layout():
 
 
 def test_timeline_shares_its_time_axis_unless_the_spans_differ():
-    from fracmon_ros.core.online.fleet import FormationTimeline
+    from fracmon_ros.core.fleet.summary import FormationTimeline
     from fracmon_ros.figures.fleet import share_time_axis
 
     def timeline(*times: float) -> FormationTimeline:

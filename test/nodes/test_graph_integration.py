@@ -26,8 +26,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
 
-from fracmon_ros.commands.processes import write_overrides  # noqa: E402
-from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS, RESULT_QOS, from_time  # noqa: E402
+from fracmon_ros.commands.demos.processes import write_overrides  # noqa: E402
+from fracmon_ros.ros.topics import DIAGNOSTICS_QOS, RESULT_QOS, from_time  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "demo.yaml"

@@ -1,8 +1,8 @@
 """One formation across three hosts (Linux network namespaces on one bridge, made by the test),
 and one of them dropping off the network for 10 s.
 
-Hosts (``test/helpers/netns.py``): ``sim`` runs sweep_excitation and network_sim, ``ident`` the
-identifier, ``rec`` the recorder and the test's own eyes (``fracmon topic echo`` of
+Hosts (``fracmon_ros/testing/netns.py``): ``sim`` runs sweep_excitation and network_sim,
+``ident`` the identifier, ``rec`` the recorder and the test's own eyes (``fracmon topic echo`` of
 ``/diagnostics`` and of the alerts, which see the identifier over the network as any remote
 operator would).  They find each other by DDS multicast discovery over the bridge
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``); Fast DDS runs UDPv4 only, and the sim host's veth
@@ -20,19 +20,16 @@ topic counts exactly the blocks the bag is missing, and ``/diagnostics`` says WA
 from __future__ import annotations
 
 import json
-import sys
 import time
 from itertools import pairwise
 from pathlib import Path
 
 import pytest
+from test_graph_integration import node_cmd
 
 from fracmon_ros.bagio.loss import block_header
-from fracmon_ros.commands.processes import node_command, write_overrides
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
-import netns  # noqa: E402
-from test_graph_integration import node_cmd  # noqa: E402
+from fracmon_ros.commands.demos.processes import node_command, write_overrides
+from fracmon_ros.testing import netns
 
 NS = "/hx"
 IDENT = f"{NS}/identifier: fractional order"

@@ -130,7 +130,7 @@ def test_refused_plan_is_counted_on_diagnostics(spawn, observer, quick_overrides
     goes on."""
     from fracmon_msgs.msg import ExcitationPlan
 
-    from fracmon_ros.ros.blocks import PLAN_QOS, PLAN_TOPIC
+    from fracmon_ros.ros.topics import PLAN_QOS, PLAN_TOPIC
 
     ns = "/lv_plan"
     obs = observer(ns)

@@ -129,7 +129,7 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 def _fields(msg) -> dict:
     """Every field of a message (header as stamp and frame_id; arrays as numpy arrays)."""
-    from fracmon_ros.ros.blocks import from_time
+    from fracmon_ros.ros.topics import from_time
 
     out = {"stamp": from_time(msg.header.stamp), "frame_id": msg.header.frame_id}
     for name in msg.get_fields_and_field_types():
@@ -247,7 +247,7 @@ def test_committed_bag_is_small_and_complete(replay):
 
 def test_offline_replay_matches_recorded(replay):
     """In this process's arithmetic: every estimate and alert the same as recorded."""
-    from fracmon_ros.ros.blocks import alert_msg, estimate_msg
+    from fracmon_ros.ros.topics import alert_msg, estimate_msg
 
     _assert_same_replay([estimate_msg(e, replay.network) for e in replay.estimates],
                         [alert_msg(a, replay.network) for a in replay.alerts], replay)
@@ -257,7 +257,7 @@ def _replay_to_json(bag: Path, out: Path) -> None:
     """Child process of the other-arithmetic test: the offline replay's messages as CDR hex."""
     from rclpy.serialization import serialize_message
 
-    from fracmon_ros.ros.blocks import alert_msg, estimate_msg
+    from fracmon_ros.ros.topics import alert_msg, estimate_msg
 
     result = _maker().replay_offline(bag)
     out.write_text(json.dumps({
@@ -311,7 +311,7 @@ def test_fresh_identifier_replays_the_bag(replay, spawn, ros_env, monkeypatch):
     from rclpy.serialization import deserialize_message
 
     from fracmon_ros.bagio import BagReader
-    from fracmon_ros.ros.blocks import BLOCK_QOS, PLAN_QOS, RESULT_QOS
+    from fracmon_ros.ros.topics import BLOCK_QOS, PLAN_QOS, RESULT_QOS
 
     maker = _maker()
     plans, blocks = [], []

@@ -21,9 +21,9 @@ from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from test_graph_integration import CONFIG, node_cmd, observer  # noqa: E402, F401
 
-from fracmon_ros.commands.processes import write_overrides  # noqa: E402
-from fracmon_ros.ros.blocks import from_time  # noqa: E402
+from fracmon_ros.commands.demos.processes import write_overrides  # noqa: E402
 from fracmon_ros.ros.sensors import displacement_message, force_message  # noqa: E402
+from fracmon_ros.ros.topics import from_time  # noqa: E402
 
 PERIOD = 89.42  # the demo plan's period (s of sample time)
 

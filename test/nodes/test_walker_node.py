@@ -207,8 +207,8 @@ def test_walker_demo_scenario(run, tmp_path):
 
     import yaml
 
-    from fracmon_ros.commands.processes import config_dir
-    from fracmon_ros.commands.walker_demo import recovery_index
+    from fracmon_ros.commands.demos.processes import config_dir
+    from fracmon_ros.commands.demos.walker_demo import recovery_index
 
     assert recovery_index([0.3, 0.44, 0.4445, 0.4446, 0.4445], 0.4445) == 2
     assert recovery_index([0.3, 0.4445, 0.2, 0.4445], 0.4445) is None
@@ -217,7 +217,7 @@ def test_walker_demo_scenario(run, tmp_path):
     params = tmp_path / "walker.yaml"
     params.write_text(yaml.safe_dump(data))
     code = ("import argparse, sys\n"
-            "from fracmon_ros.commands.walker_demo import run_walker_demo\n"
+            "from fracmon_ros.commands.demos.walker_demo import run_walker_demo\n"
             f"sys.exit(run_walker_demo(argparse.Namespace(params_file={str(params)!r}, "
             f"json=True, out={str(tmp_path / 'runs')!r}, no_record=False, "
             "real_time_factor=20.0, timeout=60.0)))\n")

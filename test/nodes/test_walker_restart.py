@@ -34,7 +34,7 @@ def test_walker_falls_and_the_node_keeps_running(spawn, ros_env, monkeypatch, re
     from sensor_msgs.msg import JointState
 
     from fracmon_ros.nodes.walker_sim import GAIT_QOS, JOINT_QOS
-    from fracmon_ros.ros.blocks import BLOCK_SUB_QOS, DIAGNOSTICS_QOS
+    from fracmon_ros.ros.topics import BLOCK_SUB_QOS, DIAGNOSTICS_QOS
 
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(key, ros_env[key])

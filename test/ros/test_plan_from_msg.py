@@ -1,4 +1,4 @@
-"""Excitation plans survive their message: multisine, stepped sine and chirp (ros/blocks)."""
+"""Excitation plans survive their message: multisine, stepped sine and chirp (ros/topics.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from fracmon_ros.core.measurement.excitation import (  # noqa: E402
     SteppedSine,
     design_multisine,
 )
-from fracmon_ros.ros.blocks import plan_from_msg, plan_msg  # noqa: E402
+from fracmon_ros.ros.topics import plan_from_msg, plan_msg  # noqa: E402
 
 LINES = 10 ** (np.arange(13) / 5 - 0.8)
 

@@ -27,7 +27,7 @@ from .simulate import (
     poincare_map,
     simulate_walker,
 )
-from .study import DEFAULT_Q_VALUES, run_walker_study, write_walker_study_outputs
+from .study import DEFAULT_Q_VALUES, run_walker_study
 
 __all__ = [
     "DEFAULT_KD",
@@ -51,5 +51,4 @@ __all__ = [
     "run_walker_study",
     "simulate_walker",
     "total_energy",
-    "write_walker_study_outputs",
 ]

@@ -27,13 +27,8 @@ Everything is returned as plain JSON-serialisable dicts.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from collections.abc import Sequence
-from pathlib import Path
-
-import numpy as np
 
 from fracmon_ros.core.errors import ConfigurationError
 
@@ -48,7 +43,6 @@ __all__ = [
     "reduced_gain_search",
     "run_walker_study",
     "study_run",
-    "write_walker_study_outputs",
 ]
 
 #: q = 0.90 … 1.00 in steps of 0.01.
@@ -451,47 +445,3 @@ def format_markdown_table(result: dict[str, object]) -> str:
         )
     lines += ["", str(result["conventions"])]
     return "\n".join(lines) + "\n"
-
-
-def write_walker_study_outputs(result: dict[str, object], out_dir: str | Path) -> dict[str, Path]:
-    """Write ``walker_study.csv``, ``walker_study.md`` and ``walker_study.json``.
-
-    Returns the written paths by name (the figures:
-    :func:`fracmon_ros.figures.walker.write_walker_study_figures`).
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths: dict[str, Path] = {}
-    cols = [
-        "q",
-        "int_abs_h",
-        "int_abs_u",
-        "peak_u",
-        "steps",
-        "status",
-        "t_end",
-        "h_ratio",
-        "own_int_abs_h",
-        "own_int_abs_u",
-        "own_peak_u",
-        "own_time",
-        "own_steps",
-        "own_status",
-    ]
-    paths["csv"] = out / "walker_study.csv"
-    with paths["csv"].open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
-        w.writeheader()
-        for r in result["rows"]:  # type: ignore[attr-defined]
-            w.writerow(r)
-    paths["md"] = out / "walker_study.md"
-    paths["md"].write_text(format_markdown_table(result))
-    paths["json"] = out / "walker_study.json"
-    paths["json"].write_text(json.dumps(result, indent=2, default=_json_default))
-    return paths
-
-
-def _json_default(obj: object) -> object:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

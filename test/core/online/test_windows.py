@@ -14,8 +14,8 @@ from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
-from fracmon_ros.core.online.scenario import run_scenario
 from fracmon_ros.core.online.windows import BroadbandWindows, SweepWindows
+from fracmon_ros.testing.scenario import run_scenario
 
 pytestmark = pytest.mark.slow  # each case simulates and fits 40–80 min of sample time (2 s)
 

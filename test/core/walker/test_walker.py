@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fracmon_ros.commands.analysis.walker_study import write_walker_study_outputs
 from fracmon_ros.core.fractional.pade import pade_fractional_power
 from fracmon_ros.core.walker import (
     DISTURBANCE_STATE,
@@ -39,11 +40,7 @@ from fracmon_ros.core.walker.dynamics import (
     total_energy,
 )
 from fracmon_ros.core.walker.simulate import make_closed_loop, poincare_map
-from fracmon_ros.core.walker.study import (
-    format_markdown_table,
-    run_walker_study,
-    write_walker_study_outputs,
-)
+from fracmon_ros.core.walker.study import format_markdown_table, run_walker_study
 from fracmon_ros.figures.walker import write_walker_study_figures
 
 P = WalkerParams()

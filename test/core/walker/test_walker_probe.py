@@ -37,7 +37,7 @@ from fracmon_ros.core.walker.controller_order import (
 from fracmon_ros.core.walker.probe import ControllerProbe, probe_plan
 from fracmon_ros.core.walker.stream import WalkerStream
 from fracmon_ros.nodes.walker_sim import probe_response_msg, resolve_force, response_msg
-from fracmon_ros.ros.blocks import block_from_msg, from_time, plan_from_msg, plan_msg
+from fracmon_ros.ros.topics import block_from_msg, from_time, plan_from_msg, plan_msg
 
 ROOT = Path(__file__).resolve().parents[3]
 CONFIG = ROOT / "config" / "walker_probe.yaml"
@@ -186,7 +186,7 @@ def test_identifier_node_recovers_q(spawn, ros_env, monkeypatch, tmp_path, q, pa
     from diagnostic_msgs.msg import DiagnosticArray
     from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 
-    from fracmon_ros.ros.blocks import BLOCK_SUB_QOS, DIAGNOSTICS_QOS, PLAN_QOS, RESULT_QOS
+    from fracmon_ros.ros.topics import BLOCK_SUB_QOS, DIAGNOSTICS_QOS, PLAN_QOS, RESULT_QOS
 
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(key, ros_env[key])

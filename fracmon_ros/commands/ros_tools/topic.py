@@ -1,0 +1,318 @@
+"""``fracmon topic list | info | echo | hz`` — what ``ros2 topic`` does, on top of rclpy.
+
+They see the same graph ``ros2 topic`` would (same ``ROS_DOMAIN_ID``, same discovery range).
+Discovery on a fresh node takes a moment: ``list`` spins ``--spin-time`` seconds first, ``echo``
+and ``hz`` wait for the topic to have a publisher (``--timeout`` to give up, exit status 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from ...errors import UsageError
+
+__all__ = ["register", "positive_float"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``topic`` with its sub-commands."""
+    topic = sub.add_parser("topic", help="list, inspect, echo and time the graph's topics",
+                           description="Inspect the topics of the running ROS 2 graph.")
+    tsub = topic.add_subparsers(dest="topic_command", metavar="SUBCOMMAND", required=True)
+
+    lst = tsub.add_parser("list", help="topics on the graph")
+    lst.add_argument("-t", "--show-types", action="store_true", help="also print the types")
+    lst.add_argument("-c", "--count-topics", action="store_true", help="only count them")
+    _spin_time(lst)
+    lst.set_defaults(func=run_list)
+
+    info = tsub.add_parser("info", help="type, publishers and subscribers of a topic")
+    info.add_argument("topic")
+    info.add_argument("-v", "--verbose", action="store_true",
+                      help="every endpoint: node, GID, QoS (as ros2 topic info -v)")
+    _spin_time(info)
+    info.set_defaults(func=run_info)
+
+    echo = tsub.add_parser("echo", help="print the messages of a topic")
+    echo.add_argument("topic")
+    echo.add_argument("--once", action="store_true", help="print one message and exit")
+    echo.add_argument("--count", type=_positive_int, default=None, metavar="N",
+                      help="exit after N messages")
+    echo.add_argument("--timeout", type=positive_float, default=None, metavar="S",
+                      help="give up after S seconds without the wanted messages (exit 1)")
+    echo.add_argument("--json", action="store_true", help="one JSON object per line")
+    echo.add_argument("--csv", action="store_true",
+                      help="every field of a message, comma-separated, one line per message")
+    echo.add_argument("--field", default=None, metavar="A.B",
+                      help="print only this (sub-)field, e.g. header.stamp or dominant_order")
+    echo.add_argument("--no-arr", action="store_true",
+                      help="print array fields as their type and length only")
+    echo.add_argument("--no-str", action="store_true",
+                      help="print string fields as their length only")
+    echo.add_argument("--truncate-length", type=_positive_int, default=128, metavar="N",
+                      help="show at most N array elements / string characters (default 128)")
+    echo.add_argument("--full-length", action="store_true", help="do not truncate")
+    echo.set_defaults(func=run_echo)
+
+    hz = tsub.add_parser("hz", help="publishing rate of a topic")
+    hz.add_argument("topic")
+    hz.add_argument("--window", "-w", type=_window, default=10000, metavar="N",
+                    help="statistics over the last N messages (default 10000)")
+    hz.add_argument("--count", type=_window, default=None, metavar="N",
+                    help="exit after N messages")
+    hz.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                    help="exit after S seconds of measuring")
+    hz.add_argument("--timeout", type=positive_float, default=None, metavar="S",
+                    help="give up when the topic has no publisher after S seconds (exit 1)")
+    hz.add_argument("--json", action="store_true", help="print reports as JSON lines")
+    hz.set_defaults(func=run_hz)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _window(text: str) -> int:
+    value = int(text)
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be at least 2, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a number of seconds (or other quantity) that must be > 0."""
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _spin_time(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--spin-time", type=positive_float, default=1.5, metavar="S",
+                        help="seconds of discovery before answering (default 1.5)")
+
+
+def _absolute(topic: str) -> str:
+    """``topic`` as an absolute name; a one-line error naming it when it is not a valid ROS
+    topic name (it could never be on the graph)."""
+    from rclpy.exceptions import NameValidationException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    from ...ros_cli.param_client import name_error_reason
+
+    name = topic.strip()
+    if not name:
+        raise UsageError("empty topic name")
+    name = name if name.startswith("/") else "/" + name
+    try:
+        validate_full_topic_name(name)
+    except NameValidationException as exc:
+        raise UsageError(f"{topic!r} is not a valid topic name: "
+                         f"{name_error_reason(exc)}") from None
+    return name
+
+
+def run_list(args: argparse.Namespace) -> int:
+    """``fracmon topic list``."""
+    from ...ros_cli.graph import cli_node, spin_for, topic_types
+
+    with cli_node("topic") as node:
+        spin_for(node, args.spin_time)
+        topics = sorted(topic_types(node).items())
+    if args.count_topics:
+        print(len(topics))
+        return 0
+    for name, types in topics:
+        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def run_info(args: argparse.Namespace) -> int:
+    """``fracmon topic info``."""
+    from ...ros_cli.graph import cli_node, spin_for, topic_types
+
+    topic = _absolute(args.topic)
+    with cli_node("topic") as node:
+        spin_for(node, args.spin_time)
+        types = topic_types(node).get(topic)
+        if not types:
+            raise UsageError(f"topic {topic} is not on the graph")
+        pubs = node.get_publishers_info_by_topic(topic)
+        subs = node.get_subscriptions_info_by_topic(topic)
+    # ros2 topic info's layout; -v: each endpoint as rclpy's TopicEndpointInfo prints it (node,
+    # type and its hash, GID, QoS: reliability, history (depth), durability, lifespan, deadline,
+    # liveliness and its lease), blank-line separated
+    end = "\n\n" if args.verbose else "\n"
+    print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
+    print(f"Publisher count: {len(pubs)}", end=end)
+    for ep in pubs if args.verbose else ():
+        print(ep, end=end)
+    print(f"Subscription count: {len(subs)}", end=end)
+    for ep in subs if args.verbose else ():
+        print(ep, end=end)
+    return 0
+
+
+def _wait_for_publisher(node: object, topic: str, timeout: float | None) -> list[str]:
+    from ...ros_cli.graph import wait_for_topic
+
+    types = wait_for_topic(node, topic, min(2.0, timeout) if timeout else 2.0)
+    if types is None:
+        if timeout is not None and timeout <= 2.0:
+            raise _NoMessages(f"topic {topic} has no publisher after {timeout:g} s")
+        print(f"waiting for a publisher on {topic} ...", file=sys.stderr, flush=True)
+        types = wait_for_topic(node, topic, None if timeout is None else timeout - 2.0)
+        if types is None:
+            raise _NoMessages(f"topic {topic} has no publisher after {timeout:g} s")
+    return types
+
+
+class _NoMessages(Exception):
+    """Timed out waiting (exit status 1)."""
+
+
+def run_echo(args: argparse.Namespace) -> int:
+    """``fracmon topic echo``."""
+    from fracmon_ros.ros_cli.introspection import (
+        format_json,
+        format_yaml,
+        message_to_csv,
+        message_to_data,
+        select_field,
+    )
+
+    from ...ros.runtime import StopSignals, import_message_type, subscription_qos
+    from ...ros_cli.graph import cli_node
+
+    topic = _absolute(args.topic)
+    if args.csv and args.json:
+        raise UsageError("--csv and --json exclude each other")
+    wanted = 1 if args.once else args.count
+    limit = None if args.full_length else args.truncate_length
+    started = time.monotonic()
+    with cli_node("echo") as node:
+        stop = StopSignals()
+        try:
+            try:
+                types = _wait_for_publisher(node, topic, args.timeout)
+            except _NoMessages as exc:
+                print(f"fracmon topic echo: {exc}", file=sys.stderr)
+                return 1
+            try:
+                cls = import_message_type(types[0])
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
+            if args.field is not None:
+                select_field(cls(), args.field)  # a bad field: one line now, not per message
+            qos = subscription_qos(node.get_publishers_info_by_topic(topic), 100)
+            seen = 0
+
+            def show(msg: object) -> None:
+                nonlocal seen
+                if wanted is not None and seen >= wanted:
+                    return
+                seen += 1
+                print(_echo_text(msg), flush=True)
+
+            def _echo_text(msg: object) -> str:
+                """One message as ros2 topic echo prints it (YAML + ---, --csv, --field)."""
+                if args.field is not None:
+                    msg = select_field(msg, args.field)
+                if not hasattr(msg, "get_fields_and_field_types"):  # a selected plain field
+                    value = msg.tolist() if hasattr(msg, "tolist") else msg
+                    value = list(value) if isinstance(value, (tuple, bytes)) else value
+                    return json.dumps(value) if args.json else f"{value}\n---"
+                if args.csv:
+                    return message_to_csv(msg, limit, args.no_arr, args.no_str)
+                data = message_to_data(msg, limit, args.no_arr, args.no_str)
+                return format_json(data) if args.json else format_yaml(data) + "---"
+
+            node.create_subscription(cls, topic, show, qos)
+            import rclpy
+
+            while stop.requested is None and (wanted is None or seen < wanted):
+                if args.timeout is not None and time.monotonic() - started > args.timeout:
+                    print(f"fracmon topic echo: {seen} message(s) on {topic} within "
+                          f"{args.timeout:g} s", file=sys.stderr)
+                    return 1
+                rclpy.spin_once(node, timeout_sec=0.1)
+        finally:
+            stop.restore()
+    return 0
+
+
+def run_hz(args: argparse.Namespace) -> int:
+    """``fracmon topic hz``."""
+    from fracmon_ros.ros_cli.introspection import RateWindow, format_hz
+
+    from ...ros.runtime import StopSignals, import_message_type, subscription_qos
+    from ...ros_cli.graph import cli_node
+
+    topic = _absolute(args.topic)
+    window = RateWindow(args.window)
+    received = 0
+
+    def report(final: bool = False) -> None:
+        stats = window.stats()
+        if args.json:
+            payload = {"topic": topic, "messages": received, "final": final}
+            if stats is not None:
+                payload |= {"rate": stats.rate, "min": stats.min_interval,
+                            "max": stats.max_interval, "std_dev": stats.std_interval,
+                            "window": stats.window}
+            print(json.dumps(payload), flush=True)
+        elif stats is not None:
+            print(format_hz(stats), flush=True)
+
+    with cli_node("hz") as node:
+        stop = StopSignals()
+        try:
+            try:
+                types = _wait_for_publisher(node, topic, args.timeout)
+            except _NoMessages as exc:
+                print(f"fracmon topic hz: {exc}", file=sys.stderr)
+                return 1
+            try:
+                cls = import_message_type(types[0])
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
+            qos = subscription_qos(node.get_publishers_info_by_topic(topic), 1000)
+
+            def arrived(_data: bytes, info: dict) -> None:
+                nonlocal received
+                if args.count is not None and received >= args.count:
+                    return
+                received += 1
+                stamp = info.get("received_timestamp")
+                window.add(stamp / 1e9 if stamp else time.time())
+
+            node.create_subscription(cls, topic, arrived, qos, raw=True)
+            import rclpy
+
+            start = time.monotonic()
+            next_report = start + 1.0
+            while stop.requested is None:
+                if args.count is not None and received >= args.count:
+                    break
+                if args.duration is not None and time.monotonic() - start >= args.duration:
+                    break
+                rclpy.spin_once(node, timeout_sec=0.05)
+                if time.monotonic() >= next_report:
+                    next_report += 1.0
+                    if window.stats() is None:
+                        print("no new messages", file=sys.stderr, flush=True)
+                    else:
+                        report()
+        finally:
+            stop.restore()
+    report(final=True)
+    if window.stats() is None and (args.count is not None or args.duration is not None):
+        print(f"fracmon topic hz: fewer than 2 messages on {topic}", file=sys.stderr)
+        return 1
+    return 0
