@@ -42,7 +42,8 @@ from scipy.optimize import least_squares
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError, NumericalError
 
-__all__ = ["ContinuousModel", "ContinuousFit", "fit_continuous_orders", "fit_continuous_model"]
+__all__ = ["ContinuousModel", "ContinuousFit", "fit_continuous_orders", "fit_continuous_model",
+           "continuous_bounds"]
 
 _LOG_BOUND = 60.0
 
@@ -170,11 +171,16 @@ def _criteria(chi2: float, n_res: int, p: int, scale: str) -> tuple[float, float
     return base + 2 * p, base + p * np.log(n_res)
 
 
+def continuous_bounds(terms: int, max_order: float = 2.5) -> tuple[np.ndarray, np.ndarray]:
+    """The box of ``θ = (ln N̂, ln ĉ₀, ln ĉ_k…, α_k…)``: logs within ±60, ``0 ≤ α ≤ max_order``."""
+    lo = np.concatenate([[-_LOG_BOUND] * (terms + 2), [0.0] * terms])
+    hi = np.concatenate([[_LOG_BOUND] * (terms + 2), [max_order] * terms])
+    return lo, hi
+
+
 def _solve(res: _Residuals, theta0: np.ndarray, max_order: float,
            max_nfev: int | None) -> tuple[np.ndarray, float]:
-    n = res.n
-    lo = np.concatenate([[-_LOG_BOUND] * (n + 2), [0.0] * n])
-    hi = np.concatenate([[_LOG_BOUND] * (n + 2), [max_order] * n])
+    lo, hi = continuous_bounds(res.n, max_order)
     x0 = np.clip(theta0, lo + 1e-9, hi - 1e-9)
     try:
         out = least_squares(res, x0, jac=res.jacobian, bounds=(lo, hi), method="trf",

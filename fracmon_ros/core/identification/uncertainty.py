@@ -82,7 +82,13 @@ import numpy as np
 from scipy.stats import norm
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
-from fracmon_ros.core.identification.continuous import ContinuousFit, fit_continuous_orders
+from fracmon_ros.core.identification.batch_refit import grid_cost, refit_continuous, slsqp_many
+from fracmon_ros.core.identification.continuous import (
+    ContinuousFit,
+    ContinuousModel,
+    continuous_bounds,
+    fit_continuous_orders,
+)
 from fracmon_ros.core.identification.fit import (
     FitProblem,
     FitResult,
@@ -198,6 +204,43 @@ class GridRefit:
         problem = self._problem.with_data(gn)
         theta, _ = refine(problem, np.asarray(theta0, float) * c, self.max_iter)
         return self.statistics(theta / c, problem(theta)[0])
+
+    def refit_many(self, g: np.ndarray, theta0: np.ndarray) -> list[GridEstimate]:
+        """:meth:`refit` of every row of ``g`` (B × lines) from ``theta0``, all rows stepped
+        together (:func:`~fracmon_ros.core.identification.batch_refit.slsqp_many`).
+
+        First SLSQP on the orders present in ``theta0`` only; a row whose end point meets the
+        KKT conditions of the whole grid (no absent order with ``∂J/∂θ_k < −1e−7·max(1, J)``,
+        the working-set rule of :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`)
+        is done — the same optimality conditions as SLSQP on all orders, at the cost of the few
+        present; the other rows are refitted on the whole grid from ``theta0``, as :meth:`refit`
+        does."""
+        g = np.asarray(g, dtype=complex)
+        c = np.exp(np.mean(np.log(np.abs(g)), axis=1))
+        gn = g / c[:, None]
+        inv = 1.0 / np.abs(gn)
+        stack = self._problem.den_stack
+        start = np.clip(np.asarray(theta0, float), 0.0, None)[None, :] * c[:, None]
+        theta = np.zeros_like(start)
+
+        def solve(rows: np.ndarray, idx: np.ndarray) -> None:
+            def cost(sub: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return grid_cost(stack[:, idx], gn[rows[sub]], inv[rows[sub]], x)
+
+            theta[rows] = 0.0
+            theta[np.ix_(rows, idx)], _ = slsqp_many(cost, start[np.ix_(rows, idx)],
+                                                    self.max_iter)
+
+        every, support = np.arange(start.shape[1]), np.flatnonzero(start[0] > 0)
+        solve(np.arange(g.shape[0]), support)
+        if support.size < every.size:
+            j, grad = grid_cost(stack, gn, inv, theta)
+            again = np.flatnonzero(np.any(
+                (theta <= 0) & (grad < -1e-7 * np.maximum(1.0, j)[:, None]), axis=1))
+            if again.size:
+                solve(again, every)
+        j, _ = grid_cost(stack, gn, inv, theta)
+        return [self.statistics(theta[b] / c[b], float(j[b])) for b in range(g.shape[0])]
 
     def statistics(self, theta: np.ndarray, j: float = float("nan")) -> GridEstimate:
         """Dominant order(s) and share-weighted mean order of normalised coefficients θ̂."""
@@ -355,16 +398,15 @@ def order_confidence(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | f
             continuous_fit = fit_continuous_orders(w, g, *weights, grid_fit=fit, terms=(1,))
     one_term = continuous_fit.model(1) if continuous and continuous_fit is not None else None
 
-    dom = np.empty(n_boot)
-    mean = np.empty(n_boot)
+    # replicate b takes the b-th pair of draws, as one add_line_noise call per replicate would
+    xi = gen.standard_normal((int(n_boot), 2, g.size))
+    replicates = g * (1.0 + sm * xi[:, 0] + 1j * sp * xi[:, 1])
+    estimates = refit.refit_many(replicates, theta0)
+    dom = np.array([est.dominant_order for est in estimates])
+    mean = np.array([est.mean_order for est in estimates])
     cont = np.full(n_boot, np.nan)
-    for b in range(n_boot):
-        gb = add_line_noise(g, sm, sp, gen)
-        est = refit.refit(gb, theta0)
-        dom[b], mean[b] = est.dominant_order, est.mean_order
-        if one_term is not None:
-            cont[b] = fit_continuous_orders(w, gb, *weights, terms=(1,),
-                                            initial=[one_term]).single_order
+    if one_term is not None:
+        cont = continuous_replicates(w, replicates, weights, one_term)
     a = (1.0 - level) / 2.0
     d_lo, d_hi = np.quantile(dom, [a, 1.0 - a], method="inverted_cdf")
     values, counts = np.unique(dom, return_counts=True)
@@ -383,6 +425,28 @@ def order_confidence(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | f
         out.continuous_ci = _interval(alpha, cont, level, method)
         out.continuous_std = float(np.std(cont, ddof=1))
         out.samples["continuous"] = cont
+    return out
+
+
+def continuous_replicates(w: np.ndarray, g: np.ndarray, weights: tuple, start: ContinuousModel
+                          ) -> np.ndarray:
+    """The one-term order ``α₁`` refitted to every row of ``g`` (B × lines) from ``start``:
+    :func:`~fracmon_ros.core.identification.continuous.fit_continuous_orders` with
+    ``initial=[start]``, all rows at once
+    (:func:`~fracmon_ros.core.identification.batch_refit.refit_continuous`); a row that solver
+    does not finish is refitted by that function."""
+    w_hat = w / float(np.exp(np.mean(np.log(w))))
+    inv = [np.ones(w.size) if s is None else 1.0 / np.asarray(s, float) for s in weights]
+    lower, upper = continuous_bounds(1)
+    theta0 = np.clip(start.params, lower + 1e-9, upper - 1e-9)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_g = np.log(g)
+    batch = refit_continuous(np.log(1j * w_hat), log_g, inv[0], inv[1],
+                             np.broadcast_to(theta0, (g.shape[0], theta0.size)), lower, upper)
+    out = batch.theta[:, 3].copy()
+    for b in np.flatnonzero(~batch.converged):
+        out[b] = fit_continuous_orders(w, g[b], *weights, terms=(1,),
+                                       initial=[start]).single_order
     return out
 
 

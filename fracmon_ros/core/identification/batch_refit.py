@@ -1,0 +1,185 @@
+"""Many warm-started refits at once: the bootstrap replicates as array computations.
+
+A bootstrap (:mod:`~fracmon_ros.core.identification.uncertainty`) refits the same model on the
+same lines to ``B`` noisy copies of the data, each from the point estimate's solution.  One
+optimiser run per replicate spends most of its time in Python overhead on arrays of a few dozen
+numbers; here all replicates take their steps together.
+
+**Grid model** (:func:`slsqp_many`, :func:`grid_cost`).  ``J(θ) = Σ_i |r_i|``,
+``r_i = (F_i − G_i)/|G_i|``, ``F_i = 1/Σ_k θ_k C_ik`` (``C_ik = ŝ_i^{α_k}``, numerator 1; eq. 4.2
+of :mod:`~fracmon_ros.core.identification.fit`), ``θ ≥ 0``, gradient
+``∂J/∂θ_k = Σ_i Re(ū_i a_ik)`` with ``u_i = r_i/|r_i|``, ``a_ik = −F_i² C_ik/|G_i|``.  J is
+not smooth where a residual vanishes, and its minima often sit there, so the solver stays
+scipy's SLSQP (Kraft 1988), the one the fit uses: its reverse-communication step
+(``scipy.optimize._slsqplib.slsqp``, the routine ``minimize(method="SLSQP")`` loops over) is
+called for each replicate in turn, and the function values and gradients every replicate asks
+for in a round are computed in one array operation.  Each replicate thus follows SLSQP's own
+iterations; only the rounding of J and its gradient (a matrix product instead of matrix-vector
+products) can differ in the last bits.
+
+**One-term continuous model** (:func:`refit_continuous`): the weighted log residuals of
+:mod:`~fracmon_ros.core.identification.continuous` (eq. 2 there), ``θ = (ln N, ln c₀, ln c₁,
+α₁)``, minimised by Levenberg–Marquardt on the stacked Gauss–Newton systems ``(JᵀJ + λ
+diag JᵀJ) δ = −Jᵀr`` (Moré, *The Levenberg–Marquardt algorithm: implementation and theory*,
+1978), each replicate with its own λ (÷10 after a step that lowers χ², ×10 otherwise), until a
+step changes χ² by less than 1e−15 relative.  A smooth least-squares problem with a unique
+minimum next to the warm start: the same minimum ``least_squares`` (trust-region reflective)
+finds.  A replicate whose step would leave the box of ``least_squares``, or that does not
+finish, is reported as not converged (the caller refits it the one-at-a-time way).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize._slsqplib import slsqp as _slsqp_step
+
+__all__ = ["BatchResult", "grid_cost", "slsqp_many", "refit_continuous"]
+
+_BAD_COST = 1e6  # as fit._BAD_COST
+_LAMBDA_MAX = 1e12
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Solutions ``theta`` (B × n), their cost (J or χ²) and which replicates converged."""
+
+    theta: np.ndarray
+    cost: np.ndarray
+    converged: np.ndarray
+
+
+def grid_cost(den_stack: np.ndarray, g: np.ndarray, inv_abs_g: np.ndarray, theta: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """J (B) and ∂J/∂θ (B × nd) of eq. (1) for each row of ``theta`` with its row of ``g``.
+
+    ``den_stack`` is ``[Re C; Im C]`` (2 nf × nd) as
+    :class:`~fracmon_ros.core.identification.fit.FitProblem` keeps it; the arithmetic is that of
+    ``FitProblem.__call__`` row by row (a trial point at a zero denominator gets the same large
+    cost and a finite gradient)."""
+    nf = g.shape[1]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        stacked = theta @ den_stack.T
+        den = stacked[:, :nf] + 1j * stacked[:, nf:]
+        den = np.where(den == 0, 1e-300, den)
+        f = 1.0 / den
+        r = (f - g) * inv_abs_g
+        mag = np.abs(r)
+        j = mag.sum(axis=1)
+        unit = np.where(mag > 0, np.conj(r) / np.where(mag > 0, mag, 1.0), 0.0) * inv_abs_g
+        v = unit * (-f / den)
+        grad = np.concatenate([v.real, -v.imag], axis=1) @ den_stack
+    bad = ~np.isfinite(j) | ~np.all(np.isfinite(grad), axis=1)
+    j = np.where(bad, _BAD_COST, j)
+    grad = np.where(bad[:, None], np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0), grad)
+    return j, grad
+
+
+def slsqp_many(cost: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+               x0: np.ndarray, max_iter: int, ftol: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
+    """SLSQP (scipy's, bounds ``x ≥ 0``, no constraints) from every row of ``x0`` (B × n), all
+    rows stepped together: ``cost(rows, x)`` returns f (k) and ∂f/∂x (k × n) of the rows
+    ``rows`` at ``x`` (k × n).  Each row takes exactly the iterations ``scipy.optimize.minimize(
+    method="SLSQP", jac=True, bounds=[(0, None)] * n, options={"maxiter": max_iter, "ftol":
+    ftol})`` takes on it; returns x (clipped at 0, as ``fit.refine`` does) and the iterations."""
+    b, n = x0.shape
+    template = {"acc": ftol, "alpha": 0.0, "f0": 0.0, "gs": 0.0, "h1": 0.0, "h2": 0.0,
+                "h3": 0.0, "h4": 0.0, "t": 0.0, "t0": 0.0, "tol": 10.0 * ftol, "exact": 0,
+                "inconsistent": 0, "reset": 0, "iter": 0, "itermax": int(max_iter), "line": 0,
+                "m": 0, "meq": 0, "mode": 0, "n": n}
+    size = n * (n + 1) // 2 + 8 * n * n + 35 * n + 28 + 2 * n * (n + 1)
+    states = [dict(template) for _ in range(b)]
+    xs = [np.clip(np.array(row, dtype=float), 0.0, None) for row in x0]
+    buffers = [np.zeros(size) for _ in range(b)]
+    indices = [np.zeros(2 * n + 2, dtype=np.int32) for _ in range(b)]
+    mults = [np.zeros(2 * n + 2) for _ in range(b)]
+    cs = [np.zeros((1, n), order="F") for _ in range(b)]
+    ds = [np.zeros(1) for _ in range(b)]
+    xl, xu = np.zeros(n), np.full(n, np.nan)
+    at = np.array(xs)
+    fx, gx = cost(np.arange(b), at)
+    fx, gx = list(fx), list(gx)
+    live = list(range(b))
+    while live:
+        need = []
+        for i in live:
+            _slsqp_step(states[i], fx[i], gx[i], cs[i], ds[i], xs[i], mults[i], xl, xu,
+                        buffers[i], indices[i])
+            if abs(states[i]["mode"]) == 1 and not np.array_equal(xs[i], at[i]):
+                need.append(i)
+        if need:
+            at[need] = [xs[i] for i in need]
+            f_new, g_new = cost(np.asarray(need), at[need])
+            for k, i in enumerate(need):
+                fx[i], gx[i] = float(f_new[k]), g_new[k]
+        live = [i for i in live if abs(states[i]["mode"]) == 1]
+    return np.clip(np.array(xs), 0.0, None), np.array([s["iter"] for s in states])
+
+
+def _continuous_residuals(log_s: np.ndarray, log_g: np.ndarray, inv_m: np.ndarray,
+                          inv_p: np.ndarray, theta: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Residuals (B × 2nf), χ² (B) and the complex ``(c₀, c₁ŝ^α, D)`` parts of eq. (2) of
+    :mod:`~fracmon_ros.core.identification.continuous` for the one-term model."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        c0 = np.exp(theta[:, 1])[:, None]
+        t1 = np.exp(theta[:, 2])[:, None] * np.exp(log_s[None, :] * theta[:, 3:4])
+        den = c0 + t1
+        d = theta[:, :1] - np.log(den) - log_g
+        res = np.concatenate([d.real * inv_m, np.angle(np.exp(1j * d.imag)) * inv_p], axis=1)
+        chi2 = np.sum(res * res, axis=1)
+    return res, chi2, np.stack([np.broadcast_to(c0, den.shape), t1, den])
+
+
+def refit_continuous(log_s: np.ndarray, log_g: np.ndarray, inv_m: np.ndarray,
+                     inv_p: np.ndarray, theta0: np.ndarray, lower: np.ndarray,
+                     upper: np.ndarray, max_iter: int = 200) -> BatchResult:
+    """Least squares of the one-term model's weighted log residuals for each row of ``log_g``
+    (B × nf, ``ln Ĝ``) from ``theta0`` (B × 4), inside the box ``lower ≤ θ ≤ upper``.
+
+    ``log_s`` is ``ln ŝ`` (nf), ``inv_m``/``inv_p`` the per-line weights ``1/σ`` (nf)."""
+    theta = np.array(theta0, dtype=float)
+    b = theta.shape[0]
+    lam = np.full(b, 1e-3)
+    done = np.zeros(b, dtype=bool)
+    ok = np.zeros(b, dtype=bool)
+    res, chi2, parts = _continuous_residuals(log_s, log_g, inv_m, inv_p, theta)
+    eye = np.eye(4)
+    for _ in range(max_iter):
+        live = np.flatnonzero(~done)
+        if live.size == 0:
+            break
+        c0, t1, den = parts[:, live]
+        jac_c = np.stack([np.ones_like(den), -c0 / den, -t1 / den, -t1 * log_s / den], axis=2)
+        jac = np.concatenate([jac_c.real * inv_m[None, :, None],
+                              jac_c.imag * inv_p[None, :, None]], axis=1)   # (L, 2nf, 4)
+        jtj = np.swapaxes(jac, 1, 2) @ jac
+        grad = np.einsum("bik,bi->bk", jac, res[live])
+        diag = np.maximum(np.diagonal(jtj, axis1=1, axis2=2), 1e-300)
+        system = jtj + eye * (lam[live, None] * diag)[:, None, :]
+        try:
+            step = np.linalg.solve(system, -grad[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            step = np.full((live.size, 4), np.nan)
+        trial = theta[live] + step
+        t_res, t_chi2, t_parts = _continuous_residuals(log_s, log_g[live], inv_m, inv_p, trial)
+        inside = np.all((trial > lower) & (trial < upper), axis=1)
+        better = np.isfinite(t_chi2) & (t_chi2 <= chi2[live])
+        change = np.where(better, chi2[live] - t_chi2, np.inf)
+        acc = live[better & inside]
+        theta[acc], res[acc], chi2[acc] = trial[better & inside], t_res[better & inside], \
+            t_chi2[better & inside]
+        parts[:, acc] = t_parts[:, better & inside]
+        lam[acc] /= 10.0
+        lam[live[~better]] *= 10.0
+        # a step that lowers χ² but leaves the box: least_squares would stop at the bound
+        done[live[better & ~inside]] = True
+        small = np.abs(grad).max(axis=1) * np.abs(step).max(axis=1) <= 1e-16 * np.maximum(
+            chi2[live], 1e-300) + 1e-300
+        conv = better & inside & ((change <= 1e-15 * chi2[live]) | small)
+        ok[live[conv]] = True
+        stuck = ~better & (lam[live] > _LAMBDA_MAX)
+        done[live[conv | stuck]] = True
+    return BatchResult(theta, chi2, ok)
