@@ -2,11 +2,14 @@
 
 Live: the summaries a ``fleet_monitor`` node publishes on ``/diagnostics_agg`` as a table, one
 line per formation, worst first, redrawn in place on a terminal (each one after the other when
-piped); ``--once`` prints one and exits, ``--json`` prints one JSON object per summary,
+piped; on a terminal as many lines as fit, then one line naming the rest, so 100 formations
+stay one screen); ``--once`` prints one and exits, ``--json`` prints one JSON object per summary,
 ``--timeout`` gives up (exit status 1) without a summary in that time.
 
 ``--bag PATH --out timeline.png``: the dominant orders and the alerts of every formation in a
-bag (``<formation>/order_estimate`` and ``<formation>/damage_alert``) against sample time.
+bag (``<formation>/order_estimate`` and ``<formation>/damage_alert``) against sample time: a
+panel per formation for up to eight, else one heat map of formations × time, worst first
+(:mod:`fracmon_ros.figures.fleet`).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
 import time
 
@@ -47,15 +51,32 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def format_table(fleet: dict[str, str], formations: list[dict[str, str]]) -> str:
-    """The summary as text: the fleet's line, then one aligned line per formation."""
+def format_table(fleet: dict[str, str], formations: list[dict[str, str]],
+                 max_rows: int | None = None) -> str:
+    """The summary as text: the fleet's line, then one aligned line per formation (worst first,
+    as the summary lists them).  ``max_rows``: at most that many formation lines (a terminal's
+    height): the worst ones, then one line counting the rest by level with their names."""
     head = f"fleet: {fleet.get('level', '?')} — {fleet.get('message', 'no summary')}"
+    shown, rest = formations, []
+    if max_rows is not None and len(formations) > max(1, max_rows):
+        shown, rest = formations[:max(1, max_rows) - 1], formations[max(1, max_rows) - 1:]
     rows = [[title for _, title in COLUMNS]]
-    rows += [[str(f.get(key, "")) for key, _ in COLUMNS] for f in formations]
+    rows += [[str(f.get(key, "")) for key, _ in COLUMNS] for f in shown]
     widths = [max(len(r[i]) for r in rows) for i in range(len(COLUMNS) - 1)]
     lines = ["  ".join([*(c.ljust(w) for c, w in zip(r[:-1], widths, strict=True)), r[-1]])
              .rstrip() for r in rows]
-    return "\n".join([head, *lines])
+    return "\n".join([head, *lines, *([_more(rest)] if rest else [])])
+
+
+def _more(rest: list[dict[str, str]], names: int = 12) -> str:
+    """``… 87 more (85 OK, 2 WARN): f3, f4, … f100`` for the formations not shown."""
+    levels: dict[str, int] = {}
+    for f in rest:
+        levels[str(f.get("level", "?"))] = levels.get(str(f.get("level", "?")), 0) + 1
+    counts = ", ".join(f"{n} {level}" for level, n in levels.items())
+    listed = [str(f.get("formation", "")) for f in rest]
+    text = ", ".join(listed[:names]) + (f", … {listed[-1]}" if len(listed) > names else "")
+    return f"… {len(rest)} more ({counts}): {text}"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -88,7 +109,8 @@ def run_live(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps({"fleet": fleet, "formations": formations}), flush=True)
         else:
-            text = format_table(fleet, formations)
+            rows = shutil.get_terminal_size((100, 40)).lines - 4 if redraw else None
+            text = format_table(fleet, formations, rows)
             print(_CLEAR + text if redraw else text + ("" if args.once else "\n"), flush=True)
 
     started = time.monotonic()
@@ -146,9 +168,9 @@ def run_bag(args: argparse.Namespace) -> int:
     timelines = read_timelines(args.bag)
     if not timelines:
         raise UsageError(f"{args.bag}: no <formation>/order_estimate or damage_alert topics")
-    from ..figures.fleet import plot_fleet_timeline
+    from ..figures.fleet import plot_fleet
 
-    plot_fleet_timeline(timelines, out)
+    plot_fleet(timelines, out)
     for name, tl in timelines.items():
         last = f"{tl.orders[-1]:.4g}" if tl.orders else "-"
         print(f"{name}: {len(tl.times)} estimates (last order {last}), "

@@ -25,7 +25,10 @@ at that level, unless OK); the order and baseline are the identifier's (its ``or
 ``f10``); the fleet's level is the worst formation's.
 
 :class:`FormationTimeline` holds one formation's estimates and alerts over sample time, e.g.
-read from a bag (``<formation>/order_estimate``, ``<formation>/damage_alert``).
+read from a bag (``<formation>/order_estimate``, ``<formation>/damage_alert``); :func:`fleet_grid`
+puts many of them on one grid of formations × time bins (the order's shift from each
+formation's baseline), worst formation first, for a heat map that stays readable at 100
+formations.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from fracmon_ros.core.diagnosis.alerts import LEVEL_ERROR as ERROR
 from fracmon_ros.core.diagnosis.alerts import LEVEL_OK as OK
 from fracmon_ros.core.diagnosis.alerts import LEVEL_WARN as WARN
@@ -43,7 +48,7 @@ from fracmon_ros.core.online.status import LEVEL_STALE as STALE
 
 __all__ = ["LEVEL_NAMES", "SEVERITY", "StatusRecord", "FormationHealth", "FleetSummary",
            "parse_name", "merge", "fleet_summary", "TimelineAlert", "FormationTimeline",
-           "formation_of_topic", "is_detection"]
+           "formation_of_topic", "is_detection", "FleetGrid", "fleet_grid", "timeline_baseline"]
 
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
@@ -247,3 +252,66 @@ class FormationTimeline:
     @property
     def detections(self) -> int:
         return sum(a.is_detection for a in self.alerts)
+
+
+@dataclass(frozen=True)
+class FleetGrid:
+    """Formations × time bins of a fleet's timelines, worst formation first (:func:`fleet_grid`).
+
+    ``shift[i, j]``: the dominant order of formation ``names[i]``'s last estimate in bin ``j``
+    (``edges[j] ≤ t < edges[j + 1]``) minus its baseline, carried forward over bins without an
+    estimate (NaN before the first); ``alerts[i]``: its detections as (time, level, kind).
+    """
+
+    names: tuple[str, ...]
+    edges: np.ndarray
+    shift: np.ndarray
+    baselines: np.ndarray
+    alerts: tuple[tuple[tuple[float, int, str], ...], ...]
+
+
+def timeline_baseline(tl: FormationTimeline, first: int = 3) -> float:
+    """The baseline order of a timeline: the one its alerts name, else the median of its first
+    ``first`` dominant orders (the identifier's baseline is learned from its first estimates)."""
+    if math.isfinite(tl.baseline):
+        return tl.baseline
+    return float(np.median(tl.orders[:first])) if tl.orders else math.nan
+
+
+def _worst_key(name: str, tl: FormationTimeline) -> tuple:
+    """Worst first: highest alert level, most detections, earliest detection, then by name."""
+    found = [a for a in tl.alerts if a.is_detection]
+    level = max((a.level for a in found), default=0)
+    first = min((a.time for a in found), default=math.inf)
+    return (-level, -len(found), first, _natural(name))
+
+
+def fleet_grid(timelines: Mapping[str, FormationTimeline], bins: int = 120) -> FleetGrid:
+    """The heat-map data of ``timelines`` on ``bins`` equal bins of sample time from 0 (or the
+    earliest time, if negative) to the latest estimate or alert.  Cost O(estimates + formations
+    × bins)."""
+    names = sorted(timelines, key=lambda n: _worst_key(n, timelines[n]))
+    times = [t for tl in timelines.values() for t in (*tl.times, *(a.time for a in tl.alerts))
+             if math.isfinite(t)]
+    lo = min(0.0, min(times, default=0.0))
+    hi = max(times, default=1.0)
+    edges = np.linspace(lo, hi if hi > lo else lo + 1.0, int(bins) + 1)
+    shift = np.full((len(names), int(bins)), np.nan)
+    baselines = np.full(len(names), np.nan)
+    alerts = []
+    for i, name in enumerate(names):
+        tl = timelines[name]
+        baselines[i] = timeline_baseline(tl)
+        t = np.asarray(tl.times, float)
+        if t.size:
+            # the last estimate in each bin (estimates arrive in time order), carried forward
+            j = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, int(bins) - 1)
+            _, back = np.unique(j[::-1], return_index=True)
+            last = j.size - 1 - back
+            row = np.full(int(bins), np.nan)
+            row[j[last]] = np.asarray(tl.orders, float)[last] - baselines[i]
+            filled = np.where(np.isfinite(row), np.arange(int(bins)), -1)
+            idx = np.maximum.accumulate(filled)
+            shift[i] = np.where(idx >= 0, row[np.maximum(idx, 0)], np.nan)
+        alerts.append(tuple((a.time, a.level, a.kind) for a in tl.alerts if a.is_detection))
+    return FleetGrid(tuple(names), edges, shift, baselines, tuple(alerts))
