@@ -52,7 +52,7 @@ from fracmon_ros.nodes import identifier, network_sim, sweep_excitation  # noqa:
 from fracmon_ros.nodes._common import network_model  # noqa: E402
 
 BASELINE_COMMIT = "eaf362a"
-"""The code before the vectorised bootstrap (issue 19)."""
+"""The code before the bootstrap refitted its replicates all at once."""
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS_FILE = REPO / "config" / "demo.yaml"
@@ -190,7 +190,18 @@ def main() -> None:
     for name, r in rows.items():
         print(f"| {name} | {r['count']} | {r['median']:.3f} | {r['p90']:.3f} | "
               f"{r['mean']:.3f} |")
-    print(f"\ndifferences: {diff}")
+    print(f"\nSame results: dominant orders and intervals identical: {diff['same_dominant']}; "
+          f"alerts at the same estimates: {diff['same_alerts']}; largest difference of a "
+          f"mean-order interval bound {diff['mean_ci']:.1e} (replay tolerance {CI_TOL:g}), of "
+          f"its standard error {diff['mean_std']:.1e}, of the continuous order's "
+          f"{diff['continuous_std']:.1e}.")
+    print("\nThe demo's estimates (config/demo.yaml, 40 replicates) through OrderMonitor, "
+          "offline: 2.5 periods healthy, then spring:1:1=0.1; CPU per estimate includes the "
+          "grid fit, the bootstrap, the order spectrum, the automatic band's search steps and, "
+          "at the detection, the localisation.  The bootstrap's replicates are refitted all at "
+          "once (core/identification/batch_refit.py): SLSQP's own steps per replicate on the "
+          "orders present first, the whole grid only for replicates that violate its KKT "
+          "conditions, and the one-term continuous order by batched Levenberg-Marquardt.")
 
 
 if __name__ == "__main__":

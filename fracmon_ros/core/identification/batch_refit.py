@@ -72,8 +72,10 @@ def grid_cost(den_stack: np.ndarray, g: np.ndarray, inv_abs_g: np.ndarray, theta
         v = unit * (-f / den)
         grad = np.concatenate([v.real, -v.imag], axis=1) @ den_stack
     bad = ~np.isfinite(j) | ~np.all(np.isfinite(grad), axis=1)
-    j = np.where(bad, _BAD_COST, j)
-    grad = np.where(bad[:, None], np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0), grad)
+    if bad.any():
+        j = np.where(bad, _BAD_COST, j)
+        grad = np.where(bad[:, None], np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0),
+                        grad)
     return j, grad
 
 
@@ -107,7 +109,10 @@ def slsqp_many(cost: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.nda
         for i in live:
             _slsqp_step(states[i], fx[i], gx[i], cs[i], ds[i], xs[i], mults[i], xl, xu,
                         buffers[i], indices[i])
-            if abs(states[i]["mode"]) == 1 and not np.array_equal(xs[i], at[i]):
+            mode = states[i]["mode"]
+            # f at a new point (mode 1), or the gradient at a point not yet evaluated (-1);
+            # minimize's memoised function evaluates exactly these
+            if mode == 1 or (mode == -1 and not np.array_equal(xs[i], at[i])):
                 need.append(i)
         if need:
             at[need] = [xs[i] for i in need]

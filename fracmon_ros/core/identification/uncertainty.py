@@ -50,6 +50,13 @@ gradient, bounds and normalisation as
 :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`); small-noise replicates stay
 in the point estimate's basin, so this reproduces the full fit at a fraction of the cost
 (checked in the tests).  The continuous order is refitted from the point estimate likewise.
+All replicates are refitted at once (:meth:`GridRefit.refit_many`,
+:func:`continuous_replicates`, :mod:`~fracmon_ros.core.identification.batch_refit`): SLSQP's
+own iterations for every replicate with J evaluated for all of them in one array operation,
+first on the orders the point estimate has (the replicates that then violate the KKT conditions
+of the whole grid are refitted on the whole grid), and the one-term continuous model by batched
+Levenberg–Marquardt; replicate ``b`` draws the ``b``-th pair of normal vectors, as a loop of
+:func:`add_line_noise` calls would.
 
 **Alert thresholds.**  :func:`shift_test` compares an estimate with the baseline.  For each
 continuous statistic (mean order, continuous order) with bootstrap standard errors ``se_b`` of the
