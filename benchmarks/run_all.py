@@ -33,6 +33,9 @@ TITLES = {
     "load": "The graph under load: a saturated machine, many formations",
     "excitation": "Detection delay by kind of excitation",
     "hosts": "Across hosts: network namespaces, a host unplugged, capacity",
+    "estimate": "CPU per estimate on the demo tree: all bootstrap replicates at once",
+    "executor": "Executors: EventsExecutor vs SingleThreadedExecutor",
+    "fleet": "fleet_monitor at 100 and 1000 formations",
 }
 
 

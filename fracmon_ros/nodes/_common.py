@@ -14,12 +14,13 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
+from ..ros.executors import make_executor
 from ..ros.graph import StopSignals
 from ..ros.params import Param
 
@@ -178,7 +179,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
                 ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
         executor.add_node(node)
         while stop.requested is None and node.context.ok():
             executor.spin_once(timeout_sec=SIGNAL_POLL)

@@ -25,7 +25,7 @@ from fracmon_ros.core.online.fleet import (
     StatusRecord,
     fleet_summary,
     is_detection,
-    merge,
+    merge_into,
     parse_name,
 )
 
@@ -76,8 +76,7 @@ class FleetMonitorNode(Node):
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         records = [r for r in records_of(msg, time.monotonic())
                    if not r.name.startswith(self._own)]
-        self._latest, ignored = merge(self._latest, records, float(self.p.stale_after))
-        self._ignored += ignored
+        self._ignored += merge_into(self._latest, records, float(self.p.stale_after))
         for rec in records:
             parsed = parse_name(rec.name)
             if parsed is not None and parsed[0] and parsed[0] not in self._alert_subs:

@@ -167,17 +167,27 @@ class SweepExcitationNode(Node):
                 f"{self.plan_id}")
 
     def _timer_period(self) -> float:
+        """Seconds between ticks: 1 ms as fast as possible; 0.05 s while waiting to start;
+        then half a block's wall time (a block is never more than that late), at least the
+        0.05 s (or a whole block, if shorter) of the start phase and at most 1 s (the flow
+        control's probe interval) — at 1× real time a tick a second instead of twenty, each
+        one an executor wake-up for nothing to do."""
         if self._rtf <= 0:
             return 0.001
-        return min(0.05, max(0.001, self.block * self.dt / self._rtf))
+        block = self.block * self.dt / self._rtf
+        start = min(0.05, max(0.001, block))
+        return start if not self.started else min(1.0, max(start, block / 2))
+
+    def _retime(self) -> None:
+        self.timer.cancel()
+        self.timer = self.create_timer(self._timer_period(), self._tick)
 
     def _on_params(self, changed: dict) -> None:
         if "real_time_factor" in changed:
             # keep sample time continuous: re-anchor the wall clock at the current position
             self._rtf = float(changed["real_time_factor"])
             self.wall0, self.sample0 = time.monotonic(), self.next_index
-            self.timer.cancel()
-            self.timer = self.create_timer(self._timer_period(), self._tick)
+            self._retime()
         if "duration" in changed:
             self.finished = False
 
@@ -198,6 +208,7 @@ class SweepExcitationNode(Node):
                 return
             self.started = True
             self.wall0, self.sample0 = time.monotonic(), self.next_index
+            self._retime()
             self.get_logger().info("excitation started")
         duration = float(self.p.duration)
         end = math.inf if duration <= 0 else int(round(duration / self.dt))

@@ -47,8 +47,9 @@ from fracmon_ros.core.diagnosis.alerts import LEVEL_WARN as WARN
 from fracmon_ros.core.online.status import LEVEL_STALE as STALE
 
 __all__ = ["LEVEL_NAMES", "SEVERITY", "StatusRecord", "FormationHealth", "FleetSummary",
-           "parse_name", "merge", "fleet_summary", "TimelineAlert", "FormationTimeline",
-           "formation_of_topic", "is_detection", "FleetGrid", "fleet_grid", "timeline_baseline"]
+           "parse_name", "merge", "merge_into", "fleet_summary", "TimelineAlert",
+           "FormationTimeline", "formation_of_topic", "is_detection", "FleetGrid", "fleet_grid",
+           "timeline_baseline"]
 
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 SEVERITY = {OK: 0, WARN: 1, STALE: 2, ERROR: 3}
@@ -131,16 +132,24 @@ def merge(latest: Mapping[str, StatusRecord], records: Iterable[object], stale_a
           ) -> tuple[dict[str, StatusRecord], int]:
     """``latest`` updated with ``records`` (module docstring) and how many were ignored."""
     out = dict(latest)
+    return out, merge_into(out, records, stale_after)
+
+
+def merge_into(latest: dict[str, StatusRecord], records: Iterable[object], stale_after: float
+               ) -> int:
+    """:func:`merge` in place (a monitor's own table: O(records), not O(table) per array —
+    with 1000 formations a copy per array was 3000 entries copied 3000 times a second);
+    returns how many records were ignored."""
     ignored = 0
     for rec in records:
         if not _valid(rec):
             ignored += 1
             continue
-        held = out.get(rec.name)
+        held = latest.get(rec.name)
         if (held is None or rec.stamp >= held.stamp
                 or rec.received - held.received > stale_after):
-            out[rec.name] = rec
-    return out, ignored
+            latest[rec.name] = rec
+    return ignored
 
 
 def _number(values: Mapping[str, str], key: str) -> float:

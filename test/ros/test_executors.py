@@ -1,0 +1,45 @@
+"""The executor choice (``FRACMON_EXECUTOR``): both kinds spin a real node's timer and
+subscription; a wrong value is one clear error naming the variable."""
+
+from __future__ import annotations
+
+import pytest
+import rclpy
+from std_msgs.msg import String
+
+from fracmon_ros.ros.executors import EXECUTOR_ENV, executor_kind, make_executor
+
+
+def test_kind_from_argument_environment_and_default(monkeypatch):
+    monkeypatch.delenv(EXECUTOR_ENV, raising=False)
+    assert executor_kind() == "events"
+    monkeypatch.setenv(EXECUTOR_ENV, "single")
+    assert executor_kind() == "single" and executor_kind("events") == "events"
+    monkeypatch.setenv(EXECUTOR_ENV, "multi")
+    with pytest.raises(ValueError, match=r"FRACMON_EXECUTOR='multi': choose one of events, single"):
+        executor_kind()
+
+
+@pytest.mark.parametrize("kind", ["events", "single"])
+def test_both_executors_run_timers_and_subscriptions(kind):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = rclpy.create_node(f"executor_{kind}", context=context)
+        got: list[str] = []
+        pub = node.create_publisher(String, "~/chatter", 10)
+        node.create_subscription(String, "~/chatter", lambda m: got.append(m.data), 10)
+        ticks = []
+        node.create_timer(0.01, lambda: (ticks.append(1), pub.publish(String(data="x"))))
+        executor = make_executor(kind, context=context)
+        executor.add_node(node)
+        for _ in range(500):
+            executor.spin_once(timeout_sec=0.01)
+            if len(got) >= 3:
+                break
+        assert len(ticks) >= 3 and got[:3] == ["x", "x", "x"]
+        executor.remove_node(node)
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
