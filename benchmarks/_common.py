@@ -48,6 +48,26 @@ def best_of_runs(fn: Callable[[], Any], repeats: int, single_run_seconds: float
     return best, runs, out
 
 
+def module_at(commit: str, path: str, name: str):
+    """The module ``path`` (repository-relative) as of ``commit``, imported from ``git show``
+    output as ``name`` — a baseline to run side by side with today's code."""
+    import importlib.util
+    import subprocess
+    import sys
+    import tempfile
+
+    repo = Path(__file__).resolve().parents[1]
+    source = subprocess.run(["git", "-C", str(repo), "show", f"{commit}:{path}"], check=True,
+                            capture_output=True, text=True).stdout
+    file = Path(tempfile.mkdtemp()) / f"{name}.py"
+    file.write_text(source)
+    spec = importlib.util.spec_from_file_location(name, file)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while it executes
+    spec.loader.exec_module(module)
+    return module
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     return {"python": platform.python_version(), "machine": platform.machine(),

@@ -29,10 +29,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import importlib.util  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 from types import SimpleNamespace  # noqa: E402
@@ -41,7 +38,7 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_results  # noqa: E402
+from _common import machine, module_at, write_results  # noqa: E402
 
 import fracmon_ros.core.online.monitor as monitor_module  # noqa: E402
 from fracmon_ros.core.diagnosis.detection import model_signatures  # noqa: E402
@@ -111,18 +108,9 @@ def run(data: list, plan) -> list[tuple[float, object]]:
 
 
 def baseline_uncertainty():
-    """``uncertainty.py`` as of BASELINE_COMMIT, imported from ``git show`` output."""
-    source = subprocess.run(
-        ["git", "-C", str(REPO), "show",
-         f"{BASELINE_COMMIT}:fracmon_ros/core/identification/uncertainty.py"],
-        check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp()) / "uncertainty_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("uncertainty_baseline", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    """``uncertainty.py`` as of BASELINE_COMMIT."""
+    return module_at(BASELINE_COMMIT, "fracmon_ros/core/identification/uncertainty.py",
+                     "uncertainty_baseline")
 
 
 def compare(ours: list, base: list) -> dict:

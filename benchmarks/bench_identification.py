@@ -21,17 +21,14 @@ writes ``benchmarks/results/identification.json``.
 
 from __future__ import annotations
 
-import importlib.util
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import best_time, write_results  # noqa: E402
+from _common import best_time, module_at, write_results  # noqa: E402
 
 from fracmon_ros.core.identification.fit import cost_j, fit_fractional_model  # noqa: E402
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance  # noqa: E402
@@ -45,18 +42,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def baseline_fit():
-    """``fit_fractional_model`` as of BASELINE_COMMIT, imported from ``git show`` output."""
-    source = subprocess.run(
-        ["git", "-C", str(REPO), "show",
-         f"{BASELINE_COMMIT}:fracmon_ros/core/identification/fit.py"],
-        check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp()) / "fit_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("fit_baseline", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while it executes
-    spec.loader.exec_module(module)
-    return module.fit_fractional_model
+    """``fit_fractional_model`` as of BASELINE_COMMIT."""
+    return module_at(BASELINE_COMMIT, "fracmon_ros/core/identification/fit.py",
+                     "fit_baseline").fit_fractional_model
 
 
 def complex_noise(seed: int, n: int) -> np.ndarray:
