@@ -38,9 +38,6 @@ from fracmon_ros.paper.baselines import levy_fit, vinagre_fit  # noqa: E402
 BASELINE_COMMIT = "692836b"
 """The last commit with the fit that had no convex starts and no pruning."""
 
-REPO = Path(__file__).resolve().parents[1]
-
-
 def baseline_fit():
     """``fit_fractional_model`` as of BASELINE_COMMIT."""
     return module_at(BASELINE_COMMIT, "fracmon_ros/core/identification/fit.py",
