@@ -80,6 +80,7 @@ def test_heatmap_png_for_100_formations(tmp_path):
     assert imread(two).shape[0] == int((1.2 + 2.0 * 2) * 120)   # few: the panel stack
 
 
+@pytest.mark.slow  # a CLI process that imports matplotlib and rclpy (~5 s idle)
 def test_fleet_bag_with_100_formations(run, tmp_path):
     """``fracmon fleet --bag --out`` on a generated bag: 100 formations' estimates and
     alerts (real CDR messages in an MCAP bag, written by the project's BagWriter)."""

@@ -74,7 +74,8 @@ def test_grid_cost_is_fitproblems_cost():
         np.testing.assert_allclose(grad[b], grad_b, rtol=1e-11, atol=1e-13 * np.abs(grad_b).max())
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("case", ["damaged", "healthy",
+                                  pytest.param("mixed", marks=pytest.mark.slow)])  # ~3 s
 def test_order_confidence_equals_the_replicate_loop(case):
     """order_confidence (all replicates at once) against the loop it replaced: replicate b
     draws the b-th pair of normals, is refitted by GridRefit.refit and by
