@@ -1,9 +1,9 @@
 """``identifier``: online fractional-order identification and damage alerts.
 
 Subscribes ``excitation/plan`` (transient-local: a restarted identifier gets it again) and
-``response``; all the work is :class:`~fracmon_ros.core.online.monitor.OrderMonitor` (FRF per
-sliding
-window of ``window_periods`` excitation periods, ``hops`` estimates per period, transient
+``response``; all the work is an :class:`~fracmon_ros.core.online.session.IdentifierSession`
+around :class:`~fracmon_ros.core.online.monitor.OrderMonitor` (FRF per sliding window of
+``window_periods`` excitation periods, ``hops`` estimates per period, transient
 discarded; fit of the fractional model; baseline from the first ``baseline_estimates``
 estimates or from ``baseline_file``; debounced detection and classification; bootstrap
 confidence intervals, the order spectrum, the automatic band, the uncertainty-based shift test
@@ -31,18 +31,17 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections import Counter, deque
+from collections import Counter
 from dataclasses import dataclass
 
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
-from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
-from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
-from fracmon_ros.core.errors import ConfigurationError, FracmonError
+from fracmon_ros.core.diagnosis.detection import Baseline
+from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.fit import order_grid
-from fracmon_ros.core.measurement.excitation import Multisine
-from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
+from fracmon_ros.core.online.monitor import MonitorConfig
+from fracmon_ros.core.online.session import IdentifierSession
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
 from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
@@ -196,10 +195,12 @@ def monitor_config(p) -> MonitorConfig:
 
 
 class IdentifierNode(Node):
+    """The ROS shell of an :class:`~fracmon_ros.core.online.session.IdentifierSession`:
+    parameters in, messages in and out, ``/diagnostics``; the session does the rest."""
+
     def __init__(self) -> None:
         super().__init__("identifier")
         self.p = declare(self, PARAMS)
-        self.network = str(self.p.network_name)
         baseline = None
         self.baseline_path = str(self.p.baseline_file)
         if self.baseline_path and os.path.exists(self.baseline_path):
@@ -207,22 +208,15 @@ class IdentifierNode(Node):
             self.get_logger().info(
                 f"baseline loaded from {self.baseline_path}: dominant order "
                 f"{baseline.dominant_order:.3g}, mean order {baseline.mean_order:.3f}")
-        self.monitor = OrderMonitor(monitor_config(self.p), baseline)
-        self.unplanned = self.monitor.unplanned = self.p.excitation == "unplanned"
-        self.signatures_pending = self.unplanned
-        self.unplanned_refused = False
+        model = network_model(self.p) if self.p.classification == "model" else None
+        self.session = IdentifierSession(monitor_config(self.p), baseline,
+                                         unplanned=self.p.excitation == "unplanned",
+                                         model=model, log=self.get_logger())
         self.snapshot = MonitorSnapshot(Counter())
         self.last_valid_wall: float | None = None
         self.last_arrival_wall: float | None = None
         self.reported: Counter[str] = Counter()
-        self.fit_seconds = 0.0
         self.dropped_blocks = 0
-        self.arrivals: dict[int, float] = {}
-        """Window end index → wall time of the block that completed it (for the latency)."""
-        self.latencies: deque[float] = deque(maxlen=256)
-        self.max_latency = 0.0
-        self.newest_sample_time = float("nan")
-        self.last_error = ""
         self.closing = False
         self.worker = Worker("identifier", self._on_worker_error,
                              capacity=int(self.p.max_queued_blocks), on_drop=self._on_drop,
@@ -233,14 +227,14 @@ class IdentifierNode(Node):
                                  lambda m: self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
         self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_block, BLOCK_SUB_QOS)
         self.p.on_change(self._on_params)
-        self.diag = DiagnosticsReporter(self, hardware_id=self.network)
+        self.diag = DiagnosticsReporter(self, hardware_id=self.session.network)
         self.diag.add("fractional order", self._status)
         self.get_logger().info("waiting for the excitation plan and response blocks")
 
     # -- executor thread (never waits for the worker) -------------------------------------------
     def _on_params(self, changed: dict) -> None:
         if any(name in changed for name in DETECTOR_PARAMS):
-            self.worker.submit(self._update_detector)
+            self.worker.submit(lambda: self.session.reconfigure(monitor_config(self.p)))
 
     def _on_block(self, msg: SampleBlock) -> None:
         self.last_arrival_wall = now = time.monotonic()
@@ -254,103 +248,20 @@ class IdentifierNode(Node):
             throttle_duration_sec=2.0)
 
     def _on_worker_error(self, exc: BaseException) -> None:
-        self.last_error = f"{type(exc).__name__}: {exc}"
-        self.monitor.counters["internal_errors"] += 1
-        self.get_logger().error(f"processing failed: {self.last_error}")
+        self.get_logger().error(f"processing failed: {self.session.internal_error(exc)}")
 
     # -- worker thread --------------------------------------------------------------------------
-    def _update_detector(self) -> None:
-        cfg = monitor_config(self.p)
-        cfg.network = self.monitor.config.network
-        self.monitor.config = cfg
-        det = self.monitor.detector
-        if det is not None:
-            det.dominant_threshold = cfg.dominant_threshold
-            det.mean_threshold_floor = cfg.mean_threshold
-            det.n_sigma = cfg.n_sigma
-            det.debounce = cfg.debounce
-            det.clear_ratio = cfg.clear_ratio
-            det.magnitude_deadband_db = cfg.magnitude_deadband_db
-
     def _plan(self, msg: ExcitationPlan) -> None:
-        if self.unplanned:
-            self.monitor.counters["ignored_plans"] += 1
-            return
-        try:
-            plan = plan_from_msg(msg)
-            if not self.network and msg.header.frame_id:
-                self.network = msg.header.frame_id
-                self.monitor.config.network = self.network
-                self.diag.hardware_id = self.network
-            new = self.monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time))
-        except FracmonError as exc:
-            self.monitor.counters["rejected_plans"] += 1
-            self.last_error = f"excitation plan refused: {exc}"
-            self.get_logger().error(self.last_error)
-            self._take_snapshot()
-            return
-        if new and self.p.classification == "model":
-            self._signatures(self.monitor.lines)
-        if new:
-            for out in self.monitor.replay_early():
-                self._report_block(out)
-            lines = self.monitor.lines
-            every = self.monitor.source.window_samples * plan.sample_period
-            if isinstance(plan, Multisine):
-                every /= self.monitor.config.hops * self.monitor.config.window_periods
-            self.get_logger().info(
-                f"plan {msg.plan_id} ({type(plan).__name__}): {lines.size} lines "
-                f"{lines[0]:.4g}…{lines[-1]:.4g} rad/s, period {plan.period:.6g} s; "
-                f"estimates every {every:.4g} s of sample time")
+        for out in self.session.plan(lambda: plan_from_msg(msg), int(msg.plan_id),
+                                     float(msg.start_time), msg.header.frame_id):
+            self._report_block(out)
+        self.diag.hardware_id = self.session.network
         self._take_snapshot()
 
-    def _start_unplanned(self, sample_period: float) -> bool:
-        """No plan: H1 by Welch averaging on whatever force arrives (``excitation: unplanned``).
-        False (logged once, on /diagnostics as ``last_error``) when the settings cannot measure
-        blocks of this sample period (e.g. a band beyond its Nyquist frequency)."""
-        try:
-            self.monitor.set_unplanned(sample_period)
-        except FracmonError as exc:
-            self.unplanned_refused = True
-            self.last_error = f"unplanned mode refused: {exc}"
-            self.get_logger().error(self.last_error)
-            self._take_snapshot()
-            return False
-        src = self.monitor.source
-        self.get_logger().info(
-            f"unplanned excitation: H1 on windows of {src.window_samples} samples "
-            f"({src.window_samples * sample_period:.4g} s), an estimate every "
-            f"{src.hop * sample_period:.4g} s; lines fixed by the first window's coherence")
-        return True
-
-    def _signatures(self, lines) -> None:
-        model = network_model(self.p)
-        cfg = self.monitor.config
-        sigs = model_signatures(model.compliance, lines, model.input_address,
-                                resolution=cfg.resolution, max_order=cfg.max_order,
-                                tie_ratio=cfg.tie_ratio)
-        self.monitor.set_signatures(sigs)
-        self.get_logger().info(
-            f"damage signatures of {model.name} on these lines: " + "; ".join(
-                f"{KIND_NAMES[s.kind]} ({s.component}): order {s.order_shift:+.3f}, "
-                f"|G| {s.magnitude_shift_db:+.2f} dB" for s in sigs))
-
     def _ingest(self, msg: SampleBlock, arrival: float) -> None:
-        block = block_from_msg(msg)
-        if self.unplanned and self.monitor.source is None:
-            if self.unplanned_refused or not self._start_unplanned(block.sample_period):
-                return
-        out = self.monitor.ingest(block)
-        if self.unplanned and self.signatures_pending and self.monitor.source.lines is not None:
-            self.signatures_pending = False  # the first window fixed the lines
-            if self.p.classification == "model":
-                self._signatures(self.monitor.source.line_frequencies)
-        for end in out.completed:
-            self.arrivals[end] = arrival
-        if out.rejected is None and not out.deferred:
-            self.newest_sample_time = self.monitor.plan_start_time + (
-                self.monitor.expected_index - 1) * self.monitor.source.sample_period
-        self._report_block(out)
+        out = self.session.ingest(block_from_msg(msg), arrival)
+        if out is not None:
+            self._report_block(out)
 
     def _report_block(self, out) -> None:
         """Log what ingesting one block said (rejections, events); publish its estimates (the
@@ -368,33 +279,18 @@ class IdentifierNode(Node):
 
     def _estimate(self) -> None:
         """After each batch: fit the newest completed window (skip the stale ones)."""
-        if self.monitor.queued_windows:
-            self._forget_unqueued()  # skipped while ingesting (more than max_queued_windows)
-            # windows completed within max_lag s are current, the newest always; at most one
-            # period of them (a huge block completes hundreds at once)
-            now, max_lag = time.monotonic(), float(self.p.max_lag)
-            current = sum(1 for t in self.arrivals.values() if now - t <= max_lag)
-            keep = max(1, min(current, self.monitor.config.hops))
-            self._publish(self.monitor.estimate(keep=keep))
-            self._forget_unqueued()
+        out = self.session.estimate(time.monotonic(), float(self.p.max_lag))
+        if out is not None:
+            self._publish(out)
         self._take_snapshot()
-
-    def _forget_unqueued(self) -> None:
-        """Drop the arrival times of windows no longer queued (estimated or skipped)."""
-        queued = {w.end for w in self.monitor.windows}
-        self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
 
     def _publish(self, out) -> None:
         if self.closing:
             return
+        network = self.session.network
         for result in out.estimates:
-            self.fit_seconds += result.fit_seconds
-            arrival = self.arrivals.pop(result.window_end_index + 1, None)
-            latency = float("nan") if arrival is None else time.monotonic() - arrival
-            if arrival is not None:
-                self.latencies.append(latency)
-                self.max_latency = max(self.max_latency, latency)
-            self.estimate_pub.publish(estimate_msg(result, self.network, latency))
+            latency = self.session.latency(result, time.monotonic())
+            self.estimate_pub.publish(estimate_msg(result, network, latency))
             ci = result.confidence
             spread = "" if ci is None else (
                 f" [{ci.mean_ci[0]:.4f}, {ci.mean_ci[1]:.4f}], continuous "
@@ -417,7 +313,7 @@ class IdentifierNode(Node):
                 except OSError as exc:
                     self.get_logger().error(f"cannot save baseline: {exc}")
         for alert in out.alerts:
-            self.alert_pub.publish(alert_msg(alert, self.network))
+            self.alert_pub.publish(alert_msg(alert, network))
             # one call site per severity: rclpy refuses to change it between calls
             if alert.level < ERROR:
                 self.get_logger().warning(alert.message)
@@ -428,15 +324,15 @@ class IdentifierNode(Node):
             self.diag.publish_now()
 
     def _take_snapshot(self) -> None:
-        self.snapshot = MonitorSnapshot.of(self.monitor, self.latencies, self.max_latency,
-                                           self.newest_sample_time)
+        self.snapshot = self.session.snapshot()
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _status(self) -> Status:
         node = NodeState(self.last_arrival_wall, self.last_valid_wall, self.worker.pending,
-                         float(self.p.stale_timeout), self.dropped_blocks, self.fit_seconds,
+                         float(self.p.stale_timeout), self.dropped_blocks,
+                         self.session.fit_seconds,
                          self.count_publishers(self.estimate_pub.topic_name) - 1,
-                         self.estimate_pub.topic_name, self.last_error, self.reported)
+                         self.estimate_pub.topic_name, self.session.last_error, self.reported)
         report = identifier_status(self.snapshot, node, time.monotonic())
         self.reported = report.reported
         return Status(report.level, report.message, report.values)

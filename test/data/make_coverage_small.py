@@ -20,8 +20,8 @@ The recorder (the project's own, ``-p exclude:=^/rosout$``: the log topic only a
 noise) writes the bag; it is then moved to ``--out`` (default ``test/data/coverage_small``,
 replaced with ``--force``).  Finally the bag is checked: it opens, every topic has messages, it
 is under 1 MB, and the recorded estimates and alerts are exactly what
-:class:`~fracmon_ros.core.online.monitor.OrderMonitor` computes from its plan and response blocks
-(:func:`replay_offline`, shared with ``test/nodes/test_replay_bag.py``).
+:class:`~fracmon_ros.core.online.session.IdentifierSession` computes from its plan and response
+blocks (:func:`replay_offline`, shared with ``test/nodes/test_replay_bag.py``).
 
 ROS environment: the caller's ``ROS_DOMAIN_ID`` (``--domain``, default 187 when unset;
 Fast DDS accepts at most 232) and localhost-only discovery.  Takes about 20 s of wall time.
@@ -92,27 +92,29 @@ class Replay:
 
 
 def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
-    """Feed the bag's plan and response blocks through the identifier's core, as the node does.
+    """Feed the bag's plan and response blocks through the identifier's session, as the node
+    does.
 
     The identifier node converts each message with :func:`~fracmon_ros.ros.topics.plan_from_msg`
-    / :func:`~fracmon_ros.ros.topics.block_from_msg`, calls
-    :meth:`~fracmon_ros.core.online.monitor.OrderMonitor.set_plan` (then ``replay_early``, with the
-    damage signatures of its network model when ``classification: model``) and ``push``, in
-    arrival order; this does the same in the bag's log-time order.
+    / :func:`~fracmon_ros.ros.topics.block_from_msg` and hands it to its
+    :class:`~fracmon_ros.core.online.session.IdentifierSession` (plan intake with the damage
+    signatures of its network model when ``classification: model``, the blocks kept from before
+    the plan replayed), in arrival order; this does the same in the bag's log-time order and
+    estimates every window (the recorded run skipped none).
     """
     from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
     from rclpy.serialization import deserialize_message
 
     from fracmon_ros.bagio import BagReader
-    from fracmon_ros.core.diagnosis.detection import model_signatures
-    from fracmon_ros.core.online.monitor import OrderMonitor
+    from fracmon_ros.core.online.session import IdentifierSession
     from fracmon_ros.nodes._common import network_model
     from fracmon_ros.nodes.identifier import monitor_config
     from fracmon_ros.ros.topics import block_from_msg, plan_from_msg
 
     p = identifier_params(params_file)
-    out = Replay(network=str(p.network_name))
-    monitor = OrderMonitor(monitor_config(p))
+    out = Replay()
+    session = IdentifierSession(monitor_config(p), model=network_model(p)
+                                if p.classification == "model" else None)
 
     def take(result) -> None:
         if result.rejected is not None:
@@ -130,23 +132,13 @@ def replay_offline(bag: Path, params_file: Path = PARAMS_FILE) -> Replay:
             elif topic.name == ALERT_TOPIC:
                 out.recorded_alerts.append(msg)
             elif topic.name == PLAN_TOPIC:
-                plan = plan_from_msg(msg)
-                if not out.network and msg.header.frame_id:
-                    out.network = msg.header.frame_id
-                    monitor.config.network = out.network
-                if monitor.set_plan(plan, int(msg.plan_id), float(msg.start_time)):
-                    if p.classification == "model":
-                        model = network_model(p)
-                        cfg = monitor.config
-                        monitor.set_signatures(model_signatures(
-                            model.compliance, plan.frequencies, model.input_address,
-                            resolution=cfg.resolution, max_order=cfg.max_order,
-                            tie_ratio=cfg.tie_ratio))
-                    for result in monitor.replay_early():
-                        take(result)
+                for result in session.plan(plan_from_msg(msg), int(msg.plan_id),
+                                           float(msg.start_time), msg.header.frame_id):
+                    take(result)
             else:
                 out.blocks += 1
-                take(monitor.push(block_from_msg(msg)))
+                take(session.push(block_from_msg(msg)))
+    out.network = session.network
     return out
 
 

@@ -3,8 +3,8 @@
 The bag's ``<ns>/excitation/plan`` and ``<ns>/response`` messages go through the identifier's
 own code path: :func:`~fracmon_ros.ros.topics.plan_from_msg` and
 :func:`~fracmon_ros.ros.topics.block_from_msg`, then
-:meth:`~fracmon_ros.core.online.monitor.OrderMonitor.set_plan` and
-:meth:`~fracmon_ros.core.online.monitor.OrderMonitor.ingest` with the identifier's window
+:meth:`~fracmon_ros.core.online.session.IdentifierSession.plan` and
+:meth:`~fracmon_ros.core.online.session.IdentifierSession.ingest` with the identifier's window
 settings (its parameters, or a params file as the node reads it), in the bag's log-time order.
 Every window completed on the way is kept, with the sample time the identifier stamps its
 estimate of that window with.
@@ -86,32 +86,28 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
     from rclpy.serialization import deserialize_message
 
     from fracmon_ros.bagio import BagReader
-    from fracmon_ros.core.errors import FracmonError
-    from fracmon_ros.core.online.monitor import OrderMonitor
+    from fracmon_ros.core.online.session import IdentifierSession
     from fracmon_ros.nodes.identifier import monitor_config
     from fracmon_ros.ros.topics import block_from_msg, plan_from_msg
 
     bag = Path(path)
     if not bag.exists():
         raise UsageError(f"--bag {bag}: no such file or directory")
-    monitor = OrderMonitor(monitor_config(params))
-    unplanned = params.excitation == "unplanned"
+    session = IdentifierSession(monitor_config(params),
+                                unplanned=params.excitation == "unplanned", windows_only=True)
     windows: list[BagWindow] = []
-    refused: list[str] = []
 
-    def collect(blocks) -> None:
-        for block in blocks:
-            if monitor.source is None and unplanned:
-                monitor.set_unplanned(block.sample_period)
-            monitor.ingest(block)
-            dt = monitor.source.sample_period if monitor.source is not None else 0.0
-            while monitor.windows:
-                win = monitor.windows.popleft()
-                windows.append(BagWindow(
-                    len(windows), win.start, win.end - 1,
-                    monitor.plan_start_time + (win.end - 1) * dt, dt,
-                    np.asarray(win.response.frequencies, float),
-                    np.asarray(win.response.response, complex)))
+    def collect(results) -> None:
+        if session.unplanned_refused:
+            raise UsageError(f"--bag {bag}: {session.last_error}")
+        if not results or session.monitor.source is None:
+            return
+        dt = session.monitor.source.sample_period
+        for win in session.take_windows():
+            windows.append(BagWindow(
+                len(windows), win.start, win.end - 1, session.window_sample_time(win), dt,
+                np.asarray(win.response.frequencies, float),
+                np.asarray(win.response.response, complex)))
 
     with BagReader(bag) as reader:
         ns = _namespace({t.name: t.typename for t in reader.topics}, namespace, bag)
@@ -119,21 +115,14 @@ def bag_windows(path: str | Path, params: SimpleNamespace,
         for topic, _log_ns, data in reader.messages(set(types)):
             msg = deserialize_message(data, types[topic.name])
             if topic.name == ns + RESPONSE:
-                collect([block_from_msg(msg)])
-                continue
-            if unplanned:
-                continue
-            try:  # the node refuses an inconsistent plan and goes on, so do we
-                new = monitor.set_plan(plan_from_msg(msg), int(msg.plan_id),
-                                       float(msg.start_time))
-            except FracmonError as exc:
-                refused.append(str(exc))
-                continue
-            if new:
-                collect(monitor.guard.take_early())
+                collect([session.ingest(block_from_msg(msg))])
+            else:  # the node refuses an inconsistent plan and goes on, so do we
+                collect(session.plan(lambda msg=msg: plan_from_msg(msg), int(msg.plan_id),
+                                     float(msg.start_time)))
     if not windows:
-        why = "" if unplanned or monitor.plan is not None else \
-            f" (plan refused: {refused[-1]})" if refused else f" (no {ns}{PLAN} message)"
+        refused = session.monitor.counters["rejected_plans"]
+        why = "" if session.unplanned or session.monitor.plan is not None else \
+            f" ({session.last_error})" if refused else f" (no {ns}{PLAN} message)"
         raise UsageError(f"--bag {bag}: no complete window in {ns}{RESPONSE}{why}")
     return ns, windows
 

@@ -455,12 +455,8 @@ class DamageDetector:
         if n_sigma < 0 or magnitude_deadband_db < 0:
             raise ConfigurationError("n_sigma and magnitude_deadband_db must be non-negative")
         self.baseline = baseline
-        self.dominant_threshold = float(dominant_threshold)
-        self.mean_threshold_floor = float(mean_threshold)
-        self.n_sigma = float(n_sigma)
-        self.debounce = int(debounce)
-        self.clear_ratio = float(clear_ratio)
-        self.magnitude_deadband_db = float(magnitude_deadband_db)
+        self.tune(dominant_threshold, mean_threshold, n_sigma, debounce, clear_ratio,
+                  magnitude_deadband_db)
         self.network = network
         self.signatures = list(signatures) if signatures else None
         self.alert_ids = itertools.count(1) if alert_ids is None else alert_ids
@@ -469,6 +465,17 @@ class DamageDetector:
         self.streak: list[Assessment] = []
         self.detections = 0
         self.last: Assessment | None = None
+
+    def tune(self, dominant_threshold: float, mean_threshold: float, n_sigma: float,
+             debounce: int, clear_ratio: float, magnitude_deadband_db: float) -> None:
+        """New thresholds, debounce and hysteresis (the node's run-time parameters); the
+        detection state and the streak are kept."""
+        self.dominant_threshold = float(dominant_threshold)
+        self.mean_threshold_floor = float(mean_threshold)
+        self.n_sigma = float(n_sigma)
+        self.debounce = int(debounce)
+        self.clear_ratio = float(clear_ratio)
+        self.magnitude_deadband_db = float(magnitude_deadband_db)
 
     @property
     def mean_threshold(self) -> float:

@@ -334,6 +334,15 @@ class OrderMonitor:
         self._config = config
         self.guard.limits = config
 
+    def reconfigure(self, config: MonitorConfig) -> None:
+        """Use ``config`` from now on; a running detector takes its thresholds, debounce and
+        hysteresis (:meth:`~.diagnosis.detection.DamageDetector.tune`) and keeps its state."""
+        self.config = config
+        if self.detector is not None:
+            self.detector.tune(config.dominant_threshold, config.mean_threshold, config.n_sigma,
+                               config.debounce, config.clear_ratio,
+                               config.magnitude_deadband_db)
+
     @property
     def expected_index(self) -> int | None:
         """Sample index the next block should start at (None: not known)."""

@@ -1,0 +1,179 @@
+"""IdentifierSession: the plan intake, skip rule, latency accounting and reconfiguration the
+node, ``fracmon identify --bag`` and the replay of the committed bag share."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fracmon_ros.core.diagnosis.detection import model_signatures
+from fracmon_ros.core.measurement.excitation import LogChirp, design_multisine
+from fracmon_ros.core.networks.model import network_model
+from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.online.monitor import Block, MonitorConfig
+from fracmon_ros.core.online.session import IdentifierSession
+from fracmon_ros.core.online.windows import plan_lines
+from fracmon_ros.core.simulation.simulator import NetworkSimulator
+
+TREE = TreeSpec(7, 2.0, 1.0)
+DT = 0.05
+BLOCK = 250
+
+
+class Lines:
+    """Collects what a session logs."""
+
+    def __init__(self) -> None:
+        self.info_lines: list[str] = []
+        self.error_lines: list[str] = []
+
+    def info(self, message: str) -> None:
+        self.info_lines.append(message)
+
+    def error(self, message: str) -> None:
+        self.error_lines.append(message)
+
+
+def fast(**kw) -> MonitorConfig:
+    """No bootstrap, no automatic band: the fit only."""
+    return MonitorConfig(bootstrap_samples=0, auto_band=False, discard_periods=0.0, **kw)
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return design_multisine(10 ** (np.arange(13) / 6 - 0.8), DT, amplitudes="inverse_gain",
+                            gain=lambda w: tree_compliance(TREE, w))
+
+
+@pytest.fixture(scope="module")
+def blocks(plan):
+    """Two periods of the healthy tree's response, in blocks."""
+    total = (2 * plan.samples_per_period // BLOCK) * BLOCK
+    force = plan.samples(0, total)
+    disp = NetworkSimulator(tree_network(TREE), DT).step_block(force)
+    return [Block(i, DT, force[i:i + BLOCK], disp[i:i + BLOCK], i * DT, seq, "sim")
+            for seq, i in enumerate(range(0, total, BLOCK))]
+
+
+def test_plan_names_the_network_and_refusals_are_counted(plan):
+    log = Lines()
+    session = IdentifierSession(fast(network=""), log=log)
+    assert session.plan(plan, 7, 0.0, "tree7") == []  # nothing kept from before it
+    assert session.network == "tree7"
+    assert any(line.startswith("plan 7 (Multisine): 13 lines") for line in log.info_lines)
+    assert session.plan(plan, 7, 0.0, "other") == [] and session.network == "tree7"
+    # a plan that cannot even be made (f0 = 0) is refused while converting, the node goes on
+    assert session.plan(lambda: LogChirp(0.0, 1.0, 10.0, 1.0, DT), 8) == []
+    assert session.monitor.counters["rejected_plans"] == 1
+    assert session.last_error.startswith("excitation plan refused: ")
+    assert log.error_lines == [session.last_error]
+    named = IdentifierSession(fast(network="mine"))
+    named.plan(plan, 1, 0.0, "tree7")
+    assert named.network == "mine"
+    unplanned = IdentifierSession(fast(), unplanned=True)
+    assert unplanned.plan(plan, 1) == [] and unplanned.monitor.plan is None
+    assert unplanned.monitor.counters["ignored_plans"] == 1
+
+
+def test_chirp_signatures_are_on_the_measured_bands():
+    """The signatures are predicted on the lines the windows report (a chirp's band centres),
+    not on the plan's frequency range: the copy in the bag replay used the plan's list."""
+    chirp = LogChirp(0.2, 3.0, 200.0, 1.0, DT)
+    model = network_model(TREE)
+    session = IdentifierSession(fast(), model=model)
+    session.plan(chirp, 1)
+    bands = plan_lines(chirp, session.monitor.config.window_settings)
+    assert bands.size > 2
+    expected = model_signatures(model.compliance, bands, model.input_address,
+                                resolution="1/6", max_order="13/6", tie_ratio=0.8)
+    assert session.monitor.signatures == expected
+
+
+def test_skip_rule_and_latency(plan, blocks):
+    """Windows completed more than max_lag before the batch ends are skipped when newer ones
+    are ready; at most one period (hops windows) of current ones is fitted; each estimate's
+    latency is measured from the arrival of the block that completed its window."""
+    session = IdentifierSession(fast(hops=4))
+    session.plan(plan, 1)
+    for i, block in enumerate(blocks):
+        out = session.ingest(block, arrival=100.0 + i)  # one block a second
+        assert out is not None and out.rejected is None
+    queued = session.monitor.queued_windows
+    assert queued >= 4
+    ends = [w.end for w in session.monitor.windows]
+    arrivals = [session.arrivals[e] for e in ends]
+    now = arrivals[-1] + 0.5
+    # max_lag 1.6 s: the two newest windows are current (0.5 s, and 1.5 s or more if the two
+    # completed on different blocks) -> at least the newest, at most two fitted
+    current = sum(1 for t in arrivals if now - t <= 1.6)
+    out = session.estimate(now, max_lag=1.6)
+    assert len(out.estimates) == max(1, min(current, 4))
+    assert out.skipped == queued - len(out.estimates)
+    assert out.estimates[0].skipped_before == out.skipped
+    assert session.arrivals == {} and session.monitor.queued_windows == 0
+    assert session.estimate(now, 1.6) is None
+    # latency: from the arrival of the block that completed the window
+    session.arrivals[out.estimates[-1].window_end_index + 1] = now - 0.25
+    assert session.latency(out.estimates[-1], now) == pytest.approx(0.25, abs=1e-12)
+    assert session.max_latency == pytest.approx(0.25, abs=1e-12)
+    assert math.isnan(session.latency(out.estimates[-1], now))  # popped: counted once
+    assert session.fit_seconds > 0.0
+
+
+def test_offline_push_estimates_every_window(plan, blocks):
+    session = IdentifierSession(fast(hops=4))
+    session.plan(plan, 1)
+    estimates = [e for b in blocks for e in session.push(b).estimates]
+    assert len(estimates) >= 4
+    assert all(e.skipped_before == 0 for e in estimates)
+    assert session.newest_sample_time == pytest.approx(blocks[-1].first_index * DT
+                                                       + (BLOCK - 1) * DT, abs=1e-9)
+
+
+def test_early_blocks_are_replayed_after_the_plan(plan, blocks):
+    session = IdentifierSession(fast(hops=4))
+    for block in blocks:
+        out = session.ingest(block, arrival=1.0)
+        assert out.deferred
+    replayed = session.plan(plan, 1)
+    assert len(replayed) == len(blocks)
+    assert sum(len(r.estimates) for r in replayed) >= 4
+    measure_only = IdentifierSession(fast(hops=4), windows_only=True)
+    for block in blocks:
+        measure_only.ingest(block)
+    assert all(not r.estimates for r in measure_only.plan(plan, 1))
+    windows = measure_only.take_windows()
+    assert len(windows) == sum(len(r.estimates) for r in replayed)
+    assert measure_only.window_sample_time(windows[-1]) == pytest.approx(
+        (windows[-1].end - 1) * DT, abs=1e-9)
+
+
+def test_unplanned_refusal_is_reported_once():
+    log = Lines()
+    # a band above the Nyquist frequency of 0.05 s samples (62.8 rad/s) cannot be measured
+    session = IdentifierSession(fast(unplanned_band=(100.0, 200.0)), unplanned=True, log=log)
+    block = Block(0, DT, np.ones(BLOCK), np.ones(BLOCK), 0.0, 0, "sim")
+    assert session.ingest(block) is None
+    assert session.ingest(block) is None
+    assert session.last_error.startswith("unplanned mode refused: ")
+    assert log.error_lines == [session.last_error]
+
+
+def test_reconfigure_tunes_the_detector_and_keeps_its_state(plan, blocks):
+    session = IdentifierSession(fast(hops=4, baseline_estimates=2, network="n"))
+    session.plan(plan, 1)
+    for block in blocks:
+        session.push(block)
+    detector = session.monitor.detector
+    assert detector is not None
+    streak, last = list(detector.streak), detector.last
+    session.reconfigure(fast(hops=4, baseline_estimates=2, network="", dominant_threshold=0.3,
+                             mean_threshold=0.2, n_sigma=1.0, debounce=5, clear_ratio=0.25,
+                             magnitude_deadband_db=2.0))
+    assert session.monitor.detector is detector and session.network == "n"
+    assert (detector.dominant_threshold, detector.mean_threshold_floor, detector.n_sigma,
+            detector.debounce, detector.clear_ratio, detector.magnitude_deadband_db) == (
+        0.3, 0.2, 1.0, 5, 0.25, 2.0)
+    assert detector.streak == streak and detector.last is last
