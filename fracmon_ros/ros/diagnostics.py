@@ -3,11 +3,15 @@
 A :class:`DiagnosticsReporter` owns a 1 Hz wall-clock timer that calls the node's status
 functions and publishes one ``diagnostic_msgs/DiagnosticArray`` with a ``DiagnosticStatus`` each
 (level OK / WARN / ERROR / STALE, name ``"<namespace>/<node>: <what>"``, hardware_id, message,
-key-values).  :meth:`publish_now` publishes at once (e.g. when an alert is raised).
+key-values).  :meth:`publish_now` publishes at once (e.g. when an alert is raised).  The timer
+and a node's worker thread may both call it: one call runs at a time, so the status functions
+(whose state, e.g. what was already warned about once, changes as they report) never run
+concurrently.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -48,6 +52,8 @@ class DiagnosticsReporter:
         self.node = node
         self.hardware_id = hardware_id
         self._tasks: list[tuple[str, Callable[[], Status]]] = []
+        self._lock = threading.Lock()
+        """One report at a time (the timer and a worker thread both call :meth:`publish_now`)."""
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self._timer = node.create_timer(period, self.publish_now)
 
@@ -55,7 +61,12 @@ class DiagnosticsReporter:
         self._tasks.append((status_name(self.node, what), task))
 
     def publish_now(self) -> None:
-        """Publish every status now (a no-op once the node's context is shut down)."""
+        """Publish every status now (a no-op once the node's context is shut down); waits for a
+        report in progress on another thread."""
+        with self._lock:
+            self._publish()
+
+    def _publish(self) -> None:
         if not self.node.context.ok():
             return
         msg = DiagnosticArray()
