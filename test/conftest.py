@@ -8,6 +8,14 @@
   test is stopped (SIGINT, then SIGKILL).
 * ``run(argv, ...)`` — run a command to completion (``subprocess.CompletedProcess``, text).
 * ``HELPERS`` — directory of the helper scripts (``test/helpers``); ``PYTHON`` the interpreter.
+
+And the offline reference case the core tests share (import them: ``from conftest import TREE``):
+
+* ``TREE`` — the dissertation's coverage tree (7 layers, k = 2, b = 1);
+* ``tree_plan(lines, dt)`` — a multisine on ``lines`` with amplitudes inverse to the tree's gain;
+* ``tree_response(plan, total, damage, inject)`` — the tree's exact displacement under the plan's
+  force, damaged from sample ``inject`` on;
+* ``blocks_of(force, disp, dt, block)`` — those samples as the identifier's :class:`Block` s.
 """
 
 from __future__ import annotations
@@ -23,10 +31,55 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from fracmon_ros.core.networks.tree import TreeSpec
 
 HELPERS = Path(__file__).resolve().parent / "helpers"
 PYTHON = sys.executable
+
+TREE = TreeSpec(7, 2.0, 1.0)
+"""The reference case: the coverage tree of the dissertation (chapter 4)."""
+
+
+def tree_plan(lines, dt: float, tree: TreeSpec = TREE):
+    """A multisine on ``lines`` (rad/s) whose amplitudes are inverse to ``tree``'s gain."""
+    from fracmon_ros.core.measurement.excitation import design_multisine
+    from fracmon_ros.core.networks.tree import tree_compliance
+
+    return design_multisine(lines, dt, amplitudes="inverse_gain",
+                            gain=lambda w: tree_compliance(tree, w))
+
+
+def tree_response(plan, total: int, damage: Sequence[str] = (), inject: int | None = None,
+                  tree: TreeSpec = TREE) -> tuple[np.ndarray, np.ndarray]:
+    """(force, displacement) of ``tree`` over the first ``total`` samples of ``plan``; with
+    ``damage``, the tree is damaged from sample ``inject`` on (exact simulation)."""
+    from fracmon_ros.core.networks.tree import tree_network
+    from fracmon_ros.core.simulation.simulator import NetworkSimulator
+
+    force = plan.samples(0, total)
+    sim = NetworkSimulator(tree_network(tree), plan.sample_period)
+    if not damage:
+        return force, sim.step_block(force)
+    inject = total if inject is None else inject
+    disp = np.empty(total)
+    disp[:inject] = sim.step_block(force[:inject])
+    sim.set_network(tree_network(tree.with_damage(list(damage))))
+    disp[inject:] = sim.step_block(force[inject:])
+    return force, disp
+
+
+def blocks_of(force, disp, dt: float, block: int, start: int = 0, stop: int | None = None,
+              source: str = "network_sim") -> list:
+    """Samples ``start … stop`` as consecutive blocks of ``block`` samples (sequence numbers
+    from 0, stamps the sample times)."""
+    from fracmon_ros.core.online.block_guard import Block
+
+    stop = len(force) if stop is None else stop
+    return [Block(i, dt, force[i:i + block], disp[i:i + block], i * dt, seq, source)
+            for seq, i in enumerate(range(start, stop, block))]
 
 
 def _domain_id() -> str:

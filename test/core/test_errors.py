@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import blocks_of, tree_plan, tree_response
 
 import fracmon_ros.core.online.monitor as monitor_module
 from fracmon_ros.bagio.errors import BagError
@@ -16,14 +17,10 @@ from fracmon_ros.core.errors import (
     NumericalError,
 )
 from fracmon_ros.core.identification.fit import check_frequency_response, order_grid
-from fracmon_ros.core.measurement.excitation import design_multisine
 from fracmon_ros.core.networks.damage import parse_damage
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
-from fracmon_ros.core.online.monitor import Block, MonitorConfig, OrderMonitor
-from fracmon_ros.core.simulation.simulator import NetworkSimulator
+from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 from fracmon_ros.errors import UsageError
 
-TREE = TreeSpec(7, 2.0, 1.0)
 DT = 0.01
 BLOCK = 500
 
@@ -59,19 +56,14 @@ def test_core_raises_the_typed_errors():
 
 @pytest.fixture(scope="module")
 def plan():
-    targets = 10 ** (np.arange(16) / 8 - 0.5)
-    return design_multisine(targets, DT, amplitudes="inverse_gain",
-                            gain=lambda w: tree_compliance(TREE, w))
+    return tree_plan(10 ** (np.arange(16) / 8 - 0.5), DT)
 
 
 @pytest.fixture(scope="module")
 def blocks(plan):
     """Blocks of the healthy tree over 2.5 excitation periods (two one-period windows)."""
     total = (int(2.5 * plan.samples_per_period) // BLOCK) * BLOCK
-    force = plan.samples(0, total)
-    disp = NetworkSimulator(tree_network(TREE), DT).step_block(force)
-    return [Block(i, DT, force[i:i + BLOCK], disp[i:i + BLOCK], i * DT, seq, "test")
-            for seq, i in enumerate(range(0, total, BLOCK))]
+    return blocks_of(*tree_response(plan, total), DT, BLOCK, source="test")
 
 
 def _monitor(plan, **kw) -> OrderMonitor:

@@ -7,6 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import TREE
 
 from fracmon_ros.core.diagnosis.alerts import (
     KIND_DAMPING_INCREASE,
@@ -27,10 +28,9 @@ from fracmon_ros.core.diagnosis.detection import (
     severity_of,
 )
 from fracmon_ros.core.identification.fit import fit_fractional_model
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance
+from fracmon_ros.core.networks.tree import tree_compliance
 
 W = 10 ** (np.arange(25) / 10 - 0.8)
-TREE = TreeSpec(7, 2.0, 1.0)
 
 
 def _fit_estimate(damage=(), t=0.0):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import TREE
 from scipy import signal
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
@@ -13,10 +14,9 @@ from fracmon_ros.core.measurement.broadband import (
     estimate_welch_frf,
     select_lines,
 )
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.tree import tree_compliance, tree_network
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-TREE = TreeSpec(7, 2.0, 1.0)
 DT = 0.01
 SEGMENT = 8192  # Δω = 2π/(8192·0.01) ≈ 0.077 rad/s
 BAND = (10 ** -0.8, 10 ** 1.6)  # the tree's half-order band used by the offline monitor tests

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import TREE
 
 from fracmon_ros.core.measurement.excitation import (
     LogChirp,
@@ -104,7 +105,7 @@ def test_multisine_rms_and_line_spectrum() -> None:
 
 
 def test_inverse_gain_amplitudes_flatten_the_output() -> None:
-    spec = TreeSpec(7, 2.0, 1.0)
+    spec = TREE
     at_targets = design_multisine(TARGETS, DT, period=154.7, amplitudes="inverse_gain",
                                   gain=np.abs(tree_compliance(spec, TARGETS)))
     prod = at_targets.amplitudes * np.abs(tree_compliance(spec, TARGETS))

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import TREE
 
 from fracmon_ros.core.measurement.excitation import (
     LogChirp,
@@ -22,11 +23,10 @@ from fracmon_ros.core.measurement.frf import (
     estimate_multisine_frf,
     hold_response,
 )
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.tree import tree_compliance, tree_network
 from fracmon_ros.core.simulation.simulator import simulate
 
 TARGETS = 10.0 ** (np.arange(-8, 17) / 10)  # 25 targets 10^-0.8 … 10^1.6 rad/s
-TREE = TreeSpec(7, 2.0, 1.0)
 
 
 def _tree_gain(w: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 from fracmon_ros.core.online.block_guard import Block, BlockGuard, GuardLimits
-from fracmon_ros.core.online.monitor import MonitorConfig
+from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 
 N = 10
 
@@ -77,6 +77,13 @@ def test_no_amplitude_limit_when_switched_off():
         assert guard.admit(_force(k * N, value=1e300 if k == 15 else 1.0)).rejected is None
 
 
-def test_monitor_config_carries_the_guard_limits():
-    assert MonitorConfig().clock_restart_blocks == GuardLimits().clock_restart_blocks
-    assert isinstance(MonitorConfig(), GuardLimits)
+def test_the_monitor_checks_blocks_with_its_config_limits():
+    """The monitor's block checks use its configuration's limits, also after a reconfigure
+    (the node's parameters reach the guard)."""
+    monitor = OrderMonitor(MonitorConfig(max_block_samples=N - 1))
+    block = Block(0, 0.01, np.ones(N), np.ones(N), 0.0, 0, "sim")
+    assert monitor.ingest(block).rejected == "too_long"
+    monitor.reconfigure(MonitorConfig(max_block_samples=N))
+    assert monitor.guard.limits.max_block_samples == N
+    assert monitor.ingest(block).rejected != "too_long"
+    assert monitor.counters["rejected_too_long"] == 1

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import TREE, blocks_of, tree_plan, tree_response
 
 from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
 from fracmon_ros.core.measurement.excitation import design_multisine
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.tree import tree_network
 from fracmon_ros.core.online.monitor import Block, MonitorConfig, OrderMonitor
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-TREE = TreeSpec(7, 2.0, 1.0)
 TARGETS = 10 ** (np.arange(25) / 10 - 0.8)
 DT = 0.01
 BLOCK = 500
@@ -26,20 +26,9 @@ def fast(**kw) -> MonitorConfig:
     return MonitorConfig(bootstrap_samples=0, auto_band=False, **kw)
 
 
-def _simulate(plan, damage, total, inject):
-    force = plan.samples(0, total)
-    sim = NetworkSimulator(tree_network(TREE), DT)
-    out = np.empty(total)
-    out[:inject] = sim.step_block(force[:inject])
-    sim.set_network(tree_network(TREE.with_damage(damage)))
-    out[inject:] = sim.step_block(force[inject:])
-    return out
-
-
 @pytest.fixture(scope="module")
 def plan():
-    return design_multisine(TARGETS, DT, amplitudes="inverse_gain",
-                            gain=lambda w: tree_compliance(TREE, w))
+    return tree_plan(TARGETS, DT)
 
 
 @pytest.fixture(scope="module")
@@ -49,17 +38,13 @@ def healthy_run(plan):
     n = plan.samples_per_period
     total = (int(5.5 * n) // BLOCK) * BLOCK
     inject = (int(INJECT_PERIODS * n) // BLOCK) * BLOCK
-    force = plan.samples(0, total)
-    sim = NetworkSimulator(tree_network(TREE), DT)
-    healthy = sim.step_block(force)
-    damaged = _simulate(plan, ["spring:1:1=0.1"], total, inject)
+    force, healthy = tree_response(plan, total)
+    _, damaged = tree_response(plan, total, ["spring:1:1=0.1"], inject)
     return force, healthy, damaged, inject
 
 
 def _blocks(force, disp, start=0, stop=None, source="network_sim"):
-    stop = force.size if stop is None else stop
-    for seq, i in enumerate(range(start, stop, BLOCK)):
-        yield Block(i, DT, force[i:i + BLOCK], disp[i:i + BLOCK], i * DT, seq, source)
+    return iter(blocks_of(force, disp, DT, BLOCK, start, stop, source))
 
 
 def _run(monitor, blocks):
@@ -146,7 +131,7 @@ def test_damper_alert_localised(plan, healthy_run):
     """The first damper at 10 %: a damping loss, localised to damper:1:1 (without bootstrap
     the threshold detector alone detects it; the localisation needs no intervals)."""
     force, _, _, inject = healthy_run
-    damaged = _simulate(plan, ["damper:1:1=0.1"], force.size, inject)
+    _, damaged = tree_response(plan, force.size, ["damper:1:1=0.1"], inject)
     monitor = OrderMonitor(fast(network="tree7", network_spec=TREE))
     monitor.set_plan(plan, 1)
     estimates, alerts, _ = _run(monitor, _blocks(force, damaged))

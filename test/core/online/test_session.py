@@ -7,17 +7,15 @@ import math
 
 import numpy as np
 import pytest
+from conftest import TREE, blocks_of, tree_plan, tree_response
 
 from fracmon_ros.core.diagnosis.detection import model_signatures
-from fracmon_ros.core.measurement.excitation import LogChirp, design_multisine
+from fracmon_ros.core.measurement.excitation import LogChirp
 from fracmon_ros.core.networks.model import network_model
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
 from fracmon_ros.core.online.monitor import Block, MonitorConfig
 from fracmon_ros.core.online.session import IdentifierSession
 from fracmon_ros.core.online.windows import plan_lines
-from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
-TREE = TreeSpec(7, 2.0, 1.0)
 DT = 0.05
 BLOCK = 250
 
@@ -43,18 +41,14 @@ def fast(**kw) -> MonitorConfig:
 
 @pytest.fixture(scope="module")
 def plan():
-    return design_multisine(10 ** (np.arange(13) / 6 - 0.8), DT, amplitudes="inverse_gain",
-                            gain=lambda w: tree_compliance(TREE, w))
+    return tree_plan(10 ** (np.arange(13) / 6 - 0.8), DT)
 
 
 @pytest.fixture(scope="module")
 def blocks(plan):
     """Two periods of the healthy tree's response, in blocks."""
     total = (2 * plan.samples_per_period // BLOCK) * BLOCK
-    force = plan.samples(0, total)
-    disp = NetworkSimulator(tree_network(TREE), DT).step_block(force)
-    return [Block(i, DT, force[i:i + BLOCK], disp[i:i + BLOCK], i * DT, seq, "sim")
-            for seq, i in enumerate(range(0, total, BLOCK))]
+    return blocks_of(*tree_response(plan, total), DT, BLOCK, source="sim")
 
 
 def test_plan_names_the_network_and_refusals_are_counted(plan):

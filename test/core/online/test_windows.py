@@ -9,17 +9,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import TREE
 
 from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
-from fracmon_ros.core.networks.tree import TreeSpec, tree_compliance, tree_network
+from fracmon_ros.core.networks.tree import tree_compliance, tree_network
 from fracmon_ros.core.online.monitor import MonitorConfig, OrderMonitor
 from fracmon_ros.core.online.windows import BroadbandWindows, SweepWindows
 from fracmon_ros.testing.scenario import run_scenario
 
 pytestmark = pytest.mark.slow  # each case simulates and fits 40–80 min of sample time (2 s)
 
-TREE = TreeSpec(7, 2.0, 1.0)
 DT = 0.01
 BLOCK = 1000
 LINES = 10 ** (np.arange(13) / 5 - 0.8)  # 0.16 … 40 rad/s, 0.2 decade apart

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from conftest import TREE
 from scipy.integrate import solve_ivp
 
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance, ladder_network
@@ -548,7 +549,7 @@ def test_base_motion_of_a_one_layer_tree_matches_its_ode() -> None:
 
 
 def test_base_motion_frequency_response_of_a_massless_tree() -> None:
-    spec = TreeSpec(7, 2.0, 1.0)
+    spec = TREE
     net = rewire_ground(tree_network(spec), 1.0)
     ss = network_state_space(net, outputs=[net.n_nodes - 1], drive="acceleration")
     w = 0.7
