@@ -12,7 +12,8 @@ at a block after a gap.
 
 **Bounded lag.**  :meth:`OrderMonitor.push` = :meth:`~OrderMonitor.ingest` (checks, streaming
 FRF: cheap, linear in the samples) + :meth:`~OrderMonitor.estimate` (the fit and its
-uncertainty: ~0.1–0.5 s per window).  A consumer that cannot keep up ingests every block and
+uncertainty: the expensive part; its CPU time per estimate is measured in BENCHMARKS.md).
+A consumer that cannot keep up ingests every block and
 then estimates only the newest completed window (``estimate(keep=1)``): the older queued windows
 are *skipped* (counted in ``skipped_windows``; each estimate says how many were skipped just
 before it), so the lag from the newest block to its estimate stays one fit, whatever the load.
@@ -54,10 +55,10 @@ once per plan
   kind, in place of the order/magnitude classification, which fails on a window that straddles
   the change and for mild damage (``classification_source`` says which one named it).
 
-The bootstrap costs ~0.35 s per estimate on the tree's 25 lines (100 replicates; ~1.5 s on the
-ladder's 16 lines, whose refits converge slowly), the automatic band ~4 s once: at 100× real
-time the identifier then lags behind the stream (the queue on ``/diagnostics`` shows it) — the
-sample-time results are the same, only later in wall time.
+The bootstrap is most of an estimate's cost (more on the ladder, whose refits converge slowly),
+the automatic band a one-off search of some forty fits: when the stream runs faster than the
+estimates, the identifier lags behind it (the queue on ``/diagnostics`` shows it) — the
+sample-time results are the same, only later in wall time.  Measured figures: BENCHMARKS.md.
 """
 
 from __future__ import annotations
