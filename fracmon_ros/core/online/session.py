@@ -227,7 +227,8 @@ class IdentifierSession:
     # -- estimates ------------------------------------------------------------------------------
     def estimate(self, now: float, max_lag: float) -> PushResult | None:
         """After a batch of blocks: fit the current windows (the skip rule of the module
-        docstring); None when none is queued."""
+        docstring); None when none is queued.  The arrival times of the estimated windows are
+        kept for :meth:`latency`, those of the skipped ones dropped."""
         monitor = self.monitor
         if not monitor.queued_windows:
             return None
@@ -237,12 +238,13 @@ class IdentifierSession:
         current = sum(1 for t in self.arrivals.values() if now - t <= max_lag)
         keep = max(1, min(current, monitor.config.hops))
         out = monitor.estimate(keep=keep)
-        self._forget_unqueued()
+        self._forget_unqueued({e.window_end_index + 1 for e in out.estimates})
         return out
 
-    def _forget_unqueued(self) -> None:
-        """Drop the arrival times of windows no longer queued (estimated or skipped)."""
-        queued = {w.end for w in self.monitor.windows}
+    def _forget_unqueued(self, keep: set[int] = frozenset()) -> None:
+        """Drop the arrival times of windows no longer queued (estimated or skipped), but those
+        of the window ends in ``keep``."""
+        queued = {w.end for w in self.monitor.windows} | keep
         self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
 
     def latency(self, result: EstimateResult, now: float) -> float:

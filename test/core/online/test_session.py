@@ -106,13 +106,18 @@ def test_skip_rule_and_latency(plan, blocks):
     assert len(out.estimates) == max(1, min(current, 4))
     assert out.skipped == queued - len(out.estimates)
     assert out.estimates[0].skipped_before == out.skipped
-    assert session.arrivals == {} and session.monitor.queued_windows == 0
+    assert session.monitor.queued_windows == 0
+    # latency at publication: from the arrival of the block that completed the window
+    published = now + 2.0
+    for e in out.estimates:
+        expected = published - arrivals[ends.index(e.window_end_index + 1)]
+        assert session.latency(e, published) == pytest.approx(expected, abs=1e-12)
+    assert session.max_latency == pytest.approx(published - arrivals[-len(out.estimates)],
+                                                abs=1e-12)
+    assert len(session.latencies) == len(out.estimates)
+    assert session.arrivals == {}  # the skipped windows' arrivals are gone too
+    assert math.isnan(session.latency(out.estimates[-1], published))  # counted once
     assert session.estimate(now, 1.6) is None
-    # latency: from the arrival of the block that completed the window
-    session.arrivals[out.estimates[-1].window_end_index + 1] = now - 0.25
-    assert session.latency(out.estimates[-1], now) == pytest.approx(0.25, abs=1e-12)
-    assert session.max_latency == pytest.approx(0.25, abs=1e-12)
-    assert math.isnan(session.latency(out.estimates[-1], now))  # popped: counted once
     assert session.fit_seconds > 0.0
 
 
