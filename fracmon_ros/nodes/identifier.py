@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
 
-from fracmon_ros.core.diagnosis.detection import Baseline
+from fracmon_ros.core.diagnosis.baseline import Baseline
 from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.fit import order_grid
 from fracmon_ros.core.online.monitor import MonitorConfig

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
 if TYPE_CHECKING:
-    from fracmon_ros.core.diagnosis.detection import Assessment, Baseline
+    from fracmon_ros.core.diagnosis.baseline import Baseline
+    from fracmon_ros.core.diagnosis.detection import Assessment
     from fracmon_ros.core.diagnosis.localization import Localization
     from fracmon_ros.core.identification.uncertainty import ShiftDecision
 

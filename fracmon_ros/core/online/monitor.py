@@ -72,13 +72,11 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from fracmon_ros.core.diagnosis.alerts import Alert, make_alert
+from fracmon_ros.core.diagnosis.baseline import Baseline, BaselineLearner, Estimate
 from fracmon_ros.core.diagnosis.detection import (
     Assessment,
-    Baseline,
-    BaselineLearner,
     DamageDetector,
     DetectorUpdate,
-    Estimate,
     Signature,
     classify_localization,
 )

@@ -38,7 +38,8 @@ from typing import Protocol
 import numpy as np
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
-from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
+from fracmon_ros.core.diagnosis.baseline import Baseline
+from fracmon_ros.core.diagnosis.detection import model_signatures
 from fracmon_ros.core.errors import FracmonError
 from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.networks.model import NetworkModel

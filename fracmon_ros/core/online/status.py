@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES, LEVEL_OK, LEVEL_WARN, Alert
-from fracmon_ros.core.diagnosis.detection import Assessment, Baseline
+from fracmon_ros.core.diagnosis.baseline import Baseline
+from fracmon_ros.core.diagnosis.detection import Assessment
 from fracmon_ros.core.diagnosis.localization import Localization
 from fracmon_ros.core.online.block_guard import REJECT_REASONS
 from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor

@@ -18,13 +18,8 @@ from fracmon_ros.core.diagnosis.alerts import (
     alert_text,
     make_alert,
 )
-from fracmon_ros.core.diagnosis.detection import (
-    Assessment,
-    Baseline,
-    DamageDetector,
-    Estimate,
-    classify_localization,
-)
+from fracmon_ros.core.diagnosis.baseline import Baseline, Estimate
+from fracmon_ros.core.diagnosis.detection import Assessment, DamageDetector, classify_localization
 from fracmon_ros.core.diagnosis.localization import Candidate, Identifiability, Localization
 
 BASE = Baseline(0.5, 0.0, 0.497, 0.001, 0.4, np.zeros(0), np.zeros(0), np.zeros(0), 3)

@@ -18,15 +18,13 @@ from fracmon_ros.core.diagnosis.alerts import (
     LEVEL_ERROR,
     LEVEL_OK,
 )
-from fracmon_ros.core.diagnosis.detection import (
+from fracmon_ros.core.diagnosis.baseline import (
     Baseline,
     BaselineLearner,
-    DamageDetector,
     Estimate,
-    classify_damage,
     magnitude_shift_db,
-    severity_of,
 )
+from fracmon_ros.core.diagnosis.detection import DamageDetector, classify_damage, severity_of
 from fracmon_ros.core.identification.fit import fit_fractional_model
 from fracmon_ros.core.networks.tree import tree_compliance
 

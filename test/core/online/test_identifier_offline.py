@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from conftest import TREE, blocks_of, tree_plan, tree_response
 
-from fracmon_ros.core.diagnosis.detection import Baseline, model_signatures
+from fracmon_ros.core.diagnosis.baseline import Baseline
+from fracmon_ros.core.diagnosis.detection import model_signatures
 from fracmon_ros.core.measurement.excitation import design_multisine
 from fracmon_ros.core.networks.ladder import LadderSpec, ladder_compliance
 from fracmon_ros.core.networks.tree import tree_network
@@ -296,7 +297,8 @@ def test_ladder_signatures_name_spring_loss():
     sigs = model_signatures(lambda x, d: ladder_compliance(spec.with_damage(d), x), w, "1")
     by_kind = {s.kind: s for s in sigs}
     assert by_kind[1].order_shift < 0 < by_kind[1].magnitude_shift_db  # stiffness loss
-    from fracmon_ros.core.diagnosis.detection import DamageDetector, Estimate
+    from fracmon_ros.core.diagnosis.baseline import Estimate
+    from fracmon_ros.core.diagnosis.detection import DamageDetector
     from fracmon_ros.core.identification.fit import fit_fractional_model
 
     est = [Estimate.from_fit(fit_fractional_model(w, ladder_compliance(
