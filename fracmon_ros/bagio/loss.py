@@ -13,7 +13,9 @@ rosbag2 has no loss field, so the recorder counts for itself, from what arrives:
   received messages of one publisher are ``lost_messages``;
 * **middleware events**: the DDS *sample lost* count (``dds_lost``), when the RMW supports it.
 
-Tracking is per publisher (its GID), so two producers on one topic do not look like gaps.
+Tracking is per publisher (its GID), so two producers on one topic do not look like gaps; the
+report gives each topic's ``publishers`` count and, when there were several, ``per_publisher``
+counts (labelled with the node name the recorder learnt from the graph, else the GID).
 """
 
 from __future__ import annotations
@@ -97,10 +99,15 @@ class TopicLoss:
 
 @dataclass
 class _Stream:
-    """One publisher's expected next sequence number (and sample index)."""
+    """One publisher's expected next sequence number (and sample index), and its counts."""
 
     next_sequence: int
     next_index: int = 0
+    received: int = 0
+    lost_messages: int = 0
+    lost_samples: int = 0
+    before_start: int = 0
+    before_start_samples: int = 0
 
 
 @dataclass
@@ -115,6 +122,8 @@ class LossTracker:
 
     def __init__(self) -> None:
         self._topics: dict[str, _Topic] = {}
+        self.labels: dict[bytes, str] = {}
+        """Publisher GID -> name (node) used in the per-publisher report."""
 
     def add_topic(self, name: str, typename: str) -> None:
         """Start tracking ``name``; sample-block topics are tracked by their payload."""
@@ -136,6 +145,8 @@ class LossTracker:
             self._advance(topic, publisher, sequence, first, samples)
         elif publication_sequence:
             self._advance(topic, publisher, publication_sequence, None, 0)
+        if publisher in topic.streams:
+            topic.streams[publisher].received += 1
         return None
 
     @staticmethod
@@ -144,17 +155,20 @@ class LossTracker:
         loss = topic.loss
         stream = topic.streams.get(publisher)
         if stream is None:
+            stream = topic.streams[publisher] = _Stream(sequence + 1, (first or 0) + samples)
             if first is not None:  # block sequences count from 0 at the producer's start
                 loss.before_start += sequence
                 loss.before_start_samples += first
-            topic.streams[publisher] = _Stream(sequence + 1, (first or 0) + samples)
+                stream.before_start, stream.before_start_samples = sequence, first
             return
         if sequence < stream.next_sequence:
             loss.restarts += 1
         else:
             loss.lost_messages += sequence - stream.next_sequence
+            stream.lost_messages += sequence - stream.next_sequence
             if first is not None and first > stream.next_index:
                 loss.lost_samples += first - stream.next_index
+                stream.lost_samples += first - stream.next_index
         stream.next_sequence = sequence + 1
         if first is not None:
             stream.next_index = first + samples
@@ -177,10 +191,32 @@ class LossTracker:
         """Topics with anything missing."""
         return {name: t.loss for name, t in self._topics.items() if t.loss.anything_missing}
 
-    def report(self) -> dict[str, dict[str, int]]:
-        """Per topic: every count, plus ``lost`` (see :attr:`TopicLoss.lost`)."""
-        return {name: {**asdict(t.loss), "lost": t.loss.lost}
-                for name, t in sorted(self._topics.items())}
+    def publishers(self, name: str) -> int:
+        """Publishers heard on ``name``."""
+        return len(self._topics[name].streams)
+
+    def next_indices(self, name: str) -> dict[str, int]:
+        """Per publisher of the block topic ``name``: the sample index after its last block
+        received."""
+        return {self._label(gid): s.next_index for gid, s in self._topics[name].streams.items()}
+
+    def _label(self, gid: bytes) -> str:
+        return self.labels.get(gid) or (gid.hex() if gid else "(unknown)")
+
+    def report(self) -> dict[str, dict[str, object]]:
+        """Per topic: every count, plus ``lost`` (see :attr:`TopicLoss.lost`), ``publishers``
+        and, with several, ``per_publisher`` counts."""
+        out: dict[str, dict[str, object]] = {}
+        for name, t in sorted(self._topics.items()):
+            entry: dict[str, object] = {**asdict(t.loss), "lost": t.loss.lost,
+                                        "publishers": len(t.streams)}
+            if len(t.streams) > 1:
+                entry["per_publisher"] = {
+                    self._label(gid): {k: v for k, v in asdict(s).items()
+                                       if k not in ("next_sequence", "next_index")}
+                    for gid, s in t.streams.items()}
+            out[name] = entry
+        return out
 
     def to_json(self) -> str:
         """:meth:`report` as compact JSON (the bag's ``fracmon.loss`` custom data)."""

@@ -13,21 +13,28 @@ accepted too (its channels carry the QoS metadata rosbag2 writes).
 from __future__ import annotations
 
 import struct
+import zlib
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-import yaml
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.reader import SeekingReader
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores
 from rosbags.typesys.base import TypesysError
 
+from ..limits import (
+    MCAP_MAX_RECORD_BYTES,
+    Deadline,
+    check_size,
+    decompressed_pieces,
+    load_yaml,
+)
 from .errors import BagError
 from .typedefs import TypeDefinitions
 
@@ -63,6 +70,24 @@ class McapScan:
     good_until: int
     """Byte offset after the last complete record."""
     problem: str | None = None
+    refused: str | None = None
+    """A record beyond a limit of :mod:`fracmon_ros.limits` (the scan stopped before it)."""
+    bad_chunks: tuple[tuple[int, str], ...] = ()
+    """(offset, why) of every chunk whose content does not match its header (a compression
+    bomb, a lying uncompressed size, a bad CRC, corrupt data): never handed to a reader."""
+
+    @property
+    def usable(self) -> bool:
+        """Complete and every record within the limits and consistent."""
+        return self.complete and self.refused is None and not self.bad_chunks
+
+    def describe_refusal(self) -> str:
+        """One line: the first limit or inconsistency found."""
+        if self.refused is not None:
+            return self.refused
+        offset, why = self.bad_chunks[0]
+        more = f" ({len(self.bad_chunks) - 1} more such chunks)" if len(self.bad_chunks) > 1 else ""
+        return f"{self.path}: chunk at byte {offset}: {why}{more}"
 
     def describe_problem(self, bag: Path) -> str:
         """One line for the user: what is wrong and what can be done."""
@@ -129,7 +154,15 @@ class BagSummary:
 def scan_mcap(path: Path | str) -> McapScan:
     """Walk the top-level records of an MCAP file and report where (if at all) it is damaged.
 
-    Raises :class:`BagError` when the file is missing, unreadable or not MCAP at all.
+    Every record must fit in the file and within :data:`~fracmon_ros.limits.MCAP_MAX_RECORD_BYTES`
+    (else :attr:`McapScan.refused`, and the scan stops there); every chunk is decompressed in
+    pieces against its declared size and CRC (:func:`_check_chunk`; else it is listed in
+    :attr:`McapScan.bad_chunks`), so that a reader that decompresses chunks whole (rosbags,
+    mcap) is only ever given chunks of known, bounded size. The pass ends after
+    :data:`~fracmon_ros.limits.READ_SECONDS`.
+
+    Raises :class:`BagError` when the file is missing, unreadable, not MCAP at all, or the scan
+    runs out of time.
     """
     path = Path(path)
     try:
@@ -137,16 +170,25 @@ def scan_mcap(path: Path | str) -> McapScan:
         handle = path.open("rb")
     except OSError as exc:
         raise BagError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    deadline = Deadline(path, error=BagError)
+    bad: list[tuple[int, str]] = []
     with handle:
         head = handle.read(len(MCAP_MAGIC))
         if head != MCAP_MAGIC:
             what = "empty" if not head else f"starts with {head[:8]!r}"
             raise BagError(f"{path}: not an MCAP file ({what}, expected the MCAP magic)")
         offset, records, chunks = len(MCAP_MAGIC), 0, 0
+
+        def result(complete: bool, until: int, problem: str | None = None,
+                   refused: str | None = None) -> McapScan:
+            return McapScan(path, size, records, chunks, complete, until, problem, refused,
+                            tuple(bad))
+
         while offset < size:
+            deadline.check()
             if offset + 9 > size:
-                return McapScan(path, size, records, chunks, False, offset,
-                                f"file ends inside a record header at byte {offset} of {size}")
+                return result(False, offset,
+                              f"file ends inside a record header at byte {offset} of {size}")
             handle.seek(offset)
             opcode, length = struct.unpack("<BQ", handle.read(9))
             name = _OPCODES.get(opcode, f"unknown (opcode 0x{opcode:02x})")
@@ -155,7 +197,16 @@ def scan_mcap(path: Path | str) -> McapScan:
                 problem = (f"file ends inside a {name} record at byte {offset} "
                            f"({length} bytes long, {present} present)"
                            if opcode != 0 else f"invalid record (opcode 0x00) at byte {offset}")
-                return McapScan(path, size, records, chunks, False, offset, problem)
+                return result(False, offset, problem)
+            try:
+                check_size(f"{path}: {name} record at byte {offset}", length,
+                           MCAP_MAX_RECORD_BYTES, "record", BagError)
+            except BagError as exc:
+                return result(False, offset, refused=str(exc))
+            if opcode == 0x06:
+                why = _check_chunk(handle, length, f"{path}: chunk at byte {offset}", deadline)
+                if why is not None:
+                    bad.append((offset, why))
             records += 1
             chunks += opcode == 0x06
             offset += 9 + length
@@ -163,23 +214,55 @@ def scan_mcap(path: Path | str) -> McapScan:
                 handle.seek(offset)
                 tail = handle.read(len(MCAP_MAGIC) + 1)
                 if tail != MCAP_MAGIC:
-                    return McapScan(path, size, records, chunks, False, offset,
-                                    f"no closing magic after the footer at byte {offset}")
-                return McapScan(path, size, records, chunks, True, offset + len(MCAP_MAGIC))
-        return McapScan(path, size, records, chunks, False, offset,
-                        f"file ends after {records} complete records (byte {size}) without a "
-                        "footer")
+                    return result(False, offset,
+                                  f"no closing magic after the footer at byte {offset}")
+                return result(True, offset + len(MCAP_MAGIC))
+        return result(False, offset, f"file ends after {records} complete records (byte {size}) "
+                      "without a footer")
+
+
+_CHUNK_HEAD = struct.Struct("<QQQII")
+"""Chunk record fields up to the compression name: start and end time, uncompressed size,
+uncompressed CRC, length of the compression name."""
+
+
+def chunk_fields(record: bytes) -> tuple[int, int, str, int]:
+    """(uncompressed size, CRC, compression, offset of the compressed records) of the body of
+    a chunk record; raises ``ValueError`` when its lengths do not add up to the record's."""
+    if len(record) < _CHUNK_HEAD.size + 8:
+        raise ValueError("chunk record shorter than its header")
+    _, _, declared, crc, name_len = _CHUNK_HEAD.unpack_from(record)
+    start = _CHUNK_HEAD.size + name_len
+    if start + 8 > len(record):
+        raise ValueError(f"compression name of {name_len} bytes beyond the record")
+    compression = record[_CHUNK_HEAD.size:start].decode("ascii", "replace")
+    (records_len,) = struct.unpack_from("<Q", record, start)
+    if start + 8 + records_len != len(record):
+        raise ValueError(f"records length {records_len} does not match the record "
+                         f"({len(record) - start - 8} bytes)")
+    return declared, crc, compression, start + 8
+
+
+def _check_chunk(handle, length: int, where: str, deadline: Deadline) -> str | None:
+    """Why the chunk record of ``length`` bytes at the handle's position is unusable, or None:
+    decompressed in pieces (:func:`~fracmon_ros.limits.decompressed_pieces`), never more than
+    its declared size, CRC checked when one is given."""
+    record = handle.read(length)
+    try:
+        declared, crc, compression, start = chunk_fields(record)
+        actual = 0
+        for piece in decompressed_pieces(memoryview(record)[start:], compression, declared,
+                                         where, BagError, deadline):
+            actual = zlib.crc32(piece, actual)
+    except ValueError as exc:  # BagError is one
+        return str(exc).removeprefix(f"{where}: ")
+    if crc and actual != crc:
+        return f"CRC {actual:#010x} of the uncompressed records, header says {crc:#010x}"
+    return None
 
 
 def _load_metadata(meta: Path) -> dict[str, Any]:
-    try:
-        text = meta.read_text("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BagError(f"{meta}: cannot read: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise BagError(f"{meta}: not valid YAML: {' '.join(str(exc).split())}") from None
+    data = load_yaml(meta, BagError)
     info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
     if not isinstance(info, dict):
         raise BagError(f"{meta}: not rosbag2 metadata (no 'rosbag2_bagfile_information')")
@@ -219,7 +302,7 @@ def _mcap_schemas(path: Path) -> tuple[dict[str, tuple[str, str]], dict[str, int
     summary of a complete MCAP file."""
     try:
         with path.open("rb") as handle:
-            summary = make_reader(handle).get_summary()
+            summary = SeekingReader(handle, record_size_limit=MCAP_MAX_RECORD_BYTES).get_summary()
     except (McapError, OSError, struct.error, ValueError) as exc:
         raise BagError(f"{path}: unreadable MCAP summary: {exc}") from None
     if summary is None:
@@ -267,8 +350,10 @@ def _inspect(path: Path) -> tuple[BagSummary, Reader]:
     if storage == "mcap":
         for file in files:
             scan = scan_mcap(file)
-            if not scan.complete:
+            if scan.refused is None and not scan.complete:
                 raise BagError(scan.describe_problem(bag))
+            if not scan.usable:
+                raise BagError(scan.describe_refusal())
             file_schemas, file_counts = _mcap_schemas(file)
             schemas.update(file_schemas)
             for topic, count in file_counts.items():
@@ -315,6 +400,9 @@ def _inspect(path: Path) -> tuple[BagSummary, Reader]:
     custom = {str(k): str(v) for k, v in ((info or {}).get("custom_data") or {}).items()}
     if custom.get("fracmon.state") == "recording":
         problems.append("metadata.yaml is provisional (written while recording)")
+    elif custom.get("fracmon.state") == "write failed":
+        problems.append("the recording stopped at a failed write: "
+                        f"{custom.get('fracmon.write_failure', '(no record)')}")
     if total:
         end = end - 1  # rosbags reports the end as one past the last message
     summary = BagSummary(

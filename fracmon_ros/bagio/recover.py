@@ -3,6 +3,12 @@
 Every complete top-level record before the damage is kept: schemas, channels (with their
 ``offered_qos_profiles`` metadata) and the messages of every complete chunk, in file order.
 The result is a fresh rosbag2 directory (MCAP, ``metadata.yaml``) written by rosbags.
+
+Hostile content is skipped, never trusted: a chunk that inflates beyond its declared size, lies
+about it, fails its CRC or does not decompress (:func:`~fracmon_ros.bagio.reader.scan_mcap`)
+is left out and named in the report; records are decompressed in bounded pieces
+(:mod:`fracmon_ros.limits`) and parsed one top-level record at a time, so a damaged chunk loses
+only its own messages. Every failure is a :class:`BagError` of one line.
 """
 
 from __future__ import annotations
@@ -11,20 +17,21 @@ import io
 import shutil
 import struct
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, McapRecord, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores
 from rosbags.typesys.base import TypesysError
 
+from ..limits import MCAP_MAX_RECORD_BYTES, Deadline, decompressed_pieces, load_yaml
 from .errors import BagError
-from .reader import scan_mcap
+from .reader import McapScan, chunk_fields, scan_mcap
 from .typedefs import TypeDefinitions
 
 __all__ = ["RecoveryReport", "recover_bag"]
@@ -46,23 +53,6 @@ class RecoveryReport:
         return sum(self.counts.values())
 
 
-class _Prefix(io.RawIOBase):
-    """The first ``limit`` bytes of a binary file, as a stream."""
-
-    def __init__(self, handle: io.BufferedReader, limit: int) -> None:
-        self._handle, self._left = handle, limit
-
-    def readable(self) -> bool:
-        return True
-
-    def readinto(self, buffer: memoryview) -> int:  # type: ignore[override]
-        size = min(len(buffer), self._left)
-        data = self._handle.read(size)
-        buffer[: len(data)] = data
-        self._left -= len(data)
-        return len(data)
-
-
 def _source_files(path: Path) -> tuple[list[Path], dict[str, str]]:
     """Storage files of ``path`` and the type hashes its (possibly provisional) metadata lists."""
     if path.is_file():
@@ -74,13 +64,13 @@ def _source_files(path: Path) -> tuple[list[Path], dict[str, str]]:
     files: list[Path] = []
     if meta.is_file():
         try:
-            info = yaml.safe_load(meta.read_text("utf-8"))["rosbag2_bagfile_information"]
+            info = load_yaml(meta, BagError)["rosbag2_bagfile_information"]
             files = [path / Path(str(p)).name for p in info.get("relative_file_paths", [])]
             for entry in info.get("topics_with_message_count", []):
                 topic = entry["topic_metadata"]
                 if topic.get("type_description_hash"):
                     hashes[topic["type"]] = topic["type_description_hash"]
-        except (yaml.YAMLError, OSError, KeyError, TypeError, AttributeError):
+        except (BagError, KeyError, TypeError, AttributeError):
             files = []  # unusable metadata: fall back to the files present
     files = [f for f in files if f.is_file()] or sorted(path.glob("*.mcap"))
     if not files:
@@ -166,34 +156,42 @@ def _recover_into(path: Path, files: list[Path], hashes: dict[str, str],
             scan = scan_mcap(file)
             if not scan.complete:
                 report.damaged.append(f"{file}: {scan.problem}")
+            if scan.refused is not None:
+                report.damaged.append(f"{file}: {scan.refused}")
+            report.damaged.extend(f"{file}: chunk at byte {offset} left out: {why}"
+                                  for offset, why in scan.bad_chunks)
             schemas: dict[int, Schema] = {}
             connections = {}
-            with file.open("rb") as handle:
-                stream = io.BufferedReader(_Prefix(handle, scan.good_until))
-                records = StreamReader(stream, skip_magic=False).records
-                try:
-                    for record in records:
-                        if isinstance(record, Schema):
-                            schemas[record.id] = record
-                        elif isinstance(record, Channel):
-                            schema = schemas.get(record.schema_id)
-                            name = schema.name if schema else ""
-                            text = schema.data.decode("utf-8", "replace") if schema else ""
-                            qos = parse_qos(record.metadata.get("offered_qos_profiles", ""))
-                            key = (record.topic, name)
-                            existing = next((c for c in writer.connections
-                                             if (c.topic, c.msgtype) == key), None)
-                            connections[record.id] = existing or writer.add_connection(
-                                record.topic, name, msgdef=text,
-                                rihs01=_type_hash(name, text, hashes),
-                                offered_qos_profiles=qos)
-                        elif isinstance(record, Message) and record.channel_id in connections:
-                            conn = connections[record.channel_id]
-                            writer.write(conn, record.log_time, record.data)
-                            report.counts[conn.topic] = report.counts.get(conn.topic, 0) + 1
-                except (McapError, struct.error, ValueError, UnicodeDecodeError) as exc:
-                    if scan.complete:
-                        report.damaged.append(f"{file}: unreadable record: {exc}")
+            for record in _records(file, scan, report):
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    schema = schemas.get(record.schema_id)
+                    name = schema.name if schema else ""
+                    text = schema.data.decode("utf-8", "replace") if schema else ""
+                    try:
+                        qos = parse_qos(record.metadata.get("offered_qos_profiles", ""))
+                    except Exception:  # noqa: BLE001 - rosbags raises several kinds; keep going
+                        qos = []
+                    key = (record.topic, name)
+                    existing = next((c for c in writer.connections
+                                     if (c.topic, c.msgtype) == key), None)
+                    try:
+                        connections[record.id] = existing or writer.add_connection(
+                            record.topic, name, msgdef=text,
+                            rihs01=_type_hash(name, text, hashes), offered_qos_profiles=qos)
+                    except WriterError as exc:
+                        report.damaged.append(f"{file}: channel {record.topic!r} left out: "
+                                              f"{exc}")
+                elif isinstance(record, Message) and record.channel_id in connections:
+                    conn = connections[record.channel_id]
+                    try:
+                        writer.write(conn, record.log_time, record.data)
+                    except WriterError as exc:
+                        report.damaged.append(f"{file}: a message of {conn.topic} left out: "
+                                              f"{exc}")
+                        continue
+                    report.counts[conn.topic] = report.counts.get(conn.topic, 0) + 1
     except BaseException:
         writer.abort()
         raise
@@ -202,3 +200,46 @@ def _recover_into(path: Path, files: list[Path], hashes: dict[str, str],
         raise BagError(f"{path}: no complete message found to recover "
                        f"({'; '.join(report.damaged) or 'empty bag'}); nothing written")
     return report
+
+
+_KEPT = (0x03, 0x04, 0x05)
+"""Top-level opcodes that carry what a bag needs: Schema, Channel, Message (Chunks apart)."""
+
+
+def _records(file: Path, scan: McapScan, report: RecoveryReport) -> Iterator[McapRecord]:
+    """Schemas, channels and messages of ``file`` up to the damage, in file order: each
+    top-level record parsed alone (a chunk after bounded decompression), so one bad record
+    loses only itself (named in ``report.damaged``)."""
+    bad = {offset for offset, _ in scan.bad_chunks}
+    deadline = Deadline(file, error=BagError)
+    try:
+        handle = file.open("rb")
+    except OSError as exc:
+        report.damaged.append(f"{file}: cannot read: {exc.strerror or exc}")
+        return
+    with handle:
+        offset = 8
+        while offset + 9 <= scan.good_until:
+            handle.seek(offset)
+            opcode, length = struct.unpack("<BQ", handle.read(9))
+            here, offset = offset, offset + 9 + length
+            if here in bad or (opcode != 0x06 and opcode not in _KEPT):
+                continue
+            body = handle.read(length)
+            try:
+                if opcode == 0x06:
+                    declared, _, compression, start = chunk_fields(body)
+                    data = b"".join(decompressed_pieces(
+                        memoryview(body)[start:], compression, declared,
+                        f"{file}: chunk at byte {here}", BagError))
+                else:
+                    data = struct.pack("<BQ", opcode, len(body)) + body
+                stream = io.BytesIO(data)
+                records = StreamReader(stream, skip_magic=True,
+                                       record_size_limit=MCAP_MAX_RECORD_BYTES).records
+                while stream.tell() < len(data):
+                    deadline.check()
+                    yield next(records)
+            except (McapError, struct.error, ValueError, UnicodeDecodeError) as exc:
+                why = str(exc) or f"{type(exc).__name__} (a record runs past its chunk)"
+                report.damaged.append(f"{file}: record at byte {here} left out: {why}")

@@ -13,6 +13,16 @@ any moment:
   refuse it, :func:`fracmon_ros.bagio.recover.recover_bag` (``fracmon bag recover``) rebuilds a
   complete bag from the flushed chunks.
 
+A failing disk (full, read-only, I/O error): the first failed write raises
+:class:`BagWriteFailed` and the writer writes nothing more; :meth:`BagWriter.finish_after_failure`
+then makes what is on disk a readable bag in place: it frees the :data:`RESERVE_BYTES` reserve
+file kept in the bag directory for this moment, cuts the MCAP file back to the end of the last
+complete flush, closes it with a data-end record and a footer (a valid MCAP file without summary
+section, which readers scan) and writes the final ``metadata.yaml`` with the counts of what is on
+disk and the caller's failure record (``custom_data``).  Like ``ros2 bag record`` on a full disk
+(rosbag2 issue 2442: stop, say why, exit non-zero; PR 2479's low-space action ``stop``), the
+recording stops rather than pretending to go on.
+
 rosbags writes chunks only when they reach 1 MiB; :meth:`BagWriter.flush` closes the pending
 chunk early through the writer's MCAP storage object (``Writer.storage.close_chunk()``, rosbags
 0.11). Without that hook (another rosbags version) flushing degrades to flushing the file buffer.
@@ -20,6 +30,9 @@ chunk early through the writer's MCAP storage object (``Writer.storage.close_chu
 
 from __future__ import annotations
 
+import contextlib
+import os
+import struct
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -34,9 +47,24 @@ from ruamel.yaml import YAML
 from .errors import BagError
 from .typedefs import MessageDefinition
 
-__all__ = ["BagWriter", "RecordedTopic", "default_output_path"]
+__all__ = ["BagWriteFailed", "BagWriter", "RecordedTopic", "default_output_path"]
 
 BAG_VERSION = 9
+RESERVE_BYTES = 256 * 1024
+"""Disk space held back (a file of zeros in the bag directory) for finishing a bag on a full
+disk: the closing records (about 60 bytes) and ``metadata.yaml`` (about 1 KB per topic)."""
+RESERVE_NAME = ".fracmon-reserve"
+_MCAP_END = (struct.pack("<BQI", 0x0F, 4, 0)  # DataEnd, no data-section CRC
+             + struct.pack("<BQQQI", 0x02, 20, 0, 0, 0)  # Footer: no summary section
+             + b"\x89MCAP0\r\n")
+
+
+class BagWriteFailed(BagError):
+    """A write to the bag failed (disk full, I/O error); nothing more is written."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        super().__init__(f"{path}: write failed: {reason}")
+        self.reason = reason
 
 
 def default_output_path(root: Path | str = "runs", now: float | None = None) -> Path:
@@ -77,6 +105,11 @@ class BagWriter:
         self.topics: dict[str, RecordedTopic] = {}
         self._open = False
         self._dirty = False
+        self.failure: str | None = None
+        """Why writing failed (None while it works)."""
+        self.durable: dict[str, int] = {}
+        """Messages per topic on disk in complete chunks as of the last successful flush."""
+        self._durable_offset = 0
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Set a ``custom_data`` entry of ``metadata.yaml`` (also in the MCAP file's ``rosbag2``
@@ -90,9 +123,13 @@ class BagWriter:
         """Create the bag directory and the MCAP file."""
         try:
             self._writer.open()
+            (self.path / RESERVE_NAME).write_bytes(bytes(RESERVE_BYTES))
         except (WriterError, OSError) as exc:
+            if self._writer.storage is not None:
+                self._writer.abort()
             raise BagError(f"cannot create bag {self.path}: {exc}") from None
         self._open = True
+        self._durable_offset = self._writer.storage.bio.tell()
 
     @property
     def is_open(self) -> bool:
@@ -127,8 +164,14 @@ class BagWriter:
         return topic
 
     def write(self, topic: RecordedTopic, log_time_ns: int, data: bytes | memoryview) -> None:
-        """Append one serialized message with its log time (ns since the epoch)."""
-        self._writer.write(topic.connection, int(log_time_ns), data)
+        """Append one serialized message with its log time (ns since the epoch); raises
+        :class:`BagWriteFailed` on the first failed disk write and after it."""
+        if self.failure is not None:
+            raise BagWriteFailed(self.path, self.failure)
+        try:
+            self._writer.write(topic.connection, int(log_time_ns), data)
+        except OSError as exc:
+            self._failed(exc)
         topic.count += 1
         if topic.first_ns is None or log_time_ns < topic.first_ns:
             topic.first_ns = log_time_ns
@@ -139,23 +182,61 @@ class BagWriter:
     def flush(self) -> None:
         """Put every message written so far into complete MCAP chunks on disk and refresh the
         provisional ``metadata.yaml``. Cheap when nothing was written since the last flush."""
+        if self.failure is not None:
+            raise BagWriteFailed(self.path, self.failure)
         if not self._open or not self._dirty:
             return
         storage = self._writer.storage
         chunk = getattr(storage, "chunk", None)
-        if chunk is not None and getattr(chunk, "msgs", None) and hasattr(storage, "close_chunk"):
-            storage.close_chunk()
+        try:
+            if chunk is not None and getattr(chunk, "msgs", None) and hasattr(storage,
+                                                                              "close_chunk"):
+                storage.close_chunk()
+            bio = getattr(storage, "bio", None)
+            if bio is not None:
+                bio.flush()
+                self._durable_offset = bio.tell()
+            self.durable = self.counts
+            self._write_provisional_metadata()
+        except OSError as exc:
+            self._failed(exc)
+        self._dirty = False
+
+    def _failed(self, exc: OSError) -> None:
+        self.failure = exc.strerror or str(exc)
+        raise BagWriteFailed(self.path, self.failure) from None
+
+    def finish_after_failure(self, custom_data: dict[str, str]) -> dict[str, int]:
+        """After :class:`BagWriteFailed`: a readable bag of what the last successful flush put
+        on disk (module docstring), ``custom_data`` added to its metadata; returns its message
+        count per topic. Raises :class:`BagError` if even that cannot be written."""
+        self._open = False
+        with contextlib.suppress(OSError):
+            (self.path / RESERVE_NAME).unlink()
+        storage, self._writer.storage = self._writer.storage, None
         bio = getattr(storage, "bio", None)
         if bio is not None:
-            bio.flush()
-        self._write_provisional_metadata()
-        self._dirty = False
+            with contextlib.suppress(OSError):  # its buffer may still hold the failed bytes
+                bio.close()
+        try:
+            with open(self.storage_path, "r+b") as handle:
+                handle.truncate(self._durable_offset)
+                handle.seek(self._durable_offset)
+                handle.write(_MCAP_END)
+            self._custom_data.update(custom_data)
+            self._write_provisional_metadata(self.durable, state="write failed")
+        except OSError as exc:
+            raise BagError(f"cannot finish bag {self.path} after the failed write: "
+                           f"{exc.strerror or exc}") from None
+        return dict(self.durable)
 
     def close(self) -> dict[str, int]:
         """Finish the MCAP file (summary, footer) and write the final ``metadata.yaml``;
         returns the message count per topic."""
         if self._open:
             self._open = False
+            with contextlib.suppress(OSError):
+                os.unlink(self.path / RESERVE_NAME)  # the room the summary and metadata need
             try:
                 self._writer.close()
             except (WriterError, OSError) as exc:
@@ -166,15 +247,22 @@ class BagWriter:
         """Close the file without summary (after an error)."""
         if self._open:
             self._open = False
-            self._writer.abort()
+            with contextlib.suppress(OSError):
+                os.unlink(self.path / RESERVE_NAME)
+            with contextlib.suppress(OSError):
+                self._writer.abort()
 
     # -- provisional metadata ---------------------------------------------------------------
-    def _write_provisional_metadata(self) -> None:
+    def _write_provisional_metadata(self, counts: dict[str, int] | None = None,
+                                    state: str = "recording") -> None:
+        """``metadata.yaml`` of the messages written (or ``counts`` of them), marked with
+        ``custom_data`` ``fracmon.state`` (readers warn while it says ``recording``)."""
+        counts = self.counts if counts is None else counts
         firsts = [t.first_ns for t in self.topics.values() if t.first_ns is not None]
         lasts = [t.last_ns for t in self.topics.values() if t.last_ns is not None]
         start = min(firsts) if firsts else 0
         duration = max(0, (max(lasts) if lasts else 0) - start)
-        count = sum(t.count for t in self.topics.values())
+        count = sum(counts.get(t.name, 0) for t in self.topics.values())
         name = self.storage_path.name
         info = {
             "version": BAG_VERSION,
@@ -192,7 +280,7 @@ class BagWriter:
                         "offered_qos_profiles": dump_qos_v9(t.qos),
                         "type_description_hash": t.connection.digest,
                     },
-                    "message_count": t.count,
+                    "message_count": counts.get(t.name, 0),
                 }
                 for t in self.topics.values()
             ],
@@ -204,7 +292,7 @@ class BagWriter:
                 "duration": {"nanoseconds": duration},
                 "message_count": count,
             }],
-            "custom_data": {**self._custom_data, "fracmon.state": "recording"},
+            "custom_data": {**self._custom_data, "fracmon.state": state},
             "ros_distro": "rosbags",
         }
         yaml = YAML(typ="safe")

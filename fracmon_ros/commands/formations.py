@@ -41,6 +41,7 @@ from pathlib import Path
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.networks.model import NetworkModel, parse_network
+from fracmon_ros.limits import load_yaml
 
 from .processes import params_for
 
@@ -176,15 +177,9 @@ def plan_formation(data: dict, namespace: str, source: str | None = None, seed_o
 
 
 def read_params_file(path: Path) -> dict:
-    """A params file parsed (one error line if it cannot be read or is no params file)."""
-    import yaml
-
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except OSError as exc:
-        raise ConfigurationError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigurationError(f"{path}: not YAML: {str(exc).splitlines()[0]}") from None
+    """A params file parsed (one error line if it cannot be read, is beyond the limits of
+    :func:`fracmon_ros.limits.load_yaml`, or is no params file)."""
+    data = load_yaml(path, ConfigurationError) or {}
     if not isinstance(data, dict) or not all(
             isinstance(v, dict) and "ros__parameters" in v for v in data.values()):
         raise ConfigurationError(f"{path}: not a ROS params file (every entry is "

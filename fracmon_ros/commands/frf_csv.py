@@ -2,18 +2,23 @@
 
 The format: a header line naming the columns ``omega,real,imag`` (any order), then one line per
 frequency: ω in rad/s and the real and imaginary parts of the complex response X/F there (m/N
-for a compliance).  Lines starting with ``#`` and blank lines are skipped.  Every defect is a
-:class:`~fracmon_ros.errors.UsageError` of one line, ``FILE:LINE: what``.
+for a compliance).  Lines starting with ``#`` and blank lines are skipped; a UTF-8 byte-order
+mark (spreadsheet exports) is dropped.  Every defect is a :class:`~fracmon_ros.errors.UsageError`
+of one line, ``FILE:LINE: what``; so is a file beyond the limits of :mod:`fracmon_ros.limits`
+(:data:`~fracmon_ros.limits.CSV_MAX_BYTES`, :data:`~fracmon_ros.limits.CSV_MAX_LINES`,
+:data:`~fracmon_ros.limits.READ_SECONDS`), found before it is read whole.
 """
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
+from ..limits import CSV_MAX_BYTES, CSV_MAX_LINES, Deadline, read_text
 
 __all__ = ["COLUMNS", "read_frf_csv"]
 
@@ -24,17 +29,18 @@ def read_frf_csv(path: str | Path, unknowns: int = 0) -> tuple[np.ndarray, np.nd
     """(ω in rad/s, complex response) of the CSV file at ``path``, in file order; at least
     ``unknowns``/2 points (each gives two real equations for the fit's ``unknowns``
     coefficients), else the error names the end of the file."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"--frf {path}: cannot read: {getattr(exc, 'strerror', None) or exc}"
-                         ) from None
+    text = read_text(path, CSV_MAX_BYTES, "CSV file", UsageError, label=f"--frf {path}")
+    deadline = Deadline(path, error=UsageError)
     columns: list[str] | None = None
     omega: list[float] = []
     response: list[complex] = []
     seen: dict[float, int] = {}
     number = 0
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(io.StringIO(text, newline=None), start=1):
+        if number > CSV_MAX_LINES:
+            raise UsageError(f"{path}: more than {CSV_MAX_LINES} lines, the limit of a CSV file")
+        if number % 4096 == 0:
+            deadline.check()
         line = line.strip()
         if not line or line.startswith("#"):
             continue

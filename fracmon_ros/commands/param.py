@@ -20,7 +20,11 @@ from rcl_interfaces.msg import ParameterType
 
 from ..errors import UsageError
 
-__all__ = ["register"]
+__all__ = ["NEGATIVE_NUMBER", "register"]
+
+NEGATIVE_NUMBER = re.compile(r"^-((\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|\.?inf)$", re.IGNORECASE)
+"""What ``fracmon param set`` reads as a (negative number) value, not an option: -1, -2.5, -.5,
+-1e308, -1E-5, -.inf."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,7 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     set_ = psub.add_parser("set", help="set a parameter (value parsed as YAML)")
     set_.add_argument("node")
     set_.add_argument("name")
-    set_.add_argument("value", help="e.g. 2.5, true, '[1, 2]', spring:1:1=0.1")
+    set_.add_argument("value", help="e.g. 2.5, -1e-3, true, '[1, 2]', spring:1:1=0.1")
+    # argparse takes only -1 and -1.5 for negative numbers, not -1e308 or -.inf: widen it
+    set_._negative_number_matcher = NEGATIVE_NUMBER
     _timeout(set_)
     set_.set_defaults(func=run_set)
 

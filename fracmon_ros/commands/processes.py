@@ -30,13 +30,27 @@ def config_dir() -> Path:
 
 
 def new_run_dir(out: Path) -> Path:
-    """A new ``<out>/<YYYYmmdd-HHMMSS>[-N]`` directory of a demo run, with its ``logs/``."""
+    """A new ``<out>/<YYYYmmdd-HHMMSS>[-N]`` directory of a demo run, with its ``logs/``.
+
+    Atomic: each candidate is created with one ``mkdir`` (which fails if it exists), never
+    checked first, so demos started at once from one directory each get their own."""
+    from ..errors import UsageError
+
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    run_dir, suffix = out / stamp, 1
-    while run_dir.exists():
-        run_dir, suffix = out / f"{stamp}-{suffix}", suffix + 1
-    (run_dir / "logs").mkdir(parents=True)
-    return run_dir
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for suffix in range(100_000):
+            run_dir = out / (f"{stamp}-{suffix}" if suffix else stamp)
+            try:
+                run_dir.mkdir()
+            except FileExistsError:
+                continue
+            (run_dir / "logs").mkdir()
+            return run_dir
+    except OSError as exc:
+        raise UsageError(f"cannot create a run directory in {out}: {exc.strerror or exc}"
+                         ) from None
+    raise UsageError(f"{out}: 100000 run directories named {stamp}[-N] exist already")
 
 
 def node_name_matches(key: str, fqn: str) -> bool:
@@ -63,9 +77,10 @@ def params_for(data: dict, node: str, namespace: str = "/") -> dict:
 def node_params(path: Path, node: str, namespace: str = "/") -> dict:
     """The parameters the params file ``path`` gives ``node`` in ``namespace``, as the node
     would see them (:func:`params_for`)."""
-    import yaml
+    from ..core.errors import ConfigurationError
+    from ..limits import load_yaml
 
-    return params_for(yaml.safe_load(path.read_text(encoding="utf-8")) or {}, node, namespace)
+    return params_for(load_yaml(path, ConfigurationError) or {}, node, namespace)
 
 
 def write_overrides(path: Path, values: dict[str, dict]) -> Path:

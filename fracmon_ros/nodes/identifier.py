@@ -24,6 +24,11 @@ its latency), so the lag from a block to its estimate stays about one fit whatev
 At most ``max_queued_blocks`` blocks wait; beyond that the oldest are dropped (``dropped_blocks``,
 WARN; the stream resynchronises as after a gap).  Another publisher of ``order_estimate`` in the
 namespace (a second identifier) is reported as WARN.
+
+Publishers are identities (:mod:`fracmon_ros.ros.sources`): ``response`` and ``excitation/plan``
+each follow one source, the node named by ``response_source`` / ``plan_source`` or else the
+first publisher heard; blocks and plans of any other publisher are counted and ignored, and
+``/diagnostics`` lists the publishers of each input (WARN when there are several).
 """
 
 from __future__ import annotations
@@ -60,6 +65,7 @@ from ..ros.blocks import (
 )
 from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
+from ..ros.sources import InputSources
 from ._common import NETWORK_PARAMS, Worker, network_model, run_node
 
 __all__ = ["IdentifierNode", "main", "PARAMS", "monitor_config"]
@@ -175,6 +181,11 @@ PARAMS = (
           low=0.0, high=1e9),
     Param("unplanned_band_high", 0.0, "Unplanned: highest line fitted (rad/s); 0 = no limit.",
           low=0.0, high=1e9),
+    # -- issue 23: followed sources (ros/sources.py) --
+    Param("response_source", "", "Node (fully qualified) whose response blocks are used; empty "
+          "= the first publisher heard. Other publishers' blocks are counted and ignored."),
+    Param("plan_source", "", "Node (fully qualified) whose excitation plans are used; empty = "
+          "the first publisher heard."),
     *NETWORK_PARAMS,
 )
 
@@ -229,8 +240,10 @@ class IdentifierNode(Node):
                              after_batch=self._estimate)
         self.estimate_pub = self.create_publisher(OrderEstimate, ESTIMATE_TOPIC, RESULT_QOS)
         self.alert_pub = self.create_publisher(DamageAlert, ALERT_TOPIC, RESULT_QOS)
-        self.create_subscription(ExcitationPlan, PLAN_TOPIC,
-                                 lambda m: self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
+        self.sources = InputSources(self, {RESPONSE_TOPIC: str(self.p.response_source),
+                                           PLAN_TOPIC: str(self.p.plan_source)})  # issue 23
+        self.create_subscription(ExcitationPlan, PLAN_TOPIC, lambda m, info: self.sources.accept(
+            PLAN_TOPIC, info) and self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
         self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_block, BLOCK_SUB_QOS)
         self.p.on_change(self._on_params)
         self.diag = DiagnosticsReporter(self, hardware_id=self.network)
@@ -242,7 +255,9 @@ class IdentifierNode(Node):
         if any(name in changed for name in DETECTOR_PARAMS):
             self.worker.submit(self._update_detector)
 
-    def _on_block(self, msg: SampleBlock) -> None:
+    def _on_block(self, msg: SampleBlock, info) -> None:
+        if not self.sources.accept(RESPONSE_TOPIC, info):  # issue 23: another publisher's
+            return
         self.last_arrival_wall = now = time.monotonic()
         self.worker.submit(lambda: self._ingest(msg, now), droppable=True)
 
@@ -439,7 +454,7 @@ class IdentifierNode(Node):
                          self.estimate_pub.topic_name, self.last_error, self.reported)
         report = identifier_status(self.snapshot, node, time.monotonic())
         self.reported = report.reported
-        return Status(report.level, report.message, report.values)
+        return self.sources.merge(Status(report.level, report.message, report.values))
 
     def close(self) -> None:
         """Stop the worker before the node goes: nothing is published after shutdown."""

@@ -35,6 +35,20 @@ Discovery subscribes first and registers the topics in the bag afterwards, volat
 before latched ones (whose history arrives anyway): under load, every millisecond between a
 topic's appearance and its subscription is data that never reaches the bag.
 
+Publishers: the loss record counts each publisher of a topic apart (``per_publisher``, by node
+name), and a sample-block topic with several publishers (two producers interleaved in one
+stream) is a warning and WARN on ``/diagnostics``, naming their nodes.
+
+A full or failing disk: the first failed write stops the recording (as ``ros2 bag record``
+does, rosbag2 issue 2442): ``/diagnostics`` goes ERROR naming the reason, the subscriptions
+end, the bag is finished in place from what the last flush put on disk
+(:meth:`~fracmon_ros.bagio.writer.BagWriter.finish_after_failure`: readable, final
+``metadata.yaml``) with the record ``custom_data`` ``fracmon.write_failure`` (JSON: the reason,
+the messages on disk per topic and, for sample-block topics, the sample index from which on
+nothing was written, per publisher), and the recorder exits 1 with one line.  It does not go on
+counting what it cannot write: a recorder that cannot record should say so and stop, not leave
+a bag whose end silently lags the run.
+
 SIGINT or SIGTERM: the recorder stops subscribing, takes what is still queued, closes the bag
 (MCAP summary and footer, final ``metadata.yaml``), logs the message count per topic and exits 0.
 SIGKILL: everything up to the last flush survives in complete chunks, with a provisional
@@ -43,8 +57,10 @@ SIGKILL: everything up to the last flush survives in complete chunks, with a pro
 
 from __future__ import annotations
 
+import json
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -67,14 +83,15 @@ from rclpy.topic_endpoint_info import TopicEndpointInfo
 from ..bagio import BagError, BagWriter, TypeDefinitions, default_output_path
 from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
-from ..bagio.writer import RecordedTopic
-from ..ros.diagnostics import OK, WARN, DiagnosticsReporter, Status
+from ..bagio.writer import BagWriteFailed, RecordedTopic
+from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.graph import (
     StopSignals,
     bag_qos,
     import_message_type,
     subscription_qos,
 )
+from ..ros.sources import node_of
 
 __all__ = ["Recorder", "main"]
 
@@ -162,6 +179,13 @@ class Recorder(Node):
         self._loss_json = ""
         self.lost_events: str = "supported"
         """Whether the RMW reports DDS sample-lost events (else why not)."""
+        self.failure: str | None = None
+        """Why writing to the bag failed (then the recording stops)."""
+        self.unwritten: Counter[str] = Counter()
+        """Messages received after the failed write, per topic (not in the bag)."""
+        self._durable_positions: dict[str, dict[str, int]] = {}
+        self._block_publishers: dict[str, list[str]] = {}
+        """Block topics with several publishers: their nodes."""
         self.get_logger().info(f"recording to {self.bag.path}")
         self.diagnostics = DiagnosticsReporter(self, hardware_id="recorder")
         self.diagnostics.add("recording", self.status)
@@ -182,7 +206,9 @@ class Recorder(Node):
                 count = self.count_publishers(name)
                 if count != recording.publishers:  # only then ask for the QoS of each
                     recording.publishers = count
-                    self._check_publishers(recording, self.get_publishers_info_by_topic(name))
+                    publishers = self.get_publishers_info_by_topic(name)
+                    self._check_publishers(recording, publishers)
+                    self._note_publishers(name, publishers)
                 continue
             publishers = self.get_publishers_info_by_topic(name)
             if publishers:
@@ -255,6 +281,7 @@ class Recorder(Node):
             self.destroy_subscription(recording.subscription)
             del self._recording[name]
             return
+        self._note_publishers(name, publishers)
         recording.topic = self.bag.add_topic(
             name, definition, typename=typename,
             offered_qos=[bag_qos(p.qos_profile) for p in publishers], type_hash=announced)
@@ -279,6 +306,20 @@ class Recorder(Node):
                     f"{offered.durability.name.lower()}, incompatible with the recording "
                     f"subscription; its messages are not recorded")
 
+    def _note_publishers(self, name: str, publishers: list[TopicEndpointInfo]) -> None:
+        """Name each publisher in the loss record; warn on a block topic with several."""
+        nodes = sorted(node_of(p) for p in publishers)
+        for pub in publishers:
+            self.loss.labels[bytes(pub.endpoint_gid)] = node_of(pub)
+        if name in self.loss.topics and self.loss.is_blocks(name) and len(publishers) > 1:
+            self._block_publishers[name] = nodes
+            self._warn_once(("publishers", name, *nodes),
+                            f"{name}: {len(nodes)} publishers of sample blocks ({', '.join(nodes)})"
+                            "; their streams are interleaved in the bag (counted apart in "
+                            "fracmon.loss)")
+        else:
+            self._block_publishers.pop(name, None)
+
     def _writer_for(self, recording: _Recording) -> Callable[[bytes, MessageInfo], None]:
         write, observe, name = self.bag.write, self.loss.observe, recording.name
 
@@ -286,7 +327,15 @@ class Recorder(Node):
             topic = recording.topic
             if topic is None:  # its registration failed: the subscription is being removed
                 return
-            write(topic, info.get("received_timestamp") or time.time_ns(), data)
+            if self.failure is not None:
+                self.unwritten[name] += 1
+                return
+            try:
+                write(topic, info.get("received_timestamp") or time.time_ns(), data)
+            except BagWriteFailed as exc:
+                self._write_failed(exc)
+                self.unwritten[name] += 1
+                return
             gid = info.get("publisher_gid")
             problem = observe(name, data, gid["data"] if gid else b"",
                               info.get("publication_sequence_number"))
@@ -328,8 +377,48 @@ class Recorder(Node):
     def flush(self) -> None:
         """Put the loss counts into the bag's metadata, flush the bag and warn about topics
         that lost something since the last flush."""
+        if self.failure is not None:
+            return
         self._update_loss()
-        self.bag.flush()
+        try:
+            self.bag.flush()
+        except BagWriteFailed as exc:
+            self._write_failed(exc)
+            return
+        self._durable_positions = {name: self.loss.next_indices(name)
+                                   for name in self.loss.topics if self.loss.is_blocks(name)}
+
+    def _write_failed(self, exc: BagWriteFailed) -> None:
+        """The first failed write: stop (the main loop finishes the bag and exits)."""
+        if self.failure is not None:
+            return
+        self.failure = exc.reason
+        self._discovery_timer.cancel()
+        self._flush_timer.cancel()
+        self.get_logger().error(f"{exc}; stopping the recording")
+        self.diagnostics.publish_now()
+
+    def finish_after_failure(self) -> str:
+        """After a failed write: end the subscriptions, finish the bag with what is on disk
+        and the failure record; returns the one line to exit with."""
+        for recording in self._recording.values():
+            self.destroy_subscription(recording.subscription)
+        self._recording.clear()
+        on_disk = dict(self.bag.durable)
+        record = {
+            "reason": self.failure, "messages_on_disk": on_disk,
+            "not_written_from": {
+                name: {"message": on_disk.get(name, 0),
+                       **({"sample_index": self._durable_positions.get(name, {})}
+                          if self.loss.is_blocks(name) else {})}
+                for name in self.loss.topics},
+            "received_after_failure": dict(self.unwritten)}
+        self.diagnostics.publish_now()
+        counts = self.bag.finish_after_failure({"fracmon.write_failure": json.dumps(
+            record, separators=(",", ":"), sort_keys=True), "fracmon.loss": self.loss.to_json()})
+        return (f"{self.bag.path}: write failed ({self.failure}); recording stopped, the bag "
+                f"holds {sum(counts.values())} messages written before the failure "
+                "(fracmon.write_failure in its metadata says from where on nothing was written)")
 
     def _update_loss(self) -> None:
         text = self.loss.to_json()
@@ -355,7 +444,8 @@ class Recorder(Node):
         return f"{'; '.join(parts)} (received {loss.received})"
 
     def status(self) -> Status:
-        """``/diagnostics``: OK while nothing is missing, WARN once anything is."""
+        """``/diagnostics``: OK while nothing is missing, WARN once anything is (or a block
+        topic has several publishers), ERROR once a write failed."""
         topics = self.loss.topics
         values: dict[str, object] = {
             "topics": len(topics), "received": sum(t.received for t in topics.values()),
@@ -369,8 +459,19 @@ class Recorder(Node):
             if self.loss.is_blocks(name):
                 values[f"{name}: lost_samples"] = loss.lost_samples
                 values[f"{name}: before_start"] = loss.before_start
+        for name in topics:
+            values[f"{name}: publishers"] = self.loss.publishers(name)
+        if self.failure is not None:
+            values["write_failure"] = self.failure
+            return Status(ERROR, f"write failed: {self.failure}; recording stopped with "
+                          f"{sum(self.bag.durable.values())} messages on disk", values)
+        several = "; ".join(f"{len(nodes)} publishers of sample blocks on {name} "
+                            f"({', '.join(nodes)})"
+                            for name, nodes in sorted(self._block_publishers.items()))
         missing = self.loss.missing()
         if not missing:
+            if several:
+                return Status(WARN, several, values)
             return Status(OK, f"recording {len(topics)} topics, nothing lost", values)
         lost = sum(t.lost for t in missing.values())
         early = sum(t.before_start for t in missing.values())
@@ -378,7 +479,7 @@ class Recorder(Node):
                 if lost else "no message lost while recording")
         if early:
             text += f"; {early} blocks published before the first one received"
-        return Status(WARN, text, values)
+        return Status(WARN, f"{text}; {several}" if several else text, values)
 
     # -- shutdown -------------------------------------------------------------------------------
     @property
@@ -425,7 +526,8 @@ class Recorder(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters."""
+    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1
+    after a failed write (the bag finished with what was on disk)."""
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopSignals()
     recorder: Recorder | None = None
@@ -437,8 +539,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(recorder)
-        while stop.requested is None and rclpy.ok():
+        while stop.requested is None and rclpy.ok() and recorder.failure is None:
             executor.spin_once(timeout_sec=0.1)
+        if recorder.failure is not None:
+            print(f"recorder: error: {recorder.finish_after_failure()}", file=sys.stderr)
+            return 1
         recorder.get_logger().info(f"{stop.name or 'shutdown'}: closing the bag")
         recorder.drain(executor)
         recorder.close()

@@ -19,7 +19,10 @@ are counted on ``/diagnostics`` (WARN while they keep occurring), the node goes 
 block could be published for ``stale_after`` s, and it warns when an input arrives slower than
 the output grid (interpolation then invents samples).
 Frames: ``force_frame`` / ``displacement_frame`` empty accept the first frame seen and then
-only that one.
+only that one.  Publishers likewise (:mod:`fracmon_ros.ros.sources`): each input follows the node
+named by ``force_source`` / ``displacement_source``, or else the first publisher heard; messages
+of other publishers are counted and ignored, and ``/diagnostics`` lists each input's publishers
+(WARN when there are several).
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from ..ros.sensors import (
     displacement_reader,
     force_reader,
 )
+from ..ros.sources import InputSources
 from ._common import run_node
 
 __all__ = ["SensorBridgeNode", "main", "PARAMS", "sensor_qos"]
@@ -103,6 +107,10 @@ PARAMS = (
     Param("label", "rig", "Name of the monitored network, written into the blocks' frame_id."),
     Param("stale_after", 2.0, "STALE on /diagnostics after this long (wall s) without a "
           "published block.", low=0.1, high=3600.0, dynamic=True),
+    Param("force_source", "", "Node (fully qualified) whose force messages are used; empty = "
+          "the first publisher heard."),
+    Param("displacement_source", "", "Node (fully qualified) whose displacement messages are "
+          "used; empty = the first publisher heard."),
 )
 
 _PROBLEMS = ("late", "duplicates", "non_finite", "gaps", "restarts", "wrong_frame",
@@ -137,36 +145,43 @@ class SensorBridgeNode(Node):
         self._reported = dict.fromkeys(_PROBLEMS, 0)
         self.pub = self.create_publisher(SampleBlock, RESPONSE_TOPIC, BLOCK_QOS)
         qos = sensor_qos(self.p.reliability)
+        self._topics = {"force": str(self.p.force_topic),
+                        "displacement": str(self.p.displacement_topic)}
+        self.sources = InputSources(self, {self._topics["force"]: str(self.p.force_source),
+                                           self._topics["displacement"]:
+                                           str(self.p.displacement_source)})
         self._subs = {
             "force": self.create_subscription(
                 WrenchStamped, self.p.force_topic,
-                lambda m: self._drain("force", self._read_force, m), qos),
+                lambda m, i: self._drain("force", self._read_force, m, i), qos),
             "displacement": self.create_subscription(
                 msg_type, self.p.displacement_topic,
-                lambda m: self._drain("displacement", self._read_disp, m), qos)}
+                lambda m, i: self._drain("displacement", self._read_disp, m, i), qos)}
         self.timer = self.create_timer(min(0.05, max(0.005, 0.25 * dt * int(self.p.block_size))),
                                        self._publish)
         self.diag = DiagnosticsReporter(self, hardware_id=self.p.label)
-        self.diag.add("sensor bridge", self._status)
+        self.diag.add("sensor bridge", lambda: self.sources.merge(self._status()))
         self.get_logger().info(
             f"force: {self.p.force_topic} (WrenchStamped {self.p.force_component} × "
             f"{self.p.force_scale:g}); displacement: {self.p.displacement_topic} "
             f"({self.p.displacement_type}) × {self.p.displacement_scale:g}; "
             f"grid {dt} s, blocks of {self.p.block_size} on {self.pub.topic_name}")
 
-    def _drain(self, stream: str, read, msg) -> None:
+    def _drain(self, stream: str, read, msg, info) -> None:
         """The executor's message, then those already waiting on the same subscription (taken
         as rclpy's own ``wait_for_message`` takes them)."""
-        self._on(stream, read, msg)
+        self._on(stream, read, msg, info)
         sub = self._subs[stream]
         with sub.handle:
             for _ in range(DRAIN):
-                info = sub.handle.take_message(sub.msg_type, sub.raw)
-                if info is None:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
                     break
-                self._on(stream, read, info[0])
+                self._on(stream, read, *taken)
 
-    def _on(self, stream: str, read, msg) -> None:
+    def _on(self, stream: str, read, msg, info) -> None:
+        if not self.sources.accept(self._topics[stream], info):  # another publisher's
+            return
         try:
             stamp, value, frame = read(msg)
         except (InputDataError, AttributeError, TypeError) as exc:

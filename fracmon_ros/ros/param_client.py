@@ -21,6 +21,7 @@ message cannot carry them.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -101,6 +102,23 @@ def _checked_float(value: int | float) -> float:
                                "(about ±1.8e308)") from None
 
 
+_EXPONENT_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+"""A number in exponent form without a dot (``1e308``, ``-1E-5``): YAML 1.1 (PyYAML, ``ros2
+param set``) reads it as text, YAML 1.2 and every other reader as a number; for a parameter
+declared double it is the number (a dynamically typed one gets what ``ros2 param set`` sends)."""
+
+
+def _exponent_float(text: str) -> float | None:
+    """The double of ``text`` in :data:`_EXPONENT_FLOAT` form (else None); one beyond a
+    double's range is refused rather than sent as infinity."""
+    if not _EXPONENT_FLOAT.fullmatch(text.strip()):
+        return None
+    value = float(text)
+    if math.isinf(value):
+        raise ValueNotSendable(f"{text.strip()} is out of range of a double (about ±1.8e308)")
+    return value
+
+
 def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
@@ -137,6 +155,10 @@ def parse_value(text: str, declared: int = ParameterType.PARAMETER_NOT_SET,
         value = text
     if value is None:
         value = text
+    if isinstance(value, str) and not dynamic_typing and \
+            declared == ParameterType.PARAMETER_DOUBLE:  # a double parameter: 1e308 is a number
+        number = _exponent_float(value)
+        value = value if number is None else number
     if dynamic_typing or declared == ParameterType.PARAMETER_NOT_SET:
         value = _ros2_value(value, text)
     elif declared == ParameterType.PARAMETER_STRING:

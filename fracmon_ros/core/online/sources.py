@@ -1,0 +1,101 @@
+"""Publishers are identities: which publisher of an input topic a node follows (no rclpy).
+
+Anyone on a ROS domain can publish on any topic (docs/security.md).  A second publisher of
+``response`` ahead in sample index looks to the stream checks like a restarted producer; the
+identifier would follow it and reject the real blocks as going backwards.  So each input topic
+follows **one source**: the publisher of the first message received, or the publisher whose
+node is named by a parameter (fully qualified, e.g. ``/coverage/network_sim``).  Messages of
+every other publisher are counted (per publisher) and ignored; a restart is therefore only
+ever seen from the followed source.
+
+A source that restarts gets a new middleware identity (GID) but keeps its node name: when the
+followed GID has left the graph, the next publisher of the *same node name* is followed
+(counted as ``source_changes``).  Until the node name of the first publisher is known (the
+graph lags the first message by milliseconds), a first-message source is pinned by its GID.
+
+The node adapter feeds :meth:`SourceSelector.publishers_seen` with ``(gid, node name)`` from
+``get_publishers_info_by_topic`` and calls :meth:`SourceSelector.accept` with the GID of each
+message (``MessageInfo["publisher_gid"]``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+__all__ = ["SourceSelector", "sources_report"]
+
+
+@dataclass
+class SourceSelector:
+    """The one followed publisher of ``topic`` (``source``: a node name, empty = the first)."""
+
+    topic: str
+    source: str = ""
+    followed: bytes | None = None
+    followed_node: str = ""
+    nodes: dict[bytes, str] = field(default_factory=dict)
+    """GID -> node name of the publishers in the graph at the last update."""
+    ignored: Counter[str] = field(default_factory=Counter)
+    """Messages ignored, per publisher (node name, or the GID in hex while unknown)."""
+    source_changes: int = 0
+
+    def publishers_seen(self, publishers: Iterable[tuple[bytes, str]]) -> None:
+        """The publishers (GID, fully qualified node name) the graph lists now."""
+        self.nodes = {bytes(gid): name for gid, name in publishers}
+        if self.followed is not None and not self.followed_node:
+            self.followed_node = self.nodes.get(self.followed, "")
+
+    def knows(self, gid: bytes) -> bool:
+        """Whether ``gid`` is in the last graph update (else the adapter should update)."""
+        return gid in self.nodes
+
+    def _name(self, gid: bytes) -> str:
+        return self.nodes.get(gid) or f"gid {gid.hex()}"
+
+    def accept(self, gid: bytes) -> bool:
+        """Whether the message of publisher ``gid`` is from the followed source (following
+        it when no source is followed yet); otherwise it is counted and must be ignored."""
+        node = self.nodes.get(gid, "")
+        if gid == self.followed:
+            return True
+        if self.followed is None:
+            if not self.source or node == self.source:
+                self.followed, self.followed_node = gid, node or self.followed_node
+                return True
+        elif self.followed not in self.nodes and node and node == (self.source
+                                                                    or self.followed_node):
+            self.followed, self.source_changes = gid, self.source_changes + 1  # restarted
+            return True
+        self.ignored[self._name(gid)] += 1
+        return False
+
+    @property
+    def publisher_count(self) -> int:
+        """Publishers of the topic in the last graph update."""
+        return len(self.nodes)
+
+    def others(self) -> list[str]:
+        """Node names of the publishers that are not followed."""
+        return sorted(name for gid, name in self.nodes.items() if gid != self.followed)
+
+
+def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict[str, object]]:
+    """(warn, text, key-values) for ``/diagnostics``: warn when any input has more than one
+    publisher or messages were ignored; the text names the nodes of the others."""
+    warn, parts, values = False, [], {}
+    for sel in selectors:
+        values[f"{sel.topic}: publishers"] = sel.publisher_count
+        values[f"{sel.topic}: source"] = sel.followed_node or sel.source or "(none yet)"
+        values[f"{sel.topic}: ignored_messages"] = sum(sel.ignored.values())
+        if sel.source_changes:
+            values[f"{sel.topic}: source_changes"] = sel.source_changes
+        others = sel.others()
+        if len(sel.nodes) > 1 or sel.ignored:
+            warn = True
+            names = others or sorted(sel.ignored)
+            parts.append(f"{sel.publisher_count} publishers on {sel.topic} (following "
+                         f"{sel.followed_node or sel.source or 'none yet'}; ignoring "
+                         f"{', '.join(names)}: {sum(sel.ignored.values())} messages)")
+    return warn, "; ".join(parts), values

@@ -1,0 +1,84 @@
+"""The rclpy side of :mod:`fracmon_ros.core.online.sources`: one followed publisher per input.
+
+:class:`InputSources` holds a :class:`~fracmon_ros.core.online.sources.SourceSelector` per
+input topic of a node, feeds it the publishers of the graph (``get_publishers_info_by_topic``:
+at start, when a message arrives from a GID the graph did not list, and with every
+``/diagnostics`` report) and the GID of each message (``MessageInfo["publisher_gid"]``, given
+to subscription callbacks that take two arguments).  :meth:`InputSources.merge` adds the
+publisher counts to a node's status: WARN when an input has more than one publisher, naming
+their nodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from rclpy.node import Node
+
+from fracmon_ros.core.online.sources import SourceSelector, sources_report
+
+from .diagnostics import WARN, Status
+
+__all__ = ["InputSources", "message_gid", "node_of"]
+
+
+def message_gid(info: Mapping[str, Any] | None) -> bytes:
+    """The publisher GID of a message's ``MessageInfo`` (empty when the RMW gives none)."""
+    gid = (info or {}).get("publisher_gid")
+    return bytes(gid["data"]) if gid else b""
+
+
+def node_of(endpoint: Any) -> str:
+    """Fully qualified node name of a ``TopicEndpointInfo``."""
+    return f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"
+
+
+class InputSources:
+    """Followed sources of ``node``'s input topics: ``{topic: source node name or ""}``."""
+
+    def __init__(self, node: Node, sources: Mapping[str, str]) -> None:
+        self.node = node
+        self.selectors = {node.resolve_topic_name(topic): SourceSelector(
+            node.resolve_topic_name(topic), _absolute(source)) for topic, source in
+            sources.items()}
+        self._by_name = {topic: self.selectors[node.resolve_topic_name(topic)]
+                         for topic in sources}
+
+    def refresh(self) -> None:
+        """Read every input's publishers from the graph."""
+        for topic, selector in self.selectors.items():
+            selector.publishers_seen(
+                (bytes(p.endpoint_gid), node_of(p))
+                for p in self.node.get_publishers_info_by_topic(topic))
+
+    def accept(self, topic: str, info: Mapping[str, Any] | None) -> bool:
+        """Whether the message on ``topic`` (as given to the constructor) with ``info`` is from
+        the followed source; messages without a GID are accepted (nothing to tell apart)."""
+        gid = message_gid(info)
+        if not gid:
+            return True
+        selector = self._by_name[topic]
+        if not selector.knows(gid):
+            self.refresh()
+        accepted = selector.accept(gid)
+        if not accepted and sum(selector.ignored.values()) == 1:
+            self.node.get_logger().warning(
+                f"{selector.topic}: ignoring messages of {selector.others() or 'another'} "
+                f"publisher; following {selector.followed_node or selector.source}")
+        return accepted
+
+    def merge(self, status: Status) -> Status:
+        """``status`` with the publisher counts of every input (WARN when one has several)."""
+        self.refresh()
+        warn, text, values = sources_report(self.selectors.values())
+        level, message = status.level, status.message
+        if warn:
+            level = max(level, WARN)
+            message = f"{message}; {text}" if message else text
+        return Status(level, message, {**status.values, **values})
+
+
+def _absolute(name: str) -> str:
+    name = str(name).strip()
+    return "/" + name.lstrip("/") if name else ""
