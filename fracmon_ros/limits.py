@@ -67,6 +67,8 @@ class LimitExceeded(InputDataError):
 
 
 def _mb(n: float) -> str:
+    if n >= 1 << 30:
+        return f"{n / (1 << 30):.3g} GiB"
     return f"{n / MiB:.3g} MiB" if n >= MiB else f"{int(n)} bytes"
 
 
