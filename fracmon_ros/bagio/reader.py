@@ -401,7 +401,7 @@ def _inspect(path: Path) -> tuple[BagSummary, Reader]:
     if custom.get("fracmon.state") == "recording":
         problems.append("metadata.yaml is provisional (written while recording)")
     elif custom.get("fracmon.state") == "write failed":
-        problems.append("the recording stopped at a failed write: "
+        problems.append("recording stopped after a write failed: "
                         f"{custom.get('fracmon.write_failure', '(no record)')}")
     if total:
         end = end - 1  # rosbags reports the end as one past the last message

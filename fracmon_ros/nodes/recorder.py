@@ -186,6 +186,8 @@ class Recorder(Node):
         self._durable_positions: dict[str, dict[str, int]] = {}
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
+        self._unnamed: set[str] = set()
+        """Topics with a publisher whose node name the graph did not know yet."""
         self.get_logger().info(f"recording to {self.bag.path}")
         self.diagnostics = DiagnosticsReporter(self, hardware_id="recorder")
         self.diagnostics.add("recording", self.status)
@@ -198,6 +200,8 @@ class Recorder(Node):
         if not self.bag.is_open:
             return
         pending: list[_Pending] = []
+        for name in list(self._unnamed):
+            self._note_publishers(name, self.get_publishers_info_by_topic(name))
         for name, types in self.get_topic_names_and_types():
             if name in self._skipped or not self.wants(name):
                 continue
@@ -308,9 +312,13 @@ class Recorder(Node):
 
     def _note_publishers(self, name: str, publishers: list[TopicEndpointInfo]) -> None:
         """Name each publisher in the loss record; warn on a block topic with several."""
-        nodes = sorted(node_of(p) for p in publishers)
+        nodes = sorted(node_of(p) or "(node not yet known)" for p in publishers)
+        self._unnamed.discard(name)
         for pub in publishers:
-            self.loss.labels[bytes(pub.endpoint_gid)] = node_of(pub)
+            if node_of(pub):
+                self.loss.labels[bytes(pub.endpoint_gid)] = node_of(pub)
+            else:  # discovered before its node: ask again at the next discovery
+                self._unnamed.add(name)
         if name in self.loss.topics and self.loss.is_blocks(name) and len(publishers) > 1:
             self._block_publishers[name] = nodes
             self._warn_once(("publishers", name, *nodes),

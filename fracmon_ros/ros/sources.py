@@ -11,6 +11,7 @@ their nodes.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -20,7 +21,10 @@ from fracmon_ros.core.online.sources import SourceSelector, sources_report
 
 from .diagnostics import WARN, Status
 
-__all__ = ["InputSources", "message_gid", "node_of"]
+__all__ = ["RESOLVE_SECONDS", "InputSources", "message_gid", "node_of"]
+
+RESOLVE_SECONDS = 1.0
+"""How long a message of a new publisher waits for the graph to name its node."""
 
 
 def message_gid(info: Mapping[str, Any] | None) -> bytes:
@@ -29,8 +33,15 @@ def message_gid(info: Mapping[str, Any] | None) -> bytes:
     return bytes(gid["data"]) if gid else b""
 
 
+UNKNOWN = "_NODE_NAME_UNKNOWN_"
+"""What the graph says for the node of an endpoint discovered before its node (milliseconds)."""
+
+
 def node_of(endpoint: Any) -> str:
-    """Fully qualified node name of a ``TopicEndpointInfo``."""
+    """Fully qualified node name of a ``TopicEndpointInfo`` ("" while the graph does not know
+    it yet)."""
+    if UNKNOWN in endpoint.node_name:
+        return ""
     return f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"
 
 
@@ -44,6 +55,8 @@ class InputSources:
             sources.items()}
         self._by_name = {topic: self.selectors[node.resolve_topic_name(topic)]
                          for topic in sources}
+        self._tried: set[bytes] = set()
+        """Publishers whose node name was waited for already."""
 
     def refresh(self) -> None:
         """Read every input's publishers from the graph."""
@@ -59,14 +72,25 @@ class InputSources:
         if not gid:
             return True
         selector = self._by_name[topic]
-        if not selector.knows(gid):
-            self.refresh()
+        if not selector.nodes.get(gid) and gid not in self._tried:
+            self._tried.add(gid)
+            self._resolve(selector, gid)
         accepted = selector.accept(gid)
         if not accepted and sum(selector.ignored.values()) == 1:
             self.node.get_logger().warning(
                 f"{selector.topic}: ignoring messages of {selector.others() or 'another'} "
                 f"publisher; following {selector.followed_node or selector.source}")
         return accepted
+
+    def _resolve(self, selector: SourceSelector, gid: bytes) -> None:
+        """Read the graph until it names the node of ``gid`` (the data of a new publisher can
+        arrive a few milliseconds before its node is discovered), at most
+        :data:`RESOLVE_SECONDS` once per publisher: the graph cache fills in the background."""
+        deadline = time.monotonic() + RESOLVE_SECONDS
+        self.refresh()
+        while not selector.nodes.get(gid) and time.monotonic() < deadline:
+            time.sleep(0.01)
+            self.refresh()
 
     def merge(self, status: Status) -> Status:
         """``status`` with the publisher counts of every input (WARN when one has several)."""

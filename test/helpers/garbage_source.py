@@ -17,7 +17,9 @@ the transient-local plan available) until SIGINT/SIGTERM.
 * ``huge``: after block 10, one valid block of ``--huge-samples`` samples (the stream goes on
   after it);
 * ``glitch``: block 20 has sequence 0 (a reset), block 30 its sequence + 1000 (a jump); the
-  samples are continuous and the other blocks go on with the old sequence.
+  samples are continuous and the other blocks go on with the old sequence;
+* ``none``: the healthy stream alone (with ``--name`` and ``--offset``: a second publisher, ahead
+  in sample index).
 """
 
 from __future__ import annotations
@@ -41,8 +43,13 @@ def main() -> int:
     parser.add_argument("--namespace", default="/bad")
     parser.add_argument("--rtf", type=float, default=100.0)
     parser.add_argument("--periods", type=float, default=6.0)
-    parser.add_argument("--attack", choices=("faults", "absurd", "huge", "glitch"),
+    parser.add_argument("--attack", choices=("faults", "absurd", "huge", "glitch", "none"),
                         default="faults")
+    parser.add_argument("--name", default="garbage_source", help="node name")
+    parser.add_argument("--subscribers", type=int, default=1,
+                        help="subscriptions of response to wait for before streaming")
+    parser.add_argument("--offset", type=int, default=0,
+                        help="added to every block's first sample index (an intruder ahead)")
     parser.add_argument("--huge-samples", type=int, default=1_000_000)
     args = parser.parse_args()
 
@@ -67,7 +74,7 @@ def main() -> int:
     signal.signal(signal.SIGINT, lambda *_: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("garbage_source", namespace=args.namespace)
+    node = rclpy.create_node(args.name, namespace=args.namespace)
     tree = TreeSpec(7, 2.0, 1.0)
     plan = design_multisine(10 ** (np.arange(25) / 10 - 0.8), DT, amplitudes="inverse_gain",
                             gain=lambda w: tree_compliance(tree, w))
@@ -82,7 +89,7 @@ def main() -> int:
     force = plan.samples(0, total)
     disp = NetworkSimulator(tree_network(tree), DT).step_block(force)
     print(json.dumps({"ready": True}), flush=True)
-    while pub.get_subscription_count() == 0 and not stop["now"]:
+    while pub.get_subscription_count() < args.subscribers and not stop["now"]:
         rclpy.spin_once(node, timeout_sec=0.05)
 
     def good(k: int, seq: int) -> SampleBlock:
@@ -173,7 +180,8 @@ def attack(args, node, pub, force, disp, stop, huge_at: int) -> int:
             sequence = 0
         elif args.attack == "glitch" and k == 30:
             sequence = seq + 1000
-        pub.publish(block_msg(first, DT, 0.0, f, x, sequence, "tree7", "garbage_source"))
+        pub.publish(block_msg(first + args.offset, DT, 0.0, f, x, sequence, "tree7",
+                              "garbage_source"))
         sent += 1
         seq += 1
         first += n

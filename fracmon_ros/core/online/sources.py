@@ -78,7 +78,7 @@ class SourceSelector:
 
     def others(self) -> list[str]:
         """Node names of the publishers that are not followed."""
-        return sorted(name for gid, name in self.nodes.items() if gid != self.followed)
+        return sorted(self._name(gid) for gid in self.nodes if gid != self.followed)
 
 
 def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict[str, object]]:
