@@ -70,6 +70,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except Exception as exc:  # rcl refusing DDS security it cannot provide: one line
+        from fracmon_ros.ros.security import security_failure
+
+        if (line := security_failure(exc)) is None:
+            raise
+        print(f"fracmon {args.command}: error: {line}", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0

@@ -20,7 +20,7 @@ file kept in the bag directory for this moment, cuts the MCAP file back to the e
 complete flush, closes it with a data-end record and a footer (a valid MCAP file without summary
 section, which readers scan) and writes the final ``metadata.yaml`` with the counts of what is on
 disk and the caller's failure record (``custom_data``).  Like ``ros2 bag record`` on a full disk
-(rosbag2 issue 2442: stop, say why, exit non-zero; PR 2479's low-space action ``stop``), the
+(rosbag2: stop, say why, exit non-zero; its proposed low-space action defaults to ``stop``), the
 recording stops rather than pretending to go on.
 
 rosbags writes chunks only when they reach 1 MiB; :meth:`BagWriter.flush` closes the pending

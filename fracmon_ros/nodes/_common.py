@@ -11,6 +11,7 @@ import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -22,6 +23,7 @@ from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_n
 
 from ..ros.graph import StopSignals
 from ..ros.params import Param
+from ..ros.security import report_security_failure
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
 
@@ -167,8 +169,13 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     closed and destroyed, and the context shut down last. An invalid parameter (from the command
     line or a params file) ends the process with status 2 and the reason on stderr.
     """
-    rclpy.init(args=list(args) if args is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=list(args) if args is not None else sys.argv,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:
+        if not report_security_failure(exc, Path(sys.argv[0]).name):
+            raise
+        return 2
     stop = StopSignals()
     node = None
     try:
@@ -177,6 +184,10 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except Exception as exc:
+            if not report_security_failure(exc, Path(sys.argv[0]).name):
+                raise
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)

@@ -65,6 +65,7 @@ from ..ros.graph import (
     spin_until,
     use_fast_heartbeat,
 )
+from ..ros.security import report_security_failure
 
 __all__ = ["BagPlayer", "main"]
 
@@ -247,7 +248,12 @@ def main(argv: Sequence[str] | None = None, **node_kwargs: object) -> int:
     """Console script ``bag_player``: 0 when played (or stopped by a signal), 1 for an unusable
     bag, 2 for invalid parameters. ``node_kwargs`` go to the node (``parameter_overrides``)."""
     use_fast_heartbeat(0.02)  # acknowledgements within ~20 ms: cheap flow control, quick exit
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:
+        if not report_security_failure(exc, "bag_player"):
+            raise
+        return 2
     stop = StopSignals()
     player: BagPlayer | None = None
     try:
@@ -261,6 +267,10 @@ def main(argv: Sequence[str] | None = None, **node_kwargs: object) -> int:
         return 1
     except (ValueError, ParameterException) as exc:
         print(f"bag_player: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if not report_security_failure(exc, "bag_player"):
+            raise
         return 2
     finally:
         stop.ignore()

@@ -181,7 +181,7 @@ PARAMS = (
           low=0.0, high=1e9),
     Param("unplanned_band_high", 0.0, "Unplanned: highest line fitted (rad/s); 0 = no limit.",
           low=0.0, high=1e9),
-    # -- issue 23: followed sources (ros/sources.py) --
+    # -- followed sources (ros/sources.py) --
     Param("response_source", "", "Node (fully qualified) whose response blocks are used; empty "
           "= the first publisher heard. Other publishers' blocks are counted and ignored."),
     Param("plan_source", "", "Node (fully qualified) whose excitation plans are used; empty = "
@@ -241,7 +241,7 @@ class IdentifierNode(Node):
         self.estimate_pub = self.create_publisher(OrderEstimate, ESTIMATE_TOPIC, RESULT_QOS)
         self.alert_pub = self.create_publisher(DamageAlert, ALERT_TOPIC, RESULT_QOS)
         self.sources = InputSources(self, {RESPONSE_TOPIC: str(self.p.response_source),
-                                           PLAN_TOPIC: str(self.p.plan_source)})  # issue 23
+                                           PLAN_TOPIC: str(self.p.plan_source)})  # followed sources
         self.create_subscription(ExcitationPlan, PLAN_TOPIC, lambda m, info: self.sources.accept(
             PLAN_TOPIC, info) and self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
         self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_block, BLOCK_SUB_QOS)
@@ -256,7 +256,7 @@ class IdentifierNode(Node):
             self.worker.submit(self._update_detector)
 
     def _on_block(self, msg: SampleBlock, info) -> None:
-        if not self.sources.accept(RESPONSE_TOPIC, info):  # issue 23: another publisher's
+        if not self.sources.accept(RESPONSE_TOPIC, info):  # another publisher's
             return
         self.last_arrival_wall = now = time.monotonic()
         self.worker.submit(lambda: self._ingest(msg, now), droppable=True)

@@ -39,10 +39,10 @@ Publishers: the loss record counts each publisher of a topic apart (``per_publis
 name), and a sample-block topic with several publishers (two producers interleaved in one
 stream) is a warning and WARN on ``/diagnostics``, naming their nodes.
 
-A full or failing disk: the first failed write stops the recording (as ``ros2 bag record``
-does, rosbag2 issue 2442): ``/diagnostics`` goes ERROR naming the reason, the subscriptions
-end, the bag is finished in place from what the last flush put on disk
-(:meth:`~fracmon_ros.bagio.writer.BagWriter.finish_after_failure`: readable, final
+A full or failing disk: the first failed write stops the recording (what rosbag2's maintainers
+settled on for ``ros2 bag record``: stop, say why, exit non-zero): ``/diagnostics`` goes ERROR
+naming the reason, the subscriptions end, the bag is finished in place from what the last flush
+put on disk (:meth:`~fracmon_ros.bagio.writer.BagWriter.finish_after_failure`: readable, final
 ``metadata.yaml``) with the record ``custom_data`` ``fracmon.write_failure`` (JSON: the reason,
 the messages on disk per topic and, for sample-block topics, the sample index from which on
 nothing was written, per publisher), and the recorder exits 1 with one line.  It does not go on
@@ -91,6 +91,7 @@ from ..ros.graph import (
     import_message_type,
     subscription_qos,
 )
+from ..ros.security import report_security_failure
 from ..ros.sources import node_of
 
 __all__ = ["Recorder", "main"]
@@ -536,7 +537,12 @@ class Recorder(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1
     after a failed write (the bag finished with what was on disk)."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:
+        if not report_security_failure(exc, "recorder"):
+            raise
+        return 2
     stop = StopSignals()
     recorder: Recorder | None = None
     try:
@@ -544,6 +550,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             recorder = Recorder()
         except (BagError, ValueError, ParameterException) as exc:
             print(f"recorder: error: {exc}", file=sys.stderr)
+            return 2
+        except Exception as exc:
+            if not report_security_failure(exc, "recorder"):
+                raise
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(recorder)

@@ -1,4 +1,4 @@
-"""Every reader bounded (issue 23): hostile CSV, YAML and MCAP files, generated here and small
+"""Every reader bounded: hostile CSV, YAML and MCAP files, generated here and small
 on disk (sparse files, zstd RLE bombs), end with one line naming the file and the limit, exit
 status 2, in a child process whose address space is limited to ``PEAK_MEMORY_BOUND``
 (``RLIMIT_AS``); ``bag recover`` keeps the good chunks and never raises."""

@@ -1,4 +1,4 @@
-"""A hostile graph (issue 23), real processes: a second publisher on ``response`` ahead in sample
+"""A hostile graph, real processes: a second publisher on ``response`` ahead in sample
 index, and a recorder whose disk fills up.
 
 * The identifier follows one source per input (the first publisher heard, or the one named by

@@ -1,0 +1,49 @@
+"""Which publisher an input follows (:mod:`fracmon_ros.core.online.sources`), offline."""
+
+from __future__ import annotations
+
+from fracmon_ros.core.online.sources import SourceSelector, sources_report
+
+REAL, INTRUDER, RESTARTED = b"\x01" * 16, b"\x02" * 16, b"\x03" * 16
+
+
+def test_first_publisher_followed_others_counted() -> None:
+    sel = SourceSelector("/ns/response")
+    sel.publishers_seen([(REAL, "/ns/network_sim"), (INTRUDER, "/ns/intruder")])
+    assert sel.accept(REAL) and sel.followed_node == "/ns/network_sim"
+    assert [sel.accept(INTRUDER) for _ in range(3)] == [False] * 3
+    assert sel.accept(REAL)
+    assert sel.ignored == {"/ns/intruder": 3}
+    warn, text, values = sources_report([sel])
+    assert warn and "/ns/intruder" in text and "following /ns/network_sim" in text
+    assert values == {"/ns/response: publishers": 2, "/ns/response: source": "/ns/network_sim",
+                      "/ns/response: ignored_messages": 3}
+
+
+def test_named_source_wins_even_when_it_speaks_second() -> None:
+    sel = SourceSelector("/ns/response", source="/ns/network_sim")
+    sel.publishers_seen([(REAL, "/ns/network_sim"), (INTRUDER, "/ns/intruder")])
+    assert not sel.accept(INTRUDER)
+    assert sel.accept(REAL) and not sel.accept(INTRUDER)
+    assert sel.followed == REAL and sum(sel.ignored.values()) == 2
+
+
+def test_restarted_source_followed_by_name_intruder_not() -> None:
+    sel = SourceSelector("/ns/response")
+    sel.publishers_seen([(REAL, "/ns/network_sim")])
+    assert sel.accept(REAL)
+    # the producer restarts (new GID, same node name); an intruder appears meanwhile
+    sel.publishers_seen([(RESTARTED, "/ns/network_sim"), (INTRUDER, "/ns/intruder")])
+    assert not sel.accept(INTRUDER)
+    assert sel.accept(RESTARTED) and sel.source_changes == 1
+    assert sources_report([sel])[2]["/ns/response: source_changes"] == 1
+
+
+def test_one_publisher_is_ok_and_unknown_names_shown_by_gid() -> None:
+    sel = SourceSelector("/ns/response")
+    assert sel.accept(REAL)  # before any graph update: pinned by its GID
+    sel.publishers_seen([(REAL, "/ns/network_sim")])
+    assert sel.followed_node == "/ns/network_sim"
+    assert sources_report([sel])[0] is False
+    sel.publishers_seen([(REAL, "/ns/network_sim"), (INTRUDER, "")])
+    assert sel.others() == [f"gid {INTRUDER.hex()}"]
