@@ -33,6 +33,7 @@ TITLES = {
     "load": "The graph under load: a saturated machine, many formations",
     "excitation": "Detection delay by kind of excitation",
     "hosts": "Across hosts: network namespaces, a host unplugged, capacity",
+    "limits": "Hostile files: bounded readers",
 }
 
 

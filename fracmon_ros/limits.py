@@ -23,9 +23,9 @@ The limits and why they are where they are (each at least 10x what the project w
 * :data:`READ_SECONDS`: wall time of one reading pass over one file (checked per line, record or
   piece), so a slow disk or a pathological file ends with a message, not a hang.
 
-Measured (``benchmarks/bench_limits.py``): a process reading a hostile file of any kind stays
-below :data:`PEAK_MEMORY_BOUND` of address space (the tests run each reader under that
-``RLIMIT_AS``).
+Measured (``benchmarks/bench_limits.py``, BENCHMARKS.md): a process reading a hostile file of any
+kind stays below :data:`PEAK_MEMORY_BOUND` of address space (the tests run each reader under
+that ``RLIMIT_AS``), within a few MiB of the same command on a good file.
 """
 
 from __future__ import annotations
@@ -55,11 +55,13 @@ MCAP_MAX_RECORD_BYTES = 64 * MiB
 MCAP_MAX_CHUNK_BYTES = 64 * MiB
 DECOMPRESS_PIECE = 1 * MiB
 READ_SECONDS = 60.0
-PEAK_MEMORY_BOUND = 1536 * MiB
-"""Address space (RLIMIT_AS) a ``fracmon`` process reading any hostile file stays within: the
-interpreter with numpy, scipy, rosbags and mcap loaded is about 0.9 GiB of address space (mostly
-mapped, not resident), a chunk at :data:`MCAP_MAX_CHUNK_BYTES` read whole by rosbags and its
-copy add 2 x 64 MiB."""
+PEAK_MEMORY_BOUND = 512 * MiB
+"""Address space (RLIMIT_AS) a ``fracmon`` process reading any hostile file stays within
+(the tests run the readers under it): measured, ``fracmon bag info`` peaks at 120 MiB of
+address space (45 MiB resident), ``fracmon identify`` with numpy and scipy at 245 MiB; a
+refused chunk costs its compressed record (at most :data:`MCAP_MAX_RECORD_BYTES`) and one
+:data:`DECOMPRESS_PIECE`; a good chunk read whole by rosbags at most 3 x
+:data:`MCAP_MAX_CHUNK_BYTES`."""
 
 
 class LimitExceeded(InputDataError):

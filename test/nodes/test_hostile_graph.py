@@ -5,6 +5,7 @@ index, and a recorder whose disk fills up.
   ``response_source``): the intruder's blocks are counted and ignored (no "producer restart",
   nothing rejected as going backwards), ``/diagnostics`` says WARN naming both nodes; the
   recorder counts both publishers apart and warns.
+* ``sensor_bridge`` follows the force publisher named by ``force_source`` and ignores another.
 * A recorder on a 1 MiB tmpfs: it stops at the first failed write, ERROR on ``/diagnostics``
   with the reason, exits 1 with one line, and leaves a bag that the ``mcap`` reader reads back,
   whose metadata says from which message and sample index on nothing was written.
@@ -159,3 +160,46 @@ def test_recorder_on_a_full_disk(spawn, observer, small_disk: Path) -> None:
     assert [block_header(d)[1] for d in data] == [k * samples for k in range(len(data))]
     assert indices == len(data) * samples
     assert any("write failed" in p for p in summary.problems)
+
+
+# -- sensor_bridge: one source per sensor input --------------------------------------------------
+
+_WRENCH = """
+import sys, time, rclpy
+from geometry_msgs.msg import WrenchStamped
+rclpy.init()
+node = rclpy.create_node(sys.argv[1], namespace=sys.argv[2])
+pub = node.create_publisher(WrenchStamped, "force", 100)
+print("ready", flush=True)
+k = 0
+while rclpy.ok():
+    msg = WrenchStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = k // 100, (k % 100) * 10_000_000
+    msg.header.frame_id = "ft"
+    msg.wrench.force.x = float(k % 7)
+    pub.publish(msg)
+    k += 1
+    rclpy.spin_once(node, timeout_sec=0.01)
+"""
+
+
+def test_sensor_bridge_follows_one_force_publisher(spawn, observer) -> None:
+    ns = "/h23_bridge"
+    obs = observer(ns)
+    bridge = spawn([str(Path(sys.executable).with_name("sensor_bridge")), "--ros-args", "-r",
+                    f"__ns:={ns}", "-p", f"force_source:={ns}/ft_b"], name="sensor_bridge")
+    a = spawn([sys.executable, "-c", _WRENCH, "ft_a", ns], name="ft_a")
+    b = spawn([sys.executable, "-c", _WRENCH, "ft_b", ns], name="ft_b")
+    a.wait_for("ready", 60)
+    b.wait_for("ready", 60)
+    key = f"{ns}/force"
+
+    def both_seen() -> bool:
+        v = obs.values("sensor_bridge: sensor bridge")
+        return v.get(f"{key}: publishers") == "2" and int(v.get(f"{key}: ignored_messages",
+                                                                0)) > 20
+    obs.spin_until(both_seen, 60, "two force publishers, one ignored", [bridge, a, b])
+    v = obs.values("sensor_bridge: sensor bridge")
+    assert v[f"{key}: source"] == f"{ns}/ft_b"
+    st = obs.status[f"{ns}/sensor_bridge: sensor bridge"]
+    assert st.level[0] >= 1 and f"{ns}/ft_a" in st.message, st.message
