@@ -17,13 +17,12 @@ import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.graph import StopSignals
 from ..ros.params import Param
-from ..ros.security import report_security_failure
+from ..ros.security import init_rclpy, report_security_failure
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
 
@@ -169,12 +168,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     closed and destroyed, and the context shut down last. An invalid parameter (from the command
     line or a params file) ends the process with status 2 and the reason on stderr.
     """
-    try:
-        rclpy.init(args=list(args) if args is not None else sys.argv,
-                   signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:
-        if not report_security_failure(exc, Path(sys.argv[0]).name):
-            raise
+    if not init_rclpy(list(args) if args is not None else sys.argv, Path(sys.argv[0]).name):
         return 2
     stop = StopSignals()
     node = None

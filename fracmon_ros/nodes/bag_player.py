@@ -53,7 +53,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from ..bagio import BagError, BagReader, PlaybackClock, TopicSummary
 from ..bagio.select import TopicFilter
@@ -65,7 +64,7 @@ from ..ros.graph import (
     spin_until,
     use_fast_heartbeat,
 )
-from ..ros.security import report_security_failure
+from ..ros.security import init_rclpy, report_security_failure
 
 __all__ = ["BagPlayer", "main"]
 
@@ -248,11 +247,7 @@ def main(argv: Sequence[str] | None = None, **node_kwargs: object) -> int:
     """Console script ``bag_player``: 0 when played (or stopped by a signal), 1 for an unusable
     bag, 2 for invalid parameters. ``node_kwargs`` go to the node (``parameter_overrides``)."""
     use_fast_heartbeat(0.02)  # acknowledgements within ~20 ms: cheap flow control, quick exit
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:
-        if not report_security_failure(exc, "bag_player"):
-            raise
+    if not init_rclpy(argv, "bag_player"):
         return 2
     stop = StopSignals()
     player: BagPlayer | None = None

@@ -76,7 +76,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import MessageInfo
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
@@ -91,7 +90,7 @@ from ..ros.graph import (
     import_message_type,
     subscription_qos,
 )
-from ..ros.security import report_security_failure
+from ..ros.security import init_rclpy, report_security_failure
 from ..ros.sources import node_of
 
 __all__ = ["Recorder", "main"]
@@ -537,11 +536,7 @@ class Recorder(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1
     after a failed write (the bag finished with what was on disk)."""
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:
-        if not report_security_failure(exc, "recorder"):
-            raise
+    if not init_rclpy(argv, "recorder"):
         return 2
     stop = StopSignals()
     recorder: Recorder | None = None

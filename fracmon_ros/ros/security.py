@@ -15,7 +15,7 @@ import os
 import sys
 from collections.abc import Mapping
 
-__all__ = ["report_security_failure", "security_failure", "security_requested"]
+__all__ = ["init_rclpy", "report_security_failure", "security_failure", "security_requested"]
 
 
 def security_requested(env: Mapping[str, str] | None = None) -> bool:
@@ -44,4 +44,20 @@ def report_security_failure(exc: BaseException, prefix: str) -> bool:
     if line is None:
         return False
     print(f"{prefix}: error: {line}", file=sys.stderr)
+    return True
+
+
+def init_rclpy(args: list[str] | None, prefix: str) -> bool:
+    """``rclpy.init`` with rclpy's signal handlers off (the nodes' own stop handling); False,
+    after the one line of :func:`report_security_failure`, when rcl refuses the DDS security it
+    was asked for (the caller exits 2)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:
+        if not report_security_failure(exc, prefix):
+            raise
+        return False
     return True
