@@ -10,11 +10,13 @@ command line prints one line and exits 2) naming the file and the limit.
 The limits and why they are where they are (each at least 10x what the project writes):
 
 * :data:`CSV_MAX_BYTES`, :data:`CSV_MAX_LINES`: a measured frequency response has hundreds to a
-  few thousand lines; 200 000 lines of ``omega,real,imag`` (about 60 bytes each) are 12 MB and a
-  fit of that many lines takes seconds;
+  few thousand lines (analysers export up to 25 600); 100 000 lines of ``omega,real,imag``
+  (about 60 bytes each, 6 MB) are read and fitted by ``fracmon identify`` in 10 s of CPU and
+  280 MiB, within :data:`PEAK_MEMORY_BOUND`;
 * :data:`YAML_MAX_BYTES`, :data:`YAML_MAX_NODES`: params files are a few KB; a bag's
-  ``metadata.yaml`` is about 1 KB per topic (QoS text included), so 4 MiB is several thousand
-  topics; nodes are counted with aliases expanded (a billion-laughs document is small on disk);
+  ``metadata.yaml`` is about 1.1 KB per topic (QoS text included), so 1 MiB is some 900
+  topics, parsed (libyaml) in 0.7 s of CPU; nodes are counted with aliases expanded (a
+  billion-laughs document is small on disk);
 * :data:`MCAP_MAX_RECORD_BYTES`: one MCAP record (compressed chunk, schema, channel, metadata,
   attachment) read whole; rosbag2 writes chunks of about 1 MiB, rosbags of 1 MiB;
 * :data:`MCAP_MAX_CHUNK_BYTES`: the uncompressed size a chunk may declare; it is read whole by
@@ -47,9 +49,9 @@ __all__ = [
 
 MiB = 1 << 20
 
-CSV_MAX_BYTES = 16 * MiB
-CSV_MAX_LINES = 200_000
-YAML_MAX_BYTES = 4 * MiB
+CSV_MAX_BYTES = 8 * MiB
+CSV_MAX_LINES = 100_000
+YAML_MAX_BYTES = 1 * MiB
 YAML_MAX_NODES = 1_000_000
 MCAP_MAX_RECORD_BYTES = 64 * MiB
 MCAP_MAX_CHUNK_BYTES = 64 * MiB

@@ -57,7 +57,7 @@ def test_sparse_2gb_csv_is_refused_by_its_size(tmp_path: Path) -> None:
     with path.open("r+b") as handle:
         handle.truncate(2 << 30)  # sparse: nothing written
     line = refused("identify", "--frf", path, expect=str(path))
-    assert "larger than the limit of 16 MiB" in line
+    assert "larger than the limit of 8 MiB" in line
 
 
 def test_csv_beyond_the_line_limit(tmp_path: Path) -> None:
@@ -93,7 +93,7 @@ def test_sparse_100mb_metadata_yaml(tmp_path: Path) -> None:
     with (bag / "metadata.yaml").open("r+b") as handle:
         handle.truncate(100 << 20)
     line = refused("bag", "info", bag, expect=f"{bag}/metadata.yaml")
-    assert "limit of 4 MiB" in line
+    assert "limit of 1 MiB" in line
 
 
 def test_yaml_alias_bomb_is_refused(tmp_path: Path) -> None:
@@ -124,6 +124,7 @@ BOMB = 4 << 30
 """What the zstd bombs inflate to (4 GiB, far beyond the child's address space)."""
 
 
+@pytest.mark.slow  # three child processes per case
 @pytest.mark.parametrize("name, hostile, expect", [
     ("zstd-bomb", lambda: h.chunk(h.message(5), compression="zstd",
                                   data=h.zstd_rle_bomb(BOMB), declared=100),
@@ -158,6 +159,7 @@ def test_hostile_chunk_refused_and_recovered_around(tmp_path: Path, name, hostil
     assert time.monotonic() - started < 60  # generous: never a hang
 
 
+@pytest.mark.slow  # a child that imports scipy
 def test_identify_bag_refuses_a_bomb(tmp_path: Path) -> None:
     bag = tmp_path / "bag"
     bag.mkdir()
