@@ -5,7 +5,8 @@ network_sim in sensor output mode plays a rig: WrenchStamped force and JointStat
 of the messages lost.  sensor_bridge resamples them onto the
 plan's 0.01 s grid; the identifier then gives the same baseline (1/2) and the same alert as the
 SampleBlock path of test_graph_integration.  Garbage on the sensor topics (NaN, a foreign frame,
-a JointState without the joint) is counted on /diagnostics and changes nothing else.
+a JointState without the joint) from another publisher is counted and ignored (the bridge follows
+the rig's publisher), reported on /diagnostics, and changes nothing else.
 """
 
 from __future__ import annotations
@@ -67,13 +68,16 @@ def test_sensor_messages_give_the_same_orders_and_alert(spawn, observer, rig_ove
     assert all(e.cost_j == pytest.approx(0.395, abs=0.03) for e in obs.estimates[:3])
     bridge = "sensor_bridge: sensor bridge"
     if kind == "stiffness_loss":
+        # from another publisher than the rig's (the observer): counted and ignored, never read
         _garbage(obs, ns)
-        obs.spin_until(lambda: int(obs.values(bridge).get("unreadable", 0)) >= 1
-                       and int(obs.values(bridge).get("wrong_frame", 0)) >= 1
-                       and int(obs.values(bridge).get("non_finite", 0)) >= 1, 10,
+        obs.spin_until(lambda: int(obs.values(bridge).get(f"{ns}/force: ignored_messages", 0))
+                       == 2 and int(obs.values(bridge).get(
+                           f"{ns}/displacement: ignored_messages", 0)) == 1, 10,
                        "the garbage counted", procs)
-        last = obs.values(bridge)["last_error"]
-        assert "not in JointState.name" in last or "frame 'elsewhere'" in last
+        v = obs.values(bridge)
+        assert v[f"{ns}/force: source"] == f"{ns}/network_sim"
+        assert int(v["unreadable"]) == int(v["wrong_frame"]) == int(v["non_finite"]) == 0
+        assert f"{ns}/observer" in obs.status[f"{ns}/{bridge}"].message
 
     ok = obs.set_params("network_sim", damage=[damage])
     assert ok[0].successful, ok[0].reason
