@@ -8,10 +8,13 @@ node is named by a parameter (fully qualified, e.g. ``/coverage/network_sim``). 
 every other publisher are counted (per publisher) and ignored; a restart is therefore only
 ever seen from the followed source.
 
-A source that restarts gets a new middleware identity (GID) but keeps its node name: when the
-followed GID has left the graph, the next publisher of the *same node name* is followed
-(counted as ``source_changes``).  Until the node name of the first publisher is known (the
-graph lags the first message by milliseconds), a first-message source is pinned by its GID.
+A source that restarts gets a new middleware identity (GID) but keeps its node name: a
+publisher of the *same node name* whose GID has not been heard before, or any of that name once
+the followed GID has left the graph, is followed from then on (counted as ``source_changes``);
+the graph may list a killed publisher until its DDS lease expires, so its absence is not waited
+for.  The old GID is never followed again (two live nodes of one name do not alternate).
+Until the node name of the first publisher is known (the graph lags the first message by
+milliseconds), a first-message source is pinned by its GID.
 
 The node adapter feeds :meth:`SourceSelector.publishers_seen` with ``(gid, node name)`` from
 ``get_publishers_info_by_topic`` and calls :meth:`SourceSelector.accept` with the GID of each
@@ -40,6 +43,8 @@ class SourceSelector:
     ignored: Counter[str] = field(default_factory=Counter)
     """Messages ignored, per publisher (node name, or the GID in hex while unknown)."""
     source_changes: int = 0
+    heard: set[bytes] = field(default_factory=set)
+    """GIDs heard so far besides the followed one (never followed after)."""
 
     def publishers_seen(self, publishers: Iterable[tuple[bytes, str]]) -> None:
         """The publishers (GID, fully qualified node name) the graph lists now."""
@@ -64,10 +69,12 @@ class SourceSelector:
             if not self.source or node == self.source:
                 self.followed, self.followed_node = gid, node or self.followed_node
                 return True
-        elif self.followed not in self.nodes and node and node == (self.source
-                                                                    or self.followed_node):
+        elif node and node == (self.source or self.followed_node) and (
+                gid not in self.heard or self.followed not in self.nodes):
+            self.heard.add(self.followed)
             self.followed, self.source_changes = gid, self.source_changes + 1  # restarted
             return True
+        self.heard.add(gid)
         self.ignored[self._name(gid)] += 1
         return False
 

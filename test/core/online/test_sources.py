@@ -47,3 +47,15 @@ def test_one_publisher_is_ok_and_unknown_names_shown_by_gid() -> None:
     assert sources_report([sel])[0] is False
     sel.publishers_seen([(REAL, "/ns/network_sim"), (INTRUDER, "")])
     assert sel.others() == [f"gid {INTRUDER.hex()}"]
+
+
+def test_restart_while_the_killed_publisher_is_still_listed() -> None:
+    """SIGKILL: the graph lists the dead GID until its lease expires; the new GID of the same
+    node is followed at once, and the old one never again."""
+    sel = SourceSelector("/ns/response")
+    sel.publishers_seen([(REAL, "/ns/network_sim")])
+    assert sel.accept(REAL)
+    sel.publishers_seen([(REAL, "/ns/network_sim"), (RESTARTED, "/ns/network_sim")])
+    assert sel.accept(RESTARTED) and sel.source_changes == 1
+    assert not sel.accept(REAL)  # a second live node of that name: counted, not followed
+    assert sel.accept(RESTARTED) and sel.source_changes == 1
