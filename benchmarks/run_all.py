@@ -36,6 +36,7 @@ TITLES = {
     "estimate": "CPU per estimate on the demo tree: all bootstrap replicates at once",
     "executor": "Executors: EventsExecutor vs SingleThreadedExecutor",
     "fleet": "fleet_monitor at 100 and 1000 formations",
+    "limits": "Hostile files: bounded readers",
 }
 
 

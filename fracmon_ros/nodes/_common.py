@@ -11,18 +11,19 @@ import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.executors import make_executor
 from ..ros.params import Param
 from ..ros.runtime import StopSignals
+from ..ros.security import init_rclpy, report_security_failure
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
 
@@ -168,8 +169,8 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     closed and destroyed, and the context shut down last. An invalid parameter (from the command
     line or a params file) ends the process with status 2 and the reason on stderr.
     """
-    rclpy.init(args=list(args) if args is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
+    if not init_rclpy(list(args) if args is not None else sys.argv, Path(sys.argv[0]).name):
+        return 2
     stop = StopSignals()
     node = None
     try:
@@ -178,6 +179,10 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except Exception as exc:
+            if not report_security_failure(exc, Path(sys.argv[0]).name):
+                raise
             return 2
         executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
         executor.add_node(node)

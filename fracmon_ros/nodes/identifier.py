@@ -24,6 +24,11 @@ its latency), so the lag from a block to its estimate stays about one fit whatev
 At most ``max_queued_blocks`` blocks wait; beyond that the oldest are dropped (``dropped_blocks``,
 WARN; the stream resynchronises as after a gap).  Another publisher of ``order_estimate`` in the
 namespace (a second identifier) is reported as WARN.
+
+Publishers are identities (:mod:`fracmon_ros.ros.sources`): ``response`` and ``excitation/plan``
+each follow one source, the node named by ``response_source`` / ``plan_source`` or else the
+first publisher heard; blocks and plans of any other publisher are counted and ignored, and
+``/diagnostics`` lists the publishers of each input (WARN when there are several).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifie
 
 from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
 from ..ros.params import Param, declare
+from ..ros.sources import InputSources
 from ..ros.topics import (
     ALERT_TOPIC,
     BLOCK_SUB_QOS,
@@ -174,6 +180,11 @@ PARAMS = (
           low=0.0, high=1e9),
     Param("unplanned_band_high", 0.0, "Unplanned: highest line fitted (rad/s); 0 = no limit.",
           low=0.0, high=1e9),
+    # -- followed sources (ros/sources.py) --
+    Param("response_source", "", "Node (fully qualified) whose response blocks are used; empty "
+          "= the first publisher heard. Other publishers' blocks are counted and ignored."),
+    Param("plan_source", "", "Node (fully qualified) whose excitation plans are used; empty = "
+          "the first publisher heard."),
     *NETWORK_PARAMS,
 )
 
@@ -223,8 +234,10 @@ class IdentifierNode(Node):
                              after_batch=self._estimate)
         self.estimate_pub = self.create_publisher(OrderEstimate, ESTIMATE_TOPIC, RESULT_QOS)
         self.alert_pub = self.create_publisher(DamageAlert, ALERT_TOPIC, RESULT_QOS)
-        self.create_subscription(ExcitationPlan, PLAN_TOPIC,
-                                 lambda m: self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
+        self.sources = InputSources(self, {RESPONSE_TOPIC: str(self.p.response_source),
+                                           PLAN_TOPIC: str(self.p.plan_source)})  # followed sources
+        self.create_subscription(ExcitationPlan, PLAN_TOPIC, lambda m, info: self.sources.accept(
+            PLAN_TOPIC, info) and self.worker.submit(lambda: self._plan(m)), PLAN_QOS)
         self.create_subscription(SampleBlock, RESPONSE_TOPIC, self._on_block, BLOCK_SUB_QOS)
         self.p.on_change(self._on_params)
         self.diag = DiagnosticsReporter(self, hardware_id=self.session.network)
@@ -236,7 +249,9 @@ class IdentifierNode(Node):
         if any(name in changed for name in DETECTOR_PARAMS):
             self.worker.submit(lambda: self.session.reconfigure(monitor_config(self.p)))
 
-    def _on_block(self, msg: SampleBlock) -> None:
+    def _on_block(self, msg: SampleBlock, info) -> None:
+        if not self.sources.accept(RESPONSE_TOPIC, info):  # another publisher's
+            return
         self.last_arrival_wall = now = time.monotonic()
         self.worker.submit(lambda: self._ingest(msg, now), droppable=True)
 
@@ -335,7 +350,7 @@ class IdentifierNode(Node):
                          self.estimate_pub.topic_name, self.session.last_error, self.reported)
         report = identifier_status(self.snapshot, node, time.monotonic())
         self.reported = report.reported
-        return Status(report.level, report.message, report.values)
+        return self.sources.merge(Status(report.level, report.message, report.values))
 
     def close(self) -> None:
         """Stop the worker before the node goes: nothing is published after shutdown."""
