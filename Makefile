@@ -35,7 +35,7 @@ STAMP_MSGS := $(VENV)/.stamp-msgs
 STAMP_PKG := $(VENV)/.stamp-fracmon
 MSG_INPUTS := msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/pyproject.toml \
 	msg_defs/msg $(wildcard msg_defs/msg/*.msg)
-PKG_INPUTS := pyproject.toml ros_package/package.xml ros_package/resource/fracmon_ros \
+PKG_INPUTS := pyproject.toml setup.py setup.cfg package.xml resource/fracmon_ros \
 	tools/ros_prefix.py $(wildcard config/*.yaml) $(wildcard launch/*.xml)
 
 .PHONY: help venv test quick demo bench clean

@@ -32,8 +32,8 @@ REPO = Path(__file__).resolve().parent.parent
 PREFIX = Path(sys.prefix)
 
 SHARE_LINKS = {
-    f"share/ament_index/resource_index/packages/{PACKAGE}": f"ros_package/resource/{PACKAGE}",
-    f"share/{PACKAGE}/package.xml": "ros_package/package.xml",
+    f"share/ament_index/resource_index/packages/{PACKAGE}": f"resource/{PACKAGE}",
+    f"share/{PACKAGE}/package.xml": "package.xml",
 }
 """Install-prefix path → repository file it links to."""
 

@@ -1,8 +1,10 @@
-"""``colcon build`` in a workspace holding this repository builds both packages — fracmon_msgs
-(``msg_defs/``, ament_cmake) and fracmon_ros (``ros_package/``, ament_python) — and the install
-space is what ``ros2 run`` and launch_ros look in: ``install/fracmon_ros/lib/fracmon_ros/<exe>``,
-the ament index markers, ``share/<pkg>/package.xml``, the launch and params files; an executable
-started from there, with only ``install/setup.sh`` sourced, runs the installed package.
+"""The README's ``colcon build`` command, run in a workspace holding this repository as
+``src/fracmon_ros``, builds both packages — fracmon_ros (the repository root, ament_python) and
+fracmon_msgs (``msg_defs/``, ament_cmake, found through the command's second base path) — and the
+install space is what ``ros2 run`` and launch_ros look in:
+``install/fracmon_ros/lib/fracmon_ros/<exe>``, the ament index markers, ``share/<pkg>/package.xml``,
+the launch and params files; an executable started from there, with only ``install/setup.sh``
+sourced, runs the installed package.
 
 colcon comes from PyPI (``requirements/colcon.txt``) into a scratch directory on ``PYTHONPATH``,
 run on the venv's interpreter (whose ROS wheels the CMake build finds through
@@ -11,6 +13,8 @@ run on the venv's interpreter (whose ROS wheels the CMake build finds through
 from __future__ import annotations
 
 import os
+import re
+import shlex
 import subprocess
 import sys
 import tomllib
@@ -22,6 +26,7 @@ pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[2]
 PREFIX = Path(sys.prefix)
+README_COMMAND = re.compile(r"^colcon build\b.*$", re.MULTILINE)
 SCRIPTS = list(tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))[
     "project"]["scripts"])
 
@@ -40,16 +45,35 @@ def colcon_env(tmp_path_factory) -> dict[str, str]:
             "COLCON_HOME": str(target / "home"), "OPENBLAS_NUM_THREADS": "1"}
 
 
+def readme_command() -> list[str]:
+    """The one ``colcon build …`` line of README.md, as arguments after ``colcon``."""
+    found = README_COMMAND.findall((REPO / "README.md").read_text(encoding="utf-8"))
+    assert len(found) == 1, f"README.md has {len(found)} 'colcon build' lines: {found}"
+    return shlex.split(found[0])[1:]
+
+
+def test_readme_command_names_both_packages(colcon_env, tmp_path: Path):
+    """The README's command line, with ``list`` for ``build``, finds exactly the two packages
+    (a workspace clone named as the README says); without its base paths colcon stops at the
+    repository root and misses fracmon_msgs."""
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "fracmon_ros").symlink_to(REPO)
+    args = readme_command()
+    assert args[0] == "build"
+    listed = _colcon(colcon_env, tmp_path, "list", *args[1:])
+    assert sorted(listed.splitlines()) == [
+        "fracmon_msgs\tsrc/fracmon_ros/msg_defs\t(ros.ament_cmake)",
+        "fracmon_ros\tsrc/fracmon_ros\t(ros.ament_python)"]
+    assert _colcon(colcon_env, tmp_path, "list").splitlines() == [
+        "fracmon_ros\tsrc/fracmon_ros\t(ros.ament_python)"]
+
+
 @pytest.fixture(scope="module")
 def workspace(colcon_env, tmp_path_factory) -> Path:
     ws = tmp_path_factory.mktemp("ws")
     (ws / "src").mkdir()
-    (ws / "src" / "fracmon").symlink_to(REPO)
-    listed = _colcon(colcon_env, ws, "list")
-    assert sorted(listed.splitlines()) == [
-        "fracmon_msgs\tsrc/fracmon/msg_defs\t(ros.ament_cmake)",
-        "fracmon_ros\tsrc/fracmon/ros_package\t(ros.ament_python)"]
-    _colcon(colcon_env, ws, "build", "--event-handlers", "console_cohesion+")
+    (ws / "src" / "fracmon_ros").symlink_to(REPO)
+    _colcon(colcon_env, ws, *readme_command(), "--event-handlers", "console_cohesion+")
     return ws
 
 
@@ -68,7 +92,7 @@ def test_install_space_layout(workspace: Path):
     index = "share/ament_index/resource_index/packages"
     assert (ros / index / "fracmon_ros").is_file() and (msgs / index / "fracmon_msgs").is_file()
     assert (ros / "share" / "fracmon_ros" / "package.xml").read_bytes() == (
-        REPO / "ros_package" / "package.xml").read_bytes()
+        REPO / "package.xml").read_bytes()
     for pattern in ("config/*.yaml", "launch/*.launch.xml"):
         assert sorted(p.name for p in (ros / "share" / "fracmon_ros").glob(pattern)) == sorted(
             p.name for p in REPO.glob(pattern))

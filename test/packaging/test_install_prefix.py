@@ -38,7 +38,7 @@ def test_share_directory_and_index():
     assert (INDEX / "packages" / "fracmon_msgs").is_file()
     share = PREFIX / "share" / "fracmon_ros"
     assert (share / "package.xml").read_bytes() == (
-        REPO / "ros_package" / "package.xml").read_bytes()
+        REPO / "package.xml").read_bytes()
     for pattern, sub in (("config/*.yaml", "config"), ("launch/*.launch.xml", "launch")):
         expected = sorted(p.name for p in REPO.glob(pattern))
         assert expected, pattern
