@@ -112,7 +112,11 @@ fails while this page is out of date). The science behind the numbers is in
 - **Sample time.** Sample blocks are stamped with the time of their first sample on the
   excitation's sample clock (`first_sample_index · sample_period` after the plan's start), not
   wall time; estimates and alerts carry sample times too. A run gives the same numbers at any
-  speed and when replayed from a bag.
+  speed and when replayed from a bag. `ros2 topic delay` is therefore meaningless on these
+  topics: it subtracts the header stamp (a sample time) from the receiver's wall clock, so it
+  prints how far the sample clock is from the wall clock (growing or shrinking without bound at
+  a real-time factor other than 1, and anything at all on a replay), not a transport delay; use
+  `ros2 topic hz` or the nodes' `/diagnostics` (`late`, `gap_seconds`) to judge timeliness.
 - **QoS.** `excitation/plan`, `order_estimate` and `damage_alert` are transient local: a node
   that starts (or restarts) late still receives the plan and the latest results. Sample blocks
   are reliable and volatile, with deep subscription queues, so a busy consumer does not lose

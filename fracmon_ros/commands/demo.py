@@ -69,7 +69,14 @@ from .formations import (
     read_params_file,
     resolved_entries,
 )
-from .processes import NodeProcess, config_dir, new_run_dir, node_command, stop_nodes
+from .processes import (
+    NodeProcess,
+    config_dir,
+    new_run_dir,
+    node_command,
+    stop_nodes,
+    stop_on_termination,
+)
 
 __all__ = ["LOCALHOST_PARTICIPANTS", "SCENARIOS", "Scenario", "discovery_warning",
            "formation_count", "register", "run"]
@@ -283,6 +290,7 @@ def run(args: argparse.Namespace) -> int:
     children: list[NodeProcess] = []
     owner: dict[str, FormationRun] = {}
     fleet_view = None
+    stop_on_termination()  # SIGTERM/SIGHUP: stop the nodes as on a Ctrl-C
     try:
         if node_file is not None:
             _start_graph(runs, children, owner, node_file, env, logs,

@@ -3,6 +3,7 @@ by ``fracmon demo``, the walker demo and the script that records the committed t
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import signal
@@ -13,7 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 __all__ = ["NodeProcess", "config_dir", "node_command", "new_run_dir", "node_name_matches",
-           "node_params", "params_for", "write_overrides", "stop_nodes"]
+           "node_params", "params_for", "write_overrides", "stop_nodes", "stop_on_termination"]
 
 
 def config_dir() -> Path:
@@ -94,13 +95,21 @@ def node_command(name: str) -> list[str]:
 
 
 class NodeProcess:
-    """One node in its own session, its output in ``log``; stopped with SIGINT, then SIGKILL."""
+    """One node in its own session (a terminal's Ctrl-C reaches the caller, which stops its nodes
+    in order), its output in ``log``; stopped with SIGINT, then SIGKILL.
+
+    The child gets ``FRACMON_PARENT_PID`` (:data:`~fracmon_ros.ros.lifetime.PARENT_ENV`): every
+    node asks the kernel for SIGTERM when this process dies, however it dies (SIGKILL
+    included), and then stops as on a Ctrl-C, so a killed demo leaves no orphan."""
 
     def __init__(self, name: str, argv: list[str], env: dict, log: Path) -> None:
+        from ..ros.lifetime import PARENT_ENV
+
         self.name = name
         self.log_path = log
         self.log = open(log, "w", encoding="utf-8")  # noqa: SIM115 - closed in wait()
-        self.popen = subprocess.Popen(argv, env=env, stdout=self.log, stderr=subprocess.STDOUT,
+        self.popen = subprocess.Popen(argv, env={**env, PARENT_ENV: str(os.getpid())},
+                                      stdout=self.log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL, start_new_session=True)
 
     @property
@@ -115,12 +124,20 @@ class NodeProcess:
         if self.alive():
             self.popen.send_signal(signal.SIGINT)
 
+    def kill(self) -> None:
+        """SIGKILL to the child's whole process group (its session)."""
+        if self.alive():
+            try:
+                os.killpg(self.popen.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
     def wait(self, grace: float) -> int:
         """Exit status, killing the process if it has not exited within ``grace`` seconds."""
         try:
             code = self.popen.wait(grace)
         except subprocess.TimeoutExpired:
-            self.popen.kill()
+            self.kill()
             code = self.popen.wait(5.0)
         self.log.close()
         return code
@@ -145,16 +162,28 @@ def stop_nodes(children: Sequence[NodeProcess], first: Sequence[str] = (),
     SIGINT goes to the nodes whose :attr:`~NodeProcess.kind` is named in ``first``, in that
     order (the data sources before their consumers), then to the other nodes but the recorder;
     ``settle()`` runs (e.g. the caller spins to take what they still publish) and each is
-    awaited (10 s).  The recorder is stopped last (15 s), so that it records the tail.
+    awaited (10 s).  The recorder is stopped last (15 s), so that it records the tail.  If this is
+    interrupted (a second Ctrl-C or SIGTERM), every child still running is killed on the way out.
     """
     rank = {name: i for i, name in enumerate(first)}
     producers = [c for c in children if c.kind != "recorder"]
-    for child in sorted(producers, key=lambda c: rank.get(c.kind, len(rank))):
-        child.interrupt()
-    if settle is not None:
-        settle()
-    codes = {child.name: child.wait(10.0) for child in producers}
-    for child in children:
-        if child.kind == "recorder":
-            codes[child.name] = child.stop(15.0)
+    try:
+        for child in sorted(producers, key=lambda c: rank.get(c.kind, len(rank))):
+            child.interrupt()
+        if settle is not None:
+            settle()
+        codes = {child.name: child.wait(10.0) for child in producers}
+        for child in children:
+            if child.kind == "recorder":
+                codes[child.name] = child.stop(15.0)
+    finally:
+        for child in children:
+            child.kill()
     return codes
+
+
+def stop_on_termination() -> None:
+    """Make SIGTERM and SIGHUP end the calling command like a Ctrl-C (``KeyboardInterrupt``), so
+    that its ``finally`` stops the nodes it started (``timeout``, a closed terminal, ``kill``)."""
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.default_int_handler)

@@ -31,6 +31,7 @@ from .processes import (
     node_command,
     node_params,
     stop_nodes,
+    stop_on_termination,
     write_overrides,
 )
 
@@ -125,6 +126,7 @@ def run_walker_demo(args: argparse.Namespace, recovery_steps: int = 3,
                                    recovery_steps)
         return recovered is not None
 
+    stop_on_termination()  # SIGTERM/SIGHUP: stop the nodes as on a Ctrl-C
     try:
         if not no_record:
             children.append(NodeProcess("recorder", node_command("recorder") + [

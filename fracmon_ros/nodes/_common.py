@@ -21,6 +21,7 @@ from rclpy.signals import SignalHandlerOptions
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.graph import StopSignals
+from ..ros.lifetime import bounded_close, die_with_parent, exit_now
 from ..ros.params import Param
 
 __all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
@@ -70,7 +71,10 @@ class Worker:
     not queue without end).  Other jobs (plans, parameter changes) are never dropped.  After
     each batch of jobs taken from the queue ``after_batch`` runs, e.g. the expensive step of a
     pipeline whose cheap step the jobs are (the identifier: ingest every block, then estimate
-    the newest window once).  :meth:`stop` lets the running job finish and drops the rest.
+    the newest window once).  :meth:`stop` drops the queued jobs and waits a moment for the
+    running one; a job still running then (a fit, a huge block) is abandoned: the thread is a
+    daemon, its errors are no longer reported, and the process ends without waiting for it
+    (:func:`run_node`).
     """
 
     def __init__(self, name: str, on_error: Callable[[BaseException], None],
@@ -86,7 +90,7 @@ class Worker:
         self._cond = threading.Condition()
         self._busy = False
         self.stopping = False
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread = threading.Thread(target=self._run, name=WORKER_PREFIX + name, daemon=True)
         self._thread.start()
 
     def submit(self, job: Callable[[], None], droppable: bool = False) -> None:
@@ -144,8 +148,9 @@ class Worker:
             if not self.stopping:
                 self._on_error(exc)
 
-    def stop(self, timeout: float = 5.0) -> bool:
-        """Stop taking jobs; wait up to ``timeout`` s for the running one.  True if done."""
+    def stop(self, timeout: float = 0.3) -> bool:
+        """Stop taking jobs; wait up to ``timeout`` s for the running one.  True if done, False
+        if it is abandoned."""
         with self._cond:
             self.stopping = True
             self._jobs.clear()
@@ -153,6 +158,9 @@ class Worker:
         self._thread.join(timeout)
         return not self._thread.is_alive()
 
+
+WORKER_PREFIX = "worker:"
+"""Name prefix of :class:`Worker` threads (how :func:`run_node` finds abandoned ones)."""
 
 SIGNAL_POLL = 0.1
 """Seconds between checks for a stop signal while spinning (the longest reaction time)."""
@@ -162,14 +170,19 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, shut down cleanly.
 
     rclpy's own signal handlers are off: they shut the context down at the signal, while a worker
-    thread may still publish and ``close`` still logs (``publisher's context is invalid``). A
-    signal only ends the spin (:class:`~fracmon_ros.ros.graph.StopSignals`); then the node is
-    closed and destroyed, and the context shut down last. An invalid parameter (from the command
-    line or a params file) ends the process with status 2 and the reason on stderr.
+    thread may still publish and ``close`` still logs (``publisher's context is invalid``). A signal
+    only ends the spin (:class:`~fracmon_ros.ros.graph.StopSignals`); then the node is closed and
+    destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``
+    (:func:`~fracmon_ros.ros.lifetime.bounded_close`); when a worker's job was abandoned, the
+    process then ends at once instead of finalising the interpreter around it. An invalid parameter
+    (from the command line or a params file) ends the process with status 2 and the reason on
+    stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops when that parent dies
+    (:func:`~fracmon_ros.ros.lifetime.die_with_parent`).
     """
     rclpy.init(args=list(args) if args is not None else sys.argv,
                signal_handler_options=SignalHandlerOptions.NO)
     stop = StopSignals()
+    die_with_parent()
     node = None
     try:
         try:
@@ -185,14 +198,16 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     except ExternalShutdownException:
         pass
     finally:
-        _close(node, stop)
+        label = node.get_name() if node is not None else "node"
+        with bounded_close(label):
+            _close(node)
+    if any(t.name.startswith(WORKER_PREFIX) and t.is_alive() for t in threading.enumerate()):
+        exit_now(0)
     return 0
 
 
-def _close(node: Node | None, stop: StopSignals) -> None:
-    """Close and destroy ``node`` and shut rclpy down, ignoring SIGINT and SIGTERM from now on
-    (:meth:`~fracmon_ros.ros.graph.StopSignals.ignore`)."""
-    stop.ignore()
+def _close(node: Node | None) -> None:
+    """Close and destroy ``node`` and shut rclpy down."""
     if node is not None:
         close = getattr(node, "close", None)
         if close is not None:

@@ -65,6 +65,7 @@ from ..ros.graph import (
     spin_until,
     use_fast_heartbeat,
 )
+from ..ros.params import FIXED, declare_string_array, guard_fixed
 
 __all__ = ["BagPlayer", "main"]
 
@@ -81,9 +82,15 @@ class _Output:
 class BagPlayer(Node):
     """Publishes the messages of one bag; :meth:`run` plays it."""
 
+    FIXED_PARAMETERS = frozenset({"bag", "loop", "topics", "exclude", "start_delay",
+                                  "wait_for_topics", "wait_timeout", "queue_depth", "ack_every"})
+    """Parameters fixed at start-up (setting one to its value is accepted); ``rate`` and
+    ``paused`` may change at run time."""
+
     def __init__(self, node_name: str = "bag_player", **kwargs: object) -> None:
         super().__init__(node_name, **kwargs)
-        fixed = {"read_only": True}
+        fixed = {"additional_constraints": FIXED}
+        guard_fixed(self, lambda name: name in self.FIXED_PARAMETERS)
         self.bag_path = self.declare_parameter(
             "bag", "", ParameterDescriptor(description="bag directory or .mcap file",
                                            **fixed)).value
@@ -94,9 +101,8 @@ class BagPlayer(Node):
         self.loop = self.declare_parameter(
             "loop", False, ParameterDescriptor(description="start over at the end",
                                                **fixed)).value
-        topics = self.declare_parameter(
-            "topics", Parameter.Type.STRING_ARRAY,
-            ParameterDescriptor(description="topics to play; empty = all", **fixed)).value or []
+        topics = declare_string_array(self, "topics", ParameterDescriptor(
+            description="topics to play; empty = all", **fixed))
         exclude = self.declare_parameter(
             "exclude", "", ParameterDescriptor(description="regex: topics not played",
                                                **fixed)).value
@@ -106,10 +112,8 @@ class BagPlayer(Node):
             description="seconds between creating the publishers and the first message",
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0, step=0.0)],
             **fixed)).value
-        self.wait_for_topics = self.declare_parameter(
-            "wait_for_topics", Parameter.Type.STRING_ARRAY,
-            ParameterDescriptor(description="topics that need a subscriber before playing",
-                                **fixed)).value or []
+        self.wait_for_topics = declare_string_array(self, "wait_for_topics", ParameterDescriptor(
+            description="topics that need a subscriber before playing", **fixed))
         self.wait_timeout = self.declare_parameter("wait_timeout", 10.0, ParameterDescriptor(
             description="seconds to wait for wait_for_topics",
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)],

@@ -444,8 +444,8 @@ class IdentifierNode(Node):
     def close(self) -> None:
         """Stop the worker before the node goes: nothing is published after shutdown."""
         self.closing = True
-        if not self.worker.stop(timeout=5.0):
-            self.get_logger().warning("worker still busy after 5 s; exiting anyway")
+        if not self.worker.stop():
+            self.get_logger().info("stopping: the running fit is abandoned")
 
 
 def main(args=None) -> int:

@@ -355,7 +355,9 @@ class NetworkSimNode(Node):
         return Status(level, text, values)
 
     def close(self) -> None:
-        self.worker.stop()
+        """Stop the worker (a block still being simulated is abandoned)."""
+        if not self.worker.stop():
+            self.get_logger().info("stopping: the block being simulated is abandoned")
 
 
 def main(args=None) -> int:

@@ -58,7 +58,6 @@ from rclpy.event_handler import (
 from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import MessageInfo
@@ -75,6 +74,13 @@ from ..ros.graph import (
     import_message_type,
     subscription_qos,
 )
+from ..ros.lifetime import (
+    RECORDER_CLOSE_TIMEOUT,
+    bounded_close,
+    close_timeout,
+    die_with_parent,
+)
+from ..ros.params import FIXED, declare_string_array, guard_fixed
 
 __all__ = ["Recorder", "main"]
 
@@ -84,7 +90,7 @@ DRAIN_BATCH = 64
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 integer: bool = False) -> ParameterDescriptor:
-    desc = ParameterDescriptor(description=description, read_only=True)
+    desc = ParameterDescriptor(description=description, additional_constraints=FIXED)
     if low is not None and high is not None:
         if integer:
             desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
@@ -128,11 +134,15 @@ class _Pending:
 class Recorder(Node):
     """Subscribes to every (selected) topic it discovers and writes it to :attr:`bag`."""
 
+    FIXED_PARAMETERS = frozenset({"topics", "exclude", "output", "discovery_period",
+                                  "flush_period", "queue_depth"})
+    """All of its parameters: fixed at start-up (setting one to its value is accepted)."""
+
     def __init__(self, node_name: str = "recorder", **kwargs: object) -> None:
         super().__init__(node_name, **kwargs)
-        topics = self.declare_parameter(
-            "topics", Parameter.Type.STRING_ARRAY,
-            _descriptor("topics to record; empty = every topic")).value or []
+        guard_fixed(self, lambda name: name in self.FIXED_PARAMETERS)
+        topics = declare_string_array(self, "topics",
+                                      _descriptor("topics to record; empty = every topic"))
         exclude = self.declare_parameter(
             "exclude", "", _descriptor("regex: matching topics are not recorded")).value
         output = self.declare_parameter(
@@ -386,8 +396,8 @@ class Recorder(Node):
         """Messages written so far."""
         return sum(self.bag.counts.values())
 
-    def drain(self, executor: SingleThreadedExecutor, idle: float = 0.2,
-              limit: float = 3.0) -> None:
+    def drain(self, executor: SingleThreadedExecutor, idle: float = 0.1,
+              limit: float = 0.5) -> None:
         """Stop discovery and take the messages still queued: spin until nothing arrived for
         ``idle`` seconds (at most ``limit`` seconds)."""
         self._discovery_timer.cancel()
@@ -425,10 +435,16 @@ class Recorder(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters."""
+    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1 on
+    a bag error; closing (drain, bag, node) is bounded like every node's
+    (:func:`~fracmon_ros.ros.lifetime.bounded_close`), with its own budget (status 3 after
+    ``RECORDER_CLOSE_TIMEOUT``, 4 s: the bag is closed first)."""
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopSignals()
+    die_with_parent()
     recorder: Recorder | None = None
+    executor: SingleThreadedExecutor | None = None
+    status = 0
     try:
         try:
             recorder = Recorder()
@@ -439,15 +455,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor.add_node(recorder)
         while stop.requested is None and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-        recorder.get_logger().info(f"{stop.name or 'shutdown'}: closing the bag")
-        recorder.drain(executor)
-        recorder.close()
-        return 0
+    finally:
+        with bounded_close("recorder", close_timeout(RECORDER_CLOSE_TIMEOUT)):
+            status = _close(recorder, executor, stop)
+    return status
+
+
+def _close(recorder: Recorder | None, executor: SingleThreadedExecutor | None,
+           stop: StopSignals) -> int:
+    """Drain, close the bag, destroy the node, shut rclpy down; the exit status."""
+    status = 0
+    try:
+        if recorder is not None and executor is not None:
+            recorder.get_logger().info(f"{stop.name or 'shutdown'}: closing the bag")
+            recorder.drain(executor)
+            recorder.close()
     except BagError as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
-        return 1
+        status = 1
     finally:
-        stop.ignore()
         if recorder is not None:
             if recorder.bag.is_open:  # stopped by an unexpected error: still finish the bag
                 try:
@@ -456,6 +482,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     recorder.bag.abort()
             recorder.destroy_node()
         rclpy.try_shutdown()
+    return status
 
 
 if __name__ == "__main__":

@@ -7,6 +7,12 @@ anything else.  :func:`declare` declares them all and installs one ``on_set_para
 that refuses an invalid value with the reason (the standard parameter service returns it in
 ``SetParametersResult.reason``) and refuses changing a parameter that is not ``dynamic`` at run
 time.  Invalid values from a params file fail at start-up with the same reason.
+
+A parameter fixed at start-up is not ``read_only`` in its descriptor (rclpy refuses every set of a
+read-only parameter, even to the value it has): :func:`guard_fixed` refuses a *change* and accepts
+setting the value it already has, so ``ros2 param dump NODE > f.yaml; ros2 param load NODE f.yaml``
+succeeds on an untouched node. An empty array comes back from YAML as a ``BOOL_ARRAY`` (``[]``
+has no element type); set on an empty array parameter of another type it is taken as that type.
 """
 
 from __future__ import annotations
@@ -23,10 +29,97 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-__all__ = ["Param", "ParamSet", "declare"]
+__all__ = ["declare_string_array", "FIXED", "Param", "ParamSet", "declare", "guard_fixed",
+           "same_value"]
+
+FIXED = "fixed at start-up"
+"""The descriptors' ``additional_constraints`` text of a parameter :func:`guard_fixed` guards."""
+
+
+def same_value(a: Any, b: Any) -> bool:
+    """Whether two parameter values are equal (arrays element by element: ``array.array`` and
+    ``list`` alike; ``1`` and ``1.0`` are not)."""
+    if isinstance(a, (str, bytes)) or isinstance(b, (str, bytes)):
+        return type(a) is type(b) and a == b
+    if hasattr(a, "__len__") and hasattr(b, "__len__"):
+        return len(a) == len(b) and all(same_value(x, y) for x, y in zip(a, b, strict=True))
+    return type(a) is type(b) and a == b
+
+
+def declare_string_array(node: Node, name: str, descriptor: ParameterDescriptor) -> list[str]:
+    """Declare a string-array parameter that defaults to ``[]``; its value.
+
+    Declared with the type alone (``Parameter.Type.STRING_ARRAY``) and no override it would be
+    *not set*: ``ros2 param get`` says so and ``ros2 param dump`` leaves out every parameter of
+    the node; rclpy declares a ``ParameterValue`` only when an override exists. So it is set to
+    ``[]`` right after the declaration (:func:`guard_fixed` lets a parameter without a value
+    get one)."""
+    value = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor).value
+    if value is None:
+        node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+        value = []
+    return list(value)
+
+
+def _current(node: Node, name: str) -> Parameter | None:
+    """The parameter ``name`` as it is now; None when undeclared or without a value."""
+    try:
+        return node.get_parameter(name) if node.has_parameter(name) else None
+    except ParameterUninitializedException:
+        return None
+
+
+def _float_literal(text: str) -> float | None:
+    """``text`` as a float if it is a decimal floating-point literal (``1e-10``), else None."""
+    try:
+        return float(text) if any(c.isdigit() for c in text) else None
+    except ValueError:
+        return None
+
+
+def _empty_array(value: Any) -> bool:
+    return (value is not None and not isinstance(value, (str, bytes))
+            and hasattr(value, "__len__") and len(value) == 0)
+
+
+def guard_fixed(node: Node, fixed: Callable[[str], bool]) -> None:
+    """Refuse changing a parameter for which ``fixed(name)`` holds, with the reason, but accept
+    setting it to the value it has (or giving a value to one that has none yet). A pre-set
+    callback first gives a value the parameter's type where YAML lost it: an empty array set on
+    an empty array parameter, and a float literal such as ``1e-10`` on a double parameter
+    (PyYAML, which ``ros2 param load`` and ``ros2 param set`` parse values with, reads a float
+    without a ``.`` as a string; a dumped ``rtol: 1.0e-10`` comes back as ``'1e-10'``)."""
+
+    def keep_type(parameters: list[Parameter]) -> list[Parameter]:
+        out = []
+        for param in parameters:
+            current = _current(node, param.name)
+            if current is None or current.type_ == param.type_:
+                pass
+            elif _empty_array(param.value) and _empty_array(current.value):
+                param = Parameter(param.name, current.type_, [])
+            elif (current.type_ == Parameter.Type.DOUBLE and param.type_ == Parameter.Type.STRING
+                  and (number := _float_literal(param.value)) is not None):
+                param = Parameter(param.name, Parameter.Type.DOUBLE, number)
+            out.append(param)
+        return out
+
+    def refuse_change(parameters: list[Parameter]) -> SetParametersResult:
+        for param in parameters:
+            current = _current(node, param.name)
+            if (fixed(param.name) and current is not None and current.value is not None
+                    and not same_value(current.value, param.value)):
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"{param.name} is {FIXED}; restart the node to change it")
+        return SetParametersResult(successful=True)
+
+    node.add_pre_set_parameters_callback(keep_type)
+    node.add_on_set_parameters_callback(refuse_change)
 
 
 @dataclass(frozen=True)
@@ -53,7 +146,7 @@ class Param:
         if self.choices:
             extra.append("one of: " + ", ".join(self.choices))
         if not self.dynamic:
-            extra.append("fixed at start-up")
+            extra.append(FIXED)
         if extra:
             desc.additional_constraints = "; ".join(extra)
         if self.type == ParameterType.PARAMETER_NOT_SET:
@@ -97,6 +190,8 @@ class ParamSet:
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._post_set)
         self._started = False
+        guard_fixed(node, lambda name: self._started and name in self._specs
+                    and not self._specs[name].dynamic)
         for spec in self._specs.values():
             if spec.type is not None:
                 node.declare_parameter(spec.name, Parameter.Type(spec.type)
@@ -128,10 +223,6 @@ class ParamSet:
             spec = self._specs.get(param.name)
             if spec is None:
                 continue  # e.g. use_sim_time
-            if self._started and not spec.dynamic:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f"{param.name} is fixed at start-up; restart the node to change it")
             reason = spec.validate(param.value)
             if reason is not None:
                 return SetParametersResult(successful=False, reason=reason)
