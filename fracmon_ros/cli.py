@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from fracmon_ros.core.errors import FracmonError
-from fracmon_ros.errors import UsageError
+from fracmon_ros.errors import ToolAnswer, UsageError
 
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
 
@@ -65,6 +65,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
+    except ToolAnswer as exc:
+        print(exc, file=sys.stderr)
+        return 1
     except FracmonError as exc:
         print(f"fracmon {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -16,7 +16,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import UsageError
+from ..errors import ToolAnswer, UsageError
 
 __all__ = ["interface_file", "interfaces", "register", "show_lines"]
 
@@ -87,6 +87,10 @@ def interface_file(type_name: str) -> Path:
         path = prefix / "share" / pkg / kind / f"{name}.{kind}"
         if path.is_file():
             return path
+    for prefix in prefixes():  # the package is there, the interface not: ros2's answer
+        if (prefix / "share" / pkg / kind).is_dir():
+            raise ToolAnswer("Could not find the interface "
+                             f"'{prefix / 'share' / pkg / kind / name}.idl'")
     raise UsageError(f"unknown interface type {type_name} (no {pkg}/{kind}/{name}.{kind} in "
                      f"{', '.join(map(str, prefixes()))})")
 

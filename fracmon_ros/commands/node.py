@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import UsageError
+from ..errors import ToolAnswer
 
 __all__ = ["register"]
 
@@ -37,16 +37,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=float, default=1.5, metavar="S",
-                        help="seconds of discovery before answering (default 1.5)")
+    parser.add_argument("--spin-time", type=float, default=0.5, metavar="S",
+                        help="at least S seconds of discovery, then until the graph is "
+                             "unchanged for 3.5 s (at most 15 s; default 0.5)")
 
 
 def run_list(args: argparse.Namespace) -> int:
     """``fracmon node list``."""
-    from ..ros.graph import cli_node, node_names, spin_for
+    from ..ros.graph import cli_node, discover, node_names
 
     with cli_node("node") as node:
-        spin_for(node, args.spin_time)
+        discover(node, args.spin_time)
         names = node_names(node, include_hidden=args.all)
     if args.count_nodes:
         print(len(names))
@@ -73,16 +74,16 @@ def run_info(args: argparse.Namespace) -> int:
         get_action_server_names_and_types_by_node,
     )
 
-    from ..ros.graph import cli_node, node_names, resolve_node_name, spin_for
+    from ..ros.graph import cli_node, discover, node_names, resolve_node_name
 
     target = resolve_node_name(args.node)
     namespace, _, name = target.rpartition("/")
     namespace = namespace or "/"
     with cli_node("node") as node:
-        spin_for(node, args.spin_time)
+        discover(node, args.spin_time)
         present = node_names(node, include_hidden=True)
         if target not in present:
-            raise UsageError(f"no node {target} on the graph")
+            raise ToolAnswer(f"Unable to find node '{args.node}'")
         sections = [
             ("Subscribers", node.get_subscriber_names_and_types_by_node(name, namespace)),
             ("Publishers", node.get_publisher_names_and_types_by_node(name, namespace)),

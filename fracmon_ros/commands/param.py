@@ -4,9 +4,10 @@ prints ``Double value is: 2.5`` (``--hide-type``: the value alone), ``set`` prin
 ``Set parameter successful``, ``list`` without a node lists every node's parameters under
 ``/node:`` headers, ``describe`` prints the descriptor's ``Constraints:`` block.
 
-``set`` exits 1 and prints ``Setting parameter failed: <the node's reason>`` when the node refuses
-the value (out of range, wrong type, read-only, ...); an absent node or parameter is a usage
-error (exit 2).
+As ``ros2 param``: ``set`` prints ``Setting parameter failed: <the node's reason>`` on stderr when
+the node refuses the value (out of range, wrong type, read-only, ...) and still exits 0; an absent
+node is ``Node not found`` on stderr with exit status 1 (``test/data/ros2cli`` holds the recorded
+answers these are diffed against).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 import yaml
 from rcl_interfaces.msg import ParameterType
 
-from ..errors import UsageError
+from ..errors import ToolAnswer, UsageError
 
 __all__ = ["register"]
 
@@ -51,8 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="only names matching REGEX (from their start)")
     lst.add_argument("--include-hidden-nodes", action="store_true",
                      help="also nodes whose name starts with '_'")
-    lst.add_argument("--spin-time", type=float, default=1.5, metavar="S",
-                     help="without a node: seconds of discovery first (default 1.5)")
+    lst.add_argument("--spin-time", type=float, default=0.5, metavar="S",
+                     help="without a node: at least S seconds of discovery, then until the "
+                          "graph is unchanged for 3.5 s (at most 15 s; default 0.5)")
     _timeout(lst)
     lst.set_defaults(func=run_list)
 
@@ -81,10 +83,12 @@ def _timeout(parser: argparse.ArgumentParser) -> None:
 
 
 def _client(node: object, args: argparse.Namespace) -> object:
-    from ..ros.param_client import ParameterClient, ParameterServiceError
+    from ..ros.param_client import NodeNotFound, ParameterClient, ParameterServiceError
 
     try:
         return ParameterClient(node, args.node, timeout=args.timeout)
+    except NodeNotFound:
+        raise ToolAnswer("Node not found") from None
     except ParameterServiceError as exc:
         raise UsageError(str(exc)) from None
 
@@ -132,9 +136,16 @@ def value_line(pvalue: object | None, hide_type: bool = False) -> str:
 def run_get(args: argparse.Namespace) -> int:
     """``fracmon param get NODE NAME``."""
     from ..ros.graph import cli_node
+    from ..ros.param_client import ParameterNotDeclared, ParameterServiceError
 
     with cli_node("param") as node:
-        pvalue = _call(_client(node, args).get_messages, [args.name])[args.name]
+        client = _client(node, args)
+        try:
+            pvalue = client.get_messages([args.name])[args.name]
+        except ParameterNotDeclared:
+            raise ToolAnswer("Parameter not set") from None  # ros2 param get's answer
+        except ParameterServiceError as exc:
+            raise UsageError(str(exc)) from None
     print(value_line(pvalue, args.hide_type))
     return 0
 
@@ -150,20 +161,20 @@ def run_set(args: argparse.Namespace) -> int:
         return 0
     print("Setting parameter failed" + (f": {outcome.reason}" if outcome.reason else ""),
           file=sys.stderr)
-    return 1
+    return 0  # as ros2 param set
 
 
 def run_list(args: argparse.Namespace) -> int:
     """``fracmon param list [NODE]``: ``  name`` lines (``  name (type: double)`` with
     ``--param-type``); without a node one ``/node:`` block per node on the graph."""
-    from ..ros.graph import cli_node, node_names, spin_for
+    from ..ros.graph import cli_node, discover, node_names
     from ..ros.param_client import type_name
 
     with cli_node("param") as node:
         if args.node:
             targets = [args.node]
         else:
-            spin_for(node, args.spin_time)
+            discover(node, args.spin_time)
             targets = node_names(node, args.include_hidden_nodes)
         for target in targets:
             client = _client(node, argparse.Namespace(node=target, timeout=args.timeout))
@@ -203,8 +214,6 @@ def run_describe(args: argparse.Namespace) -> int:
             print("    Step:", ranges[0].step)
     if desc.additional_constraints:
         print("    Additional constraints:", desc.additional_constraints)
-    if desc.dynamic_typing:
-        print("    Dynamic typing: true")
     return 0
 
 
@@ -225,6 +234,7 @@ def run_dump(args: argparse.Namespace) -> int:
         for part in parents:
             level = level.setdefault(part, {})
         level[leaf] = value
+    # ros2 param dump prints the YAML and an empty line after it
     print(yaml.safe_dump({client.target: {"ros__parameters": tree}}, sort_keys=True,
-                         default_flow_style=False), end="")
+                         default_flow_style=False))
     return 0

@@ -1,7 +1,9 @@
 """``fracmon topic list | info | echo | hz`` — what ``ros2 topic`` does, on top of rclpy.
 
 They see the same graph ``ros2 topic`` would (same ``ROS_DOMAIN_ID``, same discovery range).
-Discovery on a fresh node takes a moment: ``list`` spins ``--spin-time`` seconds first, ``echo``
+Discovery on a fresh node takes a moment: ``list`` and ``info`` spin until the graph has settled
+(:func:`~fracmon_ros.ros.graph.discover`; an unknown topic is ``Unknown topic '/x'`` with exit
+status 1, as ``ros2 topic info`` says it), ``echo``
 and ``hz`` wait for the topic to have a publisher (``--timeout`` to give up, exit status 1).
 """
 
@@ -12,7 +14,7 @@ import json
 import sys
 import time
 
-from ..errors import UsageError
+from ..errors import ToolAnswer, UsageError
 
 __all__ = ["register", "positive_float"]
 
@@ -94,8 +96,9 @@ def positive_float(text: str) -> float:
 
 
 def _spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=positive_float, default=1.5, metavar="S",
-                        help="seconds of discovery before answering (default 1.5)")
+    parser.add_argument("--spin-time", type=positive_float, default=0.5, metavar="S",
+                        help="at least S seconds of discovery, then until the graph is "
+                             "unchanged for 3.5 s (at most 15 s; default 0.5)")
 
 
 def _absolute(topic: str) -> str:
@@ -120,10 +123,10 @@ def _absolute(topic: str) -> str:
 
 def run_list(args: argparse.Namespace) -> int:
     """``fracmon topic list``."""
-    from ..ros.graph import cli_node, spin_for, topic_types
+    from ..ros.graph import cli_node, discover, topic_types
 
     with cli_node("topic") as node:
-        spin_for(node, args.spin_time)
+        discover(node, args.spin_time)
         topics = sorted(topic_types(node).items())
     if args.count_topics:
         print(len(topics))
@@ -135,14 +138,14 @@ def run_list(args: argparse.Namespace) -> int:
 
 def run_info(args: argparse.Namespace) -> int:
     """``fracmon topic info``."""
-    from ..ros.graph import cli_node, spin_for, topic_types
+    from ..ros.graph import cli_node, discover, topic_types
 
     topic = _absolute(args.topic)
     with cli_node("topic") as node:
-        spin_for(node, args.spin_time)
+        discover(node, args.spin_time)
         types = topic_types(node).get(topic)
         if not types:
-            raise UsageError(f"topic {topic} is not on the graph")
+            raise ToolAnswer(f"Unknown topic '{topic}'")
         pubs = node.get_publishers_info_by_topic(topic)
         subs = node.get_subscriptions_info_by_topic(topic)
     # ros2 topic info's layout; -v: each endpoint as rclpy's TopicEndpointInfo prints it (node,

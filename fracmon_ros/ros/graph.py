@@ -46,6 +46,8 @@ __all__ = [
     "StopSignals",
     "bag_qos",
     "cli_node",
+    "discover",
+    "graph_snapshot",
     "import_message_type",
     "playback_qos",
     "resolve_node_name",
@@ -160,6 +162,41 @@ def spin_until(node_or_executor: Node | Executor, predicate: Callable[[], bool],
             return False
         spin(step if deadline is None else max(0.0, min(step, deadline - time.monotonic())))
     return True
+
+
+STABLE_QUIET = 3.5
+"""Seconds the graph must stay unchanged before :func:`discover` answers: longer than Fast DDS's
+3 s period of participant announcements after the first burst, so a participant whose first
+announcements were missed on a loaded machine is heard from before the answer."""
+
+STABLE_LIMIT = 15.0
+"""Seconds after which :func:`discover` answers even if the graph still changes."""
+
+
+def graph_snapshot(node: Node) -> tuple:
+    """What the graph looks like from ``node``: its nodes, topics with their types and their
+    publisher and subscriber counts, services."""
+    topics = sorted((name, tuple(types)) for name, types in node.get_topic_names_and_types())
+    return (sorted(node.get_node_names_and_namespaces()), topics,
+            [(name, node.count_publishers(name), node.count_subscribers(name))
+             for name, _ in topics],
+            sorted(name for name, _ in node.get_service_names_and_types()))
+
+
+def discover(node: Node, min_time: float, quiet: float = STABLE_QUIET,
+             limit: float = STABLE_LIMIT) -> None:
+    """Spin ``node`` at least ``min_time`` seconds, then until the graph (:func:`graph_snapshot`)
+    has not changed for ``quiet`` seconds, at most ``limit`` seconds in all: a fresh node learns
+    the graph piecemeal (each participant, then each of its endpoints), and on a loaded machine a
+    fixed spin time answers with half of it."""
+    start = time.monotonic()
+    spin_for(node, min_time)
+    last, since = graph_snapshot(node), time.monotonic()
+    while time.monotonic() - since < quiet and time.monotonic() - start < limit:
+        spin_for(node, 0.1)
+        now = graph_snapshot(node)
+        if now != last:
+            last, since = now, time.monotonic()
 
 
 def spin_for(node_or_executor: Node | Executor, seconds: float) -> None:

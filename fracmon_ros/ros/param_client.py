@@ -64,6 +64,14 @@ class ParameterServiceError(ValueError):
     """The node or parameter does not exist, or a service call did not answer."""
 
 
+class NodeNotFound(ParameterServiceError):
+    """The target node's parameter services did not appear in time."""
+
+
+class ParameterNotDeclared(ParameterServiceError):
+    """The target node has no parameter of that name."""
+
+
 @dataclass(frozen=True)
 class SetOutcome:
     """Result of one set request (``SetParametersResult`` plus what was sent)."""
@@ -195,7 +203,7 @@ class ParameterClient:
         self.timeout = timeout
         self._client = AsyncParameterClient(node, self.target)
         if not spin_until(node, self._client.services_are_ready, timeout):
-            raise ParameterServiceError(
+            raise NodeNotFound(
                 f"no node {self.target} on the graph (its parameter services did not appear "
                 f"within {timeout:g} s)")
 
@@ -238,7 +246,7 @@ class ParameterClient:
         declared)."""
         declared = set(self.list())
         if missing := [n for n in names if n not in declared]:
-            raise ParameterServiceError(
+            raise ParameterNotDeclared(
                 f"node {self.target} has no parameter {', '.join(map(repr, missing))}")
         reply = self._wait(self._client.get_parameters(list(names)), "get_parameters")
         if len(reply.values) == len(names):

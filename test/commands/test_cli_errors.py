@@ -213,7 +213,7 @@ def test_param_integer_overflow_and_unset_parameters(spawn):
     get = _fracmon(spawn, "param", "get", "/clierr/unset", "topics")
     dump = _fracmon(spawn, "param", "dump", "/clierr/unset")
     code, out, err = _done(overflow)
-    assert code == 1 and out == ""
+    assert code == 0 and out == ""  # a refused set exits 0, as ros2 param set
     assert err.strip() == ("Setting parameter failed: count: 99999999999999999999 is out "
                            "of range of a 64-bit integer (-9223372036854775808 … "
                            "9223372036854775807)")
@@ -242,7 +242,7 @@ def test_network_sim_refuses_damage_it_cannot_simulate(spawn):
             (number, "damage = 1000000000.0: expected damaged components with factors")):
         code, out, err = _done(proc)
         lines = err.strip().splitlines()
-        assert code == 1 and len(lines) == 1, err
+        assert code == 0 and len(lines) == 1, err  # refused: exit 0, as ros2 param set
         assert lines[0].startswith("Setting parameter failed: ") and reason in lines[0]
     # refused values never reach the parameter: it still says healthy
     code, out, _ = _done(_fracmon(spawn, "param", "get", node, "damage"))

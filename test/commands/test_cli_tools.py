@@ -177,7 +177,9 @@ def test_interface_commands(tmp_path) -> None:
     assert not any(line.lstrip().startswith("#") and len(line.strip()) > 1 for line in lines)
     bad = subprocess.run([FRACMON, "interface", "show", "fracmon_msgs/msg/Nothing"], env=env,
                          capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and "unknown interface type fracmon_msgs/msg/Nothing" in bad.stderr
+    assert (bad.returncode, bad.stderr.strip()) == (1, "Could not find the interface "
+                                                    f"'{sys.prefix}/share/fracmon_msgs/msg/"
+                                                    "Nothing.idl'")  # as ros2 interface show
 
 
 def test_echo_gives_up_on_absent_topic(spawn) -> None:
@@ -221,14 +223,14 @@ def test_param_commands(talker, spawn) -> None:
                                 "  Description: blocks per estimate", "  Constraints:",
                                 "    Min value: 1", "    Max value: 64", "    Step: 1"]
     code, _, err = _finish(no_node)
-    assert code == 2 and "no node /demo/nobody on the graph" in err
+    assert (code, err.strip()) == (1, "Node not found")  # as ros2 param get
 
-    # out of the descriptor's range: refused with the node's reason, exit status 1
+    # out of the descriptor's range: refused with the node's reason, exit status 0 (ros2's)
     refused = _fracmon(spawn, "param", "set", node, "gain", "42")
     # an integer typed for a double parameter is converted; in range: accepted
     accepted = _fracmon(spawn, "param", "set", node, "gain", "3")
     code, out, err = _finish(refused)
-    assert code == 1
+    assert code == 0
     assert err.startswith("Setting parameter failed: ") and "gain" in err and "10" in err
     code, out, err = _finish(accepted)
     assert code == 0 and out.strip() == "Set parameter successful", err
