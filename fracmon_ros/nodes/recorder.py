@@ -74,7 +74,6 @@ from rclpy.event_handler import (
 from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rclpy.subscription import MessageInfo
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -84,6 +83,13 @@ from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import BagWriteFailed, RecordedTopic
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.lifetime import (
+    RECORDER_CLOSE_TIMEOUT,
+    bounded_close,
+    close_timeout,
+    die_with_parent,
+)
+from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import (
     StopSignals,
     bag_qos,
@@ -101,7 +107,7 @@ DRAIN_BATCH = 64
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 integer: bool = False) -> ParameterDescriptor:
-    desc = ParameterDescriptor(description=description, read_only=True)
+    desc = ParameterDescriptor(description=description, additional_constraints=FIXED)
     if low is not None and high is not None:
         if integer:
             desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
@@ -145,11 +151,15 @@ class _Pending:
 class Recorder(Node):
     """Subscribes to every (selected) topic it discovers and writes it to :attr:`bag`."""
 
+    FIXED_PARAMETERS = frozenset({"topics", "exclude", "output", "discovery_period",
+                                  "flush_period", "queue_depth"})
+    """All of its parameters: fixed at start-up (setting one to its value is accepted)."""
+
     def __init__(self, node_name: str = "recorder", **kwargs: object) -> None:
         super().__init__(node_name, **kwargs)
-        topics = self.declare_parameter(
-            "topics", Parameter.Type.STRING_ARRAY,
-            _descriptor("topics to record; empty = every topic")).value or []
+        guard_fixed(self, lambda name: name in self.FIXED_PARAMETERS)
+        topics = declare_string_array(self, "topics",
+                                      _descriptor("topics to record; empty = every topic"))
         exclude = self.declare_parameter(
             "exclude", "", _descriptor("regex: matching topics are not recorded")).value
         output = self.declare_parameter(
@@ -495,8 +505,8 @@ class Recorder(Node):
         """Messages written so far."""
         return sum(self.bag.counts.values())
 
-    def drain(self, executor: SingleThreadedExecutor, idle: float = 0.2,
-              limit: float = 3.0) -> None:
+    def drain(self, executor: SingleThreadedExecutor, idle: float = 0.1,
+              limit: float = 0.5) -> None:
         """Stop discovery and take the messages still queued: spin until nothing arrived for
         ``idle`` seconds (at most ``limit`` seconds)."""
         self._discovery_timer.cancel()
@@ -534,12 +544,18 @@ class Recorder(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1
-    after a failed write (the bag finished with what was on disk)."""
+    """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1 on
+    a bag error or after a failed write (the bag finished with what was on disk); closing (drain,
+    bag, node) is bounded like every node's (:func:`~fracmon_ros.ros.lifetime.bounded_close`),
+    with its own budget (status 3 after ``RECORDER_CLOSE_TIMEOUT``, 4 s: the bag is closed
+    first)."""
     if not init_rclpy(argv, "recorder"):
         return 2
     stop = StopSignals()
+    die_with_parent()
     recorder: Recorder | None = None
+    executor: SingleThreadedExecutor | None = None
+    status = 0
     try:
         try:
             recorder = Recorder()
@@ -554,18 +570,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor.add_node(recorder)
         while stop.requested is None and rclpy.ok() and recorder.failure is None:
             executor.spin_once(timeout_sec=0.1)
-        if recorder.failure is not None:
+    finally:
+        with bounded_close("recorder", close_timeout(RECORDER_CLOSE_TIMEOUT)):
+            status = _close(recorder, executor, stop)
+    return status
+
+
+def _close(recorder: Recorder | None, executor: SingleThreadedExecutor | None,
+           stop: StopSignals) -> int:
+    """Drain, close the bag, destroy the node, shut rclpy down; the exit status."""
+    status = 0
+    try:
+        if recorder is not None and recorder.failure is not None:
             print(f"recorder: error: {recorder.finish_after_failure()}", file=sys.stderr)
-            return 1
-        recorder.get_logger().info(f"{stop.name or 'shutdown'}: closing the bag")
-        recorder.drain(executor)
-        recorder.close()
-        return 0
+            status = 1
+        elif recorder is not None and executor is not None:
+            recorder.get_logger().info(f"{stop.name or 'shutdown'}: closing the bag")
+            recorder.drain(executor)
+            recorder.close()
     except BagError as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
-        return 1
+        status = 1
     finally:
-        stop.ignore()
         if recorder is not None:
             if recorder.bag.is_open:  # stopped by an unexpected error: still finish the bag
                 try:
@@ -574,6 +600,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     recorder.bag.abort()
             recorder.destroy_node()
         rclpy.try_shutdown()
+    return status
 
 
 if __name__ == "__main__":

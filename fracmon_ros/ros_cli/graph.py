@@ -5,6 +5,7 @@ while, and the command's own short-lived hidden node (:func:`cli_node`)."""
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -17,6 +18,8 @@ from ..ros.runtime import spin_until
 
 __all__ = [
     "cli_node",
+    "discover",
+    "graph_snapshot",
     "full_node_name",
     "node_names",
     "resolve_node_name",
@@ -95,3 +98,38 @@ def cli_node(purpose: str) -> Iterator[Node]:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+STABLE_QUIET = 3.5
+"""Seconds the graph must stay unchanged before :func:`discover` answers: longer than Fast DDS's
+3 s period of participant announcements after the first burst, so a participant whose first
+announcements were missed on a loaded machine is heard from before the answer."""
+
+STABLE_LIMIT = 15.0
+"""Seconds after which :func:`discover` answers even if the graph still changes."""
+
+
+def graph_snapshot(node: Node) -> tuple:
+    """What the graph looks like from ``node``: its nodes, topics with their types and their
+    publisher and subscriber counts, services."""
+    topics = sorted((name, tuple(types)) for name, types in node.get_topic_names_and_types())
+    return (sorted(node.get_node_names_and_namespaces()), topics,
+            [(name, node.count_publishers(name), node.count_subscribers(name))
+             for name, _ in topics],
+            sorted(name for name, _ in node.get_service_names_and_types()))
+
+
+def discover(node: Node, min_time: float, quiet: float = STABLE_QUIET,
+             limit: float = STABLE_LIMIT) -> None:
+    """Spin ``node`` at least ``min_time`` seconds, then until the graph (:func:`graph_snapshot`)
+    has not changed for ``quiet`` seconds, at most ``limit`` seconds in all: a fresh node learns
+    the graph piecemeal (each participant, then each of its endpoints), and on a loaded machine a
+    fixed spin time answers with half of it."""
+    start = time.monotonic()
+    spin_for(node, min_time)
+    last, since = graph_snapshot(node), time.monotonic()
+    while time.monotonic() - since < quiet and time.monotonic() - start < limit:
+        spin_for(node, 0.1)
+        now = graph_snapshot(node)
+        if now != last:
+            last, since = now, time.monotonic()
