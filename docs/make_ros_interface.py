@@ -52,6 +52,11 @@ class NodeSpec:
 
 
 SPECIAL = {
+    "formation_host": (NodeSpec(
+        "formation_host", {"formations": "[/f1]"},
+        note="Its own endpoints only: the nodes it hosts (`formations` × `nodes`, here "
+             "`/f1/network_sim`, `/f1/identifier`, `/f1/sweep_excitation`) are the nodes "
+             "listed on this page, each under its own name (see docs/fleet.md)."),),
     "recorder": (NodeSpec(
         "recorder",
         note="At run time it subscribes to every topic it discovers (raw CDR, QoS matched to the "

@@ -61,6 +61,7 @@ from fracmon_ros.core.identification.formatting import format_order
 
 from ..errors import UsageError
 from .demo_formation import FormationRun, draw_order_spectrum, suspects
+from .discovery import DISCOVERY_MODES, DiscoveryServer, discovery_env
 from .formations import (
     FORMATION_NODES,
     FormationPlan,
@@ -122,6 +123,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "damage schedules from one params file (default "
                              "config/fleet.yaml; formations beyond those it lists cycle "
                              "through them), one recorder for all; a summary per formation")
+    parser.add_argument("--hosts", default="auto", metavar="K",
+                        help="with --formations: run the formations' nodes in K formation "
+                             "host processes (formation_host; formation i on host "
+                             "1 + (i-1) mod K); auto (default) = the number of CPU cores this "
+                             "process may use, at most N; 0 = every node its own process")
+    parser.add_argument("--discovery", choices=DISCOVERY_MODES, default=None,
+                        help="how the processes find each other: localhost (the default "
+                             "unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise), subnet "
+                             "(multicast) or server (a Fast DDS Discovery Server the demo "
+                             "starts, ROS_DISCOVERY_SERVER for every process)")
     parser.add_argument("--attach", action="store_true",
                         help="start no node: run the schedules against formations already "
                              "running with the same params file (e.g. ros2 launch fracmon_ros "
@@ -157,6 +168,27 @@ def formation_count(text: str) -> int:
     if value < 1:
         raise UsageError(f"--formations {text}: expected a whole number of formations ≥ 1")
     return value
+
+
+def host_count(text: str, formations: int) -> int:
+    """``--hosts``: ``auto`` (the usable cores, at most ``formations``), 0 (a process per
+    node) or a whole number ≥ 1 (at most ``formations``), else one error line."""
+    if text == "auto":
+        return max(1, min(formations, len(os.sched_getaffinity(0))))
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise UsageError(f"--hosts {text}: expected auto, 0 or a whole number of host "
+                         "processes")
+    return min(value, formations)
+
+
+def host_formations(plans: list, hosts: int) -> list[list]:
+    """The formations of each of ``hosts`` hosts: round-robin, formation i (from 1) on host
+    1 + (i - 1) mod ``hosts``."""
+    return [plans[k::hosts] for k in range(hosts)]
 
 
 def discovery_warning(processes: int, discovery_range: str) -> str | None:
@@ -212,17 +244,26 @@ def run(args: argparse.Namespace) -> int:
         if out is not None:
             print(text, file=out, flush=True)
 
+    hosts = host_count(args.hosts, len(plans)) if fleet and not attach else 0
     wall0 = time.monotonic()
     run_dir = new_run_dir(args.out)
     logs, bag = run_dir / "logs", run_dir / "bag"
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env["PYTHONUNBUFFERED"] = "1"
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    server = None
+    if args.discovery is not None:
+        if args.discovery == "server":
+            server = DiscoveryServer(log=logs / "discovery_server.log").start()
+        env = discovery_env(env, args.discovery, server)
+    for name in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DISCOVERY_SERVER"):
+        if name in env:  # this demo's own participant discovers the same way
+            os.environ[name] = env[name]
     # the formations' nodes (started here or, with --attach, by a launch file), the recorder,
     # the fleet_monitor and this demo
-    warning = discovery_warning(len(plans) * len(NODES) + (not args.no_record) + fleet + 1,
-                                env["ROS_AUTOMATIC_DISCOVERY_RANGE"])
+    nodes = hosts if hosts else len(plans) * len(NODES)
+    warning = None if server else discovery_warning(
+        nodes + (not args.no_record) + fleet + 1, env["ROS_AUTOMATIC_DISCOVERY_RANGE"])
     if warning:
         print(f"fracmon demo: warning: {warning}", file=sys.stderr)
     # the excitation starts when the simulator, the identifier (and the recorder) listen, so
@@ -241,7 +282,9 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    from ..nodes.formation_host import STATUS as HOST_STATUS
     from ..ros.blocks import DIAGNOSTICS_QOS
+    from ..ros.diagnostics import ERROR
 
     say(f"fracmon demo: {title}")
     where = plans[0].namespace if not fleet else f"{plans[0].namespace} … {plans[-1].namespace}"
@@ -249,6 +292,10 @@ def run(args: argparse.Namespace) -> int:
     say(f"  params {params_file}{given}, namespace{'s' * fleet} "
         f"{where}, ROS_DOMAIN_ID {env.get('ROS_DOMAIN_ID', '0 (default)')}, run directory "
         f"{run_dir}")
+    found = f"server {server.locator}" if server else env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    say(f"  discovery: {found}"
+        + (f"; {hosts} formation host{'s' * (hosts > 1)} (formation i on host "
+           f"1 + (i-1) mod {hosts})" if hosts else ""))
     if fleet:
         for plan in plans:
             copy = f" (settings of {plan.source})" if plan.source != plan.namespace else ""
@@ -269,7 +316,12 @@ def run(args: argparse.Namespace) -> int:
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
             ns, _, name = st.name.rpartition("/")
-            if ns in by_namespace:
+            if ns not in by_namespace:
+                continue
+            if name.endswith(f": {HOST_STATUS}") and st.level == bytes([ERROR]):
+                # a formation host says one of this formation's nodes failed
+                by_namespace[ns].fail(f"{ns.strip('/')}/{name.split(':')[0]}: {st.message}")
+            else:
                 by_namespace[ns].on_status(name, {kv.key: kv.value for kv in st.values})
 
     runs[0].node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
@@ -281,15 +333,16 @@ def run(args: argparse.Namespace) -> int:
                                          FLEET_QOS)
 
     children: list[NodeProcess] = []
-    owner: dict[str, FormationRun] = {}
+    owner: dict[str, list[FormationRun]] = {}
     fleet_view = None
     try:
         if node_file is not None:
             _start_graph(runs, children, owner, node_file, env, logs,
-                         bag if record else None, fleet)
+                         bag if record else None, fleet, hosts)
         started = (", ".join(c.name for c in children) if not fleet else
                    ", ".join(c.name for c in children if c.name not in owner)
-                   + f", {len(runs)} × ({', '.join(NODES)})")
+                   + f", {len(runs)} × ({', '.join(NODES)})"
+                   + (f" in {hosts} formation host{'s' * (hosts > 1)}" if hosts else ""))
         say((f"  graph started ({started})" if children else
              "  attached to the running formations (no node started)")
             + f"; learning the healthy baseline{'s' * fleet} from "
@@ -313,6 +366,8 @@ def run(args: argparse.Namespace) -> int:
         for r in runs:
             r.node.destroy_node()
         rclpy.try_shutdown()
+        if server is not None:
+            server.stop()
 
     wall = time.monotonic() - wall0
     summaries = []
@@ -321,6 +376,9 @@ def run(args: argparse.Namespace) -> int:
         png = draw_order_spectrum(r.seen.estimates, r.plan.baseline_estimates, run_dir / name)
         summaries.append(r.summary(png))
     common = {"bag": str(bag) if record else None, "run_dir": str(run_dir),
+              "hosts": hosts,
+              "discovery": ("server" if server else
+                            env["ROS_AUTOMATIC_DISCOVERY_RANGE"].lower()),
               "params_file": str(params_file),
               "node_params_file": None if node_file is None else str(node_file),
               "exit_codes": codes, "wall_time_s": wall}
@@ -355,11 +413,12 @@ def _spin(executor, seconds: float) -> None:
 
 
 def _start_graph(runs: list[FormationRun], children: list[NodeProcess],
-                 owner: dict[str, FormationRun], node_file: Path, env: dict, logs: Path,
-                 bag: Path | None, fleet: bool) -> None:
+                 owner: dict[str, list[FormationRun]], node_file: Path, env: dict, logs: Path,
+                 bag: Path | None, fleet: bool, hosts: int = 0) -> None:
     """Start the recorder (into ``bag``, unless None), the fleet_monitor of a fleet, and each
-    formation's nodes with ``node_file``; ``children`` and ``owner`` (node → its formation)
-    are filled in as they start, so that a failure part-way still stops what has started."""
+    formation's nodes with ``node_file`` (in ``hosts`` formation hosts, :func:`host_formations`;
+    0: a process each); ``children`` and ``owner`` (process → its formations) are filled in
+    as they start, so that a failure part-way still stops what has started."""
     if bag is not None:
         children.append(NodeProcess("recorder", node_command("recorder") + [
             "--ros-args", "-p", f"output:={bag}"]
@@ -368,14 +427,21 @@ def _start_graph(runs: list[FormationRun], children: list[NodeProcess],
     if fleet:  # `fracmon fleet` shows the fleet live meanwhile
         children.append(NodeProcess("fleet_monitor", node_command("fleet_monitor"), env,
                                     logs / "fleet_monitor.log"))
-    for r in runs:
+    for k, hosted in enumerate(host_formations(runs, hosts) if hosts else [], start=1):
+        label = f"host{k}"
+        spaces = ",".join(r.plan.namespace for r in hosted)
+        children.append(NodeProcess(label, node_command("formation_host") + [
+            "--ros-args", "--params-file", str(node_file), "-r", f"__node:={label}",
+            "-p", f"formations:=[{spaces}]"], env, logs / f"{label}.log"))
+        owner[label] = hosted
+    for r in runs if not hosts else []:
         ns = r.plan.namespace
         for name in NODES:
             label = f"{ns.strip('/')}/{name}" if fleet else name
             children.append(NodeProcess(label, node_command(name) + [
                 "--ros-args", "--params-file", str(node_file), "-r", f"__ns:={ns}"], env,
                 logs / f"{label.replace('/', '_')}.log"))
-            owner[label] = r
+            owner[label] = [r]
 
 
 def _fleet_timeline(bag: Path, png: Path) -> str | None:
@@ -406,8 +472,7 @@ def _drive(runs: list[FormationRun], children: list[NodeProcess],
             if child.name in dead or child.alive():
                 continue
             dead.add(child.name)
-            affected = runs if child.kind == "recorder" else (
-                [owner[child.name]] if child.name in owner else [])
+            affected = runs if child.kind == "recorder" else owner.get(child.name, [])
             for r in affected:
                 r.fail(f"{child.name} exited (status {child.popen.returncode})", child.tail())
         for r in runs:

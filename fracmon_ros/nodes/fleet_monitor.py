@@ -16,6 +16,7 @@ new ones keep arriving).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fracmon_msgs.msg import DamageAlert
@@ -54,8 +55,10 @@ PARAMS = (
 
 
 class FleetMonitorNode(Node):
-    def __init__(self) -> None:
-        super().__init__("fleet_monitor")
+    def __init__(self, **options: Any) -> None:
+        """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
+        ``cli_args``, …), e.g. from a formation host."""
+        super().__init__("fleet_monitor", **options)
         self.p = declare(self, PARAMS)
         self._latest: dict[str, StatusRecord] = {}
         self._ignored = 0

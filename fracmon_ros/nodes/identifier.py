@@ -33,6 +33,7 @@ import os
 import time
 from collections import Counter, deque
 from dataclasses import dataclass
+from typing import Any
 
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
@@ -196,8 +197,10 @@ def monitor_config(p) -> MonitorConfig:
 
 
 class IdentifierNode(Node):
-    def __init__(self) -> None:
-        super().__init__("identifier")
+    def __init__(self, **options: Any) -> None:
+        """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
+        ``cli_args``, …), e.g. from a formation host."""
+        super().__init__("identifier", **options)
         self.p = declare(self, PARAMS)
         self.network = str(self.p.network_name)
         baseline = None

@@ -31,6 +31,7 @@ import math
 import sys
 import time
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 from fracmon_msgs.msg import ExcitationPlan, SampleBlock
@@ -94,8 +95,10 @@ PARAMS = (
 
 
 class NetworkSimNode(Node):
-    def __init__(self) -> None:
-        super().__init__("network_sim")
+    def __init__(self, **options: Any) -> None:
+        """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
+        ``cli_args``, …), e.g. from a formation host."""
+        super().__init__("network_sim", **options)
         self._model = None
         self.p = declare(self, self._with_damage_check(PARAMS))
         self.model = network_model(self.p)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from typing import Any
 
 import numpy as np
 from fracmon_msgs.msg import SampleBlock
@@ -118,8 +119,10 @@ def design_plan(p, model=None):
 
 
 class SweepExcitationNode(Node):
-    def __init__(self) -> None:
-        super().__init__("sweep_excitation")
+    def __init__(self, **options: Any) -> None:
+        """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
+        ``cli_args``, …), e.g. from a formation host."""
+        super().__init__("sweep_excitation", **options)
         self.p = declare(self, PARAMS)
         self.model = network_model(self.p)
         self.signal = design_plan(self.p, self.model)

@@ -51,8 +51,10 @@ class DiagnosticsReporter:
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self._timer = node.create_timer(period, self.publish_now)
 
-    def add(self, what: str, task: Callable[[], Status]) -> None:
-        self._tasks.append((status_name(self.node, what), task))
+    def add(self, what: str, task: Callable[[], Status], name: str | None = None) -> None:
+        """Publish ``task()`` as ``"<this node's name>: <what>"``, or as ``name`` if given
+        (a formation host reports its hosted nodes' failures under their names)."""
+        self._tasks.append((name or status_name(self.node, what), task))
 
     def publish_now(self) -> None:
         """Publish every status now (a no-op once the node's context is shut down)."""

@@ -42,11 +42,12 @@ def _bag_topics(bag: Path) -> Counter:
 
 
 def test_three_formations_one_broken(run, tmp_path):
+    """A process per node (``--hosts 0``): a node that exits fails its formation."""
     fleet = tmp_path / "fleet.yaml"
     fleet.write_text((config_dir() / "fleet.yaml").read_text(encoding="utf-8")
                      + "\n/f3/identifier:\n  ros__parameters:\n    hops: 0\n", encoding="utf-8")
-    proc = run([*FRACMON, "demo", "--formations", "3", "--params-file", str(fleet), "--json",
-                "--out", str(tmp_path / "runs")], timeout=240, cwd=tmp_path)
+    proc = run([*FRACMON, "demo", "--formations", "3", "--hosts", "0", "--params-file",
+                str(fleet), "--json", "--out", str(tmp_path / "runs")], timeout=240, cwd=tmp_path)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     out = json.loads(proc.stdout)
     f1, f2, f3 = out["formations"]

@@ -191,10 +191,10 @@ def test_substitution_quoting():
 
 @pytest.mark.parametrize("count", [1, 2, 4, 8])
 def test_fleet_starts_the_formations_asked_for(count: int):
-    """``formations:=N`` starts /f1 … /fN, each with the fleet params file, and one recorder
-    that every formation's excitation waits for."""
+    """``formations:=N hosts:=0`` starts /f1 … /fN, a process per node, each with the fleet
+    params file, and one recorder that every formation's excitation waits for."""
     root = ET.parse(REPO / "launch" / "fleet.launch.xml").getroot()
-    values = _evaluate(root, {"formations": str(count)})
+    values = _evaluate(root, {"formations": str(count), "hosts": "0"})
     assert Path(values["params_file"]) == _share("fracmon_ros") / "config" / "fleet.yaml"
     started = []
     for include in root.iter("include"):
@@ -205,4 +205,38 @@ def test_fleet_starts_the_formations_asked_for(count: int):
             assert passed["record"] == "true" and passed["start_recorder"] == "false"
             started.append(passed["namespace"])
     assert started == [f"/f{k}" for k in range(1, count + 1)]
-    assert [n.get("exec") for n in root.iter("node")] == ["recorder", "fleet_monitor"]
+    assert _started_nodes(root, values) == ["recorder", "fleet_monitor"]
+
+
+def _started_nodes(root: ET.Element, values: dict[str, str]) -> list[str]:
+    return [n.get("exec") for n in root.iter("node")
+            if "if" not in n.attrib or substitute(n.get("if"), values) == "true"]
+
+
+@pytest.mark.parametrize("count, hosts", [(1, 2), (4, 2), (10, 4), (100, 2), (100, 8)])
+def test_fleet_hosts_share_the_formations(count: int, hosts: int):
+    """``formations:=N hosts:=K``: no node process of its own, K formation hosts (at most N),
+    formation i on host 1 + (i-1) mod K, each host with the fleet params file and the
+    excitations waiting for the recorder too; a host that dies is respawned."""
+    root = ET.parse(REPO / "launch" / "fleet.launch.xml").getroot()
+    values = _evaluate(root, {"formations": str(count), "hosts": str(hosts)})
+    assert not [i for i in root.iter("include") if substitute(i.get("if"), values) == "true"]
+    used = min(count, hosts)
+    assert _started_nodes(root, values) == ["formation_host"] * used + [
+        "recorder", "fleet_monitor"]
+    seen = []
+    for node in root.iter("node"):
+        if node.get("exec") != "formation_host" or substitute(node.get("if"), values) != "true":
+            continue
+        k = int(node.get("name").removeprefix("host"))
+        params = {p.get("name"): substitute(p.get("value"), values)
+                  for p in node.findall("param") if "name" in p.attrib}
+        mine = params["formations"].strip("[]").split(",")
+        assert mine == [f"/f{i}" for i in range(1, count + 1) if (i - 1) % hosts == k - 1]
+        seen += mine
+        (from_file,) = [p.get("from") for p in node.findall("param") if "from" in p.attrib]
+        assert Path(substitute(from_file, values)) == Path(values["params_file"])
+        assert substitute(node.get("ros_args"), values) == (
+            "-p min_subscribers:=2 -p min_response_subscribers:=2")
+        assert substitute(node.get("respawn"), values) == "true"
+    assert sorted(seen, key=lambda s: int(s[2:])) == [f"/f{i}" for i in range(1, count + 1)]

@@ -1,0 +1,275 @@
+"""Fleet capacity: a process per node against formation hosts, multicast discovery against a
+Fast DDS Discovery Server, at 1× real time.
+
+Each point runs in a network namespace of its own (``test/helpers/netns.py``: one host, its
+``eth0`` on a bridge, multicast routed), so that no other process of the machine shares its
+discovery and its UDP counters (``/proc/net/snmp`` of the namespace) count only its traffic.
+Data between processes goes by shared memory (Fast DDS's default transports), so the UDP
+datagrams are discovery and other metatraffic.
+
+A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
+hosts, formation i on host 1 + (i-1) mod K); N formations ``/f1 … /fN``; ``subnet`` (multicast)
+or ``server`` (a discovery server in the namespace, every process its client).  The formations
+are ``config/demo.yaml``'s tree with a shorter excitation (16 lines 10^-0.3 … 10^1.6 rad/s: an
+18.3 s period, so that the first estimate — after one discarded and one measured period — can
+come within a minute at 1×) and one estimate per period (``hops: 1``: about the rate of the
+demo's four per 89 s period); one recorder records everything but ``/rosout``; ``fracmon topic
+echo /diagnostics`` is the observer.
+
+Measured: start-up (launch → every formation's node on ``/diagnostics``, → every formation's
+first estimate), CPU % of one core per formation (all processes but the observer, over the
+measured periods), total RSS, UDP datagrams (start-up, and per second while measuring), blocks
+lost (published by the simulators − in the bag; the identifiers' gaps and dropped blocks),
+identifier latency p50/p99 (block to estimate, wall s; the worst formation's), skipped windows,
+and the detection delay after a spring at 10 % in three formations (injection → identifier
+status ERROR/WARN, wall s and excitation periods).  ``ok``: every formation estimated, nothing
+lost, p99 ≤ 2 s, start-up ≤ 60 s.
+
+    .venv/bin/python benchmarks/bench_fleet.py h2:10:subnet h2:10:server node:10:subnet
+    .venv/bin/python benchmarks/bench_fleet.py --render
+
+Results accumulate in ``benchmarks/results/fleet.json`` (a point measured again replaces its
+row); the Markdown section is printed from all of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _common import write_results  # noqa: E402
+from _graph import graph_env  # noqa: E402
+from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
+from netns import Hosts, unavailable  # noqa: E402
+
+from fracmon_ros.commands.discovery import DiscoveryServer  # noqa: E402
+from fracmon_ros.commands.processes import node_command, write_overrides  # noqa: E402
+
+PERIOD = 18.3
+"""Excitation period of the benchmark's multisine (s of sample time = wall s at 1×)."""
+DAMAGED = 3
+"""Formations that get a spring at 10 % after their first estimates."""
+P99_GOAL, STARTUP_GOAL = 2.0, 60.0
+RESULTS = HERE / "results" / "fleet.json"
+
+
+def _overrides(out: Path) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    return write_overrides(out / "overrides.yaml", {
+        "sweep_excitation": {"real_time_factor": 1.0, "min_subscribers": 2,
+                             "min_response_subscribers": 2, "band_low": -0.3,
+                             "band_high": 1.6, "n_lines": 16},
+        "identifier": {"hops": 1}})
+
+
+class FleetGraph(Graph):
+    """:class:`bench_hosts.Graph` with formations in formation hosts too."""
+
+    def add_hosts(self, formations: list[str], hosts: int, where: str) -> None:
+        self.formations += formations
+        for k in range(1, hosts + 1):
+            mine = ",".join(formations[k - 1::hosts])
+            self._start(f"host{k}", where, [
+                *node_command("formation_host"), "--ros-args", "--params-file", str(CONFIG),
+                "--params-file", str(self.overrides), "-r", f"__node:=host{k}",
+                "-p", f"formations:=[{mine}]"])
+
+
+def _rss_mb(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _udp(hosts: Hosts, host: str) -> dict[str, int]:
+    text = subprocess.run(hosts.command(host, ["cat", "/proc/net/snmp"]), capture_output=True,
+                          text=True, check=True).stdout
+    head, values = [line.split()[1:] for line in text.splitlines() if line.startswith("Udp:")]
+    row = dict(zip(head, map(int, values), strict=True))
+    return {"in": row["InDatagrams"], "out": row["OutDatagrams"]}
+
+
+def point(spec: str, out: Path) -> dict:
+    layout, count_text, discovery = spec.split(":")
+    count = int(count_text)
+    hosts_n = 0 if layout == "node" else int(layout.removeprefix("h"))
+    names = [f"/f{i}" for i in range(1, count + 1)]
+    env = graph_env(150 + os.getpid() % 40)
+    env.pop("ROS_DISCOVERY_SERVER", None)
+    with Hosts(["h"]) as hosts:
+        place = Place(env, hosts)
+        place.env.pop("FASTDDS_BUILTIN_TRANSPORTS", None)  # data by shared memory
+        server = None
+        if discovery == "server":
+            server = DiscoveryServer(address=hosts.addresses["h"], port=11811,
+                                     log=out / "discovery_server.log",
+                                     prefix=hosts.command("h", [])).start()
+            place.env["ROS_DISCOVERY_SERVER"] = server.locator
+        udp0 = _udp(hosts, "h")
+        t0 = time.monotonic()
+        graph = FleetGraph(place, out, "h", _overrides(out))
+        try:
+            if hosts_n:
+                graph.add_hosts(names, hosts_n, "h")
+            else:
+                for ns in names:
+                    graph.add_formation(ns, "h", "h")
+            diag: DiagnosticsLog = graph.diag
+            up = diag.wait(lambda: graph.nodes_up(names), 240, graph.procs)
+            t_up = time.monotonic() - t0
+            first = diag.wait(lambda: all(graph.estimates(ns) >= 1 for ns in names),
+                              240 + 2 * PERIOD, graph.procs)
+            t_first = time.monotonic() - t0
+            udp1 = _udp(hosts, "h")
+            cpu0, m0 = graph.cpu(), time.monotonic()
+            diag.wait(lambda: False, 2 * PERIOD)
+            damaged = names[:: max(1, count // DAMAGED)][:DAMAGED]
+            injected = {}
+            for ns in damaged:
+                subprocess.run(place.argv("h", [*node_command("fracmon"), "param", "set",
+                                                f"{ns}/network_sim", "damage",
+                                                "spring:1:1=0.1"]),
+                               env=place.env, capture_output=True, timeout=60, check=False)
+                injected[ns] = time.monotonic()
+
+            def alerted(ns: str) -> float | None:
+                changes = diag.changes.get(graph.status(ns, "identifier"), [])
+                hits = [t for t, level in changes if t >= injected[ns] and level in (1, 2)]
+                return hits[0] - injected[ns] if hits else None
+            diag.wait(lambda: all(alerted(ns) is not None for ns in damaged), 4 * PERIOD)
+            took = time.monotonic() - m0
+            cpu = {k: (v - cpu0[k]) / took for k, v in graph.cpu().items()}
+            rss = {p.name: _rss_mb(p.popen.pid) for p in graph.procs}
+            udp2 = _udp(hosts, "h")
+            load = os.getloadavg()[0]
+            delays = {ns: alerted(ns) for ns in damaged}
+            graph.stop()
+            rows = graph.rows()
+        finally:
+            Graph.kill_all()
+            if server is not None:
+                server.stop()
+    work = {k: v for k, v in cpu.items() if k != "diagnostics/echo"}
+    by_kind: dict[str, list[float]] = {}
+    for name, value in work.items():
+        by_kind.setdefault("host" if name.startswith("host") else name.rsplit("/", 1)[-1],
+                           []).append(100 * value)
+
+    def total(key: str) -> float:
+        return float(np.nansum([r[key] for r in rows]))
+    published = total("published")
+    bag_lost = float(np.nansum([max(0.0, r["published"] - r["in_bag"]) for r in rows]))
+    ident_lost = total("lost_samples") // 500 + total("dropped_blocks")  # blocks of 500
+    p50 = [r["latency_p50_s"] for r in rows]
+    p99 = [r["latency_p99_s"] for r in rows]
+    worst99 = float(np.nanmax(p99)) if np.isfinite(p99).any() else float("nan")
+    estimated = sum(1 for r in rows if r["estimates"] >= 1)
+    ok = bool(first and estimated == count and bag_lost == 0 and ident_lost == 0
+              and worst99 <= P99_GOAL and t_first <= STARTUP_GOAL)
+    return {
+        "point": spec, "layout": layout, "hosts": hosts_n, "N": count, "discovery": discovery,
+        "processes": len(work), "nodes_up": up, "startup_nodes_s": t_up,
+        "all_estimated": first, "startup_first_estimate_s": t_first,
+        "formations_estimated": estimated, "measured_s": took,
+        "cpu_per_formation_percent": 100 * sum(work.values()) / count,
+        "cpu_percent_by_kind": {k: float(np.mean(v)) for k, v in by_kind.items()},
+        "rss_total_mb": float(np.nansum([v for k, v in rss.items()
+                                         if k != "diagnostics/echo"])),
+        "udp_startup_datagrams": (udp1["in"] - udp0["in"]) + (udp1["out"] - udp0["out"]),
+        "udp_per_s": ((udp2["in"] - udp1["in"]) + (udp2["out"] - udp1["out"])) / took,
+        "published": published, "bag_lost": bag_lost, "identifier_lost_blocks": ident_lost,
+        "latency_p50_s": float(np.nanmedian(p50)) if np.isfinite(p50).any() else float("nan"),
+        "latency_p99_worst_s": worst99, "skipped_windows": total("skipped_windows"),
+        "detection_delay_s": delays,
+        "detection_delay_periods": {k: (None if v is None else v / PERIOD)
+                                    for k, v in delays.items()},
+        "load_average": load, "ok": ok, "finished": time.strftime("%Y-%m-%d %H:%M"),
+    }
+
+
+def _f(value, fmt: str = ".1f") -> str:
+    return "—" if value is None or value != value else format(value, fmt)
+
+
+def print_section(rows: list[dict]) -> None:
+    print("## Fleet capacity: formation hosts, discovery server\n")
+    print(f"`benchmarks/bench_fleet.py` (1× real time, {PERIOD} s excitation period, one "
+          "estimate per period; each point in its own network namespace; points measured "
+          "one after another, load average at each point in the table)\n")
+    print("| layout | N | discovery | processes | nodes up (s) | first estimates (s) | "
+          "CPU % / formation | RSS total (MB) | UDP datagrams start-up / per s | "
+          "blocks published / lost bag / lost identifiers | latency p50 / p99 worst (s) | "
+          "skipped windows | detection (periods) | load | ok |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    key = {"node": 0}
+    for r in sorted(rows, key=lambda r: (key.get(r["layout"], r["hosts"]), r["N"],
+                                         r["discovery"])):
+        layout = "process per node" if r["layout"] == "node" else f"{r['hosts']} hosts"
+        det = ", ".join(_f(v, ".2f") for v in r["detection_delay_periods"].values())
+        first = _f(r["startup_first_estimate_s"], ".0f") + (
+            "" if r["all_estimated"] else f" ({r['formations_estimated']}/{r['N']} only)")
+        print(f"| {layout} | {r['N']} | {r['discovery']} | {r['processes']} | "
+              f"{_f(r['startup_nodes_s'], '.0f')} | {first} | "
+              f"{_f(r['cpu_per_formation_percent'])} | {_f(r['rss_total_mb'], '.0f')} | "
+              f"{r['udp_startup_datagrams']} / {_f(r['udp_per_s'], '.0f')} | "
+              f"{_f(r['published'], '.0f')} / {_f(r['bag_lost'], '.0f')} / "
+              f"{_f(r['identifier_lost_blocks'], '.0f')} | {_f(r['latency_p50_s'], '.2f')} / "
+              f"{_f(r['latency_p99_worst_s'], '.2f')} | {_f(r['skipped_windows'], '.0f')} | "
+              f"{det} | {_f(r['load_average'])} | {'yes' if r['ok'] else 'no'} |")
+    print()
+    layouts: dict[str, list[dict]] = {}
+    for r in rows:
+        layouts.setdefault(f"{r['layout']} ({r['discovery']})", []).append(r)
+    for name, rs in sorted(layouts.items()):
+        good = [r["N"] for r in rs if r["ok"]]
+        label = name.replace("node", "process per node").replace("h", "", 1) if \
+            name.startswith("h") else name.replace("node", "process per node")
+        if name.startswith("h"):
+            label = f"{rs[0]['hosts']} hosts ({rs[0]['discovery']})"
+        tried = ", ".join(str(r["N"]) for r in sorted(rs, key=lambda r: r["N"]))
+        print(f"- {label} (N tried: {tried}): Largest N measured with 0 loss and bounded lag: "
+              f"**{max(good) if good else 0}**")
+    print()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("points", nargs="*", help="LAYOUT:N:DISCOVERY, e.g. h2:25:server")
+    parser.add_argument("--render", action="store_true", help="print the section only")
+    args = parser.parse_args()
+    signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
+    rows = json.loads(RESULTS.read_text())["rows"] if RESULTS.exists() else []
+    if args.points:
+        reason = unavailable()
+        if reason is not None:
+            print(f"bench_fleet: network namespaces unavailable: {reason}", file=sys.stderr)
+            return 1
+    for spec in args.points:
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
+            row = point(spec, Path(tmp))
+        print(json.dumps({k: v for k, v in row.items()}, default=str), file=sys.stderr,
+              flush=True)
+        rows = [r for r in rows if r["point"] != spec] + [row]
+        write_results("fleet", {"rows": rows})
+    print_section(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

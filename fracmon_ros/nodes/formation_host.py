@@ -1,0 +1,259 @@
+"""``formation_host``: one process, one DDS participant, the nodes of many formations.
+
+The ROS 2 convention for many nodes in one process is a container (rclcpp_components'
+``component_container``); this is its Python counterpart for this package's node classes.  The
+host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives it) reads
+
+* ``formations`` (string array): the namespaces to host, e.g. ``[/f1, /f3, /f5]``;
+* ``nodes`` (string array): the executables each formation gets (default ``network_sim``,
+  ``identifier``, ``sweep_excitation``; also ``recorder``, ``fleet_monitor``),
+
+and creates every hosted node in its own rclpy context (one DDS participant for the process) with
+``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
+``/diagnostics`` exactly as when it runs alone: ``ros2 node list`` shows ``/f37/network_sim``,
+``ros2 param set /f37/network_sim damage …`` reaches it.  The hosted nodes ignore the host's
+global arguments (like the components of ``component_container``, which load with
+``use_global_arguments(false)``: the host's ``__node`` remap must not rename them); they get the
+host's ``--params-file`` and ``-p`` arguments as their own, so a params file's
+``/f37/network_sim:`` entry reaches exactly that node, as it would a node process.
+
+Failure isolation: a hosted node whose constructor fails (e.g. an invalid parameter) is left out
+and a callback that raises is caught; either is reported as that node's ERROR on ``/diagnostics``
+(status ``"<namespace>/<node>: formation host"``, the reason in its message), logged once (then
+every 100th time), and the host and every other node run on.  The host's own status
+(``"/<host>: formation host"``) counts the nodes it runs and the failures.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from types import TracebackType
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.graph import StopSignals
+from ._common import SIGNAL_POLL
+
+__all__ = ["NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "forwarded_args", "main"]
+
+NODE_CLASSES = {
+    "network_sim": "fracmon_ros.nodes.network_sim:NetworkSimNode",
+    "identifier": "fracmon_ros.nodes.identifier:IdentifierNode",
+    "sweep_excitation": "fracmon_ros.nodes.sweep_excitation:SweepExcitationNode",
+    "recorder": "fracmon_ros.nodes.recorder:Recorder",
+    "fleet_monitor": "fracmon_ros.nodes.fleet_monitor:FleetMonitorNode",
+}
+"""The executables a host can run, by name: ``module:class``."""
+
+FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
+"""A formation's nodes (the default of ``nodes``)."""
+
+HOST_PARAMS = ("formations", "nodes")
+"""The host's own parameters (not forwarded to the hosted nodes)."""
+
+STATUS = "formation host"
+"""The ``what`` of the statuses a host publishes."""
+
+
+def forwarded_args(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file FILE`` and ``-p NAME:=VALUE`` arguments of ``argv``'s ``--ros-args``
+    sections, as one ``--ros-args`` list for the hosted nodes (remaps, log levels, the
+    :data:`HOST_PARAMS` and the rest stay the host's)."""
+    out: list[str] = []
+    inside = False
+    items = list(argv)
+    i = 0
+    while i < len(items):
+        arg = items[i]
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in ("--params-file", "-p", "--param") and i + 1 < len(items):
+            if items[i + 1].partition(":=")[0] not in HOST_PARAMS:
+                out += [arg, items[i + 1]]
+            i += 1
+        i += 1
+    return ["--ros-args", *out] if out else []
+
+
+def node_class(kind: str) -> type[Node]:
+    """The node class of executable ``kind`` (imported on first use)."""
+    module, _, name = NODE_CLASSES[kind].partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@dataclass
+class _Failure:
+    """What went wrong in one hosted node (or, ``node`` None, where the host cannot tell)."""
+
+    fqn: str
+    started: bool
+    count: int = 0
+    last: str = ""
+
+    def status(self) -> Status:
+        values = {"failures": self.count, "last_error": self.last}
+        if not self.started:
+            return Status(ERROR, f"failed to start: {self.last}", values)
+        return Status(ERROR, f"{self.count} callback failure{'s' * (self.count != 1)}, "
+                      f"last: {self.last}", values)
+
+
+class FormationHost(Node):
+    """The container node: creates the hosted nodes, spins them all, isolates their failures."""
+
+    def __init__(self, argv: Sequence[str] = (), **options) -> None:
+        super().__init__("formation_host", **options)
+        formations = self.declare_parameter(
+            "formations", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+                description="Namespaces of the formations to host, e.g. [/f1, /f3].",
+                read_only=True)).value or []
+        kinds = self.declare_parameter("nodes", list(FORMATION_KINDS), ParameterDescriptor(
+            description="Executables each formation gets, started in this order (one of "
+                        + ", ".join(NODE_CLASSES) + ").", read_only=True)).value
+        unknown = [k for k in kinds if k not in NODE_CLASSES]
+        if unknown:
+            raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
+                             f"{', '.join(NODE_CLASSES)})")
+        if not formations:
+            raise ValueError("formations: no namespace given (e.g. -p formations:=[/f1,/f2])")
+        bad = [f for f in formations if not f.strip("/") or " " in f]
+        if bad:
+            raise ValueError(f"formations: {bad[0]!r} is not a namespace")
+        self.node_args = forwarded_args(argv)
+        self.hosted: list[Node] = []
+        self.failures: dict[str, _Failure] = {}
+        self.diag = DiagnosticsReporter(self, hardware_id="formation_host")
+        self.diag.add(STATUS, self._status)
+        for ns in formations:
+            ns = "/" + ns.strip("/")
+            for kind in kinds:
+                self._start(kind, ns)
+        self.get_logger().info(
+            f"hosting {len(self.hosted)} nodes of {len(formations)} formations "
+            f"({', '.join(kinds)}) in one process" +
+            (f"; {len(self.failures)} failed to start" if self.failures else ""))
+
+    def _start(self, kind: str, ns: str) -> None:
+        fqn = f"{ns}/{kind}"
+        try:
+            node = node_class(kind)(namespace=ns, context=self.context,
+                                    cli_args=self.node_args, use_global_arguments=False)
+        except Exception as exc:  # one formation's mistake: its ERROR, not the host's end
+            self._failed(fqn, exc, started=False)
+            return
+        self.hosted.append(node)
+
+    def _failed(self, fqn: str, exc: BaseException, started: bool = True) -> None:
+        failure = self.failures.get(fqn)
+        if failure is None:
+            failure = self.failures[fqn] = _Failure(fqn, started)
+            self.diag.add(STATUS, failure.status, name=f"{fqn}: {STATUS}")
+        failure.count += 1
+        failure.last = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        if failure.count == 1 or failure.count % 100 == 0:
+            where = "" if started else " (not started)"
+            self.get_logger().error(f"{fqn}{where}: {failure.last} (failure {failure.count})")
+            if started and failure.count == 1:
+                self.get_logger().error("".join(traceback.format_exception(exc)).rstrip())
+        if failure.count == 1:
+            self.diag.publish_now()
+
+    def owner(self, tb: TracebackType | None) -> Node | None:
+        """The hosted node whose code raised: the outermost frame of the traceback whose
+        ``self`` is a hosted node, or an object of one (``self.node``)."""
+        hosted = {id(n): n for n in self.hosted}
+        while tb is not None:
+            obj = tb.tb_frame.f_locals.get("self")
+            for candidate in (obj, getattr(obj, "node", None)):
+                if id(candidate) in hosted:
+                    return hosted[id(candidate)]
+            tb = tb.tb_next
+        return None
+
+    def on_callback_error(self, exc: Exception) -> None:
+        """A callback raised ``exc``: its node's failure (the host's, if no node is found)."""
+        node = self.owner(exc.__traceback__)
+        if node is None:
+            fqn = self.get_fully_qualified_name()
+        else:
+            fqn = node.get_fully_qualified_name()
+        self._failed(fqn, exc)
+
+    def _status(self) -> Status:
+        values = {"nodes": len(self.hosted), "failed_nodes": len(self.failures),
+                  "node_names": " ".join(n.get_fully_qualified_name() for n in self.hosted)}
+        if self.failures:
+            return Status(WARN, f"{len(self.hosted)} nodes, {len(self.failures)} failed "
+                          "(see their statuses)", values)
+        return Status(OK, f"{len(self.hosted)} nodes", values)
+
+    def close(self) -> None:
+        """Close and destroy every hosted node (their ``close`` first, e.g. the recorder's
+        bag, the workers' threads)."""
+        for node in reversed(self.hosted):
+            close = getattr(node, "close", None)
+            try:
+                if close is not None:
+                    close()
+            except Exception as exc:  # shutting down: report, do not stop closing the others
+                print(f"warning: while closing {node.get_fully_qualified_name()}: {exc}",
+                      file=sys.stderr)
+            node.destroy_node()
+        self.hosted.clear()
+
+
+def spin_host(host: FormationHost, executor, done: Callable[[], bool]) -> None:
+    """Spin ``host`` and its nodes until ``done()`` (e.g. a stop signal); a callback's
+    exception is its node's failure (:meth:`FormationHost.on_callback_error`), never the end
+    of the loop."""
+    while not done() and host.context.ok():
+        try:
+            executor.spin_once(timeout_sec=SIGNAL_POLL)
+        except ExternalShutdownException:
+            return
+        except Exception as exc:  # noqa: BLE001 - isolated per node
+            host.on_callback_error(exc)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    argv = list(args) if args is not None else sys.argv
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopSignals()
+    host = None
+    try:
+        t0 = time.monotonic()
+        try:
+            host = FormationHost(argv)
+        except Exception as exc:  # the host's own parameters: one line, status 2
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(host)
+        for node in host.hosted:
+            executor.add_node(node)
+        host.get_logger().info(f"{len(host.hosted)} nodes up in {time.monotonic() - t0:.1f} s")
+        spin_host(host, executor, lambda: stop.requested is not None)
+    finally:
+        stop.ignore()
+        if host is not None:
+            host.close()
+            host.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""The formation host in this process (its own rclpy context): nodes of many formations under
+their own names in one context, a node that fails to start or whose callback raises reported as
+that node's ERROR on ``/diagnostics`` while the host and the other nodes run on.  The fleet of
+real host processes is in ``test_fleet_hosts.py``."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from fracmon_ros.nodes import formation_host
+from fracmon_ros.nodes.formation_host import FormationHost, forwarded_args, spin_host
+
+ERROR = 2
+
+
+def _ticker_class():
+    from rclpy.node import Node
+
+    class Ticker(Node):
+        """A stand-in node kind: counts its timer ticks; in /f2 every tick raises, in
+        /bad_start the constructor does."""
+
+        def __init__(self, **options) -> None:
+            super().__init__("ticker", **options)
+            if self.get_namespace() == "/bad_start":
+                raise ValueError("hops = 0 is below the minimum 1")
+            self.count = 0
+            self.create_timer(0.02, self.tick)
+
+        def tick(self) -> None:
+            self.count += 1
+            if self.get_namespace() == "/f2":
+                raise RuntimeError("division by zero in the tick")
+
+    return Ticker
+
+
+def test_forwarded_args_keep_params_only():
+    argv = ["formation_host", "--ros-args", "-r", "__node:=host1", "--params-file", "a.yaml",
+            "-p", "formations:=[/f1]", "-p", "seed:=3", "--log-level", "warn", "--",
+            "--params-file", "not_ros.yaml"]
+    assert forwarded_args(argv) == ["--ros-args", "--params-file", "a.yaml", "-p", "seed:=3"]
+    assert forwarded_args(["formation_host"]) == []
+
+
+@pytest.mark.graph
+def test_failures_are_the_failing_nodes(monkeypatch, ros_env):
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from fracmon_ros.ros.blocks import DIAGNOSTICS_QOS
+
+    for name in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(name, ros_env[name])
+    ticker = _ticker_class()
+    real = formation_host.node_class
+    monkeypatch.setitem(formation_host.NODE_CLASSES, "ticker", "")
+    monkeypatch.setattr(formation_host, "node_class",
+                        lambda kind: ticker if kind == "ticker" else real(kind))
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    try:
+        host = FormationHost(context=context, parameter_overrides=[
+            Parameter("formations", value=["/f1", "f2", "/bad_start", "/f3"]),
+            Parameter("nodes", value=["ticker"])])
+        assert sorted(n.get_fully_qualified_name() for n in host.hosted) == [
+            "/f1/ticker", "/f2/ticker", "/f3/ticker"]
+        assert all(n.context is context for n in host.hosted)
+        statuses: dict[str, tuple[int, str]] = {}
+        listener = rclpy.create_node("listener", context=context)
+        listener.create_subscription(
+            DiagnosticArray, "/diagnostics", lambda m: statuses.update(
+                {s.name: (s.level[0], s.message) for s in m.status}), DIAGNOSTICS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        for node in (host, *host.hosted, listener):
+            executor.add_node(node)
+        deadline = time.monotonic() + 2.5
+        spin_host(host, executor, lambda: time.monotonic() > deadline)
+
+        ticks = {n.get_namespace(): n.count for n in host.hosted}
+        # the failing node kept being called, and so did the others (20 ms timers, 2.5 s;
+        # a loaded machine may run them late, not never)
+        assert min(ticks.values()) >= 10, ticks
+        failures = host.failures
+        assert set(failures) == {"/f2/ticker", "/bad_start/ticker"}, failures
+        assert failures["/f2/ticker"].count == ticks["/f2"]
+        assert not failures["/bad_start/ticker"].started
+        level, message = statuses["/f2/ticker: formation host"]
+        assert level == ERROR and "RuntimeError: division by zero" in message, message
+        level, message = statuses["/bad_start/ticker: formation host"]
+        assert level == ERROR and message == "failed to start: ValueError: hops = 0 is below " \
+                                             "the minimum 1", message
+        level, message = statuses["/formation_host: formation host"]
+        assert "3 nodes, 2 failed" in message, message
+        assert "/f1/ticker: formation host" not in statuses
+        host.close()
+        assert host.hosted == []
+    finally:
+        rclpy.try_shutdown(context=context)
