@@ -48,7 +48,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from _common import write_results  # noqa: E402
-from _graph import graph_env  # noqa: E402
+from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
 from netns import Hosts, unavailable  # noqa: E402
 
@@ -85,16 +85,6 @@ class FleetGraph(Graph):
                 "-p", f"formations:=[{mine}]"])
 
 
-def _rss_mb(pid: int) -> float:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return float("nan")
-
-
 def _udp(hosts: Hosts, host: str) -> dict[str, int]:
     text = subprocess.run(hosts.command(host, ["cat", "/proc/net/snmp"]), capture_output=True,
                           text=True, check=True).stdout
@@ -108,6 +98,7 @@ def point(spec: str, out: Path) -> dict:
     count = int(count_text)
     hosts_n = 0 if layout == "node" else int(layout.removeprefix("h"))
     names = [f"/f{i}" for i in range(1, count + 1)]
+    out.mkdir(parents=True, exist_ok=True)
     env = graph_env(150 + os.getpid() % 40)
     env.pop("ROS_DISCOVERY_SERVER", None)
     with Hosts(["h"]) as hosts:
@@ -121,7 +112,10 @@ def point(spec: str, out: Path) -> dict:
             place.env["ROS_DISCOVERY_SERVER"] = server.locator
         udp0 = _udp(hosts, "h")
         t0 = time.monotonic()
+        # the observer and the recorder see the whole graph: super clients of the server
+        place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(out))
+        place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
                 graph.add_hosts(names, hosts_n, "h")
@@ -140,20 +134,26 @@ def point(spec: str, out: Path) -> dict:
             damaged = names[:: max(1, count // DAMAGED)][:DAMAGED]
             injected = {}
             for ns in damaged:
-                subprocess.run(place.argv("h", [*node_command("fracmon"), "param", "set",
-                                                f"{ns}/network_sim", "damage",
-                                                "spring:1:1=0.1"]),
-                               env=place.env, capture_output=True, timeout=60, check=False)
-                injected[ns] = time.monotonic()
+                done = subprocess.run(place.argv("h", [
+                    *node_command("fracmon"), "param", "set", f"{ns}/network_sim", "damage",
+                    "spring:1:1=0.1"]), env={**place.env, "ROS_SUPER_CLIENT": "TRUE"},
+                    capture_output=True, text=True,
+                    timeout=60, check=False)
+                if done.returncode == 0:
+                    injected[ns] = time.monotonic()
+                else:
+                    print(f"bench_fleet: {spec}: param set {ns}: {done.stderr.strip()}",
+                          file=sys.stderr)
+            damaged = list(injected)
 
             def alerted(ns: str) -> float | None:
                 changes = diag.changes.get(graph.status(ns, "identifier"), [])
                 hits = [t for t, level in changes if t >= injected[ns] and level in (1, 2)]
                 return hits[0] - injected[ns] if hits else None
-            diag.wait(lambda: all(alerted(ns) is not None for ns in damaged), 4 * PERIOD)
+            diag.wait(lambda: all(alerted(ns) is not None for ns in damaged), 6 * PERIOD)
             took = time.monotonic() - m0
             cpu = {k: (v - cpu0[k]) / took for k, v in graph.cpu().items()}
-            rss = {p.name: _rss_mb(p.popen.pid) for p in graph.procs}
+            rss = {p.name: rss_mb(p.popen.pid) for p in graph.procs}
             udp2 = _udp(hosts, "h")
             load = os.getloadavg()[0]
             delays = {ns: alerted(ns) for ns in damaged}
@@ -250,6 +250,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("points", nargs="*", help="LAYOUT:N:DISCOVERY, e.g. h2:25:server")
     parser.add_argument("--render", action="store_true", help="print the section only")
+    parser.add_argument("--out", type=Path, default=None, help="keep each point's logs and "
+                        "bag under OUT/<point> (default: a temporary directory)")
     args = parser.parse_args()
     signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
     rows = json.loads(RESULTS.read_text())["rows"] if RESULTS.exists() else []
@@ -261,8 +263,11 @@ def main() -> int:
     for spec in args.points:
         import tempfile
 
-        with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
-            row = point(spec, Path(tmp))
+        if args.out is not None:
+            row = point(spec, args.out / spec.replace(":", "_"))
+        else:
+            with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
+                row = point(spec, Path(tmp))
         print(json.dumps({k: v for k, v in row.items()}, default=str), file=sys.stderr,
               flush=True)
         rows = [r for r in rows if r["point"] != spec] + [row]

@@ -37,6 +37,7 @@ from _graph import (  # noqa: E402
     bag_loss_record,
     cpu_seconds,
     graph_env,
+    rss_mb,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,16 +76,6 @@ def demo_runs(count: int, out: Path, busy: int = 0) -> list[dict]:
 
 
 # -- 2. formations ----------------------------------------------------------------------------
-def _rss_mb(pid: int) -> float:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return float("nan")
-
-
 def formations(count: int, rtf: float, periods: float, out: Path) -> dict:
     """``count`` formations at ``rtf``× real time and one recorder, for ``periods``
     excitation periods of sample time after the first estimate could be made (2 periods)."""
@@ -115,7 +106,7 @@ def formations(count: int, rtf: float, periods: float, out: Path) -> dict:
     while time.monotonic() - start < seconds:
         watch.spin(min(5.0, seconds - (time.monotonic() - start)))
         for k, p in [*procs.items(), (("recorder", 0), rec)]:
-            rss[k] = max(rss.get(k, 0.0), _rss_mb(p.popen.pid))
+            rss[k] = max(rss.get(k, 0.0), rss_mb(p.popen.pid))
         print(f"[load] {count} formations at {rtf:g}x: {time.monotonic() - start:.0f}/"
               f"{seconds:.0f} s", file=sys.stderr, flush=True)
     took = time.monotonic() - start

@@ -170,8 +170,11 @@
            value="$(eval '\'[\' + \',\'.join(\'/f%d\' % i for i in range(8, $(var formations) + 1, max(1, $(var hosts)))) + \']\'')"/>
   </node>
 
+  <!-- the recorder records every topic: with a discovery server it must learn of them all -->
   <node pkg="fracmon_ros" exec="recorder" name="recorder" output="screen" if="$(var record)">
     <param name="output" value="$(var bag)"/>
+    <env name="ROS_SUPER_CLIENT"
+         value="$(eval '\'TRUE\' if \'$(var discovery_server)\' else \'FALSE\'')"/>
   </node>
   <node pkg="fracmon_ros" exec="fleet_monitor" name="fleet_monitor" output="screen"
         if="$(var fleet_monitor)"/>

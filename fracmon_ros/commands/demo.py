@@ -419,10 +419,11 @@ def _start_graph(runs: list[FormationRun], children: list[NodeProcess],
     formation's nodes with ``node_file`` (in ``hosts`` formation hosts, :func:`host_formations`;
     0: a process each); ``children`` and ``owner`` (process → its formations) are filled in
     as they start, so that a failure part-way still stops what has started."""
-    if bag is not None:
+    if bag is not None:  # (a super client of a discovery server: it records every topic)
         children.append(NodeProcess("recorder", node_command("recorder") + [
             "--ros-args", "-p", f"output:={bag}"]
-            + ([] if fleet else ["-r", f"__ns:={runs[0].plan.namespace}"]), env,
+            + ([] if fleet else ["-r", f"__ns:={runs[0].plan.namespace}"]),
+            {**env, "ROS_SUPER_CLIENT": "TRUE"} if "ROS_DISCOVERY_SERVER" in env else env,
             logs / "recorder.log"))
     if fleet:  # `fracmon fleet` shows the fleet live meanwhile
         children.append(NodeProcess("fleet_monitor", node_command("fleet_monitor"), env,
