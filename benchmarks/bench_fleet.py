@@ -8,22 +8,24 @@ Data between processes goes by shared memory (Fast DDS's default transports), so
 datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
-hosts, formation i on host 1 + (i-1) mod K); N formations ``/f1 … /fN``; ``subnet`` (multicast)
-or ``server`` (a discovery server in the namespace, every process its client).  The formations
-are ``config/demo.yaml``'s tree with a shorter excitation (16 lines 10^-0.3 … 10^1.6 rad/s: an
-18.3 s period, so that the first estimate — after one discarded and one measured period — can
-come within a minute at 1×) and one estimate per period (``hops: 1``: about the rate of the
-demo's four per 89 s period); one recorder records everything but ``/rosout``; ``fracmon topic
-echo /diagnostics`` is the observer.
+hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor); N
+formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
+32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
+observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
+shorter excitation (16 lines 10^-0.3 … 10^1.6 rad/s: an 18.3 s period, so that the first
+estimate — after one discarded and one measured period — can come within a minute at 1×) and one
+estimate per period (``hops: 1``: about the rate of the demo's four per 89 s period); one
+recorder records everything but ``/rosout``; ``fracmon topic echo /diagnostics`` is the
+observer.
 
 Measured: start-up (launch → every formation's node on ``/diagnostics``, → every formation's
 first estimate), CPU % of one core per formation (all processes but the observer, over the
 measured periods), total RSS, UDP datagrams (start-up, and per second while measuring), blocks
 lost (published by the simulators − in the bag; the identifiers' gaps and dropped blocks),
 identifier latency p50/p99 (block to estimate, wall s; the worst formation's), skipped windows,
-and the detection delay after a spring at 10 % in three formations (injection → identifier
-status ERROR/WARN, wall s and excitation periods).  ``ok``: every formation estimated, nothing
-lost, p99 ≤ 2 s, start-up ≤ 60 s.
+and the detection delay after a spring at 10 % in three formations (sample time from the damage
+to the first alert in the bag, in excitation periods). ``ok``: every formation estimated,
+nothing lost, p99 ≤ 2 s, start-up ≤ 60 s.
 
     .venv/bin/python benchmarks/bench_fleet.py h2:10:subnet h2:10:server node:10:subnet
     .venv/bin/python benchmarks/bench_fleet.py --render
@@ -75,14 +77,15 @@ def _overrides(out: Path) -> Path:
 class FleetGraph(Graph):
     """:class:`bench_hosts.Graph` with formations in formation hosts too."""
 
-    def add_hosts(self, formations: list[str], hosts: int, where: str) -> None:
+    def add_hosts(self, formations: list[str], hosts: int, where: str,
+                  executor: str = "single_threaded") -> None:
         self.formations += formations
         for k in range(1, hosts + 1):
             mine = ",".join(formations[k - 1::hosts])
             self._start(f"host{k}", where, [
                 *node_command("formation_host"), "--ros-args", "--params-file", str(CONFIG),
                 "--params-file", str(self.overrides), "-r", f"__node:=host{k}",
-                "-p", f"formations:=[{mine}]"])
+                "-p", f"formations:=[{mine}]", "-p", f"executor:={executor}"])
 
 
 def _udp(hosts: Hosts, host: str) -> dict[str, int]:
@@ -93,10 +96,41 @@ def _udp(hosts: Hosts, host: str) -> dict[str, int]:
     return {"in": row["InDatagrams"], "out": row["OutDatagrams"]}
 
 
+def _detection_delays(bag: Path, applied: dict[str, float]) -> dict[str, float | None]:
+    """Sample seconds from the damage (``damage_applied_at``) to the first alert in the bag."""
+    from fracmon_msgs.msg import DamageAlert
+    from rclpy.serialization import deserialize_message
+
+    from fracmon_ros.bagio.reader import BagReader
+
+    first: dict[str, float] = {}
+    with BagReader(bag) as reader:
+        for topic, _, data in reader.messages({f"{ns}/damage_alert" for ns in applied}):
+            ns = topic.name.rsplit("/", 1)[0]
+            t = float(deserialize_message(data, DamageAlert).detection_sample_time)
+            first[ns] = min(first.get(ns, t), t)
+    return {ns: (first[ns] - at if ns in first and at == at else None)
+            for ns, at in applied.items()}
+
+
+def _redetect(row: dict, kept: Path) -> None:
+    """``row``'s detection delays again, from the bag and ``/diagnostics`` log kept in
+    ``kept``."""
+    diag = DiagnosticsLog(kept / "diagnostics_echo.log")
+    diag.update()
+    applied = {ns: diag.value(f"{ns}/network_sim: simulation", "damage_applied_at")
+               for ns in row["detection_delay_s"]}
+    delays = _detection_delays(kept / "bag", applied)
+    row["detection_delay_s"] = delays
+    row["detection_delay_periods"] = {k: None if v is None else v / PERIOD
+                                      for k, v in delays.items()}
+
+
 def point(spec: str, out: Path) -> dict:
     layout, count_text, discovery = spec.split(":")
     count = int(count_text)
-    hosts_n = 0 if layout == "node" else int(layout.removeprefix("h"))
+    hosts_n = 0 if layout == "node" else int(layout.removeprefix("h").removesuffix("e"))
+    executor = "events" if layout.endswith("e") else "single_threaded"
     names = [f"/f{i}" for i in range(1, count + 1)]
     out.mkdir(parents=True, exist_ok=True)
     env = graph_env(150 + os.getpid() % 40)
@@ -105,7 +139,9 @@ def point(spec: str, out: Path) -> dict:
         place = Place(env, hosts)
         place.env.pop("FASTDDS_BUILTIN_TRANSPORTS", None)  # data by shared memory
         server = None
-        if discovery == "server":
+        if discovery == "localhost":
+            place.env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        elif discovery == "server":
             server = DiscoveryServer(address=hosts.addresses["h"], port=11811,
                                      log=out / "discovery_server.log",
                                      prefix=hosts.command("h", [])).start()
@@ -118,7 +154,7 @@ def point(spec: str, out: Path) -> dict:
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
-                graph.add_hosts(names, hosts_n, "h")
+                graph.add_hosts(names, hosts_n, "h", executor)
             else:
                 for ns in names:
                     graph.add_formation(ns, "h", "h")
@@ -134,11 +170,14 @@ def point(spec: str, out: Path) -> dict:
             damaged = names[:: max(1, count // DAMAGED)][:DAMAGED]
             injected = {}
             for ns in damaged:
-                done = subprocess.run(place.argv("h", [
-                    *node_command("fracmon"), "param", "set", f"{ns}/network_sim", "damage",
-                    "spring:1:1=0.1"]), env={**place.env, "ROS_SUPER_CLIENT": "TRUE"},
-                    capture_output=True, text=True,
-                    timeout=60, check=False)
+                for _attempt in range(3):  # a loaded host may not answer within 5 s
+                    done = subprocess.run(place.argv("h", [
+                        *node_command("fracmon"), "param", "set", f"{ns}/network_sim",
+                        "damage", "spring:1:1=0.1"]),
+                        env={**place.env, "ROS_SUPER_CLIENT": "TRUE"}, capture_output=True,
+                        text=True, timeout=60, check=False)
+                    if done.returncode == 0:
+                        break
                 if done.returncode == 0:
                     injected[ns] = time.monotonic()
                 else:
@@ -146,19 +185,19 @@ def point(spec: str, out: Path) -> dict:
                           file=sys.stderr)
             damaged = list(injected)
 
-            def alerted(ns: str) -> float | None:
-                changes = diag.changes.get(graph.status(ns, "identifier"), [])
-                hits = [t for t, level in changes if t >= injected[ns] and level in (1, 2)]
-                return hits[0] - injected[ns] if hits else None
-            diag.wait(lambda: all(alerted(ns) is not None for ns in damaged), 6 * PERIOD)
+            def alerted(ns: str) -> bool:  # an active alert: its kind on the status
+                return "kind" in diag.latest.get(graph.status(ns, "identifier"), {})
+            diag.wait(lambda: all(alerted(ns) for ns in damaged), 6 * PERIOD)
             took = time.monotonic() - m0
             cpu = {k: (v - cpu0[k]) / took for k, v in graph.cpu().items()}
             rss = {p.name: rss_mb(p.popen.pid) for p in graph.procs}
             udp2 = _udp(hosts, "h")
             load = os.getloadavg()[0]
-            delays = {ns: alerted(ns) for ns in damaged}
+            applied = {ns: diag.value(graph.status(ns, "network_sim"), "damage_applied_at")
+                       for ns in damaged}
             graph.stop()
             rows = graph.rows()
+            delays = _detection_delays(graph.bag, applied)
         finally:
             Graph.kill_all()
             if server is not None:
@@ -206,10 +245,10 @@ def _f(value, fmt: str = ".1f") -> str:
 
 
 def print_section(rows: list[dict]) -> None:
-    print("## Fleet capacity: formation hosts, discovery server\n")
-    print(f"`benchmarks/bench_fleet.py` (1× real time, {PERIOD} s excitation period, one "
-          "estimate per period; each point in its own network namespace; points measured "
-          "one after another, load average at each point in the table)\n")
+    print(f"1× real time, {PERIOD} s excitation period, one estimate per period; each point in "
+          "its own network namespace (data by shared memory, so the UDP datagrams are discovery "
+          "and metatraffic); points measured one after another, the load average at each point "
+          "in the table (the machine was shared: 2 cores, load 30–55 from other sessions).\n")
     print("| layout | N | discovery | processes | nodes up (s) | first estimates (s) | "
           "CPU % / formation | RSS total (MB) | UDP datagrams start-up / per s | "
           "blocks published / lost bag / lost identifiers | latency p50 / p99 worst (s) | "
@@ -218,7 +257,8 @@ def print_section(rows: list[dict]) -> None:
     key = {"node": 0}
     for r in sorted(rows, key=lambda r: (key.get(r["layout"], r["hosts"]), r["N"],
                                          r["discovery"])):
-        layout = "process per node" if r["layout"] == "node" else f"{r['hosts']} hosts"
+        layout = "process per node" if r["layout"] == "node" else f"{r['hosts']} hosts" + (
+            " (EventsExecutor)" if r["layout"].endswith("e") else "")
         det = ", ".join(_f(v, ".2f") for v in r["detection_delay_periods"].values())
         first = _f(r["startup_first_estimate_s"], ".0f") + (
             "" if r["all_estimated"] else f" ({r['formations_estimated']}/{r['N']} only)")
@@ -231,19 +271,62 @@ def print_section(rows: list[dict]) -> None:
               f"{_f(r['latency_p99_worst_s'], '.2f')} | {_f(r['skipped_windows'], '.0f')} | "
               f"{det} | {_f(r['load_average'])} | {'yes' if r['ok'] else 'no'} |")
     print()
+    _ratios(rows)
     layouts: dict[str, list[dict]] = {}
     for r in rows:
         layouts.setdefault(f"{r['layout']} ({r['discovery']})", []).append(r)
+    print(f"Bounded lag: the worst formation's p99 latency below one excitation period of wall "
+          f"time ({PERIOD} s: every estimate is of the current period), every formation "
+          f"estimating; the goal (p99 ≤ {P99_GOAL:g} s, start-up ≤ {STARTUP_GOAL:g} s) is the "
+          f"ok column.\n")
     for name, rs in sorted(layouts.items()):
-        good = [r["N"] for r in rs if r["ok"]]
+        good = [r["N"] for r in rs if _bounded(r)]
+        goal = [r["N"] for r in rs if r["ok"]]
         label = name.replace("node", "process per node").replace("h", "", 1) if \
             name.startswith("h") else name.replace("node", "process per node")
         if name.startswith("h"):
-            label = f"{rs[0]['hosts']} hosts ({rs[0]['discovery']})"
+            label = f"{rs[0]['hosts']} hosts" + (" (EventsExecutor" if rs[0]["layout"]
+                                                  .endswith("e") else " (") + \
+                f"{', ' if rs[0]['layout'].endswith('e') else ''}{rs[0]['discovery']})"
         tried = ", ".join(str(r["N"]) for r in sorted(rs, key=lambda r: r["N"]))
         print(f"- {label} (N tried: {tried}): Largest N measured with 0 loss and bounded lag: "
-              f"**{max(good) if good else 0}**")
+              f"**{max(good) if good else 0}**; the goal met at "
+              f"{', '.join(map(str, sorted(goal))) or 'none'}")
     print()
+
+
+def _bounded(r: dict) -> bool:
+    return bool(r["all_estimated"] and r["bag_lost"] == 0 and r["identifier_lost_blocks"] == 0
+                and r["latency_p99_worst_s"] < PERIOD)
+
+
+def _ratios(rows: list[dict]) -> None:
+    """Process per node against formation hosts at the same N and discovery, where both ran."""
+    by = {(r["layout"], r["N"], r["discovery"]): r for r in rows}
+    for (layout, count, disc), node in sorted(by.items()):
+        if layout != "node":
+            continue
+        for other in ("h2", "h4", "h1"):
+            host = by.get((other, count, disc))
+            if host is None:
+                continue
+            print(f"At N = {count} ({disc}), {host['hosts']} formation hosts against a process "
+                  f"per node: RSS {host['rss_total_mb']:.0f} vs {node['rss_total_mb']:.0f} MB "
+                  f"({node['rss_total_mb'] / host['rss_total_mb']:.1f}× less), UDP datagrams at "
+                  f"start-up {host['udp_startup_datagrams']} vs "
+                  f"{node['udp_startup_datagrams']} "
+                  f"({node['udp_startup_datagrams'] / max(1, host['udp_startup_datagrams']):.0f}×"
+                  f" fewer), CPU per formation {host['cpu_per_formation_percent']:.1f} vs "
+                  f"{node['cpu_per_formation_percent']:.1f} % of a core, every node up after "
+                  f"{host['startup_nodes_s']:.0f} vs {node['startup_nodes_s']:.0f} s.\n")
+            break
+    for (layout, count, disc), server in sorted(by.items()):
+        multi = by.get((layout, count, "subnet"))
+        if disc == "server" and multi is not None:
+            print(f"{layout} at N = {count}: discovery server against multicast: "
+                  f"{server['udp_per_s']:.0f} vs {multi['udp_per_s']:.0f} UDP datagrams/s "
+                  f"while running, {server['udp_startup_datagrams']} vs "
+                  f"{multi['udp_startup_datagrams']} at start-up.\n")
 
 
 def main() -> int:
@@ -252,6 +335,9 @@ def main() -> int:
     parser.add_argument("--render", action="store_true", help="print the section only")
     parser.add_argument("--out", type=Path, default=None, help="keep each point's logs and "
                         "bag under OUT/<point> (default: a temporary directory)")
+    parser.add_argument("--redetect", type=Path, default=None, metavar="OUT",
+                        help="recompute the detection delays of the points kept under OUT "
+                             "(their bags and /diagnostics logs), measuring nothing")
     args = parser.parse_args()
     signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
     rows = json.loads(RESULTS.read_text())["rows"] if RESULTS.exists() else []
@@ -260,6 +346,12 @@ def main() -> int:
         if reason is not None:
             print(f"bench_fleet: network namespaces unavailable: {reason}", file=sys.stderr)
             return 1
+    if args.redetect is not None:
+        for row in rows:
+            kept = args.redetect / row["point"].replace(":", "_")
+            if kept.is_dir():
+                _redetect(row, kept)
+        write_results("fleet", {"rows": rows})
     for spec in args.points:
         import tempfile
 

@@ -32,6 +32,7 @@ TITLES = {
     "recorder": "Recorder: loss under load and capacity",
     "load": "The graph under load: a saturated machine, many formations",
     "excitation": "Detection delay by kind of excitation",
+    "fleet": "Fleet capacity: formation hosts, discovery server",
     "hosts": "Across hosts: network namespaces, a host unplugged, capacity",
 }
 

@@ -7,6 +7,8 @@ host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives
 * ``formations`` (string array): the namespaces to host, e.g. ``[/f1, /f3, /f5]``;
 * ``nodes`` (string array): the executables each formation gets (default ``network_sim``,
   ``identifier``, ``sweep_excitation``; also ``recorder``, ``fleet_monitor``),
+* ``executor``: ``single_threaded`` (default) or ``events`` (``rclpy.experimental.
+  EventsExecutor``),
 
 and creates every hosted node in its own rclpy context (one DDS participant for the process) with
 ``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
@@ -59,8 +61,11 @@ NODE_CLASSES = {
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
 
-HOST_PARAMS = ("formations", "nodes")
+HOST_PARAMS = ("formations", "nodes", "executor")
 """The host's own parameters (not forwarded to the hosted nodes)."""
+
+EXECUTORS = ("single_threaded", "events")
+"""rclpy's ``SingleThreadedExecutor`` or ``rclpy.experimental.EventsExecutor``."""
 
 STATUS = "formation host"
 """The ``what`` of the statuses a host publishes."""
@@ -123,6 +128,12 @@ class FormationHost(Node):
         kinds = self.declare_parameter("nodes", list(FORMATION_KINDS), ParameterDescriptor(
             description="Executables each formation gets, started in this order (one of "
                         + ", ".join(NODE_CLASSES) + ").", read_only=True)).value
+        self.executor_kind = self.declare_parameter("executor", EXECUTORS[0], ParameterDescriptor(
+            description="The executor spinning every hosted node: " + " or ".join(EXECUTORS)
+                        + " (rclpy.experimental.EventsExecutor).", read_only=True)).value
+        if self.executor_kind not in EXECUTORS:
+            raise ValueError(f"executor: {self.executor_kind!r} is not one of "
+                             f"{', '.join(EXECUTORS)}")
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -240,7 +251,12 @@ def main(args: Sequence[str] | None = None) -> int:
         except Exception as exc:  # the host's own parameters: one line, status 2
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        if host.executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor()
+        else:
+            executor = SingleThreadedExecutor()
         executor.add_node(host)
         for node in host.hosted:
             executor.add_node(node)

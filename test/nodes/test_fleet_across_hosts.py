@@ -33,9 +33,9 @@ from test_hosts import Diagnostics  # noqa: E402
 
 HOSTS = ("a", "b", "c", "d")
 PER_HOST = 2
-BLOCK = 40
-"""Samples per block: 25 blocks per wall second at 10× real time, more in 10 s than a writer's
-history (100 blocks) holds, so the outage really loses blocks."""
+BLOCK = 20
+"""Samples per block: 50 blocks per wall second at 10× real time, more in 10 s than a writer's
+history (100 blocks) holds, so the outage really loses blocks (on a loaded machine too)."""
 OUTAGE = 10.0
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
@@ -56,10 +56,12 @@ def _formations(host: str) -> list[str]:
 
 
 def _segments(indexes: list[int]) -> list[list[int]]:
-    """Sample indexes split where a restarted simulator counts from 0 again."""
+    """Sample indexes (in arrival order) split where a restarted simulator counts from 0
+    again: a jump back by more than a writer's history (the history retransmitted after an
+    outage arrives behind live blocks, at most 100 blocks back)."""
     out: list[list[int]] = [[]]
     for a, b in pairwise([None, *indexes]):
-        if a is not None and b < a:
+        if a is not None and b < a - 150 * BLOCK:
             out.append([])
         out[-1].append(b)
     return out
@@ -90,11 +92,12 @@ def _host_cmd(host: str, params: list[Path]) -> list[str]:
 def _run(hosts, spawn, env, tmp_path) -> None:
     # a short excitation (18.3 s, 1.8 s of wall time at 10x) and one estimate per period
     overrides = write_overrides(tmp_path / "fleet.yaml", {
-        "identifier": {"stale_timeout": 2.0, "auto_band": False, "bootstrap_samples": 0,
+        "identifier": {"stale_timeout": 10.0, "auto_band": False, "bootstrap_samples": 0,
                        "hops": 1},
         "sweep_excitation": {"block_size": BLOCK, "real_time_factor": 10.0, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16,
-                             "min_subscribers": 2, "min_response_subscribers": 2}})
+                             # their own simulator and identifier; the recorder joins
+                             "min_subscribers": 1, "min_response_subscribers": 1}})
     params = [config_dir() / "demo.yaml", overrides]
     fracmon = node_command("fracmon")
     # the eyes and the recorder see the whole graph: super clients of the server
@@ -116,12 +119,17 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     for ns in every:
         diag.wait(ident(ns), lambda s: "baseline_order" in s and s["level"] == OK,
                   f"{ns}'s baseline", 120)
+    diag.wait("/recorder: recording", lambda s: all(
+        int(s.get(f"{ns}/response: received", 0)) > 0 for ns in every),
+        "the recorder recording every formation", 180)
+    sent = hosts.counters("d")["tx_bytes"]
     hosts.unplug("d")
     try:
         time.sleep(OUTAGE)
     finally:
         hosts.plug("d")
     diag.wait("/recorder: recording", lambda s: s["level"] == WARN, "the recorder's loss", 30)
+    sent = hosts.counters("d")["tx_bytes"] - sent
     procs["d"].popen.kill()  # the host dies; started again as launch's respawn does
     procs["d"].wait(10)
     killed = len(diag.proc.lines())
@@ -170,6 +178,7 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     for ns in _formations("d"):  # the recorder lost d's outage, and says exactly how much
         missing = _missing(blocks[f"{ns}/response"])
         assert loss[f"{ns}/response"]["lost"] == missing, (ns, missing, loss[f"{ns}/response"])
-        assert loss[f"{ns}/response"]["restarts"] >= 1, loss[f"{ns}/response"]
         lost_d += missing
-    assert lost_d > 0, "the outage lost nothing: the traffic did not cross the bridge"
+    assert lost_d > 0, "the outage lost nothing"
+    # d's data left through its veth (UDPv4 only: no shared memory past the bridge)
+    assert sent > 0

@@ -46,7 +46,8 @@ def test_forwarded_args_keep_params_only():
 
 
 @pytest.mark.graph
-def test_failures_are_the_failing_nodes(monkeypatch, ros_env):
+@pytest.mark.parametrize("executor", ["single_threaded", "events"])
+def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
@@ -75,11 +76,16 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env):
         listener.create_subscription(
             DiagnosticArray, "/diagnostics", lambda m: statuses.update(
                 {s.name: (s.level[0], s.message) for s in m.status}), DIAGNOSTICS_QOS)
-        executor = SingleThreadedExecutor(context=context)
+        if executor == "events":
+            from rclpy.experimental import EventsExecutor
+
+            spinner = EventsExecutor(context=context)
+        else:
+            spinner = SingleThreadedExecutor(context=context)
         for node in (host, *host.hosted, listener):
-            executor.add_node(node)
+            spinner.add_node(node)
         deadline = time.monotonic() + 2.5
-        spin_host(host, executor, lambda: time.monotonic() > deadline)
+        spin_host(host, spinner, lambda: time.monotonic() > deadline)
 
         ticks = {n.get_namespace(): n.count for n in host.hosted}
         # the failing node kept being called, and so did the others (20 ms timers, 2.5 s;
@@ -87,6 +93,7 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env):
         assert min(ticks.values()) >= 10, ticks
         failures = host.failures
         assert set(failures) == {"/f2/ticker", "/bad_start/ticker"}, failures
+        # (the EventsExecutor reports each raising tick too)
         assert failures["/f2/ticker"].count == ticks["/f2"]
         assert not failures["/bad_start/ticker"].started
         level, message = statuses["/f2/ticker: formation host"]
@@ -99,5 +106,6 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env):
         assert "/f1/ticker: formation host" not in statuses
         host.close()
         assert host.hosted == []
+        spinner.shutdown()
     finally:
         rclpy.try_shutdown(context=context)
