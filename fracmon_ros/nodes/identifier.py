@@ -38,6 +38,7 @@ import os
 import time
 from collections import Counter
 from dataclasses import dataclass
+from typing import Any
 
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
 from rclpy.node import Node
@@ -209,8 +210,10 @@ class IdentifierNode(Node):
     """The ROS shell of an :class:`~fracmon_ros.core.online.session.IdentifierSession`:
     parameters in, messages in and out, ``/diagnostics``; the session does the rest."""
 
-    def __init__(self) -> None:
-        super().__init__("identifier")
+    def __init__(self, **options: Any) -> None:
+        """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
+        ``cli_args``, …), e.g. from a formation host."""
+        super().__init__("identifier", **options)
         self.p = declare(self, PARAMS)
         baseline = None
         self.baseline_path = str(self.p.baseline_file)
