@@ -25,11 +25,10 @@ import pytest
 from fracmon_ros.bagio.loss import block_header
 from fracmon_ros.commands.demos.discovery import DiscoveryServer
 from fracmon_ros.commands.demos.processes import config_dir, node_command, write_overrides
+from fracmon_ros.testing import netns
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import netns  # noqa: E402
-from test_hosts import Diagnostics  # noqa: E402
+from diagnostics_echo import Diagnostics  # noqa: E402
 
 HOSTS = ("a", "b", "c", "d")
 PER_HOST = 2

@@ -20,6 +20,7 @@ topic counts exactly the blocks the bag is missing, and ``/diagnostics`` says WA
 from __future__ import annotations
 
 import json
+import sys
 import time
 from itertools import pairwise
 from pathlib import Path
@@ -30,6 +31,9 @@ from test_graph_integration import node_cmd
 from fracmon_ros.bagio.loss import block_header
 from fracmon_ros.commands.demos.processes import node_command, write_overrides
 from fracmon_ros.testing import netns
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
+from diagnostics_echo import Diagnostics  # noqa: E402
 
 NS = "/hx"
 IDENT = f"{NS}/identifier: fractional order"
@@ -48,41 +52,6 @@ def hosts():
     with netns.Hosts(["sim", "ident", "rec"]) as h:
         yield h
     assert netns.leftovers(h.tag) == [], "namespaces left behind"
-
-
-class Diagnostics:
-    """The ``/diagnostics`` statuses ``fracmon topic echo --json`` printed, in order."""
-
-    def __init__(self, proc) -> None:
-        self.proc = proc
-
-    @staticmethod
-    def parse(line: str, name: str) -> list[dict]:
-        """Status ``name`` of one printed DiagnosticArray: level, message and key-values."""
-        try:
-            msg = json.loads(line)
-        except json.JSONDecodeError:
-            return []
-        out = []
-        for st in msg.get("status", []) if isinstance(msg, dict) else []:
-            if st.get("name") == name:
-                level = st["level"]  # a byte: printed as [n]
-                out.append({"level": level[0] if isinstance(level, list) else int(level),
-                            "message": st["message"],
-                            **{kv["key"]: kv["value"] for kv in st["values"]}})
-        return out
-
-    def statuses(self, name: str) -> list[dict]:
-        return [s for line in self.proc.lines() for s in self.parse(line, name)]
-
-    def wait(self, name: str, predicate, what: str, timeout: float = 90.0) -> dict:
-        """The first status ``name`` satisfying ``predicate`` (fails after ``timeout`` s)."""
-        try:
-            line = self.proc.wait_for(
-                lambda ln: any(predicate(s) for s in self.parse(ln, name)), timeout)
-        except AssertionError as exc:
-            raise AssertionError(f"waiting for {what}: {exc}") from None
-        return next(s for s in self.parse(line, name) if predicate(s))
 
 
 def _bag(path: Path) -> tuple[list[tuple[int, int, int]], list, dict, int | None]:
