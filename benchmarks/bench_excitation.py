@@ -10,6 +10,10 @@ monitor's CPU time per estimate (no bootstrap: the fit, band and localisation on
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import math
 
 import numpy as np

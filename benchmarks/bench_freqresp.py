@@ -12,6 +12,10 @@ Usage: ``.venv/bin/python benchmarks/bench_freqresp.py`` — prints a markdown t
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import sys
 from pathlib import Path
 

@@ -18,6 +18,10 @@ Prints a Markdown section, writes ``benchmarks/results/graph.json``.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import json
 import os

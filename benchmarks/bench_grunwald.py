@@ -28,6 +28,10 @@ Goal (issue): FFT at least 20× faster than direct at N = 1e5.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import json
 import os

@@ -21,6 +21,10 @@ writes ``benchmarks/results/identification.json``.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import importlib.util
 import subprocess
 import sys

@@ -20,6 +20,10 @@ Uses ``ROS_DOMAIN_ID`` from the environment (else 150 + pid mod 40) and localhos
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import json
 import os

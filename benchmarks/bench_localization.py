@@ -18,6 +18,10 @@ Usage: ``.venv/bin/python benchmarks/bench_localization.py`` — prints a markdo
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import sys
 import time
 from pathlib import Path

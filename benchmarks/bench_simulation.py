@@ -42,13 +42,13 @@ sampled-force rows (the problem the monitoring pipeline has: force samples, FOH 
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import os  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402

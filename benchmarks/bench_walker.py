@@ -41,6 +41,10 @@ Timing is the best of ``--repeats`` runs (``time.perf_counter``), one core.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import json
 import os

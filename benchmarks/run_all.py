@@ -9,6 +9,10 @@ Usage: ``.venv/bin/python benchmarks/run_all.py [--only NAME …]`` (``make benc
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import datetime as dt
 import os

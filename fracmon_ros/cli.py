@@ -9,6 +9,10 @@ and exit status 2; any other exception is a bug and ends it with its traceback (
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import importlib
 import sys

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fracmon_ros.core.identification.fit import FitResult
+from fracmon_ros.core.errors import ConfigurationError
+from fracmon_ros.core.identification.fit import FitResult, parse_order
 from fracmon_ros.core.identification.formatting import (
     MODEL_DENOMINATOR,
     format_order,
@@ -41,8 +42,11 @@ _NETWORK_OPTIONS = ("network", "layers", "vehicles", "k", "b", "mass", "damage")
 _BAND_OPTIONS = ("band", "step", "nf")
 
 _DATA_HELP = """measured data instead of --network: --frf FILE is a CSV file with the header line
-'omega,real,imag' (omega in rad/s, the real and imaginary parts of the complex response X/F
-there; lines starting with # and blank lines are skipped). --bag PATH estimates the response
+'omega,real,imag' or 'frequency_hz,real,imag' (omega in rad/s or f in Hz, the real and imaginary
+parts of the complex response X/F there; an optional fourth column 'coherence' (0…1) weights the
+lines; lines starting with # and blank lines are skipped). With --frf the numerator orders are
+chosen by an information criterion and wild lines are down-weighted unless --numerator-orders
+is given (see docs/science.md, "Structure selection"). --bag PATH estimates the response
 from the bag's <namespace>/excitation/plan and <namespace>/response messages exactly as the
 identifier node does (its window settings from --params-file, else its defaults) and fits one
 window: the last complete one unless --window or --window-end picks another; --resolution,
@@ -58,8 +62,9 @@ def _add_fit_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--max-order", default=None,
                        help="highest order on the grid (default 13/6, or 2.2 at resolution 0.01; "
                             "with --bag and no --resolution the identifier's)")
-    group.add_argument("--numerator-orders", default="0",
-                       help="comma-separated numerator orders, starting at 0 (default 0)")
+    group.add_argument("--numerator-orders", default=None,
+                       help="comma-separated numerator orders starting at 0, e.g. 0,1/2,1, or "
+                            "'auto' (default: auto with --frf, else 0)")
 
 
 def _add_data_arguments(parser: argparse.ArgumentParser) -> None:
@@ -118,12 +123,16 @@ class _Fitted:
     network: NetworkChoice | None
 
 
-def _numerator_orders(args: argparse.Namespace) -> tuple[float, ...]:
+def _numerator_orders(args: argparse.Namespace, default: str) -> tuple[float, ...] | None:
+    """The orders of --numerator-orders (fractions allowed), None for 'auto'."""
+    text = args.numerator_orders or default
+    if text.strip().lower() == "auto":
+        return None
     try:
-        return tuple(float(x) for x in args.numerator_orders.split(","))
-    except ValueError:
-        raise UsageError(f"--numerator-orders {args.numerator_orders!r}: not a comma-separated "
-                         "list of numbers") from None
+        return tuple(float(parse_order(x)) for x in text.split(","))
+    except ConfigurationError:
+        raise UsageError(f"--numerator-orders {text!r}: not a comma-separated list of numbers "
+                         "or fractions like 1/2") from None
 
 
 def _only_data_options(args: argparse.Namespace, option: str) -> None:
@@ -136,21 +145,23 @@ def _only_data_options(args: argparse.Namespace, option: str) -> None:
 
 
 def _fit(args: argparse.Namespace) -> _Fitted:
-    numerator = _numerator_orders(args)
+    numerator = _numerator_orders(args, "auto" if args.frf is not None else "0")
     if args.bag is not None:
-        return _fit_bag(args, numerator)
+        return _fit_bag(args, numerator or (0.0,))
     if args.namespace is not None or args.window is not None or args.window_end is not None \
             or args.params_file is not None:
         raise UsageError("--namespace, --window, --window-end and --params-file apply to --bag")
     resolution = args.resolution or "1/6"
     max_order = args.max_order or default_max_order(resolution)
-    unknowns = coefficient_count(resolution, max_order, numerator)
+    unknowns = coefficient_count(resolution, max_order, numerator or (0.0,))
     if args.frf is not None:
         _only_data_options(args, "--frf")
-        w, g = read_frf_csv(args.frf, unknowns)
-        fit = identify_frf(w, g, resolution=resolution, max_order=max_order,
-                           numerator_orders=numerator)
+        data = read_frf_csv(args.frf, unknowns)
+        fit = identify_frf(data.omega, data.response, resolution=resolution,
+                           max_order=max_order, numerator_orders=numerator,
+                           coherence=data.coherence)
         return _Fitted(fit, f"{args.frf}", None)
+    numerator = numerator or (0.0,)
     choice = network_from_args(args)
     w = frequencies_from_args(args)
     # every frequency gives two real equations (real and imaginary part); fewer equations than
@@ -191,6 +202,9 @@ def run_identify(args: argparse.Namespace) -> int:
     if args.json:
         out = fit.as_dict()
         out["network"] = fitted.label
+        for key in ("structure", "down_weighted", "J_weighted"):
+            if key in fit.extra:
+                out[key] = fit.extra[key]
         print(json.dumps(out))
         return 0
     w = fit.frequencies
@@ -201,12 +215,29 @@ def run_identify(args: argparse.Namespace) -> int:
     print(f"J         {fit.J:.4f}")
     dominant = ", ".join(format_order(a, MODEL_DENOMINATOR, 6) for a in fit.dominant_orders)
     print(f"dominant  {dominant}   (share-weighted mean order {fit.mean_order:.3f})")
+    _print_selection(fit)
     print()
     print(f"{'order':>8}  {'coefficient':>12}  {'share':>7}")
     for alpha, c, share in zip(fit.orders, fit.coefficients, fit.shares, strict=True):
         if c > 0:
             print(f"{format_order(alpha, MODEL_DENOMINATOR, 6):>8}  {c:12.5g}  {share:7.1%}")
     return 0
+
+
+def _print_selection(fit: FitResult) -> None:
+    """The structures tried (chosen one marked) and the down-weighted lines, if any."""
+    structure = fit.extra.get("structure")
+    if structure is not None:
+        print(f"structure numerator orders chosen by {structure['rule']}:")
+        for c in structure["candidates"]:
+            mark = "*" if c is structure["chosen"] or c == structure["chosen"] else " "
+            top = format_order(c["numerator_orders"][-1], MODEL_DENOMINATOR, 6)
+            print(f"  {mark} 0…{top:<6} J {c['J']:.4g}  terms {c['terms']:>2}  "
+                  f"BIC {c['bic']:.1f}")
+    down = fit.extra.get("down_weighted")
+    if down:
+        lines = ", ".join(f"{d['omega']:.4g} rad/s ({d['weight']:.2f})" for d in down)
+        print(f"down-weighted lines (robust weights): {lines}")
 
 
 def run_bode(args: argparse.Namespace) -> int:

@@ -63,7 +63,8 @@ def test_tree_csv_matches_network_fit(tmp_path, capsys):
     w = np.asarray(net["frequencies"])
     tree = parse_network("tree", 7, 1000, 2.0, 1.0, 0.0, ["spring:1:1=0.1"])
     csv = write_csv(tmp_path / "tree.csv", w, tree.compliance(w))
-    data = identify_json(capsys, "--frf", str(csv))
+    # the network's structure (constant numerator) given: --frf alone chooses its own
+    data = identify_json(capsys, "--frf", str(csv), "--numerator-orders", "0")
     assert data.keys() == net.keys()
     assert data["J"] == net["J"] and data["orders"] == net["orders"]
     assert data["dominant_orders"] == net["dominant_orders"] == [2 / 3]
@@ -110,7 +111,7 @@ GOOD = ["0.1,1.0,-0.5", "0.2,0.9,-0.5", "0.3,0.8,-0.5"]
 @pytest.mark.parametrize("lines, line, message", [
     (["omega,real", *GOOD], 1, "missing column(s) imag"),
     (["# c", "omega,re,imag", *GOOD], 2, "missing column(s) real"),
-    (["omega,real,imag,extra", *GOOD], 1, "unexpected columns"),
+    (["omega,real,imag,extra", *GOOD], 1, "unexpected column(s) extra"),
     (["omega,real,imag", GOOD[0], "0.2,nan,-0.5"], 3, "real is nan; every value must be finite"),
     (["omega,real,imag", "inf,1,1"], 2, "omega is inf"),
     (["omega,real,imag", GOOD[0], "", "0,1,1"], 4, "omega 0 must be positive"),

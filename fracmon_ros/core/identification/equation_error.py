@@ -40,12 +40,14 @@ __all__ = ["equation_error_fit"]
 
 def equation_error_fit(den_cols: np.ndarray, num_cols: np.ndarray, g: np.ndarray,
                        cost: Callable[[np.ndarray], float], iterations: int = 12,
-                       tol: float = 1e-12) -> tuple[np.ndarray, float]:
+                       tol: float = 1e-12, line_weights: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, float]:
     """The re-weighted NNLS iterates described above; returns ``(θ, J(θ))`` of the best one.
 
     ``den_cols`` (nf × nd) are ``ŝ_i^{α_k}``, ``num_cols`` (nf × nn) the numerator's extra
     columns ``ŝ_i^{β_j}`` (the constant 1 is fixed), ``g`` the data and ``cost(θ)`` the fit's J.
     Stops early when J falls below ``tol`` or the weights stop changing the iterate.
+    ``line_weights`` ``u_i`` (of a cost ``Σ u_i |e_i|``) multiply every iterate's weights.
     """
     nd = den_cols.shape[1]
     # equation error N − G·D = 1 + num_cols·n − (G ∘ den_cols)·d
@@ -57,7 +59,8 @@ def equation_error_fit(den_cols: np.ndarray, num_cols: np.ndarray, g: np.ndarray
     scaled = real / norms
     abs_g = np.abs(g)
 
-    weights = np.ones(g.size)
+    line = np.ones(g.size) if line_weights is None else np.asarray(line_weights, dtype=float)
+    weights = line / line.max()
     best_theta, best_j = None, np.inf
     previous = None
     for _ in range(iterations):
@@ -75,7 +78,7 @@ def equation_error_fit(den_cols: np.ndarray, num_cols: np.ndarray, g: np.ndarray
         num = 1.0 + num_cols @ theta[nd:]
         rel = np.abs(num - g * den) / np.maximum(np.abs(den) * abs_g, 1e-300)
         floor = max(1e-8 * float(rel.max()), 1e-300)
-        weights = 1.0 / (np.maximum(np.abs(den) * abs_g, 1e-300) ** 2 * np.maximum(rel, floor))
+        weights = line / (np.maximum(np.abs(den) * abs_g, 1e-300) ** 2 * np.maximum(rel, floor))
         weights /= weights.max()
     assert best_theta is not None
     return best_theta, best_j

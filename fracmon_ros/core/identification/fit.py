@@ -42,6 +42,7 @@ share is within ``tie_ratio`` of it are reported with it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -53,7 +54,7 @@ from fracmon_ros.core.identification.equation_error import equation_error_fit
 from fracmon_ros.core.identification.formatting import format_transfer_function
 
 __all__ = ["FitResult", "FitProblem", "order_grid", "parse_order", "fit_fractional_model",
-           "cost_j", "check_frequency_response", "refine"]
+           "cost_j", "check_frequency_response", "refine", "value_range_problem"]
 
 _BAD_COST = 1e6
 
@@ -61,8 +62,15 @@ ACTIVE_THRESHOLD = 1e-6
 """A term smaller than this fraction of its polynomial at every frequency is treated as absent."""
 
 
+ORDER_DENOMINATOR = 1000
+ORDER_TOLERANCE = 1e-6
+"""An order written as a decimal within ORDER_TOLERANCE of a fraction with denominator at most
+ORDER_DENOMINATOR is that fraction: ``0.1666666667`` is 1/6 (``0.16667`` is not, 3e-6 away)."""
+
+
 def parse_order(value: str | float | Fraction) -> Fraction:
-    """An order or resolution as an exact fraction: ``"1/6"``, ``"0.01"``, ``13/6`` …"""
+    """An order or resolution as an exact fraction: ``"1/6"``, ``"0.01"``, ``13/6``,
+    ``"0.1666666667"`` (1/6: ORDER_TOLERANCE) …"""
     if isinstance(value, Fraction):
         return value
     try:
@@ -70,7 +78,9 @@ def parse_order(value: str | float | Fraction) -> Fraction:
     except (ValueError, ZeroDivisionError):
         raise ConfigurationError(
             f"order {value!r} is not a number or a fraction like 1/6") from None
-    return frac.limit_denominator(10**6) if isinstance(value, float) else frac
+    frac = frac.limit_denominator(10**6) if isinstance(value, float) else frac
+    near = frac.limit_denominator(ORDER_DENOMINATOR)
+    return near if abs(near - frac) <= ORDER_TOLERANCE else frac
 
 
 def order_grid(resolution: str | float | Fraction = Fraction(1, 6),
@@ -163,8 +173,47 @@ def check_frequency_response(w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, 
         raise InputDataError("frequencies must be finite and positive (rad/s)")
     if np.any(~np.isfinite(g)) or np.any(g == 0):
         raise InputDataError("response must be finite and non-zero at every frequency")
+    problem = value_range_problem(w, g)
+    if problem is not None:
+        raise InputDataError(problem[1])
     order = np.argsort(w)
     return w[order], g[order]
+
+
+VALUE_LIMIT = 1e150
+"""Every ω and every |G| must lie in [1/VALUE_LIMIT, VALUE_LIMIT]: beyond it |G|² and the columns
+``ŝ^α`` of the convex start overflow (``1e308 + 1e308j`` has no finite modulus) or lose their
+precision (subnormal numbers such as 1e-320)."""
+
+BAND_DECADES = 24
+"""Widest band ω_max/ω_min in decades: ``ŝ^α`` with ŝ = ω/ω₀ spans α·decades, squared in NNLS."""
+
+RESPONSE_DECADES = 100
+"""Widest range |G|_max/|G|_min in decades (the equation-error columns G·ŝ^α are squared)."""
+
+
+def value_range_problem(w: np.ndarray, g: np.ndarray) -> tuple[int, str] | None:
+    """``(index, one-line reason)`` of the first point whose finite values the fit cannot use
+    (VALUE_LIMIT, BAND_DECADES, RESPONSE_DECADES), or None.  The scale is measured without
+    overflow as ``max(|Re G|, |Im G|)``, within a factor √2 of |G|."""
+    w = np.asarray(w, dtype=float)
+    g = np.asarray(g, dtype=complex)
+    size = np.maximum(np.abs(g.real), np.abs(g.imag))
+    for name, values, unit in (("frequency", w, " rad/s"), ("response magnitude", size, "")):
+        bad = np.flatnonzero((values > VALUE_LIMIT) | (values < 1.0 / VALUE_LIMIT))
+        if bad.size:
+            i = int(bad[0])
+            return i, (f"point {i}: {name} {values[i]:g}{unit} is outside "
+                       f"[{1 / VALUE_LIMIT:g}, {VALUE_LIMIT:g}]; rescale the data (other units)")
+    for name, values, limit in (("frequencies", w, BAND_DECADES),
+                                ("response magnitudes", size, RESPONSE_DECADES)):
+        lo, hi = int(np.argmin(values)), int(np.argmax(values))
+        decades = float(np.log10(values[hi]) - np.log10(values[lo]))
+        if decades > limit:
+            return hi, (f"point {hi}: {name} span {decades:.0f} decades (point {lo}: "
+                        f"{values[lo]:g}, point {hi}: {values[hi]:g}); at most {limit} can be "
+                        "fitted")
+    return None
 
 
 def cost_j(model: np.ndarray, data: np.ndarray) -> float:
@@ -176,10 +225,12 @@ class FitProblem:
     """J(θ) and its gradient in normalised frequency; θ = [d̂ (den), n̂ (numerator extras)]."""
 
     def __init__(self, w_hat: np.ndarray, g: np.ndarray, orders: np.ndarray,
-                 num_orders: np.ndarray) -> None:
+                 num_orders: np.ndarray, weights: np.ndarray | None = None) -> None:
         s = 1j * w_hat
         self.g = g
-        self.inv_abs_g = 1.0 / np.abs(g)
+        # line weights u_i (default 1): J_u = Σ u_i |F_i − G_i| / |G_i|, gradient alike
+        self.line_weights = np.ones(g.size) if weights is None else np.asarray(weights, float)
+        self.inv_abs_g = self.line_weights / np.abs(g)
         self.nd = orders.size
         # Real and imaginary parts stacked: one real matrix-vector product per evaluation
         # (complex-by-real products go through a slow, thread-contended zgemv path).
@@ -191,13 +242,13 @@ class FitProblem:
         other = object.__new__(FitProblem)
         other.__dict__.update(self.__dict__)
         other.g = np.asarray(g, dtype=complex)
-        other.inv_abs_g = 1.0 / np.abs(other.g)
+        other.inv_abs_g = other.line_weights / np.abs(other.g)
         return other
 
     def restricted(self, den_idx: np.ndarray) -> FitProblem:
         """The same problem on the denominator columns ``den_idx`` (numerator terms kept)."""
         sub = object.__new__(FitProblem)
-        sub.g, sub.inv_abs_g = self.g, self.inv_abs_g
+        sub.g, sub.inv_abs_g, sub.line_weights = self.g, self.inv_abs_g, self.line_weights
         sub.nd = den_idx.size
         sub.den_stack = self.den_stack[:, den_idx]
         sub.num_stack = self.num_stack
@@ -273,7 +324,8 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
                          numerator_orders: tuple[float, ...] = (0.0,),
                          tie_ratio: float = 0.8, max_iter: int = 2000,
                          orders: np.ndarray | None = None,
-                         working_set_above: int = 40) -> FitResult:
+                         working_set_above: int = 40, weights: np.ndarray | None = None,
+                         starts: Sequence[FitResult] = ()) -> FitResult:
     """Fit model (4.1) to ``G(jω)`` samples: convex starts, then SQP on eq. (4.2); see the module
     docstring.  ``orders`` replaces the grid built from ``resolution`` and ``max_order``.
 
@@ -281,7 +333,19 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
     SQP on a working set of orders grown until the KKT conditions of the full grid hold (every
     absent order has ``∂J/∂d_k ≥ 0``): the same optimality conditions as SQP on all orders at
     once, at a cost set by the few orders present rather than by the grid.
+
+    ``weights`` (one per point, ≥ 0, in the order given) make the cost ``Σ u_i |F_i − G_i|/|G_i|``
+    (robust or coherence weighting, :mod:`.robust`); the reported ``J`` stays eq. (4.2), the
+    weighted one is ``extra["J_weighted"]``.  ``starts`` are earlier fits on the same points
+    whose orders lie on this grid and numerator (nested structures): they replace the half-order
+    starts of the full grid.
     """
+    if weights is not None:
+        weights = np.asarray(weights, dtype=float)
+        if weights.shape != np.shape(w) or not np.all(np.isfinite(weights)) \
+                or np.any(weights < 0) or not np.any(weights > 0):
+            raise ConfigurationError("weights must be finite, ≥ 0, not all 0, one per point")
+        weights = weights[np.argsort(np.asarray(w, dtype=float))]
     w, g = check_frequency_response(w, g)
     grid = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
     if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
@@ -295,13 +359,38 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
     w_hat = w / omega0
     # J is invariant to a common gain, the optimiser is not: fit G/|G(ω₀)| and scale back.
     gain = _gain_at_centre(w_hat, g)
-    problem = FitProblem(w_hat, g / gain, grid, num_orders)
+    problem = FitProblem(w_hat, g / gain, grid, num_orders, weights)
     solver = _Solver(problem, grid, gain * omega0**0.5, max_iter, working_set_above)
-    theta, _ = solver.solve(np.arange(grid.size))
+    solver.top_starts = [_theta_of(fit, grid, num_orders, omega0, gain) for fit in starts]
+    theta, j_weighted = solver.solve(np.arange(grid.size))
     fit = _result(theta, grid, num_orders, omega0, gain, w, g, tie_ratio, solver.iterations,
                   solver.starts)
     fit.extra["J_unpruned"] = float(solver.unpruned_j)
+    if weights is not None:
+        fit.extra["J_weighted"] = float(j_weighted)
     return fit
+
+
+def _theta_of(fit: FitResult, grid: np.ndarray, num_orders: np.ndarray, omega0: float,
+              gain: float) -> np.ndarray:
+    """θ (normalised units, numerator constant 1) of an earlier fit, embedded in this grid and
+    numerator: the inverse of the mapping in :func:`_result`."""
+    theta = np.zeros(grid.size + num_orders.size - 1)
+    scale = gain / fit.numerator_coefficients[0]
+    for alpha, c in zip(fit.orders, fit.coefficients, strict=True):
+        if c > 0:
+            theta[_position(grid, alpha)] = c * omega0**alpha * scale
+    for beta, c in zip(fit.numerator_orders[1:], fit.numerator_coefficients[1:], strict=True):
+        if c > 0:
+            theta[grid.size - 1 + _position(num_orders, beta)] = c * omega0**beta * scale / gain
+    return theta
+
+
+def _position(values: np.ndarray, x: float) -> int:
+    i = int(np.argmin(np.abs(values - x)))
+    if abs(values[i] - x) > 1e-9:
+        raise ConfigurationError(f"start order {x:g} is not on the grid")
+    return i
 
 
 NESTED_RESOLUTIONS = (Fraction(1, 10), Fraction(1, 6))
@@ -333,6 +422,8 @@ class _Solver:
         self.unpruned_j = np.inf
         """J of the best model before pruning, of the last grid solved (the full one at the end)."""
         self._solved: dict[bytes, tuple[np.ndarray, float]] = {}
+        self.top_starts: list[np.ndarray] = []
+        """Further starts (θ on the full grid) for the full grid only (nested structures)."""
 
     def solve(self, den_idx: np.ndarray) -> tuple[np.ndarray, float]:
         """The best model on the orders ``grid[den_idx]`` (θ on the full grid, its J)."""
@@ -343,9 +434,12 @@ class _Solver:
         orders = self.grid[den_idx]
         large = den_idx.size + self.nn + 1 > self.working_set_above
         starts = [self._embed(den_idx, self._convex_start(sub))]
+        if den_idx.size == self.problem.nd:
+            starts += self.top_starts
         if large:
             starts += [self.solve(nested)[0] for nested in self._nested(den_idx)]
-        else:
+        elif not (self.top_starts and den_idx.size == self.problem.nd):
+            # the half-order starts, unless an earlier (nested) fit starts the full grid
             starts += [self._embed(den_idx, t)
                        for t in _starts(orders, self.nn, self.dissertation_coef)]
         candidates = [self._clean(theta0) for theta0 in starts]
@@ -380,7 +474,7 @@ class _Solver:
 
     def _convex_start(self, sub: FitProblem) -> np.ndarray:
         return equation_error_fit(sub.columns(sub.den_stack), sub.columns(sub.num_stack), sub.g,
-                                  lambda theta: sub(theta)[0])[0]
+                                  lambda theta: sub(theta)[0], line_weights=sub.line_weights)[0]
 
     def _nested(self, den_idx: np.ndarray) -> list[np.ndarray]:
         """Index sets of the NESTED_RESOLUTIONS grids contained in ``grid[den_idx]``."""

@@ -5,6 +5,12 @@ the points (finite, ``ω > 0``, no frequency twice, enough points for the grid) 
 (4.1) by minimising J (eq. 4.2) with :func:`~.fit.fit_fractional_model`, the fit the command
 line, the identifier node and the dissertation's tables use.
 
+Measured data (``numerator_orders`` None, the default) get the structure chosen by
+:func:`~.structure.select_structure` (nested numerators, BIC) and, unless ``robust`` is False,
+robust re-weighting of wild lines (:mod:`.robust`); a ``coherence`` per line weights the lines.
+Given ``numerator_orders`` (the dissertation's ``(0,)`` for the network cases) the fit is the
+plain one of eq. (4.2), unweighted unless ``coherence`` or ``robust`` ask otherwise.
+
 Enough points: each frequency gives two real equations (real and imaginary part of
 ``F(jω_i) = G(jω_i)``); with fewer equations than the coefficients solved for at once the fit
 interpolates the points instead of identifying an order.
@@ -25,7 +31,14 @@ from fracmon_ros.core.identification.fit import (
     fit_fractional_model,
     order_grid,
     parse_order,
+    value_range_problem,
 )
+from fracmon_ros.core.identification.robust import (
+    ROBUST_ITERATIONS,
+    coherence_weights,
+    huber_weights,
+)
+from fracmon_ros.core.identification.structure import numerator_ladder, select_structure
 
 __all__ = ["WORKING_SET", "default_max_order", "coefficient_count", "identify_frf"]
 
@@ -51,29 +64,86 @@ def coefficient_count(resolution: str | float | Fraction, max_order: str | float
 def identify_frf(omega: np.ndarray, response: np.ndarray,
                  resolution: str | float | Fraction = Fraction(1, 6),
                  max_order: str | float | Fraction | None = None,
-                 numerator_orders: Sequence[float] = (0.0,),
-                 tie_ratio: float = 0.8) -> FitResult:
+                 numerator_orders: Sequence[float] | None = None,
+                 tie_ratio: float = 0.8, coherence: np.ndarray | None = None,
+                 robust: bool | None = None) -> FitResult:
     """Fit model (4.1) to the complex response ``response`` (X/F) at ``omega`` (rad/s).
 
-    The points may come in any order; ``max_order`` None is :func:`default_max_order`.  An
-    :class:`~fracmon_ros.core.errors.InputDataError` names the first bad point (non-finite,
-    ``ω ≤ 0``, ``G = 0``, a frequency twice) or the shortfall of points.
+    The points may come in any order; ``max_order`` None is :func:`default_max_order`;
+    ``numerator_orders`` None chooses them (module docstring), ``robust`` None is robust
+    re-weighting exactly then.  An :class:`~fracmon_ros.core.errors.InputDataError` names the
+    first bad point (non-finite, ``ω ≤ 0``, ``G = 0``, values out of range, a frequency twice)
+    or the shortfall of points.  The result's ``extra`` holds ``structure`` (when chosen) and
+    ``down_weighted`` (robust: the lines whose weight was cut, with ω and weight).
     """
     w = np.asarray(omega, dtype=float)
     g = np.asarray(response, dtype=complex)
     if w.ndim == 1 and w.shape == g.shape:
         _check_points(w, g)
     w, g = check_frequency_response(w, g)
+    base = _coherence(omega, coherence)
     top = default_max_order(resolution) if max_order is None else max_order
-    unknowns = coefficient_count(resolution, top, numerator_orders)
+    ladder = numerator_ladder(resolution, top) if numerator_orders is None else \
+        [tuple(float(b) for b in numerator_orders)]
+    unknowns = coefficient_count(resolution, top, ladder[0])
     if 2 * w.size < unknowns:
         raise InputDataError(
             f"{w.size} frequencies give {2 * w.size} real equations for {unknowns} coefficients "
-            f"(grid {resolution} up to {top}, {len(numerator_orders)} numerator order(s)); "
+            f"(grid {resolution} up to {top}, {len(ladder[0])} numerator order(s)); "
             f"need {math.ceil(unknowns / 2)} frequencies or more, or a coarser resolution")
-    return fit_fractional_model(w, g, resolution=resolution, max_order=top,
-                                numerator_orders=tuple(numerator_orders), tie_ratio=tie_ratio,
-                                working_set_above=WORKING_SET)
+    # structures with more coefficients than real equations are not tried
+    ladder = [num for num in ladder if coefficient_count(resolution, top, num) <= 2 * w.size]
+
+    def fit_one(num: tuple[float, ...], starts: list[FitResult],
+                weights: np.ndarray | None = base) -> FitResult:
+        return fit_fractional_model(w, g, resolution=resolution, max_order=top,
+                                    numerator_orders=num, tie_ratio=tie_ratio,
+                                    working_set_above=WORKING_SET, weights=weights, starts=starts)
+
+    fit = select_structure(fit_one, ladder, w.size) if numerator_orders is None else \
+        fit_one(ladder[0], [])
+    if numerator_orders is None if robust is None else robust:
+        fit = _robust(fit, w, g, base, fit_one)
+    return fit
+
+
+def _coherence(omega: np.ndarray, coherence: np.ndarray | None) -> np.ndarray | None:
+    """Coherence weights (:func:`~.robust.coherence_weights`) in frequency order, or None."""
+    if coherence is None:
+        return None
+    gamma2 = np.asarray(coherence, dtype=float)
+    if gamma2.shape != np.shape(omega):
+        raise InputDataError(f"coherence ({gamma2.shape}) must have one value per frequency")
+    for i, c in enumerate(gamma2):
+        if not (math.isfinite(c) and 0.0 <= c <= 1.0):
+            raise InputDataError(f"point {i}: coherence {c:g} must lie in [0, 1]")
+    weights = coherence_weights(gamma2[np.argsort(np.asarray(omega, dtype=float))])
+    if np.count_nonzero(weights) < 2:
+        raise InputDataError("coherence is 0 at all but one frequency: nothing to fit")
+    return weights
+
+
+def _robust(fit: FitResult, w: np.ndarray, g: np.ndarray, base: np.ndarray | None,
+            fit_one) -> FitResult:
+    """IRLS with :func:`~.robust.huber_weights` on the fit's structure (module :mod:`.robust`)."""
+    prior = np.ones(w.size) if base is None else base
+    extra = dict(fit.extra)
+    seen: frozenset[int] = frozenset()
+    cut = np.ones(w.size)
+    for _ in range(ROBUST_ITERATIONS):
+        errors = np.abs(fit.evaluate(w) - g) / np.abs(g)
+        used = prior > 0
+        cut = np.ones(w.size)
+        cut[used] = huber_weights(errors[used])
+        down = frozenset(np.flatnonzero(cut < 1).tolist())
+        if not down or down == seen:
+            break
+        fit = fit_one(tuple(fit.numerator_orders), [fit], prior * cut)
+        seen = down
+    fit.extra = extra | {k: v for k, v in fit.extra.items() if k != "structure"}
+    fit.extra["down_weighted"] = [
+        {"omega": float(w[i]), "weight": float(cut[i])} for i in sorted(seen)]
+    return fit
 
 
 def _check_points(w: np.ndarray, g: np.ndarray) -> None:
@@ -84,6 +154,9 @@ def _check_points(w: np.ndarray, g: np.ndarray) -> None:
                                  "(rad/s)")
         if not np.isfinite(gi) or gi == 0:
             raise InputDataError(f"point {i}: response {gi:g} must be finite and non-zero")
+    problem = value_range_problem(w, g)
+    if problem is not None:
+        raise InputDataError(problem[1])
     order = np.argsort(w, kind="stable")
     same = np.flatnonzero(np.diff(w[order]) == 0)
     if same.size:

@@ -19,9 +19,9 @@ def test_same_fit_as_fit_fractional_model_in_any_point_order():
     w = 10.0 ** np.linspace(-0.8, 1.6, 25)
     g = parse_network("tree", 7, 1000, 2.0, 1.0, 0.0, ["spring:1:1=0.1"]).compliance(w)
     ref = fit_fractional_model(w, g).as_dict()
-    assert identify_frf(w, g).as_dict() == ref
+    assert identify_frf(w, g, numerator_orders=(0.0,)).as_dict() == ref
     shuffled = np.random.default_rng(0).permutation(w.size)
-    assert identify_frf(w[shuffled], g[shuffled]).as_dict() == ref
+    assert identify_frf(w[shuffled], g[shuffled], numerator_orders=(0,)).as_dict() == ref
 
 
 def test_exact_half_order_model_is_recovered():
