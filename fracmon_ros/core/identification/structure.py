@@ -19,11 +19,11 @@ lowest Bayesian information criterion for the L1 cost (Laplace errors; Schwarz 1
 denominator terms present after pruning (the bound-constrained fit chooses them; a term at its
 bound 0 is not a free parameter) plus every numerator order of the structure beyond the
 constant, present or not (the numerator is the structure on trial, so all of it is charged —
-counting only its non-zero terms let noise spread over a few small numerator terms pass).  BIC rather than AIC because
-measured spectra have 20–100 lines and the BIC's ``ln(2n) ≈ 4–5`` per coefficient rejects
-coefficients that buy less than a ``e^{ln(2n)/2n}`` (≈ 5–10 %) relative drop of J, where AIC's 2
-keeps terms that fit the noise of a short spectrum.  The result's ``extra["structure"]`` lists
-every structure tried with its J, k and BIC.
+counting only its non-zero terms let noise spread over a few small numerator terms pass).
+BIC rather than AIC because measured spectra have 20–100 lines and the BIC's ``ln(2n) ≈ 4–5``
+per coefficient rejects coefficients that buy less than a ``ln(2n)/2n`` (≈ 5–10 %) relative
+drop of J, where AIC's 2 keeps terms that fit the noise of a short spectrum.  The result's
+``extra["structure"]`` lists every structure tried with its J, k and BIC.
 """
 
 from __future__ import annotations
