@@ -13,8 +13,8 @@ fits < 2 s CPU on one core.
 
 Usage: ``.venv/bin/python benchmarks/bench_measured.py [--peer-json FILE]`` — prints a markdown
 table and writes ``benchmarks/results/measured.json``.  ``--peer-json`` takes the peer's output
-of an earlier run of ``peer_impedance.py`` on the same files instead of running it (its
-multi-start fits take minutes of CPU; the table says so).
+(JSON lines) of an earlier run of ``peer_impedance.py`` on the same files instead of running it
+(its multi-start fits take minutes of CPU; the table says so, and lists only files it has).
 """
 
 from __future__ import annotations
@@ -106,15 +106,19 @@ def main() -> None:
     t0 = time.time()
     mine = {p.name: ours(p) for p in files}
     if args.peer_json:
-        peer_raw = json.loads(Path(args.peer_json).read_text())
+        peer_lines = Path(args.peer_json).read_text()
     else:
-        peer_raw = json.loads(subprocess.run(
+        peer_lines = subprocess.run(
             [str(python), str(HERE / "peer_impedance.py"), *map(str, files)], check=True,
             capture_output=True, text=True,
-            env=os.environ | {"PYTHONWARNINGS": "ignore"}).stdout)
-    peer_by_name = {Path(k).name: v for k, v in peer_raw.items()}
+            env=os.environ | {"PYTHONWARNINGS": "ignore"}).stdout
+    peer_by_name = {Path(r["file"]).name: r["circuits"]
+                    for r in map(json.loads, peer_lines.splitlines()) if r}
     rows = []
     for path in files:
+        if path.name not in peer_by_name:
+            print(f"(no peer result for {path.name})", file=sys.stderr)
+            continue
         circuits = peer_by_name[path.name]
         name, best = min(circuits.items(), key=lambda kv: kv[1]["rel_rms"])
         a = mine[path.name]

@@ -7,8 +7,8 @@ command line it fits ``R0-p(R1,CPE1)`` and ``R0-p(R1,CPE1)-p(R2,CPE2)`` with
 0.8, 0.95; corner frequency at, above and below the peak of −Im Z; for two CPEs three splits of
 the resistance, the two corners a decade either side) and both of its weightings (plain and by
 modulus), and keeps for each circuit the fit of lowest relative RMS complex error
-``√(mean |Z_fit − Z|² / |Z|²)``.  Prints one JSON object: file → circuit → error, parameters
-and the CPU seconds of all its starts.
+``√(mean |Z_fit − Z|² / |Z|²)``.  Prints one JSON line per file as it is done: the file and, per
+circuit, the error, the parameters and the CPU seconds of all its starts.
 """
 
 from __future__ import annotations
@@ -68,11 +68,10 @@ def best_circuit(f: np.ndarray, z: np.ndarray) -> dict[str, dict]:
 
 def main(paths: list[str]) -> None:
     warnings.filterwarnings("ignore")
-    out = {}
     for path in paths:
         data = np.loadtxt(path, delimiter=",", skiprows=1)
-        out[path] = best_circuit(data[:, 0], data[:, 1] + 1j * data[:, 2])
-    print(json.dumps(out))
+        fits = best_circuit(data[:, 0], data[:, 1] + 1j * data[:, 2])
+        print(json.dumps({"file": path, "circuits": fits}), flush=True)
 
 
 if __name__ == "__main__":

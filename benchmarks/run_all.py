@@ -30,6 +30,7 @@ TITLES = {
     "simulation": "Time-domain simulation: exact discretisation vs solve_ivp",
     "grunwald": "Grünwald–Letnikov: FFT vs direct sum",
     "identification": "Identification: the fit against the fit it replaced, and Levy / Vinagre",
+    "measured": "Identification on measured data",
     "walker": "Walker simulation speed",
     "graph": "End-to-end ROS graph",
     "localization": "Localisation and the order bootstrap",
@@ -64,7 +65,8 @@ def main() -> int:
         else:
             body = (f"`benchmarks/{script.name}` ({took:.0f} s, "
                     f"{dt.datetime.now():%Y-%m-%d %H:%M}, load average "
-                    f"{os.getloadavg()[0]:.1f})\n\n{proc.stdout.strip()}")
+                    f"{os.getloadavg()[0]:.1f}, BLAS threads "
+                    f"{os.environ.get('OPENBLAS_NUM_THREADS')})\n\n{proc.stdout.strip()}")
         (results / f"{name}.md").write_text(body + "\n")
     # BENCHMARKS.md from every section on disk, so --only refreshes some and keeps the rest
     sections = []
