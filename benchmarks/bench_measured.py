@@ -116,12 +116,12 @@ def main() -> None:
                     for r in map(json.loads, peer_lines.splitlines()) if r}
     rows = []
     for path in files:
-        if path.name not in peer_by_name:
-            print(f"(no peer result for {path.name})", file=sys.stderr)
+        a = mine[path.name]
+        if path.name not in peer_by_name:  # a partial --peer-json: ours only
+            rows.append({"file": path.name, "ours": a, "peer": None, "ratio": None})
             continue
         circuits = peer_by_name[path.name]
         name, best = min(circuits.items(), key=lambda kv: kv[1]["rel_rms"])
-        a = mine[path.name]
         peer = {"circuit": name, "rel_rms": best["rel_rms"], "parameters": best["parameters"],
                 "cpu_s": sum(c["cpu_s"] for c in circuits.values()),
                 "J": peer_j(path, name, best["parameters"], python)}
@@ -142,16 +142,21 @@ def main() -> None:
     for r in rows:
         a, p = r["ours"], r["peer"]
         top = a["numerator_orders"][-1]
+        theirs = "| not run | | | | |" if p is None else \
+            (f"| {p['circuit']} | {p['rel_rms']:.4g} | {p['J']:.4g} | {p['cpu_s']:.1f} | "
+             f"{r['ratio']:.2f} |")
         print(f"| {r['file'].removesuffix('.csv')} | {a['lines']} | {a['band_hz'][0]:.3g}…"
               f"{a['band_hz'][1]:.3g} | {a['rel_rms']:.4g} | {a['J']:.4g} | 0…{top:.3g} | "
-              f"{a['terms']} | {a['down_weighted']} | {a['cpu_s']:.2f} | {p['circuit']} | "
-              f"{p['rel_rms']:.4g} | {p['J']:.4g} | {p['cpu_s']:.1f} | {r['ratio']:.2f} |")
-    worst = max(rows, key=lambda r: r["ratio"])
+              f"{a['terms']} | {a['down_weighted']} | {a['cpu_s']:.2f} {theirs}")
+    compared = [r for r in rows if r["peer"] is not None]
     slowest = max(r["ours"]["cpu_s"] for r in rows)
-    passed = sum(r["ratio"] <= TARGET_RATIO for r in rows)
-    print(f"\nOurs ≤ {TARGET_RATIO}× the peer's error on {passed} of {len(rows)} spectra (worst "
-          f"{worst['ratio']:.2f}×, {worst['file']}); slowest fit {slowest:.2f} s CPU.  Sources "
-          "and licences: `benchmarks/data/measured/README.md`.")
+    passed = sum(r["ratio"] <= TARGET_RATIO for r in compared)
+    worst = max(compared, key=lambda r: r["ratio"], default=None)
+    worst_text = f" (worst {worst['ratio']:.2f}×, {worst['file']})" if worst else ""
+    print(f"\nOurs ≤ {TARGET_RATIO}× the peer's error on {passed} of {len(compared)} spectra "
+          f"compared{worst_text}, {len(rows) - len(compared)} without a peer result; slowest "
+          f"fit {slowest:.2f} s CPU.  Sources and licences: "
+          "`benchmarks/data/measured/README.md`.")
     write_results("measured", {"rows": rows, "load_average": load, "threads": threads})
 
 

@@ -51,8 +51,9 @@ def test_exact_half_order_data_is_recovered(tmp_path, capsys):
     assert out["orders"] == pytest.approx([0.0, 0.5])
     assert out["network"] == str(tmp_path / "h.csv")
     # the command fits exactly what the core function fits on the same arrays
-    fit = identify_frf(w, half_order(w)).as_dict()
-    assert {k: v for k, v in out.items() if k != "network"} == fit
+    fit = identify_frf(w, half_order(w))
+    assert {k: v for k, v in out.items() if k != "network"} == fit.as_dict() | {
+        "structure": fit.extra["structure"], "down_weighted": fit.extra["down_weighted"]}
 
 
 def test_tree_csv_matches_network_fit(tmp_path, capsys):

@@ -1,8 +1,8 @@
 """Structure selection (BIC over nested numerators) and robust line weights of ``identify_frf``.
 
 Noise: complex Gaussian, relative to |G|, fixed seeds.  The BIC margins seen with these seeds
-(plain and with ``NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4"``, ``OPENBLAS_CORETYPE=Haswell``) are
-≥ 10 between the chosen structure and the next one, so the choice does not hinge on rounding.
+are ≥ 10 between the chosen structure and the next one, so the choice does not hinge on the last
+bits of the arithmetic.
 """
 
 from __future__ import annotations
