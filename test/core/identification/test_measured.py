@@ -3,7 +3,7 @@
 ``benchmarks/bench_measured.py`` (BENCHMARKS.md, "Identification on measured data").
 
 The peer's errors are constants here (impedance.py is not a dependency); the bound is 1.1× them,
-the benchmark's acceptance.  Our errors on these files are 7×–20× below the bound, so rounding
+the benchmark's acceptance.  Our errors on these files are 8×–20× below the bound, so rounding
 differences between CPUs cannot cross it, while a fit that falls back to the dissertation's
 constant numerator (errors 4–48 %) or to a poor local minimum does.
 """
@@ -21,9 +21,10 @@ from fracmon_ros.core.identification.frf_fit import identify_frf
 DATA = Path(__file__).resolve().parents[3] / "benchmarks" / "data" / "measured"
 
 PEER_REL_RMS = {
-    "impedance_zplot.csv": 0.01353,
+    "impedance_circuit1_eis_1.csv": 0.003925,   # R0-p(R1,CPE1)-p(R2,CPE2), bench_measured.py
+    "impedance_zplot.csv": 0.01353,             # R0-p(R1,CPE1), the same multi-start, 2026-12-23
 }
-"""The peer's relative RMS complex error per file (bench_measured.py, impedance.py 1.7.1)."""
+"""The peer's relative RMS complex error per file (impedance.py 1.7.1)."""
 
 
 @pytest.mark.parametrize("name", sorted(PEER_REL_RMS))
