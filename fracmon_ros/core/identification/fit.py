@@ -210,9 +210,8 @@ def value_range_problem(w: np.ndarray, g: np.ndarray) -> tuple[int, str] | None:
         lo, hi = int(np.argmin(values)), int(np.argmax(values))
         decades = float(np.log10(values[hi]) - np.log10(values[lo]))
         if decades > limit:
-            return hi, (f"point {hi}: {name} span {decades:.0f} decades (point {lo}: "
-                        f"{values[lo]:g}, point {hi}: {values[hi]:g}); at most {limit} can be "
-                        "fitted")
+            return hi, (f"point {hi}: {name} span {decades:.0f} decades ({values[lo]:g} … "
+                        f"{values[hi]:g}, this one the largest); at most {limit} can be fitted")
     return None
 
 
