@@ -24,6 +24,10 @@ cProfile of one run of today's code instead.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

@@ -20,6 +20,10 @@ writes ``benchmarks/results/executor.json``.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import argparse
 import os
 import sys

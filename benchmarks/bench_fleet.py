@@ -14,6 +14,10 @@ Usage: ``.venv/bin/python benchmarks/bench_fleet.py`` — prints a markdown tabl
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import os
 import sys
 import time

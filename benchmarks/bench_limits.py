@@ -13,6 +13,10 @@ Prints a Markdown section, writes ``benchmarks/results/limits.json``.
 
 from __future__ import annotations
 
+# isort: off
+import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
+# isort: on
+
 import os
 import subprocess
 import sys
