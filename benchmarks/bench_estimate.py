@@ -28,10 +28,6 @@ from __future__ import annotations
 import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy)
 # isort: on
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
 import argparse  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402

@@ -36,9 +36,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_results  # noqa: E402
-from fracmon_ros.commands.analysis.frf_csv import read_frf_csv  # noqa: E402
 
 from fracmon_ros.blas import blas_threads  # noqa: E402
+from fracmon_ros.commands.analysis.frf_csv import read_frf_csv  # noqa: E402
 from fracmon_ros.core.identification.frf_fit import identify_frf  # noqa: E402
 
 HERE = Path(__file__).resolve().parent

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fracmon_ros.commands.analysis.frf_csv import read_frf_csv
 
+from fracmon_ros.commands.analysis.frf_csv import read_frf_csv
 from fracmon_ros.core.identification.frf_fit import identify_frf
 
 DATA = Path(__file__).resolve().parents[3] / "benchmarks" / "data" / "measured"
