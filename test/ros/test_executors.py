@@ -12,9 +12,9 @@ from fracmon_ros.ros.executors import EXECUTOR_ENV, executor_kind, make_executor
 
 def test_kind_from_argument_environment_and_default(monkeypatch):
     monkeypatch.delenv(EXECUTOR_ENV, raising=False)
-    assert executor_kind() == "events"
-    monkeypatch.setenv(EXECUTOR_ENV, "single")
-    assert executor_kind() == "single" and executor_kind("events") == "events"
+    assert executor_kind() == "single"
+    monkeypatch.setenv(EXECUTOR_ENV, "events")
+    assert executor_kind() == "events" and executor_kind("single") == "single"
     monkeypatch.setenv(EXECUTOR_ENV, "multi")
     with pytest.raises(ValueError, match=r"FRACMON_EXECUTOR='multi': choose one of events, single"):
         executor_kind()
@@ -40,6 +40,38 @@ def test_both_executors_run_timers_and_subscriptions(kind):
         assert len(ticks) >= 3 and got[:3] == ["x", "x", "x"]
         executor.remove_node(node)
         executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_events_executor_still_cannot_deliver_message_info():
+    """Why ``single`` is the default (ros/executors.py): the nodes' subscriptions take
+    ``(msg, MessageInfo)`` to know each message's publisher, and this rclpy's EventsExecutor fails
+    on such a callback.  When this test fails, rclpy has fixed it: make ``events`` the default."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = rclpy.create_node("executor_info", context=context)
+        infos: list[object] = []
+        pub = node.create_publisher(String, "~/chatter", 10)
+        node.create_subscription(String, "~/chatter", lambda m, info: infos.append(info), 10)
+        node.create_timer(0.01, lambda: pub.publish(String(data="x")))
+        for kind in ("single", "events"):
+            executor = make_executor(kind, context=context)
+            executor.add_node(node)
+            try:
+                for _ in range(500):
+                    executor.spin_once(timeout_sec=0.01)
+                    if infos:
+                        break
+                outcome = "delivered" if infos else "nothing"
+            except SystemError:
+                outcome = "SystemError"
+            executor.remove_node(node)
+            executor.shutdown()
+            assert outcome == ("delivered" if kind == "single" else "SystemError"), kind
+            infos.clear()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
