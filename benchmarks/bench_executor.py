@@ -152,7 +152,8 @@ def main() -> None:
               f"{lat_s} |")
     print("\nFRACMON_EXECUTOR selects the executor of every node process (fracmon_ros/ros/"
           "executors.py; default single: this rclpy's EventsExecutor cannot deliver the "
-          "MessageInfo the nodes follow one publisher per topic by).  The sweep's timer ticks every half block (at most "
+          "MessageInfo the nodes follow one publisher per topic by).  The sweep's timer "
+          "ticks every half block (at most "
           "1 s, at least 0.05 s) instead of every 0.05 s, for both rows.  At 1x the "
           "identifier's CPU is its start-up work within the window (the plan's damage "
           "signatures), not the executor.")

@@ -11,8 +11,8 @@ EventsExecutor cannot deliver a message's ``MessageInfo`` — a subscription who
 ``(msg, info)`` ends ``spin_once`` with ``SystemError: null argument to internal routine``
 (``test/ros/test_executors.py`` checks this, so the default is revisited when rclpy fixes it) —
 and the identifier, the recorder and sensor_bridge need it: the publisher's GID is how they
-follow one source per topic (:mod:`fracmon_ros.ros.sources`).  Side by side measurements are in BENCHMARKS.md
-("Executors").  A host process that runs many nodes (the formation host) uses the same
+follow one source per topic (:mod:`fracmon_ros.ros.sources`).  Side by side measurements are in
+BENCHMARKS.md ("Executors").  A host process that runs many nodes (the formation host) uses the same
 :func:`make_executor` and adds its nodes to it.
 """
 
