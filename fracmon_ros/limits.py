@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +44,7 @@ __all__ = [
     "CSV_MAX_BYTES", "CSV_MAX_LINES", "DECOMPRESS_PIECE", "MCAP_MAX_CHUNK_BYTES",
     "MCAP_MAX_RECORD_BYTES", "PEAK_MEMORY_BOUND", "READ_SECONDS", "YAML_MAX_BYTES",
     "YAML_MAX_NODES", "Deadline", "LimitExceeded", "check_size", "decompressed_pieces",
-    "load_yaml", "read_text",
+    "load_yaml", "params_files", "read_text",
 ]
 
 MiB = 1 << 20
@@ -222,3 +222,18 @@ def _pieces(data: bytes | memoryview, compression: str, most: int, where: str,
             raise error(f"{where}: unsupported chunk compression {compression!r}")
     except (zstandard.ZstdError, RuntimeError, OSError) as exc:  # lz4: RuntimeError
         raise error(f"{where}: corrupt {compression} data: {exc}") from None
+
+
+def params_files(args: Sequence[str]) -> list[str]:
+    """The files a node's command line hands rcl with ``--params-file PATH`` (after
+    ``--ros-args``), in order."""
+    found, ros = [], False
+    for i, arg in enumerate(args):
+        if arg == "--ros-args":
+            ros = True
+        elif arg == "--":
+            ros = False
+        elif ros and arg == "--params-file" and i + 1 < len(args):
+            found.append(args[i + 1])
+    return found
+

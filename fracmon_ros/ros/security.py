@@ -48,12 +48,24 @@ def report_security_failure(exc: BaseException, prefix: str) -> bool:
 
 
 def init_rclpy(args: list[str] | None, prefix: str) -> bool:
-    """``rclpy.init`` with rclpy's signal handlers off (the nodes' own stop handling); False,
-    after the one line of :func:`report_security_failure`, when rcl refuses the DDS security it
-    was asked for (the caller exits 2)."""
+    """``rclpy.init`` with rclpy's signal handlers off (the nodes' own stop handling); False
+    (the caller exits 2) after one line on stderr when a ``--params-file`` is beyond the YAML
+    limits of :mod:`fracmon_ros.limits` — checked with the bounded reader *before* rcl's own
+    parser, which has no such bound, reads it — or when rcl refuses the DDS security it was asked
+    for (:func:`report_security_failure`)."""
+    import sys
+
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from ..limits import LimitExceeded, load_yaml, params_files
+
+    for path in params_files(list(args) if args is not None else sys.argv):
+        try:
+            load_yaml(path)
+        except LimitExceeded as exc:
+            print(f"{prefix}: error: --params-file {exc}", file=sys.stderr)
+            return False
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:

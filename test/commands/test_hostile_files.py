@@ -72,7 +72,9 @@ def test_csv_with_a_byte_order_mark_is_read(tmp_path: Path) -> None:
 
     path = tmp_path / "bom.csv"
     path.write_bytes(b"\xef\xbb\xbfomega,real,imag\r\n1.0,0.5,-0.25\r\n2.0,0.25,-0.5\r\n")
-    omega, response = read_frf_csv(path)
+    data = read_frf_csv(path)
+    omega, response = data.omega, data.response
+    assert data.coherence is None
     assert omega.tolist() == pytest.approx([1.0, 2.0], rel=1e-15)
     assert response[1] == pytest.approx(0.25 - 0.5j, rel=1e-15)
 
@@ -116,6 +118,29 @@ def test_params_file_beyond_limits_is_one_error(tmp_path: Path) -> None:
     path.write_text("x: " + "y" * limits.YAML_MAX_BYTES)
     with pytest.raises(ConfigurationError, match=r"p.yaml: YAML file larger than the limit"):
         read_params_file(path)
+
+
+@pytest.mark.parametrize("node", ["network_sim", "recorder"])
+def test_node_refuses_a_params_file_beyond_limits_before_rcl_reads_it(tmp_path: Path,
+                                                                       node: str) -> None:
+    """A node's --params-file goes to rcl's C parser, which has no bound: the node reads it with
+    the bounded YAML reader first, so a sparse 100 MB params file (or an alias bomb) is one line
+    and exit 2, under the same address-space limit as the commands."""
+    sparse = tmp_path / "huge.yaml"
+    with sparse.open("wb") as f:
+        f.write(b"/**:\n  ros__parameters:\n    seed: 1\n")
+        f.truncate(100 << 20)
+    code = (f"import resource, sys\nresource.setrlimit(resource.RLIMIT_AS, "
+            f"({PEAK_MEMORY_BOUND}, {PEAK_MEMORY_BOUND}))\n"
+            f"from fracmon_ros.nodes.{node} import main\nsys.exit(main())\n")
+    for path, expect in ((sparse, "larger than the limit"),
+                         (tmp_path / "missing.yaml", "missing.yaml")):
+        proc = subprocess.run([sys.executable, "-c", code, "--ros-args", "--params-file",
+                               str(path)], capture_output=True, text=True, timeout=60,
+                              env={"OPENBLAS_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"})
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, (proc.returncode, lines)
+        assert ": error: --params-file " in lines[0] and expect in lines[0], lines[0]
 
 
 # -- MCAP -----------------------------------------------------------------------------------------
