@@ -17,7 +17,7 @@ from fracmon_ros.cli import main
     (["identify", "--damage", "spring:99:1=0.1"], "layer 99 is outside 1…7"),
     (["identify", "--resolution", "-1"], "resolution -1 must be positive"),
     (["identify", "--numerator-orders", "0,x"], "not a comma-separated list of numbers"),
-    (["identify", "--numerator-orders", "0,nan"], "numerator_orders must be finite"),
+    (["identify", "--numerator-orders", "0,nan"], "--numerator-orders '0,nan': not a comma"),
 ])
 def test_bad_setting_is_one_line_exit_2(capsys, args, message):
     assert main(args) == 2
