@@ -8,6 +8,7 @@ SIGINT while it works. Each test feeds one identifier from ``helpers/garbage_sou
 
 from __future__ import annotations
 
+import re
 import signal
 import sys
 import time
@@ -51,11 +52,17 @@ def test_huge_block_keeps_services_and_shutdown_live(spawn, observer, quick_over
     assert all(e.dominant_order == pytest.approx(0.5) for e in obs.estimates)
     # /diagnostics is published once a second from a snapshot: wait for the one that follows
     # the last estimate (a window may be skipped after the huge block too)
-    obs.spin_until(lambda: sum(e.skipped_windows for e in obs.estimates)
-                   == int(obs.values(NAME)["skipped_windows"]), 10,
+    # the sum over every estimate the identifier published, from its log (one line each): the
+    # observer, which spins only inside spin_until, may miss some of a burst (the identifier's
+    # writer keeps the last 10) on a loaded machine
+    def logged() -> list[int]:
+        return [int(n) for n in re.findall(r"\((\d+) stale windows skipped\)",
+                                           ident.stdout + "\n" + ident.stderr)]
+
+    obs.spin_until(lambda: sum(logged()) == int(obs.values(NAME)["skipped_windows"]), 20,
                    "/diagnostics to count the skipped windows the estimates report",
                    [ident, src])
-    assert max(e.skipped_windows for e in obs.estimates) > 400
+    assert max(logged()) > 400  # the huge block's windows, reported by the estimate after it
     assert not obs.alerts
     # /diagnostics kept coming while it worked: STALE only once the data stopped
     ident.send(signal.SIGINT)
