@@ -1,7 +1,7 @@
 """Fleet capacity: a process per node against formation hosts, multicast discovery against a
 Fast DDS Discovery Server, at 1× real time.
 
-Each point runs in a network namespace of its own (``test/helpers/netns.py``: one host, its
+Each point runs in a network namespace of its own (``fracmon_ros/testing/netns.py``: one host, its
 ``eth0`` on a bridge, multicast routed), so that no other process of the machine shares its
 discovery and its UDP counters (``/proc/net/snmp`` of the namespace) count only its traffic.
 Data between processes goes by shared memory (Fast DDS's default transports), so the UDP
@@ -56,7 +56,7 @@ sys.path.insert(0, str(HERE))
 from _common import write_results  # noqa: E402
 from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
-from netns import Hosts, unavailable  # noqa: E402
+from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
 from fracmon_ros.commands.demos.discovery import DiscoveryServer  # noqa: E402
 from fracmon_ros.commands.demos.processes import node_command, write_overrides  # noqa: E402

@@ -28,7 +28,10 @@ def relative_rms(model: np.ndarray, data: np.ndarray) -> float:
 
 
 def guesses(f: np.ndarray, z: np.ndarray, elements: int) -> list[list[float]]:
-    r0 = float(np.min(z.real))
+    # impedance.py bounds every resistance below by 0: a spectrum whose real part dips below
+    # zero at the top of the band (an inductive or noisy line) would otherwise start outside
+    # the bounds and every fit would be refused.
+    r0 = max(float(np.min(z.real)), 1e-6 * float(np.max(np.abs(z))))
     rt = max(float(np.max(z.real)) - r0, 1e-9 * abs(r0) + 1e-12)
     peak = float(f[np.argmin(z.imag)])
     out = []
