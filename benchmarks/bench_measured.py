@@ -15,6 +15,7 @@ Usage: ``.venv/bin/python benchmarks/bench_measured.py [--peer-json FILE]`` — 
 table and writes ``benchmarks/results/measured.json``.  ``--peer-json`` takes the peer's output
 (JSON lines) of an earlier run of ``peer_impedance.py`` on the same files instead of running it
 (its multi-start fits take minutes of CPU; the table says so, and lists only files it has).
+``benchmarks/results/peer_impedance.jsonl`` is such an output for every committed spectrum.
 """
 
 from __future__ import annotations
