@@ -1,12 +1,16 @@
 """Shared fixtures for tests that run ROS 2 processes.
 
 * ``ros_env`` — environment for child processes: this run's ``ROS_DOMAIN_ID`` (the Makefile sets
-  one; otherwise a random 1..101 is chosen once per session), localhost-only discovery,
+  one; otherwise a random 1..101 is chosen once per session; each pytest-xdist worker its own
+  domain derived from it), localhost-only discovery,
   unbuffered Python output.
 * ``spawn(argv, ...)`` — start a process with that environment; returns a :class:`Process` that
   collects stdout/stderr lines in the background. Every process still running at the end of the
   test is stopped (SIGINT, then SIGKILL).
 * ``run(argv, ...)`` — run a command to completion (``subprocess.CompletedProcess``, text).
+* ``netns_hosts(names)`` — the body of a fixture that yields hosts ``names`` in network
+  namespaces of their own (``fracmon_ros/testing/netns.py``), skips with the reason where they
+  are unavailable, and checks afterwards that nothing was left behind.
 * ``HELPERS`` — directory of the helper scripts (``test/helpers``); ``PYTHON`` the interpreter.
 
 And the offline reference case the core tests share (import them: ``from conftest import TREE``):
@@ -82,12 +86,37 @@ def blocks_of(force, disp, dt: float, block: int, start: int = 0, stop: int | No
             for seq, i in enumerate(range(start, stop, block))]
 
 
+XDIST_DOMAIN_STRIDE = 34
+"""Domains of pytest-xdist workers: worker k (``gw<k>``) of a run on domain d gets
+``(d - 1 + 34 k) mod 101 + 1``, so up to three workers stay in 1..101 (the domains whose Fast DDS
+ports stay below Linux's ephemeral range) and never see each other's graphs."""
+
+
+def netns_hosts(names: Sequence[str]) -> Iterator[object]:
+    """Hosts ``names`` in network namespaces (see the module docstring); ``yield from`` it."""
+    from fracmon_ros.testing import netns
+
+    reason = netns.unavailable()
+    if reason is not None:
+        pytest.skip(f"network namespaces unavailable on this machine: {reason}")
+    with netns.Hosts(list(names)) as h:
+        yield h
+    assert netns.leftovers(h.tag) == [], "namespaces left behind"
+
+
 def _domain_id() -> str:
     value = os.environ.get("ROS_DOMAIN_ID", "").strip()
-    return value if value else str(random.SystemRandom().randint(1, 101))
+    base = int(value) if value else random.SystemRandom().randint(1, 101)
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if worker.startswith("gw"):
+        base = (base - 1 + XDIST_DOMAIN_STRIDE * int(worker[2:])) % 101 + 1
+    return str(base)
 
 
 _SESSION_DOMAIN = _domain_id()
+# Tests that build their environment from os.environ (and rclpy inits in this process) use the
+# worker's domain too.
+os.environ["ROS_DOMAIN_ID"] = _SESSION_DOMAIN
 
 
 @pytest.fixture(scope="session")

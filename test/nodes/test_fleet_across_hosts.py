@@ -1,7 +1,7 @@
 """A fleet over four hosts through a Fast DDS Discovery Server: one host unplugged for 10 s,
 then its formation host killed and started again (what ``respawn`` does in fleet.launch.xml).
 
-Hosts (``test/helpers/netns.py``, UDPv4 only): ``a`` runs the discovery server, the recorder,
+Hosts (``fracmon_ros/testing/netns.py``, UDPv4 only): ``a`` runs the discovery server, the recorder,
 the test's eyes (``fracmon topic echo /diagnostics``) and a formation host; ``b``, ``c`` and
 ``d`` a formation host each; two formations per host, every process a client of the server
 (``ROS_DISCOVERY_SERVER``).  Expected: the formations of a, b and c never notice (no gap, no
@@ -21,6 +21,7 @@ from itertools import pairwise
 from pathlib import Path
 
 import pytest
+from conftest import netns_hosts
 
 from fracmon_ros.bagio.loss import block_header
 from fracmon_ros.commands.demos.discovery import DiscoveryServer
@@ -41,12 +42,7 @@ OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
 @pytest.fixture
 def hosts():
-    reason = netns.unavailable()
-    if reason is not None:
-        pytest.skip(f"network namespaces unavailable on this machine: {reason}")
-    with netns.Hosts(list(HOSTS)) as h:
-        yield h
-    assert netns.leftovers(h.tag) == [], "namespaces left behind"
+    yield from netns_hosts(HOSTS)
 
 
 def _formations(host: str) -> list[str]:

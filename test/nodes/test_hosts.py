@@ -26,6 +26,7 @@ from itertools import pairwise
 from pathlib import Path
 
 import pytest
+from conftest import netns_hosts
 from test_graph_integration import node_cmd
 
 from fracmon_ros.bagio.loss import block_header
@@ -46,12 +47,7 @@ OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
 @pytest.fixture
 def hosts():
-    reason = netns.unavailable()
-    if reason is not None:
-        pytest.skip(f"network namespaces unavailable on this machine: {reason}")
-    with netns.Hosts(["sim", "ident", "rec"]) as h:
-        yield h
-    assert netns.leftovers(h.tag) == [], "namespaces left behind"
+    yield from netns_hosts(["sim", "ident", "rec"])
 
 
 def _bag(path: Path) -> tuple[list[tuple[int, int, int]], list, dict, int | None]:
