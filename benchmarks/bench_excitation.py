@@ -44,16 +44,16 @@ def _kinds():
     n, sweep, period = multisine.samples_per_period, stepped.sweep_samples, \
         chirp.samples_per_period
     out = []
-    m = OrderMonitor(MonitorConfig(**cfg))
+    m = OrderMonitor(MonitorConfig.of(**cfg))
     m.set_plan(multisine, 1)
     out.append(("multisine (25 lines, hops 4)", m, multisine, 4 * n, n))
-    m = OrderMonitor(MonitorConfig(**cfg, discard_periods=0.0))
+    m = OrderMonitor(MonitorConfig.of(**cfg, discard_periods=0.0))
     m.set_plan(stepped, 1)
     out.append(("stepped sine (13 lines)", m, stepped, 4 * sweep, sweep))
-    m = OrderMonitor(MonitorConfig(**cfg, chirp_bands_per_decade=5))
+    m = OrderMonitor(MonitorConfig.of(**cfg, chirp_bands_per_decade=5))
     m.set_plan(chirp, 1)
     out.append(("log chirp (400 s, 5 bands/decade)", m, chirp, 5 * period, period))
-    m = OrderMonitor(MonitorConfig(**cfg, unplanned_band=BAND))
+    m = OrderMonitor(MonitorConfig.of(**cfg, unplanned_band=BAND))
     m.set_unplanned(DT)
     noise = BandLimitedNoise(BAND[0], BAND[1], 1.0, DT, seed=2)
     out.append(("no plan: band-limited noise (H1)", m, noise, 130_000, m.source.window_samples))

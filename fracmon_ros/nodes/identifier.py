@@ -46,7 +46,7 @@ from rclpy.node import Node
 from fracmon_ros.core.diagnosis.baseline import Baseline
 from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.identification.fit import order_grid
-from fracmon_ros.core.online.monitor import MonitorConfig
+from fracmon_ros.core.online.config import MonitorConfig
 from fracmon_ros.core.online.session import IdentifierSession
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
@@ -71,18 +71,18 @@ from ._common import NETWORK_PARAMS, Worker, network_model, run_node
 __all__ = ["IdentifierNode", "main", "PARAMS", "monitor_config"]
 
 
-_DEFAULTS = MonitorConfig()
+_DEFAULTS = MonitorConfig().flat()
 
 
 @dataclass(frozen=True)
 class _ConfigParam(Param):
-    """A parameter that is the :class:`MonitorConfig` field of the same name."""
+    """A parameter that is the :class:`MonitorConfig` (leaf) field of the same name."""
 
 
 def _config_param(name: str, description: str, **options) -> _ConfigParam:
     """The parameter of :class:`MonitorConfig` field ``name``, with the field's default (unless
     ``default`` is given)."""
-    default = options.pop("default", getattr(_DEFAULTS, name))
+    default = options.pop("default", _DEFAULTS[name])
     return _ConfigParam(name, default, description, **options)
 
 
@@ -94,7 +94,7 @@ def _check_bootstrap(value) -> str | None:
 
 def _check_grid(value) -> str | None:
     try:
-        order_grid(value, _DEFAULTS.max_order)
+        order_grid(value, _DEFAULTS["max_order"])
     except ConfigurationError as exc:
         return str(exc)
     return None
@@ -106,7 +106,7 @@ PARAMS = (
     _config_param("window_periods", "Excitation periods averaged per estimate.", low=1,
                   high=1000),
     _config_param("hops", "Estimates per excitation period (sliding window).", low=1, high=64),
-    Param("hold", _DEFAULTS.hold or "none", "Hold correction of the measured FRF: foh, zoh or "
+    Param("hold", _DEFAULTS["hold"] or "none", "Hold correction of the measured FRF: foh, zoh or "
           "none.", choices=("foh", "zoh", "none")),
     _config_param("resolution", "Order grid resolution, e.g. 1/6 or 0.01.", check=_check_grid),
     _config_param("max_order", "Highest order of the grid."),
@@ -131,7 +131,7 @@ PARAMS = (
     Param("stale_timeout", 5.0, "Wall seconds without a block arriving (or, once the queue is "
           "empty, without a valid one) before STALE.", low=0.01,
           high=1e6),
-    Param("network_name", _DEFAULTS.network, "Network name for messages and /diagnostics; "
+    Param("network_name", _DEFAULTS["network"], "Network name for messages and /diagnostics; "
           "empty = from the plan's frame_id."),
     Param("classification", "model", "Damage kind from the signatures predicted by the network "
           "model (network, layers/vehicles, k, b, masses), or from the coverage tree's sign "
@@ -198,12 +198,13 @@ def monitor_config(p) -> MonitorConfig:
     the network parameters when ``localize`` is set)."""
     spec = network_model(p).spec if bool(getattr(p, "localize", False)) else None
     # each value as its field's type (a params file may give 4 for 4.0)
-    same = {s.name: type(getattr(_DEFAULTS, s.name))(getattr(p, s.name))
+    same = {s.name: type(_DEFAULTS[s.name])(getattr(p, s.name))
             for s in PARAMS if isinstance(s, _ConfigParam)}
     low, high = float(p.unplanned_band_low), float(p.unplanned_band_high)
     band = (low, high or math.inf) if low or high else None  # 0: that side open
-    return MonitorConfig(**same, hold=None if p.hold == "none" else str(p.hold),
-                         network=str(p.network_name), network_spec=spec, unplanned_band=band)
+    return MonitorConfig.of(**same, hold=None if p.hold == "none" else str(p.hold),
+                            network=str(p.network_name), network_spec=spec,
+                            unplanned_band=band)
 
 
 class IdentifierNode(Node):

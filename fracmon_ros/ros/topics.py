@@ -27,7 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from fracmon_ros.core.diagnosis.alerts import Alert
 from fracmon_ros.core.errors import FracmonError, InputDataError
 from fracmon_ros.core.identification.order_spectrum import unwrapped_phase
-from fracmon_ros.core.online.monitor import Block, EstimateResult
+from fracmon_ros.core.online.results import Block, EstimateResult
 
 __all__ = [
     "PLAN_TOPIC", "FORCE_TOPIC", "RESPONSE_TOPIC", "ESTIMATE_TOPIC", "ALERT_TOPIC",

@@ -18,7 +18,8 @@ from fracmon_ros.core.diagnosis.alerts import Alert
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
 from fracmon_ros.core.networks.network import Network
 from fracmon_ros.core.online.block_guard import Block
-from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor
+from fracmon_ros.core.online.monitor import OrderMonitor
+from fracmon_ros.core.online.results import EstimateResult
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 __all__ = ["ScenarioResult", "run_scenario"]

@@ -69,7 +69,7 @@ def blocks(plan):
 def _monitor(plan, **kw) -> OrderMonitor:
     config = dict(bootstrap_samples=0, auto_band=False, hops=1)
     config.update(kw)
-    monitor = OrderMonitor(MonitorConfig(**config))
+    monitor = OrderMonitor(MonitorConfig.of(**config))
     assert monitor.set_plan(plan, plan_id=1)
     return monitor
 

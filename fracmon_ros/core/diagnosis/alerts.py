@@ -3,7 +3,8 @@
 An :class:`Alert` is the content of a ``fracmon_msgs/DamageAlert``.  Where it comes from is in
 fields, not in prose:
 
-``alert_id``               its number, unique per monitor (or detector), counting from 1;
+``alert_id``               its number, unique per alert pipeline (one per monitor), counting
+                           from 1;
 ``update_of``              0 for a new alert, else the ``alert_id`` of the alert it refines (the
                            same detection, localised again from a later window);
 ``preliminary``            the localisation comes from a window that straddles the change (a
@@ -15,53 +16,44 @@ fields, not in prose:
                            order and magnitude shifts
                            (:func:`~fracmon_ros.core.diagnosis.detection.classify_damage`);
                            ``"localization"`` — the kind the localisation names
-                           (:func:`~fracmon_ros.core.diagnosis.detection.classify_localization`);
+                           (:func:`~fracmon_ros.core.diagnosis.pipeline.classify_localization`);
                            ``"none"`` — a return to the baseline names no kind.
 
 Its text (:attr:`Alert.message`, logged and published) is made from the fields by
-:func:`alert_text` alone, so text and fields cannot disagree.
+:func:`alert_text` alone, so text and fields cannot disagree.  An alert is built in one place,
+the alert pipeline (:mod:`~fracmon_ros.core.diagnosis.pipeline`); this module holds only the
+record and its text.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, NamedTuple
+from typing import Literal, NamedTuple
 
-if TYPE_CHECKING:
-    from fracmon_ros.core.diagnosis.baseline import Baseline
-    from fracmon_ros.core.diagnosis.detection import Assessment
-    from fracmon_ros.core.diagnosis.localization import Localization
-    from fracmon_ros.core.identification.uncertainty import ShiftDecision
+from fracmon_ros.core.diagnosis.kinds import (
+    KIND_DAMPING_INCREASE,
+    KIND_DAMPING_LOSS,
+    KIND_NAMES,
+    KIND_STIFFENING,
+    KIND_STIFFNESS_LOSS,
+    KIND_UNKNOWN,
+    LEVEL_ERROR,
+    LEVEL_OK,
+    LEVEL_WARN,
+)
 
 __all__ = [
     "KIND_UNKNOWN", "KIND_STIFFNESS_LOSS", "KIND_DAMPING_LOSS", "KIND_STIFFENING",
     "KIND_DAMPING_INCREASE", "KIND_NAMES", "LEVEL_OK", "LEVEL_WARN", "LEVEL_ERROR",
-    "ClassificationSource", "ShiftStatistic", "Alert", "make_alert", "alert_text",
+    "ClassificationSource", "ShiftStatistic", "Alert", "alert_text", "NAN_WINDOW",
 ]
-
-KIND_UNKNOWN = 0
-KIND_STIFFNESS_LOSS = 1
-KIND_DAMPING_LOSS = 2
-KIND_STIFFENING = 3
-KIND_DAMPING_INCREASE = 4
-KIND_NAMES = {
-    KIND_UNKNOWN: "unknown",
-    KIND_STIFFNESS_LOSS: "stiffness_loss",
-    KIND_DAMPING_LOSS: "damping_loss",
-    KIND_STIFFENING: "stiffening",
-    KIND_DAMPING_INCREASE: "damping_increase",
-}
-"""Kind codes (the constants of ``fracmon_msgs/DamageAlert``) and their names."""
-
-LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
-"""Alert levels, the values of ``diagnostic_msgs/DiagnosticStatus``."""
 
 ClassificationSource = Literal["none", "order_signature", "localization"]
 """Where an alert's kind comes from (see the module docstring)."""
 
 NAN_WINDOW = (math.nan, math.nan)
+"""The ``localization_window`` of an alert without localisation."""
 
 
 class ShiftStatistic(NamedTuple):
@@ -129,53 +121,6 @@ class Alert:
     def message(self) -> str:
         """The human-readable text (:func:`alert_text`)."""
         return alert_text(self)
-
-    def with_shift_test(self, shift: ShiftDecision | None) -> Alert:
-        """With the continuous- and mean-order statistics of the shift test (a detection only;
-        None: unchanged)."""
-        if shift is None or self.level == LEVEL_OK:
-            return self
-        stats = tuple(ShiftStatistic(name, float(st["delta"]), float(st["threshold"]),
-                                     bool(st["shifted"]))
-                      for name in ("continuous", "mean")
-                      if (st := shift.statistics.get(name)) is not None)
-        return dataclasses.replace(self, shift_statistics=stats, shifted=bool(shift.shifted))
-
-    def with_kind(self, kind: int, source: ClassificationSource) -> Alert:
-        """Classified as ``kind`` by ``source`` (a detection only)."""
-        if self.level == LEVEL_OK:
-            return self
-        return dataclasses.replace(self, kind=kind, classification_source=source)
-
-    def with_localization(self, loc: Localization | None, window: tuple[float, float],
-                          preliminary: bool) -> Alert:
-        """Carrying the top three candidates of ``loc``, made from the window whose first and
-        last sample times are ``window`` (None: unchanged)."""
-        if loc is None:
-            return self
-        top = loc.top(3)
-        return dataclasses.replace(
-            self, suspected_components=tuple(c.component for c in top),
-            estimated_factors=tuple(float(c.factor) for c in top),
-            likelihoods=tuple(float(c.likelihood) for c in top),
-            localization_window=(float(window[0]), float(window[1])),
-            localization_notes=tuple(loc.notes), preliminary=bool(preliminary))
-
-
-def make_alert(assessment: Assessment, baseline: Baseline, onset_time: float, alert_id: int,
-               network: str = "", cleared: bool = False, update_of: int = 0) -> Alert:
-    """The alert for a detection (or, with ``cleared``, for the return to the baseline), kind
-    from the assessment's order signature; level ERROR from severity 0.5 on, else WARN."""
-    a = assessment
-    if cleared:
-        level, kind, source = LEVEL_OK, KIND_UNKNOWN, "none"
-    else:
-        level = LEVEL_ERROR if a.severity >= 0.5 else LEVEL_WARN
-        kind, source = a.kind, "order_signature"
-    return Alert(level, kind, baseline.dominant_order, a.dominant_order, a.dominant_shift,
-                 baseline.mean_order, a.mean_order, a.mean_shift, a.magnitude_shift_db,
-                 a.severity, float(onset_time), a.sample_time, int(alert_id), int(update_of),
-                 network, kind, source)
 
 
 def _words(kind: int) -> str:

@@ -33,45 +33,36 @@ balance of a tree needs spring and damper admittances of equal weight, and a spr
 raises the compliance order, while an extreme damper leaves the spring branch (order 0) in charge.
 The magnitude separates weakening from strengthening.
 
-The second classification, :func:`classify_localization`, reads the kind off a decisive
-localisation (the element and the direction of the factor of the candidates holding most of the
-likelihood); the online monitor uses it in place of the signs where it is decisive.  The alerts
-made from an assessment, their provenance fields and their text are
-:mod:`~fracmon_ros.core.diagnosis.alerts`.
+The detector only decides *that* the state changed (:class:`DetectorUpdate`: the event and the
+sample time where the change was first seen); the alert is built from that by the alert pipeline
+(:mod:`~fracmon_ros.core.diagnosis.pipeline`), which also holds the second classification, read
+off a decisive localisation.
 
 Everything here is plain Python/numpy; the identifier node calls exactly these functions.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections import Counter
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fracmon_ros.core.diagnosis.alerts import (
+from fracmon_ros.core.diagnosis.baseline import Baseline, Estimate
+from fracmon_ros.core.diagnosis.kinds import (
     KIND_DAMPING_INCREASE,
     KIND_DAMPING_LOSS,
     KIND_NAMES,
     KIND_STIFFENING,
     KIND_STIFFNESS_LOSS,
     KIND_UNKNOWN,
-    Alert,
-    make_alert,
 )
-from fracmon_ros.core.diagnosis.baseline import Baseline, Estimate
 from fracmon_ros.core.errors import ConfigurationError
 
-if TYPE_CHECKING:
-    from fracmon_ros.core.diagnosis.localization import Localization
-
 __all__ = [
-    "Assessment", "DetectorUpdate", "DamageDetector", "classify_damage",
-    "classify_localization", "severity_of", "Signature", "model_signatures",
+    "Assessment", "DetectorUpdate", "DamageDetector", "classify_damage", "severity_of",
+    "Signature", "model_signatures",
 ]
 
 
@@ -123,39 +114,6 @@ def classify_damage(order_shift: float, magnitude_shift_db: float,
     return KIND_STIFFENING if order_shift > 0 else KIND_DAMPING_INCREASE
 
 
-def classify_localization(loc: Localization | None, share: float = 0.9,
-                          evidence: float = 9.0) -> int | None:
-    """The kind a decisive localisation names, or None.
-
-    The second classification, beside :func:`classify_damage`'s signs of the shifts: every
-    candidate names a kind by its element and the direction of its factor (a spring below 1:
-    stiffness loss, above: stiffening; a damper: damping loss / increase); the kind whose
-    candidates hold at least ``share`` of the likelihood wins — provided the data show a clear
-    damage (``χ²_healthy − χ²_best ≥ evidence``; 9: 3 σ for one parameter) and the best candidate
-    is identifiable from this sensor.  This fits the network model itself, so it holds where the
-    shift signatures do not: on a window that straddles the change (on the ladder the signs
-    called the first spring's loss a damping loss there), and for mild damage.
-    """
-    if loc is None or loc.evidence < evidence:
-        return None
-    if not any(i.component == loc.best.component and i.identifiable
-               for i in loc.identifiability):
-        return None
-    weights: Counter[int] = Counter()
-    for c in loc.candidates:
-        if c.factor == 1.0:
-            continue
-        weaker = c.factor < 1.0
-        if c.component.startswith("spring"):
-            weights[KIND_STIFFNESS_LOSS if weaker else KIND_STIFFENING] += c.likelihood
-        elif c.component.startswith("damper"):
-            weights[KIND_DAMPING_LOSS if weaker else KIND_DAMPING_INCREASE] += c.likelihood
-    if not weights:
-        return None
-    kind, weight = weights.most_common(1)[0]
-    return kind if weight >= share else None
-
-
 def severity_of(dominant_shift: float, mean_shift: float, magnitude_shift: float) -> float:
     """Severity 0 … 1: ``min(1, max(|Δq_dom|, |Δq_mean|)/0.5 + |ΔdB|/12)``.
 
@@ -195,30 +153,58 @@ class Assessment:
 
 @dataclass(frozen=True)
 class DetectorUpdate:
-    """Result of :meth:`DamageDetector.update`."""
+    """Result of :meth:`DamageDetector.update`: the assessment and whether the state changed."""
 
     assessment: Assessment
     active: bool
     """A change is detected (and not cleared) after this estimate."""
     event: str | None
     """``"detected"`` or ``"cleared"`` when the state changed with this estimate, else None."""
-    alert: Alert | None
-    """The alert to publish for the event, if any."""
+    onset_time: float = math.nan
+    """With an event: sample time of the first estimate of the debounce streak that changed
+    the state (where the change, or the return, was first seen); else NaN."""
 
 
 class DamageDetector:
     """Debounced threshold detector of order shifts against a :class:`Baseline`.
 
-    Detection: ``|Δq_dom| ≥ dominant_threshold`` or ``|Δq_mean| ≥ max(mean_threshold,
-    n_sigma·σ_mean)`` in ``debounce`` consecutive estimates.  Clearing: both below
-    ``clear_ratio`` times their thresholds in ``debounce`` consecutive estimates.
+    Parameters
+    ----------
+    baseline
+        The healthy reference.
+    dominant_threshold
+        Shift of the dominant order that counts as a change (> 0).
+    mean_threshold
+        Floor of the mean-order threshold (> 0).
+    n_sigma
+        The mean-order threshold is at least ``n_sigma`` baseline standard deviations.
+    debounce
+        Consecutive estimates needed to change the state (≥ 1).
+    clear_ratio
+        Hysteresis: clearing needs both shifts below this fraction of their thresholds
+        (in (0, 1]).
+    magnitude_deadband_db
+        Magnitude shifts within ± this classify as unknown.
+    signatures
+        Predicted shifts of the monitored network (:func:`model_signatures`); None: the sign
+        table of the module docstring.
+
+    Raises
+    ------
+    ConfigurationError
+        A threshold, the debounce or the ratio out of its range.
+
+    Notes
+    -----
+    Detection: ``|Δq_dom| ≥ θ_dom`` or ``|Δq_mean| ≥ max(θ_mean, n_σ·σ_mean)`` in ``debounce``
+    consecutive estimates; clearing: both below ``clear_ratio`` times their thresholds in
+    ``debounce`` consecutive estimates (docs/science.md#online-monitoring).
     """
 
     def __init__(self, baseline: Baseline, dominant_threshold: float = 0.1,
                  mean_threshold: float = 0.05, n_sigma: float = 4.0, debounce: int = 2,
                  clear_ratio: float = 0.5, magnitude_deadband_db: float = 0.5,
-                 network: str = "", signatures: Sequence[Signature] | None = None,
-                 alert_ids: Iterator[int] | None = None) -> None:
+                 signatures: Sequence[Signature] | None = None) -> None:
         if dominant_threshold <= 0 or mean_threshold <= 0:
             raise ConfigurationError("detection thresholds must be positive")
         if debounce < 1:
@@ -230,10 +216,7 @@ class DamageDetector:
         self.baseline = baseline
         self.tune(dominant_threshold, mean_threshold, n_sigma, debounce, clear_ratio,
                   magnitude_deadband_db)
-        self.network = network
         self.signatures = list(signatures) if signatures else None
-        self.alert_ids = itertools.count(1) if alert_ids is None else alert_ids
-        """Numbers of the alerts (shared with the monitor that also publishes updates)."""
         self.active = False
         self.streak: list[Assessment] = []
         self.detections = 0
@@ -242,7 +225,13 @@ class DamageDetector:
     def tune(self, dominant_threshold: float, mean_threshold: float, n_sigma: float,
              debounce: int, clear_ratio: float, magnitude_deadband_db: float) -> None:
         """New thresholds, debounce and hysteresis (the node's run-time parameters); the
-        detection state and the streak are kept."""
+        detection state and the streak are kept.
+
+        Parameters
+        ----------
+        dominant_threshold, mean_threshold, n_sigma, debounce, clear_ratio, magnitude_deadband_db
+            As for the constructor (not checked again).
+        """
         self.dominant_threshold = float(dominant_threshold)
         self.mean_threshold_floor = float(mean_threshold)
         self.n_sigma = float(n_sigma)
@@ -252,15 +241,33 @@ class DamageDetector:
 
     @property
     def mean_threshold(self) -> float:
+        """The mean-order threshold ``max(mean_threshold, n_sigma·σ_mean)``."""
         return max(self.mean_threshold_floor, self.n_sigma * self.baseline.mean_order_std)
 
     def assess(self, estimate: Estimate, shifted: bool | None = None) -> Assessment:
         """Compare one estimate with the baseline (no state change).
 
-        ``shifted``: the verdict of a second test (the identifier's uncertainty-based
-        :func:`~fracmon_ros.core.identification.uncertainty.shift_test`), OR-ed into the detection;
-        when
-        given, clearing also needs it False."""
+        Parameters
+        ----------
+        estimate
+            The estimate.
+        shifted
+            The verdict of a second test (the identifier's uncertainty-based
+            :func:`~fracmon_ros.core.identification.uncertainty.shift_test`), OR-ed into the
+            detection; when given, clearing also needs it False.  None: thresholds only.
+
+        Returns
+        -------
+        Assessment
+            The shifts, whether they exceed the thresholds or lie below the clearing ones,
+            the kind (:func:`classify_damage`) and the severity (:func:`severity_of`).
+
+        Notes
+        -----
+        The order shift classified is the dominant one when ``|Δq_dom| ≥ θ_dom``, else the
+        mean-order shift; the magnitude shift is
+        :meth:`~fracmon_ros.core.diagnosis.baseline.Baseline.magnitude_shift_db`.
+        """
         b = self.baseline
         dom_shift = estimate.dominant_order - b.dominant_order
         mean_shift = estimate.mean_order - b.mean_order
@@ -281,22 +288,31 @@ class DamageDetector:
                           severity_of(dom_shift, mean_shift, mag))
 
     def update(self, estimate: Estimate, shifted: bool | None = None) -> DetectorUpdate:
-        """Assess one estimate (``shifted`` as in :meth:`assess`) and advance the
-        debounce/hysteresis state."""
+        """Assess one estimate and advance the debounce/hysteresis state.
+
+        Parameters
+        ----------
+        estimate, shifted
+            As in :meth:`assess`.
+
+        Returns
+        -------
+        DetectorUpdate
+            The assessment, the state after it and the event (with the sample time where the
+            streak that caused it began) when the state changed.
+        """
         a = self.assess(estimate, shifted)
         self.last = a
         flips = a.below_clear if self.active else a.exceeded
         self.streak = self.streak + [a] if flips else []
         if len(self.streak) < self.debounce:
-            return DetectorUpdate(a, self.active, None, None)
+            return DetectorUpdate(a, self.active, None)
         onset = self.streak[0].sample_time
         self.streak = []
         self.active = not self.active
         if self.active:
             self.detections += 1
-        alert = make_alert(a, self.baseline, onset, next(self.alert_ids), self.network,
-                           cleared=not self.active)
-        return DetectorUpdate(a, self.active, "detected" if self.active else "cleared", alert)
+        return DetectorUpdate(a, self.active, "detected" if self.active else "cleared", onset)
 
     def reset(self, baseline: Baseline | None = None) -> None:
         """Forget the state (and optionally replace the baseline)."""

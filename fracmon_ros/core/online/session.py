@@ -37,20 +37,16 @@ from typing import Protocol
 
 import numpy as np
 
-from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.diagnosis.baseline import Baseline
 from fracmon_ros.core.diagnosis.detection import model_signatures
+from fracmon_ros.core.diagnosis.kinds import KIND_NAMES
 from fracmon_ros.core.errors import FracmonError
 from fracmon_ros.core.measurement.excitation import Multisine
 from fracmon_ros.core.networks.model import NetworkModel
 from fracmon_ros.core.online.block_guard import Block
-from fracmon_ros.core.online.monitor import (
-    EstimateResult,
-    MonitorConfig,
-    OrderMonitor,
-    Plan,
-    PushResult,
-)
+from fracmon_ros.core.online.config import MonitorConfig
+from fracmon_ros.core.online.monitor import OrderMonitor, Plan
+from fracmon_ros.core.online.results import EstimateResult, PushResult
 from fracmon_ros.core.online.status import MonitorSnapshot
 from fracmon_ros.core.online.windows import Window
 
@@ -153,7 +149,7 @@ class IdentifierSession:
         lines = self.monitor.lines
         every = self.monitor.source.window_samples * plan.sample_period
         if isinstance(plan, Multisine):
-            every /= self.monitor.config.hops * self.monitor.config.window_periods
+            every /= self.monitor.config.windows.hops * self.monitor.config.windows.window_periods
         self.log.info(
             f"plan {plan_id} ({type(plan).__name__}): {lines.size} lines "
             f"{lines[0]:.4g}…{lines[-1]:.4g} rad/s, period {plan.period:.6g} s; "
@@ -163,8 +159,7 @@ class IdentifierSession:
     def _signatures(self, lines: np.ndarray) -> None:
         model, cfg = self.model, self.monitor.config
         sigs = model_signatures(model.compliance, lines, model.input_address,
-                                resolution=cfg.resolution, max_order=cfg.max_order,
-                                tie_ratio=cfg.tie_ratio)
+                                **cfg.fit.options())
         self.monitor.set_signatures(sigs)
         self.log.info(
             f"damage signatures of {model.name} on these lines: " + "; ".join(
@@ -237,7 +232,7 @@ class IdentifierSession:
         # windows completed within max_lag s are current, the newest always; at most one
         # period of them (a huge block completes hundreds at once)
         current = sum(1 for t in self.arrivals.values() if now - t <= max_lag)
-        keep = max(1, min(current, monitor.config.hops))
+        keep = max(1, min(current, monitor.config.windows.hops))
         out = monitor.estimate(keep=keep)
         self._forget_unqueued({e.window_end_index + 1 for e in out.estimates})
         return out

@@ -30,7 +30,8 @@ from fracmon_ros.core.diagnosis.baseline import Baseline
 from fracmon_ros.core.diagnosis.detection import Assessment
 from fracmon_ros.core.diagnosis.localization import Localization
 from fracmon_ros.core.online.block_guard import REJECT_REASONS
-from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor
+from fracmon_ros.core.online.monitor import OrderMonitor
+from fracmon_ros.core.online.results import EstimateResult
 
 __all__ = ["LEVEL_STALE", "MonitorSnapshot", "NodeState", "StatusReport", "identifier_status"]
 

@@ -48,6 +48,7 @@ from fracmon_ros.core.measurement.frf import (
     estimate_frf_stepped,
 )
 from fracmon_ros.core.measurement.sliding import SlidingWindows
+from fracmon_ros.core.online.config import WindowSettings
 
 __all__ = ["Window", "WindowSource", "WindowSettings", "MultisineWindows", "SweepWindows",
            "BroadbandWindows", "window_source", "plan_lines"]
@@ -60,23 +61,6 @@ class Window:
     start: int
     end: int
     response: FrequencyResponse
-
-
-@dataclass(frozen=True)
-class WindowSettings:
-    """The monitor settings the sources use (:class:`~.monitor.MonitorConfig`'s fields)."""
-
-    discard_periods: float = 1.0
-    window_periods: int = 1
-    hops: int = 4
-    hold: str | None = "foh"
-    chirp_bands_per_decade: int = 10
-    unplanned_segment_samples: int = 8192
-    unplanned_segments: int = 8
-    unplanned_min_coherence: float = 0.9
-    unplanned_max_drop_db: float = 20.0
-    unplanned_lines_per_decade: int = 10
-    unplanned_band: tuple[float, float] | None = None
 
 
 class WindowSource(Protocol):

@@ -25,6 +25,7 @@ from fracmon_ros.core.diagnosis.baseline import (
     magnitude_shift_db,
 )
 from fracmon_ros.core.diagnosis.detection import DamageDetector, classify_damage, severity_of
+from fracmon_ros.core.diagnosis.pipeline import make_alert
 from fracmon_ros.core.identification.fit import fit_fractional_model
 from fracmon_ros.core.networks.tree import tree_compliance
 
@@ -59,7 +60,7 @@ def test_four_kinds_against_tree_model(baseline, damage, kind, dominant):
     """The classification signs are the tree's: fit tree_compliance for ×0.1 and ×10."""
     est = _fit_estimate([damage], t=100.0)
     assert est.dominant_order == pytest.approx(dominant, abs=1e-9)
-    det = DamageDetector(baseline, debounce=1, network="tree7")
+    det = DamageDetector(baseline, debounce=1)
     a = det.assess(est)
     assert a.exceeded
     assert a.kind == kind, (damage, a)
@@ -68,7 +69,8 @@ def test_four_kinds_against_tree_model(baseline, damage, kind, dominant):
     assert (a.magnitude_shift_db > 2.0) if weakening else (a.magnitude_shift_db < -2.0)
     assert 0.0 < a.severity <= 1.0
     up = det.update(est)
-    assert up.event == "detected" and up.alert.kind == kind and up.alert.level >= 1
+    assert up.event == "detected" and up.assessment.kind == kind
+    assert make_alert(up.assessment, baseline, up.onset_time, 1).level >= 1
 
 
 def test_reference_orders_and_shares(healthy):
@@ -108,16 +110,19 @@ def test_debounce_and_hysteresis():
     assert det.update(_est(4, 2 / 3, 0.6, 4)).event is None
     up = det.update(_est(5, 2 / 3, 0.62, 4))
     assert up.event == "detected" and det.active
-    assert up.alert.detection_sample_time == 4 and up.alert.sample_time == 5
-    assert up.alert.kind == KIND_STIFFNESS_LOSS and up.alert.level == LEVEL_ERROR
-    assert "stiffness loss" in up.alert.message
+    assert up.onset_time == 4 and up.assessment.sample_time == 5
+    alert = make_alert(up.assessment, base, up.onset_time, 1)
+    assert alert.detection_sample_time == 4 and alert.sample_time == 5
+    assert alert.kind == KIND_STIFFNESS_LOSS and alert.level == LEVEL_ERROR
+    assert "stiffness loss" in alert.message
     # hovering between clear and detect thresholds keeps it active (hysteresis)
     for t in range(6, 10):
         assert det.update(_est(t, 0.5, 0.535, 1)).event is None
     assert det.active
     assert det.update(_est(10, 0.5, 0.51)).event is None
     down = det.update(_est(11, 0.5, 0.505))
-    assert down.event == "cleared" and not det.active and down.alert.level == LEVEL_OK
+    assert down.event == "cleared" and not det.active and down.onset_time == 10
+    assert make_alert(down.assessment, base, down.onset_time, 2, cleared=True).level == LEVEL_OK
 
 
 def test_sigma_threshold():

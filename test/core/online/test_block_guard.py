@@ -80,10 +80,10 @@ def test_no_amplitude_limit_when_switched_off():
 def test_the_monitor_checks_blocks_with_its_config_limits():
     """The monitor's block checks use its configuration's limits, also after a reconfigure
     (the node's parameters reach the guard)."""
-    monitor = OrderMonitor(MonitorConfig(max_block_samples=N - 1))
+    monitor = OrderMonitor(MonitorConfig.of(max_block_samples=N - 1))
     block = Block(0, 0.01, np.ones(N), np.ones(N), 0.0, 0, "sim")
     assert monitor.ingest(block).rejected == "too_long"
-    monitor.reconfigure(MonitorConfig(max_block_samples=N))
+    monitor.reconfigure(MonitorConfig.of(max_block_samples=N))
     assert monitor.guard.limits.max_block_samples == N
     assert monitor.ingest(block).rejected != "too_long"
     assert monitor.counters["rejected_too_long"] == 1

@@ -24,7 +24,7 @@ more healthy estimate."""
 
 def fast(**kw) -> MonitorConfig:
     """No bootstrap, no automatic band (the block-handling tests need only the fit)."""
-    return MonitorConfig(bootstrap_samples=0, auto_band=False, **kw)
+    return MonitorConfig.of(bootstrap_samples=0, auto_band=False, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def _run(monitor, blocks):
 def test_healthy_baseline_and_spring_alert(plan, healthy_run):
     force, _, damaged, inject = healthy_run
     # 20 replicates keep the test fast (the node's default is 100)
-    monitor = OrderMonitor(MonitorConfig(network="tree7", network_spec=TREE,
+    monitor = OrderMonitor(MonitorConfig.of(network="tree7", network_spec=TREE,
                                          bootstrap_samples=20))
     assert monitor.set_plan(plan, plan_id=1)
     assert not monitor.set_plan(plan, plan_id=1)  # same plan again: no restart
@@ -412,7 +412,7 @@ def test_a_new_amplitude_level_is_accepted(plan, healthy_run):
     _, _, rejected = _run(monitor, (Block(b.first_index, DT, scale * b.force,
                                           scale * b.displacement, b.stamp, b.sequence,
                                           b.source) for b in blocks[40:60]))
-    runs = monitor.config.plausibility_blocks
+    runs = monitor.config.guard.plausibility_blocks
     assert rejected == ["implausible"] * (runs - 1)
     assert monitor.counters["level_changes"] == 1
 
@@ -445,10 +445,10 @@ def test_band_search_spread_over_estimates_finds_the_same_band(plan, healthy_run
     """The identifier node spreads the automatic-band search (a few window fits per estimate):
     the band is reported later, and it is the band the whole search at once finds."""
     force, healthy, _, _ = healthy_run
-    whole = OrderMonitor(MonitorConfig(bootstrap_samples=0))
+    whole = OrderMonitor(MonitorConfig.of(bootstrap_samples=0))
     whole.set_plan(plan, 1)
     estimates, _, _ = _run(whole, _blocks(force, healthy))
-    spread = OrderMonitor(MonitorConfig(bootstrap_samples=0, band_fits_per_estimate=4))
+    spread = OrderMonitor(MonitorConfig.of(bootstrap_samples=0, band_fits_per_estimate=4))
     spread.set_plan(plan, 1)
     later, _, _ = _run(spread, _blocks(force, healthy))
     assert estimates[0].band is whole.band is not None

@@ -36,7 +36,7 @@ class Lines:
 
 def fast(**kw) -> MonitorConfig:
     """No bootstrap, no automatic band: the fit only."""
-    return MonitorConfig(bootstrap_samples=0, auto_band=False, discard_periods=0.0, **kw)
+    return MonitorConfig.of(bootstrap_samples=0, auto_band=False, discard_periods=0.0, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +78,7 @@ def test_chirp_signatures_are_on_the_measured_bands():
     model = network_model(TREE)
     session = IdentifierSession(fast(), model=model)
     session.plan(chirp, 1)
-    bands = plan_lines(chirp, session.monitor.config.window_settings)
+    bands = plan_lines(chirp, session.monitor.config.windows)
     assert bands.size > 2
     expected = model_signatures(model.compliance, bands, model.input_address,
                                 resolution="1/6", max_order="13/6", tie_ratio=0.8)

@@ -46,7 +46,7 @@ def _check(estimates, alerts, inject: int, within: float):
 
 
 def _config(**kw) -> MonitorConfig:
-    return MonitorConfig(bootstrap_samples=0, auto_band=False, **kw)
+    return MonitorConfig.of(bootstrap_samples=0, auto_band=False, **kw)
 
 
 def test_stepped_sine_plan():
