@@ -319,28 +319,107 @@ def simulate_walker(
 ) -> WalkerRun:
     """Simulate the controlled walker from ``state0`` through heel strikes.
 
-    Args:
-        state0: ``[θ1, θ2, θ̇1, θ̇2]`` at t = 0.
-        controller: :class:`.control.PDController` (default, K_P = 400, K_D = 60)
-            or :class:`.control.FractionalPDController`.
-        params: walker parameters, including the ground slope.
-        constraint: virtual constraint.
-        n_steps: stop at this strike (after the impact map).  At least one of
-            ``n_steps`` and ``t_final`` is required; the run stops at whichever
-            comes first.
-        t_final: stop at this time.
-        controller_state0: controller states at t = 0 (default: the controller's
-            ``init`` convention).
-        method, rtol, atol: ``solve_ivp`` settings.
-        record_dt: if given, sample the trajectory every ``record_dt`` seconds
-            (plus every strike) into ``WalkerRun.samples``.
-        max_step_time: a step longer than this ends the run (``"timeout"``).
-        min_decoupling: end the run (``"singular"``) when ``L_g L_f h`` falls
-            below this fraction of its value at θ = 0.
-        theta2_limit: end the run (``"fell"``) when ``|θ2 − γ|`` reaches this [rad].
+    Parameters
+    ----------
+    state0
+        ``[θ1, θ2, θ̇1, θ̇2]`` at t = 0.
+    controller
+        :class:`.control.PDController` (default, K_P = 400, K_D = 60) or
+        :class:`.control.FractionalPDController`.
+    params
+        Walker parameters, including the ground slope.
+    constraint
+        The virtual constraint.
+    n_steps
+        Stop at this strike (after the impact map).  At least one of ``n_steps`` and
+        ``t_final`` is required; the run stops at whichever comes first.
+    t_final
+        Stop at this time (s).
+    controller_state0
+        Controller states at t = 0 (default: the controller's ``init`` convention).
+    method, rtol, atol
+        :func:`scipy.integrate.solve_ivp` settings.
+    record_dt
+        If given, sample the trajectory every ``record_dt`` seconds (plus every strike) into
+        :attr:`WalkerRun.samples`.
+    max_step_time
+        A step longer than this ends the run (``"timeout"``).
+    min_decoupling
+        End the run (``"singular"``) when ``L_g L_f h`` falls below this fraction of its
+        value at θ = 0.
+    theta2_limit
+        End the run (``"fell"``) when ``|θ2 − γ|`` reaches this (rad).
+
+    Returns
+    -------
+    WalkerRun
+        The steps, how the run ended, the integrals and peaks, the final states and the
+        samples.
+
+    Raises
+    ------
+    ConfigurationError
+        An invalid state, stopping rule or limit.
+    RuntimeError
+        The integration diverged or failed.
+
+    Notes
+    -----
+    The closed loop and the strike event of the module docstring (dissertation ch. 6); each
+    step is integrated by :func:`_integrate_step` until a strike or another terminal
+    condition, a strike is followed by :func:`.dynamics.impact_map` and the controller's
+    ``impact_reset``.
     """
     x0 = _check_state(state0, "state0")
     controller = PDController() if controller is None else controller
+    _check_run(n_steps, t_final, record_dt, max_step_time, min_decoupling, theta2_limit)
+    loop = make_closed_loop(controller, params, constraint)
+    n = loop.n_ctrl
+    xc = _initial_controller_state(controller, constraint, x0, controller_state0, n)
+    lg_min = min_decoupling * loop.lglfh_ref
+    settings = _StepSettings(loop, _terminal_events(loop, params.slope, lg_min, theta2_limit),
+                             params.slope, lg_min, method, rtol, atol, max_step_time, t_final,
+                             record_dt)
+
+    steps: list[StepRecord] = []
+    sample_chunks: list[FloatArray] = []
+    t = 0.0
+    y = np.concatenate([x0, xc, [0.0, 0.0]])
+    total_h = total_u = peak_u = 0.0
+    status = "ok"
+    while True:
+        t_step = t
+        t, y, step_peak, status, strike = _integrate_step(settings, t, y, sample_chunks)
+        seg_h, seg_u = float(y[-2]), float(y[-1])
+        total_h += seg_h
+        total_u += seg_u
+        peak_u = max(peak_u, step_peak)
+        if not strike:
+            break
+        steps.append(_step_record(len(steps) + 1, t_step, t, y, seg_h, seg_u, step_peak, params))
+        y = _after_strike(y, n, controller, constraint, params)
+        if (n_steps is not None and len(steps) >= n_steps) or (
+            t_final is not None and t >= t_final
+        ):
+            status = "ok"
+            break
+
+    return WalkerRun(
+        steps=steps,
+        status=status,
+        t_end=t,
+        int_abs_h=total_h,
+        int_abs_u=total_u,
+        peak_abs_u=peak_u,
+        final_state=(float(y[0]), float(y[1]), float(y[2]), float(y[3])),
+        final_controller_state=tuple(float(v) for v in y[4 : 4 + n]),
+        samples=None if record_dt is None else _samples(sample_chunks),
+    )
+
+
+def _check_run(n_steps: int | None, t_final: float | None, record_dt: float | None,
+               max_step_time: float, min_decoupling: float, theta2_limit: float) -> None:
+    """The stopping rules and limits of :func:`simulate_walker`, or ConfigurationError."""
     if n_steps is None and t_final is None:
         raise ConfigurationError("give n_steps or t_final (or both)")
     if n_steps is not None and (not isinstance(n_steps, (int, np.integer)) or n_steps < 1):
@@ -358,23 +437,29 @@ def simulate_walker(
     if not (0.0 < theta2_limit < math.pi / 2):
         raise ConfigurationError(f"theta2_limit must lie in (0, π/2), got {theta2_limit!r}")
 
-    loop = make_closed_loop(controller, params, constraint)
-    n = loop.n_ctrl
-    gamma = params.slope
-    if controller_state0 is None:
+
+def _initial_controller_state(controller: WalkerController, constraint: VirtualConstraint,
+                              x0: FloatArray, given: npt.ArrayLike | None,
+                              n: int) -> FloatArray:
+    """The controller states at t = 0: ``given``, or the controller's ``init`` convention."""
+    if given is None:
         xc = np.asarray(
             controller.initial_state(constraint.h(x0[:2]), constraint.dh(x0[:2], x0[2:])),
             dtype=float,
         )
     else:
-        xc = np.asarray(controller_state0, dtype=float).reshape(-1)
+        xc = np.asarray(given, dtype=float).reshape(-1)
     if xc.shape != (n,) or not np.all(np.isfinite(xc)):
         raise ConfigurationError(
             f"controller_state0 must be {n} finite numbers for {controller!r}, "
-            f"got {controller_state0!r}"
+            f"got {given!r}"
         )
+    return xc
 
-    lg_min = min_decoupling * loop.lglfh_ref
+
+def _terminal_events(loop: ClosedLoop, gamma: float, lg_min: float,
+                     theta2_limit: float) -> tuple[Callable[[float, Sequence[float]], float], ...]:
+    """The terminal events (strike, singular, fall) of the module docstring, in that order."""
 
     def ev_strike(t: float, y: Sequence[float]) -> float:
         return max(y[0] - 2.0 * (y[1] - gamma), gamma - y[1])
@@ -388,127 +473,121 @@ def simulate_walker(
     for ev, direction in ((ev_strike, -1.0), (ev_singular, -1.0), (ev_fall, 1.0)):
         ev.terminal = True  # type: ignore[attr-defined]
         ev.direction = direction  # type: ignore[attr-defined]
+    return ev_strike, ev_singular, ev_fall
 
-    steps: list[StepRecord] = []
-    sample_chunks: list[FloatArray] = []
-    t = 0.0
-    y = np.concatenate([x0, xc, [0.0, 0.0]])
-    total_h = total_u = peak_u = 0.0
-    status = "ok"
-    events = (ev_strike, ev_singular, ev_fall)
-    done = False
-    while not done:
-        # One step: sub-segments until a real strike or another terminal condition.
-        t_step, step_peak, fired_strike = t, 0.0, False
-        while True:
-            if loop.outputs(y)[4] <= lg_min:
-                status, done = "singular", True
-                break
-            t_stop = t_step + max_step_time
-            if t_final is not None:
-                t_stop = min(t_stop, t_final)
-            if t >= t_stop:
-                status, done = ("ok" if t_final is not None and t >= t_final else "timeout"), True
-                break
-            try:
-                with np.errstate(all="ignore"):
-                    sol = solve_ivp(
-                        loop.rhs,
-                        (t, t_stop),
-                        y,
-                        method=method,
-                        rtol=rtol,
-                        atol=atol,
-                        events=events,
-                        dense_output=True,
-                    )
-            except (ValueError, OverflowError, ZeroDivisionError) as exc:
-                raise RuntimeError(
-                    f"integration diverged after t = {t:.6g} with method {method!r} ({exc}); "
-                    "for q close to 1 the "
-                    "Padé pole -s0(1+q)/(1-q) is stiff: use a stiff method such as 'LSODA'"
-                ) from exc
-            if sol.status < 0:
-                raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.6g}: {sol.message}")
-            t1 = float(sol.t[-1])
-            y1 = np.asarray(sol.y[:, -1], dtype=float)
-            step_peak = max(step_peak, _segment_peak_u(sol, t, t1, loop))
-            if record_dt is not None:
-                sample_chunks.append(_sample_segment(sol, t, t1, y, y1, record_dt, loop))
-            fired = [i for i, te in enumerate(sol.t_events) if te.size]
-            spurious = fired == [0] and y1[0] - 2.0 * (y1[1] - gamma) < -1e-9
-            t, y = t1, y1
-            if spurious:
-                # The guard crossed zero (θ2 reached γ, swing leg behind): not a strike.
-                # Step past the root without events so it is not found again, then go on.
-                nudge = solve_ivp(
-                    loop.rhs, (t, min(t + 1e-7, t_stop)), y, method=method, rtol=rtol, atol=atol
-                )
-                t, y = float(nudge.t[-1]), np.asarray(nudge.y[:, -1], dtype=float)
-                continue
-            if not fired:
-                status = "ok" if t_final is not None and t >= t_final else "timeout"
-                done = True
-            elif 1 in fired:
-                status, done = "singular", True
-            elif 2 in fired:
-                status, done = "fell", True
-            else:
-                fired_strike = True
-            break
-        seg_h, seg_u = float(y[-2]), float(y[-1])
-        total_h += seg_h
-        total_u += seg_u
-        peak_u = max(peak_u, step_peak)
-        if not fired_strike:
-            break
-        th_m, dth_m = y[0:2].copy(), y[2:4].copy()
-        length = step_length(th_m, params)
-        steps.append(
-            StepRecord(
-                index=len(steps) + 1,
-                t_start=t_step,
-                t_end=t,
-                duration=t - t_step,
-                length=length,
-                speed=length / (t - t_step),
-                int_abs_h=seg_h,
-                int_abs_u=seg_u,
-                peak_abs_u=step_peak,
-                theta_minus=(float(th_m[0]), float(th_m[1])),
-                dtheta_minus=(float(dth_m[0]), float(dth_m[1])),
-            )
-        )
-        h_minus = constraint.h(th_m)
-        th_p, dth_p = impact_map(th_m, dth_m, params)
-        h_plus = constraint.h(th_p)
-        xc_p = controller.impact_reset(y[4 : 4 + n], h_minus, h_plus, constraint.dh(th_p, dth_p))
-        y = np.concatenate([th_p, dth_p, xc_p, [0.0, 0.0]])
-        if (n_steps is not None and len(steps) >= n_steps) or (
-            t_final is not None and t >= t_final
-        ):
-            status = "ok"
-            break
 
-    samples = None
-    if record_dt is not None:
-        if sample_chunks:
-            arr = np.vstack(sample_chunks)
-        else:
-            arr = np.zeros((0, 9))
-        names = ("t", "theta1", "theta2", "dtheta1", "dtheta2", "h", "dh", "v", "u")
-        samples = {name: arr[:, i].copy() for i, name in enumerate(names)}
-    return WalkerRun(
-        steps=steps,
-        status=status,
-        t_end=t,
-        int_abs_h=total_h,
-        int_abs_u=total_u,
+@dataclass(frozen=True)
+class _StepSettings:
+    """What every step of one run is integrated with."""
+
+    loop: ClosedLoop
+    events: tuple[Callable[[float, Sequence[float]], float], ...]
+    gamma: float
+    lg_min: float
+    method: str
+    rtol: float
+    atol: float
+    max_step_time: float
+    t_final: float | None
+    record_dt: float | None
+
+
+def _integrate_step(
+    s: _StepSettings, t: float, y: FloatArray, sample_chunks: list[FloatArray]
+) -> tuple[float, FloatArray, float, str, bool]:
+    """One step from ``(t, y)``: sub-segments until a real strike or another terminal condition.
+
+    Returns ``(t, y, peak |u| of the step, status, strike)``; ``status`` is the run's
+    (``"ok"``, ``"timeout"``, ``"singular"``, ``"fell"``) when the step ended without a strike.
+    The segments' samples are appended to ``sample_chunks`` when ``record_dt`` is set.
+    """
+    loop = s.loop
+    t_step, step_peak = t, 0.0
+    while True:
+        if loop.outputs(y)[4] <= s.lg_min:
+            return t, y, step_peak, "singular", False
+        t_stop = t_step + s.max_step_time
+        if s.t_final is not None:
+            t_stop = min(t_stop, s.t_final)
+        if t >= t_stop:
+            status = "ok" if s.t_final is not None and t >= s.t_final else "timeout"
+            return t, y, step_peak, status, False
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(loop.rhs, (t, t_stop), y, method=s.method, rtol=s.rtol,
+                                atol=s.atol, events=s.events, dense_output=True)
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            raise RuntimeError(
+                f"integration diverged after t = {t:.6g} with method {s.method!r} ({exc}); "
+                "for q close to 1 the "
+                "Padé pole -s0(1+q)/(1-q) is stiff: use a stiff method such as 'LSODA'"
+            ) from exc
+        if sol.status < 0:
+            raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.6g}: {sol.message}")
+        t1 = float(sol.t[-1])
+        y1 = np.asarray(sol.y[:, -1], dtype=float)
+        step_peak = max(step_peak, _segment_peak_u(sol, t, t1, loop))
+        if s.record_dt is not None:
+            sample_chunks.append(_sample_segment(sol, t, t1, y, y1, s.record_dt, loop))
+        fired = [i for i, te in enumerate(sol.t_events) if te.size]
+        spurious = fired == [0] and y1[0] - 2.0 * (y1[1] - s.gamma) < -1e-9
+        t, y = t1, y1
+        if spurious:
+            # The guard crossed zero (θ2 reached γ, swing leg behind): not a strike.
+            # Step past the root without events so it is not found again, then go on.
+            nudge = solve_ivp(loop.rhs, (t, min(t + 1e-7, t_stop)), y, method=s.method,
+                              rtol=s.rtol, atol=s.atol)
+            t, y = float(nudge.t[-1]), np.asarray(nudge.y[:, -1], dtype=float)
+            continue
+        if not fired:
+            status = "ok" if s.t_final is not None and t >= s.t_final else "timeout"
+            return t, y, step_peak, status, False
+        if 1 in fired:
+            return t, y, step_peak, "singular", False
+        if 2 in fired:
+            return t, y, step_peak, "fell", False
+        return t, y, step_peak, "ok", True
+
+
+def _step_record(index: int, t_start: float, t_end: float, y: FloatArray, int_h: float,
+                 int_u: float, peak_u: float, params: WalkerParams) -> StepRecord:
+    """The record of a step that ended in a strike at the pre-impact state ``y``."""
+    th_m, dth_m = y[0:2].copy(), y[2:4].copy()
+    length = step_length(th_m, params)
+    return StepRecord(
+        index=index,
+        t_start=t_start,
+        t_end=t_end,
+        duration=t_end - t_start,
+        length=length,
+        speed=length / (t_end - t_start),
+        int_abs_h=int_h,
+        int_abs_u=int_u,
         peak_abs_u=peak_u,
-        final_state=(float(y[0]), float(y[1]), float(y[2]), float(y[3])),
-        final_controller_state=tuple(float(v) for v in y[4 : 4 + n]),
-        samples=samples,
+        theta_minus=(float(th_m[0]), float(th_m[1])),
+        dtheta_minus=(float(dth_m[0]), float(dth_m[1])),
     )
+
+
+def _after_strike(y: FloatArray, n: int, controller: WalkerController,
+                  constraint: VirtualConstraint, params: WalkerParams) -> FloatArray:
+    """The state after the impact: :func:`.dynamics.impact_map`, the controller's
+    ``impact_reset``, the quadrature states reset."""
+    th_m, dth_m = y[0:2].copy(), y[2:4].copy()
+    h_minus = constraint.h(th_m)
+    th_p, dth_p = impact_map(th_m, dth_m, params)
+    h_plus = constraint.h(th_p)
+    xc_p = controller.impact_reset(y[4 : 4 + n], h_minus, h_plus, constraint.dh(th_p, dth_p))
+    return np.concatenate([th_p, dth_p, xc_p, [0.0, 0.0]])
+
+
+_SAMPLE_NAMES = ("t", "theta1", "theta2", "dtheta1", "dtheta2", "h", "dh", "v", "u")
+
+
+def _samples(chunks: list[FloatArray]) -> dict[str, FloatArray]:
+    """The recorded segments as :attr:`WalkerRun.samples`."""
+    arr = np.vstack(chunks) if chunks else np.zeros((0, 9))
+    return {name: arr[:, i].copy() for i, name in enumerate(_SAMPLE_NAMES)}
 
 
 @dataclass(frozen=True)
