@@ -12,8 +12,8 @@ Between heel strikes the closed loop is the ODE (see :mod:`.dynamics` and
 
 integrated by :func:`scipy.integrate.solve_ivp` (DOP853 by default, rtol = atol =
 1e-10) with a right-hand side in scalar ``math`` arithmetic (the 2×2 inverse of
-``D`` written out), which is several times faster than a numpy right-hand side
-for a system this small.  The strike is a terminal event on the gated switching function
+``D`` written out): for a system this small numpy's per-call overhead would
+dominate every evaluation.  The strike is a terminal event on the gated switching function
 ``max(θ1 − 2(θ2 − γ), γ − θ2)`` crossing + → −.  It is continuous, positive
 while ``θ2 < γ`` (so the trailing foot passing under the ground early in the
 step, and the post-impact state, where ``θ1⁺ − 2(θ2⁺ − γ) = 0`` exactly, are
