@@ -130,7 +130,18 @@ def _words(kind: int) -> str:
 def alert_text(alert: Alert) -> str:
     """The alert's text, from its fields: what changed and how much; the shift test's numbers;
     that the localisation named the kind; the localisation's candidates, where its window lies
-    and its notes.  An update starts ``update:``."""
+    and its notes.  An update starts ``update:``.
+
+    Parameters
+    ----------
+    alert
+        The alert.
+
+    Returns
+    -------
+    str
+        One line, parts separated by ``"; "``.
+    """
     a = alert
     head = f"{a.network}: " if a.network else ""
     if a.level == LEVEL_OK:

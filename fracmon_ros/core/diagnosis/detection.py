@@ -94,7 +94,30 @@ def classify_damage(order_shift: float, magnitude_shift_db: float,
     formation — on the 1000-vehicle ladder a weaker first spring *lowers* the order — so the
     identifier uses the signatures of its network model when it has one.
 
-    ``KIND_UNKNOWN`` when a shift is NaN or within its dead band.
+    Parameters
+    ----------
+    order_shift
+        Signed order shift against the baseline (:meth:`DamageDetector.assess`).
+    magnitude_shift_db
+        Mean change of ``|G|`` over the band (dB).
+    order_deadband, magnitude_deadband_db
+        Shifts within ± these name no kind.
+    signatures
+        Predicted shifts of the monitored network (:func:`model_signatures`); None: the sign
+        table.
+
+    Returns
+    -------
+    int
+        The kind code (:mod:`.kinds`); ``KIND_UNKNOWN`` when a shift is NaN or within its dead
+        band.
+
+    Notes
+    -----
+    Signatures are compared in the scaled distance
+    ``hypot((Δq − Δq_s)/ORDER_SCALE, (ΔdB − ΔdB_s)/MAGNITUDE_SCALE_DB)``; the sign table comes
+    from fitting ``tree_compliance`` of the coverage tree (Leyden 2018, ch. 4) for the first
+    spring and damper at ×0.1 and ×10.
     """
     if not (math.isfinite(order_shift) and math.isfinite(magnitude_shift_db)):
         return KIND_UNKNOWN
@@ -117,8 +140,23 @@ def classify_damage(order_shift: float, magnitude_shift_db: float,
 def severity_of(dominant_shift: float, mean_shift: float, magnitude_shift: float) -> float:
     """Severity 0 … 1: ``min(1, max(|Δq_dom|, |Δq_mean|)/0.5 + |ΔdB|/12)``.
 
+    Parameters
+    ----------
+    dominant_shift, mean_shift
+        Shifts of the dominant and the share-weighted mean order (NaN counts as 0).
+    magnitude_shift
+        Shift of ``|G|`` (dB; NaN counts as 0).
+
+    Returns
+    -------
+    float
+        The severity in [0, 1].
+
+    Notes
+    -----
     Scaled so that one grid step of the dominant order (1/6) with ~4 dB (the first tree spring at
-    10 %) is ≈ 0.7, and a shift of 1/2 in order or 12 dB in magnitude alone is 1.
+    10 %) is ≈ 0.7, and a shift of 1/2 in order or 12 dB in magnitude alone is 1 (a project
+    convention; alerts from 0.5 on are ERROR, :func:`~.pipeline.make_alert`).
     """
     dq = max(abs(dominant_shift) if math.isfinite(dominant_shift) else 0.0,
              abs(mean_shift) if math.isfinite(mean_shift) else 0.0)
@@ -342,6 +380,24 @@ def model_signatures(compliance, frequencies: np.ndarray, first_address: str,
     ``"1"`` on a ladder).  Each kind is represented by its first component at ×0.1 (losses) or
     ×10 (gains); the shifts are those :class:`DamageDetector` would measure (same fit, same
     order-shift rule).
+
+    Parameters
+    ----------
+    compliance
+        ``compliance(w, damage) -> G(jω)`` of the network model.
+    frequencies
+        The lines the monitor measures on (rad/s).
+    first_address
+        Address of the first spring/damper.
+    fit
+        The fit (default :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`).
+    **fit_options
+        Its options (the monitor's order grid).
+
+    Returns
+    -------
+    list of Signature
+        One per kind, in the order of :data:`SIGNATURE_CHANGES`.
     """
     from fracmon_ros.core.identification.fit import fit_fractional_model
 

@@ -219,7 +219,30 @@ class BroadbandWindows:
 
 def window_source(plan: Multisine | SteppedSine | LogChirp | None, settings: WindowSettings,
                   sample_period: float | None = None, base: int = 0) -> WindowSource:
-    """The source for ``plan`` (None: no plan, H1 of whatever arrives at ``sample_period``)."""
+    """The window source for a plan.
+
+    Parameters
+    ----------
+    plan
+        The excitation plan; None: no plan, H1 of whatever arrives.
+    settings
+        How the windows are measured.
+    sample_period
+        The blocks' sample period (s); needed without a plan.
+    base
+        Sample index where the transient begins.
+
+    Returns
+    -------
+    WindowSource
+        :class:`MultisineWindows`, :class:`SweepWindows` or :class:`BroadbandWindows`.
+
+    Raises
+    ------
+    ConfigurationError
+        No plan and no valid sample period, a plan of no known kind, or settings the source
+        refuses.
+    """
     if plan is None:
         if sample_period is None or not (math.isfinite(sample_period) and sample_period > 0):
             raise ConfigurationError("no-plan mode needs the sample period of the blocks")
@@ -232,8 +255,21 @@ def window_source(plan: Multisine | SteppedSine | LogChirp | None, settings: Win
 
 
 def plan_lines(plan: Multisine | SteppedSine | LogChirp, settings: WindowSettings) -> np.ndarray:
-    """The lines (rad/s) every window of ``plan`` reports: a multisine's or stepped sine's own,
-    a chirp's band centres."""
+    """The lines every window of a plan reports.
+
+    Parameters
+    ----------
+    plan
+        The excitation plan.
+    settings
+        The window settings (a chirp's bands per decade).
+
+    Returns
+    -------
+    numpy.ndarray
+        The lines (rad/s): a multisine's or stepped sine's own, a chirp's band centres
+        (:func:`~fracmon_ros.core.measurement.frf.chirp_band_centres`).
+    """
     if isinstance(plan, LogChirp):
         return chirp_band_centres(plan, settings.chirp_bands_per_decade)
     return np.asarray(plan.frequencies, dtype=float)

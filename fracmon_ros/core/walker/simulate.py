@@ -170,7 +170,28 @@ def make_closed_loop(
     params: WalkerParams = DEFAULT_PARAMS,
     constraint: VirtualConstraint = DEFAULT_CONSTRAINT,
 ) -> ClosedLoop:
-    """Build the scalar-arithmetic closed-loop right-hand side (module docstring)."""
+    """Build the scalar-arithmetic closed-loop right-hand side (module docstring).
+
+    Parameters
+    ----------
+    controller
+        PD or PD^q (its gains and, for PD^q, the state-space realisation ``A, B, C, D``).
+    params
+        Walker parameters.
+    constraint
+        The virtual constraint ``h = θ1 − z(θ2)``.
+
+    Returns
+    -------
+    ClosedLoop
+        ``rhs(t, y)``, ``outputs(y)``, the number of controller states and ``L_g L_f h`` at
+        θ = 0.
+
+    Notes
+    -----
+    ``θ̈ = D⁻¹(B u − C θ̇ − G)`` with ``u = (v − L_f²h)/L_g L_f h`` and
+    ``v = −(K_D y + K_P h)`` (``y = ḣ`` for PD, ``C x + D h`` for PD^q); dissertation ch. 6.
+    """
     l, lc, m, J, g = params.l, params.lc, params.m, params.J, params.g  # noqa: E741
     a = l - lc
     d11 = J + m * a * a
@@ -630,6 +651,27 @@ def poincare_map(
     Applies the impact map at the given pre-impact state (``θ1⁻ = 2(θ2⁻ − γ)``),
     integrates one step and returns the next pre-impact section state and the
     step record.  Stateless controllers only (PD).
+
+    Parameters
+    ----------
+    section_state
+        ``(θ2⁻, θ̇1⁻, θ̇2⁻)``.
+    controller, params, constraint
+        As for :func:`simulate_walker`.
+    **sim_kwargs
+        Further :func:`simulate_walker` options.
+
+    Returns
+    -------
+    numpy.ndarray, StepRecord
+        The next section state and the step.
+
+    Raises
+    ------
+    ConfigurationError
+        A controller with states, or an invalid section state.
+    RuntimeError
+        No strike from this state.
     """
     controller = PDController() if controller is None else controller
     if controller.n_states:
@@ -672,6 +714,31 @@ def find_periodic_gait(
     undisturbed); :func:`scipy.optimize.root` (``hybr``) then solves
     ``P(x) − x = 0``.  The Jacobian eigenvalues (Floquet multipliers) are from
     central differences with step ``fd_step``.
+
+    Parameters
+    ----------
+    controller, params, constraint
+        As for :func:`simulate_walker` (PD only: :func:`poincare_map`).
+    guess
+        Initial ``(θ2⁻, θ̇1⁻, θ̇2⁻)``; None: from the warm-up run.
+    warmup_state, warmup_steps
+        Start and length of the warm-up run.
+    xtol
+        Tolerance of :func:`scipy.optimize.root`.
+    fd_step
+        Step of the central differences of the Jacobian.
+
+    Returns
+    -------
+    GaitFixedPoint
+        The fixed point, its step, residual and Floquet multipliers.
+
+    Raises
+    ------
+    ConfigurationError
+        An invalid guess.
+    RuntimeError
+        The warm-up took no step, or the solve did not converge.
     """
     controller = PDController() if controller is None else controller
     if guess is None:
