@@ -79,13 +79,16 @@ $(STAMP_PKG): $(STAMP_MSGS) $(PKG_INPUTS)
 
 # A fresh ROS domain per run (1..101, never the default 0) and localhost-only discovery,
 # so parallel runs on one machine never see each other. pytest exit code 5 ("no tests
-# collected") fails the target like any other non-zero code.
+# collected") fails the target like any other non-zero code. Two pytest-xdist workers (each
+# on a domain of its own, test/conftest.py), a test module to a worker (its module fixtures
+# run once): most graph tests wait on real time, so two of them share 2 cores well.
+TEST_WORKERS ?= 2
 test: venv
 	@domain=$$(( $$$$ % 101 + 1 )); \
 	export ROS_DOMAIN_ID=$$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; \
 	echo "ROS_DOMAIN_ID=$$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"; \
 	rc=0; \
-	$(VPY) -m pytest -q test $(PYTEST_ARGS) || rc=$$?; \
+	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope test $(PYTEST_ARGS) || rc=$$?; \
 	$(VENV)/bin/ruff check . || rc=$$((rc == 0 ? 1 : rc)); \
 	exit $$rc
 

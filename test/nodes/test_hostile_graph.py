@@ -110,10 +110,14 @@ def test_identifier_follows_the_named_source(spawn, observer, quick_overrides) -
 
 @pytest.fixture
 def small_disk(tmp_path: Path):
-    """A 1 MiB tmpfs (needs root; skipped with the reason otherwise), unmounted afterwards."""
+    """A 4 MiB tmpfs (needs root; skipped with the reason otherwise), unmounted afterwards.
+
+    Not smaller: rosbags closes a chunk by itself at 1 MiB, and on a loaded machine the
+    recorder's 0.1 s flush can come late enough for that; a disk that cannot hold one such
+    chunk would leave nothing on it to check."""
     mount = tmp_path / "disk"
     mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)],
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)],
                           capture_output=True, text=True)
     if done.returncode != 0:
         pytest.skip(f"cannot mount a small tmpfs ({done.stderr.strip()}; needs root)")
@@ -130,7 +134,7 @@ def test_recorder_on_a_full_disk(spawn, observer, small_disk: Path) -> None:
     from fracmon_ros.bagio.loss import block_header
 
     bag = small_disk / "bag"
-    topic, samples = "/full/t0", 1024  # 8 KiB blocks: the disk is full within a second
+    topic, samples = "/full/t0", 1024  # 8 KiB blocks: the disk is full within two seconds
     obs = observer("/full")
     recorder = spawn([RECORDER, "--ros-args", "-r", "__ns:=/full", "-p", f"output:={bag}", "-p",
                       f"topics:=[{topic}]", "-p", "flush_period:=0.1", "-p",
