@@ -3,7 +3,9 @@
 Every second one ``DiagnosticArray`` per node of ``--formations N`` formations ``/s1 … /sN``
 (nodes identifier, network_sim, sweep_excitation; all OK, the identifier with ``order`` and
 ``baseline_order`` 0.5), except: ``/s2``'s identifier is ERROR, ``/s3``'s network_sim WARN,
-and formations listed in ``--silent-after`` (``NAME=SECONDS``) stop reporting after that long.
+and the formations listed in ``--silent`` stop reporting once the process gets SIGUSR1 (sent by
+the test when it has seen them: a time of their own would race a monitor that starts slowly on a
+loaded machine).
 Each second also one array of garbage (a nameless status, a level 9, a name without a colon)
 and, once, the previous second's array of ``/s1``'s identifier again (overtaken, duplicated).
 Prints ``{"ready": true}`` once publishing; stops on SIGINT/SIGTERM.
@@ -13,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
+import signal
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -42,25 +44,24 @@ def _status(formation: str, node: str) -> DiagnosticStatus:
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--formations", type=int, default=40)
-    parser.add_argument("--silent-after", nargs="*", default=[])
+    parser.add_argument("--silent", nargs="*", default=[])
     args = parser.parse_args()
-    silent = {k: float(v) for k, v in (item.split("=") for item in args.silent_after)}
+    silenced: set[str] = set()
+    signal.signal(signal.SIGUSR1, lambda *_: silenced.update(args.silent))
     rclpy.init()
     node = rclpy.create_node("fleet_statuses")
     pub = node.create_publisher(DiagnosticArray, "/diagnostics", 1000)
     garbage = [DiagnosticStatus(level=b"\x00", name="", message="nameless"),
                DiagnosticStatus(level=b"\x09", name="/s1/identifier: x", message="level 9"),
                DiagnosticStatus(level=b"\x00", name="/s1/identifier", message="no colon")]
-    start = time.monotonic()
     overtaken = None
     ready = False
     try:
         while rclpy.ok():
             stamp = node.get_clock().now().to_msg()
-            elapsed = time.monotonic() - start
             for i in range(1, args.formations + 1):
                 name = f"s{i}"
-                if elapsed > silent.get(name, float("inf")):
+                if name in silenced:
                     continue
                 for n in NODES:
                     pub.publish(_array(stamp, [_status(name, n)]))

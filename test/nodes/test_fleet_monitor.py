@@ -5,6 +5,7 @@ stopped → /f1 STALE; the bag timeline of the committed bag is a PNG."""
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -100,19 +101,20 @@ def test_many_formations_garbage_and_silence(spawn):
     rest OK in name order; garbage and an overtaken array change nothing but the monitor's own
     count; two formations that stop reporting go STALE, second only to the ERROR."""
     source = spawn([sys.executable, str(HELPERS / "fleet_statuses.py"), "--formations", "40",
-                    "--silent-after", "s7=6", "s31=6"], name="fleet_statuses")
+                    "--silent", "s7", "s31"], name="fleet_statuses")
     source.wait_for("ready", timeout=30)
     monitor = spawn(_node("fleet_monitor", "-p", f"stale_after:={STALE_AFTER}",
                           "-p", "publish_period:=0.5"), name="fleet_monitor")
     viewer = spawn([*FRACMON, "fleet", "--json"], name="fracmon fleet")
     procs = [source, monitor]
     live = _wait_summary(viewer, lambda fs: len(fs) == 40 and _get(fs, "s40", "nodes") == "3",
-                         30, "all 40 formations", procs)
+                         60, "all 40 formations", procs)
     order = [(f["formation"], f["level"]) for f in live["formations"]]
     assert order[:2] == [("s2", "ERROR"), ("s3", "WARN")]
     assert order[2:] == [(f"s{i}", "OK") for i in range(1, 41) if i not in (2, 3)]
     assert live["fleet"]["message"] == "40 formations: 1 ERROR, 1 WARN, 38 OK"
     assert live["formations"][0]["message"] == "identifier: damage"
+    source.popen.send_signal(signal.SIGUSR1)  # s7 and s31 fall silent
     stale = _wait_summary(viewer, lambda fs: _get(fs, "s31", "level") == "STALE", 30,
                           "the silent formations STALE", procs)
     order = [(f["formation"], f["level"]) for f in stale["formations"]]
