@@ -3,8 +3,10 @@
 ``garbage_source.py --namespace /bad [--rtf 100] [--periods 6]`` publishes, in its namespace,
 the excitation plan of ``config/demo.yaml`` (7-layer tree, 25 lines, inverse-gain amplitudes;
 transient-local, plan id 42) and ``response`` SampleBlocks of 500 samples simulated from the
-healthy tree, in sample time at ``rtf`` times wall time, once something subscribes to
-``response``.  Mixed in after the first good blocks (see :data:`FAULTS`): NaN and inf samples,
+healthy tree, in sample time at ``rtf`` times wall time, while something subscribes to
+``response`` (the mix pauses while nothing does: an identifier restarted on a loaded machine
+resumes mid-stream instead of finding the stream over).  Mixed in after the first good blocks
+(see :data:`FAULTS`): NaN and inf samples,
 mismatched force/displacement lengths, sample periods 0, −dt and 2·dt, a duplicate, a block
 starting in the past, and one good block left out (a gap).  Prints JSON lines
 ``{"ready": true}``, ``{"faults": {...}}`` and ``{"done": BLOCKS}``, then stays alive (keeping
@@ -111,8 +113,12 @@ def main() -> int:
     wall0 = time.monotonic()
     seq = 0
     for k in range(blocks):
-        while not stop["now"] and time.monotonic() - wall0 < k * BLOCK * DT / args.rtf:
+        while not stop["now"] and (time.monotonic() - wall0 < k * BLOCK * DT / args.rtf
+                                   or pub.get_subscription_count() == 0):
+            waited = time.monotonic()
             rclpy.spin_once(node, timeout_sec=0.002)
+            if pub.get_subscription_count() == 0:  # paused: the pace resumes where it stopped
+                wall0 += time.monotonic() - waited
         if stop["now"]:
             break
         if k == gap_at:
