@@ -77,7 +77,12 @@ def gl_weights(q: float, n: int) -> npt.NDArray[np.float64]:
 
     Returns
     -------
-    ndarray of shape ``(n,)``.
+    ndarray of shape ``(n,)``
+
+    Raises
+    ------
+    ConfigurationError
+        ``q`` not a finite real, or ``n`` not an integer ``>= 0``.
     """
     qf = _check_order(q)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
@@ -101,12 +106,35 @@ def causal_convolve(
     method: GLMethod = "fft",
     axis: int = -1,
 ) -> npt.NDArray[np.float64]:
-    """Causal (truncated) convolution ``y_n = Σ_{j=0..n} h_j f_{n−j}`` for ``n < len(f)``.
+    """Causal (truncated) convolution of ``f`` with ``h``.
 
-    ``h`` is 1-D; ``f`` may be N-D and is convolved along ``axis``.  ``h`` must
-    have at least ``f.shape[axis]`` entries (extra entries are ignored).
-    ``method="fft"`` uses :func:`scipy.signal.fftconvolve` (``O(N log N)``),
-    ``method="direct"`` uses :func:`numpy.convolve` (term-by-term, ``O(N²)``).
+    Parameters
+    ----------
+    h
+        Kernel, 1-D, with at least ``f.shape[axis]`` entries (extra entries are ignored).
+    f
+        Signal; may be N-D and is convolved along ``axis``.
+    method
+        ``"fft"``: :func:`scipy.signal.fftconvolve` (``O(N log N)``); ``"direct"``:
+        :func:`numpy.convolve` term by term (``O(N²)``).
+    axis
+        Time axis of ``f``.
+
+    Returns
+    -------
+    ndarray
+        ``y`` with the shape of ``f``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``method``.
+    InputDataError
+        ``h`` not 1-D, ``f`` a scalar, or ``h`` shorter than ``f`` along ``axis``.
+
+    Notes
+    -----
+    ``y_n = Σ_{j=0..n} h_j f_{n−j}`` for ``n < len(f)``.
     """
     _check_method(method)
     h_arr = np.asarray(h, dtype=np.float64)
@@ -170,7 +198,14 @@ def gl_derivative(
 
     Returns
     -------
-    ndarray with the shape of ``f``.
+    ndarray with the shape of ``f``
+
+    Raises
+    ------
+    ConfigurationError
+        ``q`` not a finite real, an unknown ``method``, or ``dt`` not finite and positive.
+    InputDataError
+        ``f`` a scalar or non-finite, or ``axis`` out of range.
     """
     qf = _check_order(q)
     _check_method(method)

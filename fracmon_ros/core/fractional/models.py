@@ -93,7 +93,15 @@ _HEAD: int = 16
 
 
 class RootAccelerationInput(NamedTuple):
-    """The root-acceleration test input of Leyden ch. 3 sampled at given times."""
+    """The root-acceleration test input of Leyden ch. 3 sampled at given times.
+
+    Attributes
+    ----------
+    acceleration
+        ``ẍ_11(t)``: 1 on [0, 1), −1 on [1, 2), 0 otherwise.
+    displacement
+        ``x_11(t)``: the double integral of the acceleration from rest at t = 0.
+    """
 
     acceleration: npt.NDArray[np.float64]
     """ẍ_11(t): 1 on [0, 1), −1 on [1, 2), 0 otherwise."""
@@ -189,11 +197,32 @@ def solve_lower_toeplitz(
 ) -> npt.NDArray[np.float64]:
     """Solve ``T x = r`` for the lower-triangular Toeplitz ``T_{nm} = a_{n−m}``.
 
-    Equivalently ``Σ_{j=0..n} a_j x_{n−j} = r_n`` for every ``n``, entries of
-    ``a`` beyond ``len(a)`` being zero.  ``method="direct"`` is forward
-    substitution, ``x_n = (r_n − Σ_{j=1..n} a_j x_{n−j}) / a_0`` (``O(N²)``);
-    ``method="fft"`` is the divide-and-conquer solve described in the module
-    docstring (``O(N log² N)``).
+    Parameters
+    ----------
+    a
+        The coefficients ``a_0, a_1, …`` (1-D, ``a_0 ≠ 0``); entries beyond ``len(a)`` are zero.
+    r
+        The right-hand side (1-D, finite).
+    method
+        ``"direct"``: forward substitution (``O(N²)``); ``"fft"``: the divide-and-conquer solve
+        described in the module docstring (``O(N log² N)``).
+
+    Returns
+    -------
+    ndarray
+        ``x``, of the length of ``r``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``method``.
+    InputDataError
+        ``r`` or ``a`` not 1-D or non-finite, ``a`` empty, or ``a_0 = 0`` (``T`` singular).
+
+    Notes
+    -----
+    Equivalently ``Σ_{j=0..n} a_j x_{n−j} = r_n`` for every ``n``; forward substitution is
+    ``x_n = (r_n − Σ_{j=1..n} a_j x_{n−j}) / a_0``.
     """
     _check_method(method)
     a_arr = np.asarray(a, dtype=np.float64)
@@ -229,8 +258,29 @@ def solve_lower_toeplitz(
 def model_symbol(n: int, dt: float, q: float, gain: float, mass: float) -> npt.NDArray[np.float64]:
     """First ``n`` coefficients ``a_j`` of the discretised operator ``mass·D² + gain·D^q``.
 
-    ``a(z) = (mass/dt²)(1 − z)² + gain·dt^(−q)(1 − z)^q`` — backward second
-    difference plus Grünwald–Letnikov weights (eq. (3) of the module docstring).
+    Parameters
+    ----------
+    n
+        Number of coefficients.
+    dt
+        Sample interval, ``> 0``.
+    q, gain, mass
+        Order, coefficient of ``D^q`` and coefficient of ``D²``, all ``>= 0``.
+
+    Returns
+    -------
+    ndarray
+        ``a_0 … a_{n−1}``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``dt`` not positive, or ``q``, ``gain`` or ``mass`` negative or non-finite.
+
+    Notes
+    -----
+    ``a(z) = (mass/dt²)(1 − z)² + gain·dt^(−q)(1 − z)^q`` — backward second difference plus
+    Grünwald–Letnikov weights (eq. (3) of the module docstring).
     """
     dt = _check_positive(dt, "dt")
     q = _check_nonnegative(q, "q")
@@ -257,29 +307,43 @@ def solve_fractional_force_model(
 ) -> npt.NDArray[np.float64]:
     """Response ``x`` of ``mass·ẍ + gain·D^q x = f`` from rest (zero initial conditions).
 
-    Semi-implicit Grünwald–Letnikov stepping (Leyden dissertation eq. 3.5):
-    at every ``t_n = n·dt``
+    Parameters
+    ----------
+    f
+        Force samples ``f_0 … f_{N−1}`` at ``t_n = n·dt`` (1-D).
+    dt
+        Sample interval, ``> 0``.
+    q
+        Order of the fractional term, ``>= 0``.
+    gain
+        Coefficient of ``D^q x``, ``>= 0``.
+    mass
+        Coefficient of ``ẍ``, ``>= 0``; ``mass`` and ``gain`` cannot both be 0.
+    method
+        ``"fft"`` (``O(N log² N)``, default) or ``"direct"`` (``O(N²)`` stepping).
+
+    Returns
+    -------
+    ndarray
+        ``x_0 … x_{N−1}``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``method``, a parameter out of range, or ``mass = gain = 0``.
+    InputDataError
+        ``f`` not 1-D or non-finite.
+
+    Notes
+    -----
+    Semi-implicit Grünwald–Letnikov stepping (Leyden dissertation eq. 3.5): at every
+    ``t_n = n·dt``
 
         (mass/dt²)(x_n − 2x_{n−1} + x_{n−2}) + gain·dt^(−q) Σ_{j=0..n} w_j x_{n−j} = f_n,
 
-    ``w_j = (−1)^j C(q, j)``, solved for ``x_n``.  With ``mass = 0`` this is the GL
-    fractional integral ``x = D^(−q) f / gain``; with ``q = 1`` it is implicit
-    Euler for ``mass·ẍ + gain·ẋ = f``.  First order, ``O(dt)``.
-
-    Parameters
-    ----------
-    f:
-        Force samples ``f_0 … f_{N−1}`` at ``t_n = n·dt`` (1-D).
-    dt:
-        Sample interval, ``> 0``.
-    q:
-        Order of the fractional term, ``>= 0``.
-    gain:
-        Coefficient of ``D^q x``, ``>= 0``.
-    mass:
-        Coefficient of ``ẍ``, ``>= 0``; ``mass`` and ``gain`` cannot both be 0.
-    method:
-        ``"fft"`` (``O(N log N)``, default) or ``"direct"`` (``O(N²)`` stepping).
+    ``w_j = (−1)^j C(q, j)``, solved for ``x_n``.  With ``mass = 0`` this is the GL fractional
+    integral ``x = D^(−q) f / gain``; with ``q = 1`` it is implicit Euler for
+    ``mass·ẍ + gain·ẋ = f``.  First order, ``O(dt)``.
     """
     _check_method(method)
     f_arr = _check_signal(f, "f")
@@ -303,28 +367,40 @@ def solve_fractional_model(
 ) -> npt.NDArray[np.float64]:
     """Response ``x`` of ``mass·ẍ + gain·D^q x = gain·D^q u`` from rest.
 
-    This is Leyden's chapter-3 tree model (dissertation eq. 3.5): ``u = x_11`` is
-    the root motion, ``x`` the last-layer mass's motion, ``gain = √(k b)`` for the
-    healthy half-order tree (``q = 1/2``) or the magnitude factor ``M`` for the
-    damaged orders 2/3, 1/3.  The right-hand side is the GL derivative
-    ``r_n = gain·dt^(−q) Σ_j w_j u_{n−j}`` and the response then follows from
-    :func:`solve_fractional_force_model` with ``f = r``.  ``mass = 0`` gives
-    ``x = u`` exactly (returned as a copy).
-
     Parameters
     ----------
-    u:
+    u
         Input motion samples ``u_0 … u_{N−1}`` at ``t_n = n·dt`` (1-D).
-    dt:
+    dt
         Sample interval, ``> 0``.
-    q:
+    q
         Order, ``>= 0``.
-    gain:
+    gain
         Coefficient ``√(k b)`` or ``M``, ``> 0``.
-    mass:
+    mass
         Last-layer mass, ``>= 0``.
-    method:
-        ``"fft"`` (``O(N log N)``, default) or ``"direct"`` (``O(N²)`` stepping).
+    method
+        ``"fft"`` (``O(N log² N)``, default) or ``"direct"`` (``O(N²)`` stepping).
+
+    Returns
+    -------
+    ndarray
+        ``x_0 … x_{N−1}``; ``mass = 0`` gives ``x = u`` exactly (a copy).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``method`` or a parameter out of range.
+    InputDataError
+        ``u`` not 1-D or non-finite.
+
+    Notes
+    -----
+    This is Leyden's chapter-3 tree model (dissertation eq. 3.5): ``u = x_11`` is the root
+    motion, ``x`` the last-layer mass's motion, ``gain = √(k b)`` for the healthy half-order
+    tree (``q = 1/2``) or the magnitude factor ``M`` for the damaged orders 2/3, 1/3.  The
+    right-hand side is the GL derivative ``r_n = gain·dt^(−q) Σ_j w_j u_{n−j}`` and the response
+    then follows from :func:`solve_fractional_force_model` with ``f = r``.
     """
     _check_method(method)
     u_arr = _check_signal(u, "u")
@@ -346,8 +422,25 @@ def solve_fractional_model(
 def half_order_tree_model_gain(k: float, b: float) -> float:
     """Gain ``√(k b)`` of the infinite massless spring/damper tree, ``G_∞ = (k b s)^(−1/2)``.
 
-    Leyden dissertation ch. 3: the tree's admittance is ``√(k b) s^½``, so the
-    half-order model reads ``m ẍ + √(k b) D^½ x = √(k b) D^½ x_11``.
+    Parameters
+    ----------
+    k, b
+        Spring and damping constants, ``> 0``.
+
+    Returns
+    -------
+    float
+        ``√(k b)``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``k`` or ``b`` not finite and positive.
+
+    Notes
+    -----
+    Leyden dissertation ch. 3: the tree's admittance is ``√(k b) s^½``, so the half-order model
+    reads ``m ẍ + √(k b) D^½ x = √(k b) D^½ x_11``.
     """
     k = _check_positive(k, "k (spring constant)")
     b = _check_positive(b, "b (damping constant)")
@@ -357,8 +450,25 @@ def half_order_tree_model_gain(k: float, b: float) -> float:
 def root_acceleration_test_input(t: npt.ArrayLike) -> RootAccelerationInput:
     """Root-acceleration test input of Leyden ch. 3 and its double integral.
 
-    Acceleration ``ẍ_11 = 1`` on ``[0, 1)``, ``−1`` on ``[1, 2)``, ``0`` otherwise.
-    Integrating twice from rest at ``t = 0``:
+    Parameters
+    ----------
+    t
+        Sample times (s), finite; any shape.
+
+    Returns
+    -------
+    RootAccelerationInput
+        Acceleration and displacement at ``t``.
+
+    Raises
+    ------
+    InputDataError
+        Non-finite times.
+
+    Notes
+    -----
+    Acceleration ``ẍ_11 = 1`` on ``[0, 1)``, ``−1`` on ``[1, 2)``, ``0`` otherwise.  Integrating
+    twice from rest at ``t = 0``::
 
         x_11(t) = 0                         (t < 0)
                 = t²/2                      (0 ≤ t < 1)
@@ -385,7 +495,20 @@ def root_acceleration_test_input(t: npt.ArrayLike) -> RootAccelerationInput:
 def root_acceleration_test_velocity(t: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Velocity ``ẋ_11`` of the root-acceleration test input.
 
-    ``ẋ_11 = t`` on ``[0, 1)``, ``2 − t`` on ``[1, 2)``, ``0`` otherwise.
+    Parameters
+    ----------
+    t
+        Sample times (s), finite; any shape.
+
+    Returns
+    -------
+    ndarray
+        ``ẋ_11 = t`` on ``[0, 1)``, ``2 − t`` on ``[1, 2)``, ``0`` otherwise.
+
+    Raises
+    ------
+    InputDataError
+        Non-finite times.
     """
     t_arr = np.asarray(t, dtype=np.float64)
     if not np.all(np.isfinite(t_arr)):

@@ -97,6 +97,14 @@ def pade_fractional_power(
     (num, den):
         Coefficients highest power first, ``den`` monic (``den[0] == 1``).
         ``pade_fractional_power(0.95, 1, 1.0)`` is ``([39, 1], [1, 39])``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``q`` not a finite non-integer real, ``order`` not an integer ``>= 1``, or ``s0`` not
+        finite and positive.
+    NumericalError
+        The approximant is degenerate (a numerator or denominator of lower degree).
     """
     qf, n, s0f = _check_args(q, order, s0)
     # Taylor coefficients s0^q C(q, j), j = 0 … 2n, by C(q, j) = C(q, j−1)(q − j + 1)/j.
@@ -128,11 +136,29 @@ def pade_state_space(
 ]:
     """State-space realisation ``(A, B, C, D)`` of the Padé approximant of ``s^q``.
 
+    Parameters
+    ----------
+    q, order, s0
+        As in :func:`pade_fractional_power`.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` of shapes ``(n, n)``, ``(n, 1)``, ``(1, n)``, ``(1, 1)``, controllable
+        canonical form from :func:`scipy.signal.tf2ss`.
+
+    Raises
+    ------
+    ConfigurationError
+        As :func:`pade_fractional_power`.
+    NumericalError
+        A degenerate approximant.
+
+    Notes
+    -----
     ``ξ̇ = A ξ + B e``, ``y = C ξ + D e`` with ``Y(s)/E(s) = N(s)/D(s)`` from
-    :func:`pade_fractional_power`: ``y ≈ D^q e`` for signals whose content lies
-    near ``s0``.  Controllable canonical form from :func:`scipy.signal.tf2ss`;
-    shapes ``(n, n)``, ``(n, 1)``, ``(1, n)``, ``(1, 1)``.  With ``ξ(0) = 0`` the
-    output starts at ``D·e(0)``; the realisation is biproper (``D ≠ 0``).
+    :func:`pade_fractional_power`: ``y ≈ D^q e`` for signals whose content lies near ``s0``.
+    With ``ξ(0) = 0`` the output starts at ``D·e(0)``; the realisation is biproper (``D ≠ 0``).
     """
     num, den = pade_fractional_power(q, order, s0)
     a, b, c, d = tf2ss(num, den)
@@ -157,6 +183,18 @@ def pade_frequency_response(
         As in :func:`pade_fractional_power`.
     w:
         Angular frequencies ω (rad/s), finite reals; any shape.
+
+    Returns
+    -------
+    ndarray of complex
+        ``R_n(jω)`` with the shape of ``w``.
+
+    Raises
+    ------
+    InputDataError
+        Non-finite frequencies.
+    ConfigurationError, NumericalError
+        As :func:`pade_fractional_power`.
     """
     w_arr = np.asarray(w, dtype=np.float64)
     if not np.all(np.isfinite(w_arr)):
