@@ -19,7 +19,18 @@ __all__ = ["series", "element_admittance", "check_network_constants", "per_node"
 
 
 def series(y1: np.ndarray | complex, y2: np.ndarray | complex) -> np.ndarray:
-    """Admittance of ``y1`` and ``y2`` in series, eq. (1), exact for 0 and ∞ entries."""
+    """Admittance of ``y1`` and ``y2`` in series, eq. (1), exact for 0 and ∞ entries.
+
+    Parameters
+    ----------
+    y1, y2
+        Admittances (broadcast against each other); 0 is a removed element, ∞ a rigid one.
+
+    Returns
+    -------
+    ndarray of complex
+        ``y1 y2 / (y1 + y2)``; 0 where the sum is 0, the other admittance where one is ∞.
+    """
     y1, y2 = np.broadcast_arrays(np.asarray(y1, dtype=complex), np.asarray(y2, dtype=complex))
     out = np.empty(y1.shape, dtype=complex)
     inf1 = np.isinf(y1)
@@ -35,7 +46,27 @@ def series(y1: np.ndarray | complex, y2: np.ndarray | complex) -> np.ndarray:
 
 
 def element_admittance(element: str, constant: float, s: np.ndarray) -> np.ndarray:
-    """``k`` for a spring, ``c·s`` for a damper (∞ when the constant is ∞, i.e. rigid)."""
+    """Admittance of one element at ``s``: ``k`` for a spring, ``c·s`` for a damper.
+
+    Parameters
+    ----------
+    element
+        ``"spring"`` or ``"damper"``.
+    constant
+        ``k`` (N/m) or ``c`` (N·s/m); ∞ is a rigid element.
+    s
+        Laplace variable (e.g. ``jω``).
+
+    Returns
+    -------
+    ndarray of complex
+        The admittance, shaped like ``s`` (∞ everywhere when the constant is ∞).
+
+    Raises
+    ------
+    ConfigurationError
+        ``element`` is neither ``"spring"`` nor ``"damper"``.
+    """
     s = np.asarray(s, dtype=complex)
     if np.isinf(constant):
         return np.full(s.shape, np.inf, dtype=complex)
@@ -47,7 +78,27 @@ def element_admittance(element: str, constant: float, s: np.ndarray) -> np.ndarr
 
 
 def per_node(values: float | np.ndarray, count: int, what: str) -> np.ndarray:
-    """One value per node from a scalar or a sequence of ``count`` values, checked ≥ 0."""
+    """One value per node from a scalar or a sequence of ``count`` values, checked ≥ 0.
+
+    Parameters
+    ----------
+    values
+        One number for every node, or ``count`` numbers.
+    count
+        Number of nodes.
+    what
+        Name of the quantity, for the error message.
+
+    Returns
+    -------
+    ndarray
+        ``count`` values.
+
+    Raises
+    ------
+    ConfigurationError
+        Neither one nor ``count`` values, or a value negative or non-finite.
+    """
     arr = np.asarray(values, dtype=float)
     arr = np.full(count, float(arr)) if arr.ndim == 0 else arr
     if arr.shape != (count,):
@@ -58,7 +109,22 @@ def per_node(values: float | np.ndarray, count: int, what: str) -> np.ndarray:
 
 
 def check_network_constants(size_label: str, size: int, k: float, b: float) -> None:
-    """Validate a builder's size (whole, ≥ 1) and nominal constants (finite, > 0)."""
+    """Validate a builder's size (whole, ≥ 1) and nominal constants (finite, > 0).
+
+    Parameters
+    ----------
+    size_label
+        Name of the size, for the error message (``layers``, ``vehicles``).
+    size
+        The size.
+    k, b
+        Nominal spring and damper constants.
+
+    Raises
+    ------
+    ConfigurationError
+        The size is not a whole number ≥ 1, or ``k`` or ``b`` is not finite and positive.
+    """
     if int(size) != size or size < 1:
         raise ConfigurationError(f"{size_label} = {size} must be a whole number ≥ 1")
     for label, value in (("k", k), ("b", b)):

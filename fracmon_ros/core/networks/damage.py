@@ -25,7 +25,17 @@ _ELEMENTS = ("spring", "damper")
 
 @dataclass(frozen=True)
 class Damage:
-    """One damaged component: ``element`` (spring/damper), its ``address`` and the ``factor``."""
+    """One damaged component.
+
+    Attributes
+    ----------
+    element
+        ``"spring"`` or ``"damper"``.
+    address
+        Tree ``(layer, index)`` or ladder ``(pair,)``.
+    factor
+        Factor on the nominal constant (0 removes, ∞ makes rigid).
+    """
 
     element: str
     address: tuple[int, ...]
@@ -41,7 +51,23 @@ class Damage:
 
 
 def parse_damage(spec: str) -> Damage:
-    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string (ConfigurationError naming the fault)."""
+    """Parse one ``ELEMENT:ADDR[:ADDR]=FACTOR`` string.
+
+    Parameters
+    ----------
+    spec
+        The damage, e.g. ``spring:1:1=0.1`` (tree) or ``damper:25=5`` (ladder).
+
+    Returns
+    -------
+    Damage
+
+    Raises
+    ------
+    ConfigurationError
+        Naming the fault: brackets, no ``=``, an unknown element, a missing or non-integer
+        address, or a factor that is not a number ≥ 0.
+    """
     text = spec.strip()
     if "[" in text or "]" in text:
         raise ConfigurationError(
@@ -77,7 +103,23 @@ def parse_damage(spec: str) -> Damage:
 
 
 def parse_damages(specs: Iterable[str | Damage] | str | None) -> list[Damage]:
-    """Parse several damages (a list, or one comma-separated string); repeats multiply."""
+    """Parse several damages (a list, or one comma-separated string); repeats multiply.
+
+    Parameters
+    ----------
+    specs
+        Damage strings or :class:`Damage` records, one comma-separated string, or None (none).
+
+    Returns
+    -------
+    list of Damage
+        One per component (:func:`merge_damages`).
+
+    Raises
+    ------
+    ConfigurationError
+        A string :func:`parse_damage` refuses.
+    """
     if specs is None:
         return []
     if isinstance(specs, str):
@@ -86,7 +128,18 @@ def parse_damages(specs: Iterable[str | Damage] | str | None) -> list[Damage]:
 
 
 def merge_damages(damages: Iterable[Damage]) -> list[Damage]:
-    """Combine damages on the same component by multiplying their factors (order kept)."""
+    """Combine damages on the same component by multiplying their factors (order kept).
+
+    Parameters
+    ----------
+    damages
+        The damages.
+
+    Returns
+    -------
+    list of Damage
+        One per component, in order of first appearance.
+    """
     merged: dict[tuple[str, tuple[int, ...]], float] = {}
     for d in damages:
         key = (d.element, d.address)
@@ -95,5 +148,16 @@ def merge_damages(damages: Iterable[Damage]) -> list[Damage]:
 
 
 def damage_map(damages: Iterable[Damage]) -> Mapping[tuple[str, tuple[int, ...]], float]:
-    """Damages as a mapping ``(element, address) → factor``."""
+    """Damages as a mapping ``(element, address) → factor``.
+
+    Parameters
+    ----------
+    damages
+        The damages (repeats multiply, :func:`merge_damages`).
+
+    Returns
+    -------
+    Mapping
+        ``(element, address) → factor``.
+    """
     return {(d.element, d.address): d.factor for d in merge_damages(damages)}

@@ -34,7 +34,24 @@ __all__ = ["LadderSpec", "ladder_network", "ladder_compliance", "ladder_complian
 
 @dataclass(frozen=True)
 class LadderSpec:
-    """A ladder of ``vehicles``; nominal ``k`` (N/m), ``b`` (N·s/m); ``masses`` one or per car."""
+    """A ladder of vehicles.
+
+    Attributes
+    ----------
+    vehicles
+        Number of vehicles ``N``, ≥ 1.
+    k, b
+        Nominal spring (N/m) and damper (N·s/m) constants, > 0.
+    masses
+        Vehicle masses (kg), one for all or one per vehicle.
+    damage
+        Damaged components (``spring:P=FACTOR``, ``damper:P=FACTOR``; strings are parsed).
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: a size, constant, mass or damage address out of range.
+    """
 
     vehicles: int
     k: float = 100.0
@@ -60,11 +77,38 @@ class LadderSpec:
         return per_node(self.masses, self.vehicles, "masses")
 
     def with_damage(self, damage: Iterable[str | Damage]) -> LadderSpec:
-        """The same ladder with ``damage`` (replacing any damage it had)."""
+        """The same ladder with ``damage`` (replacing any damage it had).
+
+        Parameters
+        ----------
+        damage
+            Damage strings or records.
+
+        Returns
+        -------
+        LadderSpec
+
+        Raises
+        ------
+        ConfigurationError
+            A damage that does not parse or names no component of the ladder.
+        """
         return LadderSpec(self.vehicles, self.k, self.b, self.masses, tuple(parse_damages(damage)))
 
     def factor(self, element: str, p: int) -> float:
-        """Damage factor of spring or damper ``p`` (1 when healthy)."""
+        """Damage factor of spring or damper ``p`` (1 when healthy).
+
+        Parameters
+        ----------
+        element
+            ``"spring"`` or ``"damper"``.
+        p
+            The pair.
+
+        Returns
+        -------
+        float
+        """
         for d in self.damage:
             if d.element == element and d.address == (p,):
                 return d.factor
@@ -72,7 +116,22 @@ class LadderSpec:
 
 
 def ladder_network(spec: LadderSpec) -> Network:
-    """The ladder as a general :class:`Network` (N nodes, 2N − 1 branches)."""
+    """The ladder as a general :class:`Network` (N nodes, 2N − 1 branches).
+
+    Parameters
+    ----------
+    spec
+        The ladder.
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    ConfigurationError
+        A rigid (factor ∞) component, which has no finite network matrix.
+    """
     branches: list[Branch] = []
     for p in range(1, spec.vehicles + 1):
         if p < spec.vehicles:
@@ -117,7 +176,25 @@ def _mobius_power(a: np.ndarray, k: np.ndarray, power: int) -> np.ndarray:
 
 
 def ladder_compliance(spec: LadderSpec, w: np.ndarray | float) -> np.ndarray:
-    """Exact ``G(jω)`` at vehicle 1: recursion (1) with healthy runs done by Möbius powers."""
+    """Exact ``G(jω)`` at vehicle 1: recursion (1) with healthy runs done by Möbius powers.
+
+    Parameters
+    ----------
+    spec
+        The ladder.
+    w
+        Angular frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray of complex
+        ``G(jω)`` (m/N), shaped like ``w``.
+
+    Notes
+    -----
+    Recursion (1) of the module docstring (Leyden 2018, ch. 4); a run of ``L`` identical
+    vehicles is the matrix ``[[a+k, a k], [1, k]]`` to the power ``L`` by repeated squaring.
+    """
     w_arr = np.atleast_1d(np.asarray(w, dtype=float))
     s = 1j * w_arr
     m = spec.vehicle_masses
@@ -150,7 +227,20 @@ def ladder_compliance(spec: LadderSpec, w: np.ndarray | float) -> np.ndarray:
 
 
 def ladder_compliance_recursive(spec: LadderSpec, w: np.ndarray | float) -> np.ndarray:
-    """Reference: recursion (1) one vehicle at a time, O(N) per frequency."""
+    """Reference: recursion (1) one vehicle at a time, O(N) per frequency.
+
+    Parameters
+    ----------
+    spec
+        The ladder.
+    w
+        Angular frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray of complex
+        ``G(jω)`` (m/N), shaped like ``w``.
+    """
     w_arr = np.atleast_1d(np.asarray(w, dtype=float))
     s = 1j * w_arr
     m = spec.vehicle_masses

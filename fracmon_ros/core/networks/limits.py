@@ -34,7 +34,27 @@ __all__ = ["ladder_limit_admittance", "ladder_input_admittance_limit", "tree_lim
 
 def ladder_limit_admittance(s: np.ndarray, y1: np.ndarray | complex, y2: np.ndarray | complex,
                             mass: float = 0.0) -> np.ndarray:
-    """Eq. (5.1), principal square root (the passive branch: ``Re Y_eq ≥ 0`` for ``s = jω``)."""
+    """The large ladder's operator ``Y_eq``, eq. (5.1) (Leyden 2018, ch. 5).
+
+    Parameters
+    ----------
+    s
+        Laplace variable (e.g. ``jω``).
+    y1, y2
+        Branch admittances: ``Y1`` between neighbours and ``Y2`` to the reference.
+    mass
+        Node mass ``m`` (kg).
+
+    Returns
+    -------
+    ndarray of complex
+        ``Y_eq`` at ``s``.
+
+    Notes
+    -----
+    ``Y_eq = ½ (a + 2Y1 + ((a + 2Y1)² − 4 Y1²)^½)``, ``a = m s² + Y2``, with the sign of the
+    root that makes ``Y_eq`` the passive branch (``Re Y_eq ≥ 0`` for ``s = jω``).
+    """
     s = np.asarray(s, dtype=complex)
     a = mass * s**2 + y2
     t = a + 2 * y1
@@ -46,7 +66,22 @@ def ladder_limit_admittance(s: np.ndarray, y1: np.ndarray | complex, y2: np.ndar
 
 def ladder_input_admittance_limit(s: np.ndarray, y1: np.ndarray | complex,
                                   y2: np.ndarray | complex, mass: float = 0.0) -> np.ndarray:
-    """Input admittance of a semi-infinite ladder of this package's layout: ``Y_eq − Y1``."""
+    """Input admittance of a semi-infinite ladder of this package's layout: ``Y_eq − Y1``.
+
+    Parameters
+    ----------
+    s
+        Laplace variable (e.g. ``jω``).
+    y1, y2
+        Branch admittances: ``Y1`` between neighbours and ``Y2`` to the reference.
+    mass
+        Node mass ``m`` (kg).
+
+    Returns
+    -------
+    ndarray of complex
+        ``Y_eq − Y1``, the fixed point of ``Y = a + Y1 Y/(Y1 + Y)`` (module docstring).
+    """
     return ladder_limit_admittance(s, y1, y2, mass) - y1
 
 
@@ -54,8 +89,25 @@ def tree_limit_admittance(s: np.ndarray, y1: np.ndarray | complex, y2: np.ndarra
                           mass: float = 0.0) -> np.ndarray:
     """The infinite tree's input admittance: ``(Y1 Y2)^½`` without mass, root of (5.2) with.
 
-    With mass, among the cubic's roots we choose the one closest to the admittance of a deep
-    finite tree, computed by iterating the fixed-point map 200 times from ``(Y1 Y2)^½``.
+    Parameters
+    ----------
+    s
+        Laplace variable (e.g. ``jω``).
+    y1, y2
+        Upper and lower branch admittances.
+    mass
+        Node mass ``m`` (kg).
+
+    Returns
+    -------
+    ndarray of complex
+        ``Y_eq`` at ``s`` (at least 1-D).
+
+    Notes
+    -----
+    With mass, among the roots of the cubic (5.2) (Leyden 2018, ch. 5) we choose the one
+    closest to the admittance of a deep finite tree, computed by iterating the fixed-point map
+    ``Y = m s² + Y1 Y/(Y1 + Y) + Y2 Y/(Y2 + Y)`` 200 times from ``(Y1 Y2)^½``.
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
     y1 = np.broadcast_to(np.asarray(y1, dtype=complex), s.shape)
@@ -92,9 +144,22 @@ def _widest_run(mask: np.ndarray) -> tuple[int, int]:
 
 def half_order_band(phase_deg: np.ndarray, log_w: np.ndarray,
                     tolerance_deg: float = 2.5) -> tuple[float, float]:
-    """Edges (log10 rad/s) of the widest band where the phase stays within ``±tolerance`` of −45°.
+    """Edges of the widest band where the phase stays within ``±tolerance`` of −45°.
 
-    Edges are interpolated linearly between grid points where the phase crosses −45° ± tol.
+    Parameters
+    ----------
+    phase_deg
+        Phase of the compliance (degrees) on the grid ``log_w``.
+    log_w
+        log10 of the angular frequencies (rad/s), increasing.
+    tolerance_deg
+        Half-width of the accepted phase band (degrees).
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)`` edges (log10 rad/s), interpolated linearly between the grid points where
+        the phase crosses −45° ± tolerance; NaN, NaN when no point is inside.
     """
     inside = np.abs(phase_deg + 45.0) <= tolerance_deg
     i0, i1 = _widest_run(inside)
@@ -117,8 +182,34 @@ def half_order_band_widths(max_layers: int = 100, k: float = 2.0, b: float = 1.0
                            points_per_decade: int = 200) -> dict[str, np.ndarray]:
     """Width in decades of the half-order band of trees with 1 … ``max_layers`` layers.
 
-    One sweep of the recursion ``G_n = f(G_{n−1})`` (eq. 3.1 of :mod:`.tree`) gives every tree
-    size at once.  Returns ``layers``, ``low``, ``high`` (band edges, log10 rad/s) and ``width``.
+    Parameters
+    ----------
+    max_layers
+        The largest tree, ≥ 1.
+    k, b
+        Nominal spring and damper constants.
+    tolerance_deg
+        Phase band, as in :func:`half_order_band`.
+    decades
+        The frequency range (log10 rad/s); None: centred on ``log10(k/b)``, wide enough for
+        ``max_layers``.
+    points_per_decade
+        Grid density.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``layers``, ``low``, ``high`` (band edges, log10 rad/s) and ``width`` (decades).
+
+    Raises
+    ------
+    ConfigurationError
+        ``max_layers < 1``.
+
+    Notes
+    -----
+    One sweep of the recursion ``G_n = f(G_{n−1})`` (eq. 3.1 of :mod:`.tree`, Leyden 2018,
+    ch. 3) gives every tree size at once.
     """
     if max_layers < 1:
         raise ConfigurationError(f"max_layers = {max_layers} must be ≥ 1")
@@ -138,7 +229,22 @@ def half_order_band_widths(max_layers: int = 100, k: float = 2.0, b: float = 1.0
 
 def tree_compliances_up_to(max_layers: int, k: float, b: float,
                            w: np.ndarray) -> Iterator[np.ndarray]:
-    """Yield ``G_n(jω)`` of the massless healthy tree for n = 1 … max_layers (eq. 3.1)."""
+    """``G_n(jω)`` of the massless healthy tree for n = 1 … max_layers (eq. 3.1).
+
+    Parameters
+    ----------
+    max_layers
+        The largest tree.
+    k, b
+        Nominal spring and damper constants.
+    w
+        Angular frequencies (rad/s).
+
+    Yields
+    ------
+    ndarray of complex
+        ``G_1``, ``G_2``, … ``G_max_layers`` at ``w``.
+    """
     s = 1j * np.asarray(w, dtype=float)
     g = 1.0 / (k + b * s)
     yield g

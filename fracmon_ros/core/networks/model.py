@@ -38,8 +38,13 @@ NETWORK_KINDS: tuple[str, ...] = ("tree", "ladder")
 class NetworkModel:
     """A tree or ladder formation.
 
-    ``damage`` arguments replace the spec's own damage (``()`` is the healthy network); None
-    keeps the spec's damage.
+    ``damage`` arguments of the methods replace the spec's own damage (``()`` is the healthy
+    network); None keeps the spec's damage.
+
+    Attributes
+    ----------
+    spec
+        The formation's :class:`~.tree.TreeSpec` or :class:`~.ladder.LadderSpec`.
     """
 
     spec: TreeSpec | LadderSpec
@@ -73,19 +78,64 @@ class NetworkModel:
         return self.spec if damage is None else self.spec.with_damage(list(damage))
 
     def network(self, damage: Sequence[str] | None = None) -> Network:
-        """The spring/damper network."""
+        """The spring/damper network.
+
+        Parameters
+        ----------
+        damage
+            Damage strings replacing the spec's damage; None: the spec's.
+
+        Returns
+        -------
+        Network
+
+        Raises
+        ------
+        ConfigurationError
+            A damage the network refuses.
+        """
         spec = self._spec(damage)
         return tree_network(spec) if isinstance(spec, TreeSpec) else ladder_network(spec)
 
     def compliance(self, w: np.ndarray, damage: Sequence[str] | None = None) -> np.ndarray:
-        """Exact compliance ``G(jω)`` at ``w`` (rad/s)."""
+        """Exact compliance ``G(jω)`` at ``w`` (rad/s).
+
+        Parameters
+        ----------
+        w
+            Angular frequencies (rad/s).
+        damage
+            Damage strings replacing the spec's damage; None: the spec's.
+
+        Returns
+        -------
+        ndarray of complex
+            ``G(jω)`` (m/N), :func:`~.tree.tree_compliance` (Leyden 2018, eq. 3.1) or
+            :func:`~.ladder.ladder_compliance` (ch. 4).
+
+        Raises
+        ------
+        ConfigurationError
+            A damage the network refuses.
+        """
         spec = self._spec(damage)
         if isinstance(spec, TreeSpec):
             return tree_compliance(spec, w)
         return ladder_compliance(spec, w)
 
     def check_damage(self, damage: Sequence[str]) -> str | None:
-        """Why ``damage`` is not valid for this network, or None."""
+        """Why ``damage`` is not valid for this network, or None.
+
+        Parameters
+        ----------
+        damage
+            Damage strings.
+
+        Returns
+        -------
+        str or None
+            The ConfigurationError's message, or None when the damage is valid.
+        """
         try:
             self.spec.with_damage(parse_damages(list(damage)))
         except ConfigurationError as exc:
@@ -93,8 +143,19 @@ class NetworkModel:
         return None
 
     def candidates(self, pairs: int = 50) -> list[str]:
-        """Every tree component (spring and damper of every node, layer by layer, top to
-        bottom), or the ladder's springs and dampers of pairs 1 … ``pairs``, in damage syntax."""
+        """The damage candidates, in damage syntax without factor.
+
+        Parameters
+        ----------
+        pairs
+            Ladder only: the pairs 1 … ``pairs`` (at most the ladder's length).
+
+        Returns
+        -------
+        list of str
+            Every tree component (spring and damper of every node, layer by layer, top to
+            bottom), or the ladder's springs and dampers of pairs 1 … ``pairs``.
+        """
         spec = self.spec
         out: list[str] = []
         if isinstance(spec, TreeSpec):
@@ -109,16 +170,36 @@ class NetworkModel:
         return out
 
     def critical(self) -> set[str]:
-        """The components whose damage moves the order: the tree's critical path
-        (:func:`~fracmon_ros.core.networks.tree.critical_components`); on the ladder every
-        component lies on the force path."""
+        """The components whose damage moves the order.
+
+        Returns
+        -------
+        set of str
+            The tree's critical path (:func:`~fracmon_ros.core.networks.tree.critical_components`);
+            on the ladder every component, as every one lies on the force path.
+        """
         if isinstance(self.spec, TreeSpec):
             return set(critical_components(self.spec.layers))
         return set(self.candidates(self.spec.vehicles))
 
 
 def network_model(spec: TreeSpec | LadderSpec) -> NetworkModel:
-    """The model of ``spec``; ConfigurationError for anything but a TreeSpec or LadderSpec."""
+    """The model of ``spec``.
+
+    Parameters
+    ----------
+    spec
+        A tree or ladder specification.
+
+    Returns
+    -------
+    NetworkModel
+
+    Raises
+    ------
+    ConfigurationError
+        ``spec`` is neither a TreeSpec nor a LadderSpec.
+    """
     if not isinstance(spec, TreeSpec | LadderSpec):
         raise ConfigurationError(f"need a TreeSpec or LadderSpec, got {type(spec).__name__}")
     return NetworkModel(spec)
@@ -127,8 +208,33 @@ def network_model(spec: TreeSpec | LadderSpec) -> NetworkModel:
 def parse_network(kind: str, layers: int, vehicles: int, k: float, b: float,
                   masses: float | Sequence[float] = 0.0,
                   damage: Sequence[str] = ()) -> NetworkModel:
-    """The network the parameters describe: ``kind`` ``"tree"`` (``layers``) or ``"ladder"``
-    (``vehicles``), nominal ``k`` (N/m), ``b`` (N·s/m), node ``masses`` (kg) and ``damage``."""
+    """The network the parameters describe.
+
+    Parameters
+    ----------
+    kind
+        ``"tree"`` or ``"ladder"``.
+    layers
+        Tree layers (used for a tree).
+    vehicles
+        Ladder vehicles (used for a ladder).
+    k, b
+        Nominal spring (N/m) and damper (N·s/m) constants.
+    masses
+        Node masses (kg), one for all or one per node.
+    damage
+        Damage strings.
+
+    Returns
+    -------
+    NetworkModel
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``kind``, a damage string :func:`~.damage.parse_damage` refuses, or a
+        specification the spec refuses.
+    """
     if kind == "tree":
         return NetworkModel(TreeSpec(int(layers), float(k), float(b), masses,
                                      tuple(parse_damages(list(damage)))))

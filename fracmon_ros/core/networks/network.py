@@ -36,11 +36,27 @@ _KINDS = ("spring", "damper", "spring_damper", "admittance")
 
 @dataclass(frozen=True)
 class Branch:
-    """One two-terminal element between node ``a`` and node ``b`` (``b`` may be :data:`GROUND`).
+    """One two-terminal element between node ``a`` and node ``b``.
 
-    ``kind`` is ``"spring"`` (uses ``k``), ``"damper"`` (uses ``c``), ``"spring_damper"`` (both, in
-    parallel) or ``"admittance"`` (uses ``admittance(s)``, a vectorised function of complex ``s``).
-    ``name`` is the component address in the builder's damage syntax (e.g. ``"spring:1:1"``).
+    Attributes
+    ----------
+    a, b
+        The nodes it joins (``b`` may be :data:`GROUND`).
+    kind
+        ``"spring"`` (uses ``k``), ``"damper"`` (uses ``c``), ``"spring_damper"`` (both, in
+        parallel) or ``"admittance"`` (uses ``admittance``).
+    k, c
+        Spring (N/m) and damper (N·s/m) constants, finite and ≥ 0.
+    admittance
+        ``Y(s)``, a vectorised function of complex ``s`` (kind ``"admittance"``).
+    name
+        The component address in the builder's damage syntax (e.g. ``"spring:1:1"``).
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: an unknown kind, a branch from a node to itself, a missing admittance
+        function, or a constant negative or non-finite.
     """
 
     a: int
@@ -68,7 +84,18 @@ class Branch:
                                          "non-negative")
 
     def value(self, s: np.ndarray) -> np.ndarray:
-        """Admittance ``Y(s)`` of this branch at the complex frequencies ``s``."""
+        """Admittance ``Y(s)`` of this branch at the complex frequencies ``s``.
+
+        Parameters
+        ----------
+        s
+            Complex frequencies.
+
+        Returns
+        -------
+        ndarray of complex
+            ``k + c s``, or ``admittance(s)``, shaped like ``s``.
+        """
         s = np.asarray(s, dtype=complex)
         if self.kind == "admittance":
             assert self.admittance is not None
@@ -78,9 +105,24 @@ class Branch:
 
 @dataclass
 class Network:
-    """A mechanical network: ``masses[i]`` (kg, may be 0) for each non-ground node, and branches.
+    """A mechanical network: a mass for each non-ground node, and branches.
 
-    The force is applied, and the displacement measured, at ``input_node``.
+    Attributes
+    ----------
+    masses
+        ``masses[i]`` (kg, may be 0) of each non-ground node.
+    branches
+        The branches.
+    input_node
+        The node where the force is applied and the displacement measured.
+    name
+        A label.
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: masses not a non-empty 1-D array of finite values ≥ 0, or an input
+        node or branch end outside the nodes.
     """
 
     masses: np.ndarray
@@ -109,7 +151,12 @@ class Network:
         return int(self.masses.size)
 
     def component_names(self) -> list[str]:
-        """Names of all branches, in order."""
+        """Names of all branches, in order.
+
+        Returns
+        -------
+        list of str
+        """
         return [br.name for br in self.branches]
 
     # --- matrices -----------------------------------------------------------------------------
@@ -125,16 +172,41 @@ class Network:
         return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
     def mass_matrix(self) -> sp.csr_matrix:
-        """Diagonal mass matrix ``M`` (kg)."""
+        """Diagonal mass matrix ``M`` (kg).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+        """
         return sp.diags(self.masses).tocsr()
 
     def stiffness_matrix(self) -> sp.csr_matrix:
-        """Grounded stiffness Laplacian ``K`` (N/m) of the spring parts of the branches."""
+        """Grounded stiffness Laplacian ``K`` (N/m) of the spring parts of the branches.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+
+        Raises
+        ------
+        ConfigurationError
+            A branch is a general admittance.
+        """
         self._require_lumped()
         return self._laplacian([br.k for br in self.branches])
 
     def damping_matrix(self) -> sp.csr_matrix:
-        """Grounded damping Laplacian ``C`` (N·s/m) of the damper parts of the branches."""
+        """Grounded damping Laplacian ``C`` (N·s/m) of the damper parts of the branches.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+
+        Raises
+        ------
+        ConfigurationError
+            A branch is a general admittance.
+        """
         self._require_lumped()
         return self._laplacian([br.c for br in self.branches])
 
@@ -146,7 +218,18 @@ class Network:
                 "stiffness matrices exist only for spring/damper networks")
 
     def admittance_matrix(self, s: complex) -> sp.csc_matrix:
-        """Nodal admittance matrix 𝒴(s) of eq. (1) at one complex frequency."""
+        """Nodal admittance matrix 𝒴(s) of eq. (1) at one complex frequency.
+
+        Parameters
+        ----------
+        s
+            The complex frequency.
+
+        Returns
+        -------
+        scipy.sparse.csc_matrix
+            ``M s² + Σ_branches Y_e(s) A_e``.
+        """
         n = self.n_nodes
         rows: list[int] = list(range(n))
         cols: list[int] = list(range(n))
@@ -159,7 +242,22 @@ class Network:
     def compliance(self, w: np.ndarray | float, method: str = "sparse") -> np.ndarray:
         """Compliance ``G(jω) = X/F`` (m/N) at the input node, by a nodal solve of eq. (1).
 
-        ``method`` is ``"sparse"`` (SuperLU factorisation per frequency) or ``"dense"``.
+        Parameters
+        ----------
+        w
+            Angular frequencies (rad/s).
+        method
+            ``"sparse"`` (SuperLU factorisation per frequency) or ``"dense"``.
+
+        Returns
+        -------
+        ndarray of complex
+            ``G(jω) = [𝒴(jω)⁻¹]_{ii}``, at least 1-D.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown ``method``.
         """
         w_arr = np.atleast_1d(np.asarray(w, dtype=float))
         out = np.empty(w_arr.shape, dtype=complex)
@@ -180,6 +278,26 @@ class Network:
 def rewire_ground(network: Network, node_mass: float, name: str = "") -> Network:
     """The network with every branch to :data:`GROUND` ending on one new node of ``node_mass``.
 
+    Parameters
+    ----------
+    network
+        The network.
+    node_mass
+        Mass of the new node (kg), finite and ≥ 0.
+    name
+        Name of the new network (default: the old name with ``+end``).
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    ConfigurationError
+        ``node_mass`` negative or non-finite.
+
+    Notes
+    -----
     For the tree this turns the last layer's ground into a single rigid end mass: the tree is
     then the two-terminal element between its input node and that mass.
     """

@@ -35,10 +35,24 @@ __all__ = ["TreeSpec", "tree_network", "tree_compliance", "tree_node_id", "criti
 
 @dataclass(frozen=True)
 class TreeSpec:
-    """A binary tree: ``layers``, nominal ``k`` (N/m) and ``b`` (N·s/m), node ``masses`` (kg).
+    """A binary tree of springs and dampers.
 
-    ``masses`` is one value for every node, or one per node layer (length ``layers``, layer 1 is
-    the input node).  ``damage`` lists damaged components (``spring:LAYER:INDEX=FACTOR`` …).
+    Attributes
+    ----------
+    layers
+        Number of node layers, ≥ 1.
+    k, b
+        Nominal spring (N/m) and damper (N·s/m) constants, > 0.
+    masses
+        Node masses (kg): one value for every node, or one per node layer (length ``layers``,
+        layer 1 is the input node).
+    damage
+        Damaged components (``spring:LAYER:INDEX=FACTOR`` …; strings are parsed).
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: a size, constant, mass or damage address out of range.
     """
 
     layers: int
@@ -60,11 +74,39 @@ class TreeSpec:
         return per_node(self.masses, self.layers, "masses (one per node layer)")
 
     def with_damage(self, damage: Iterable[str | Damage]) -> TreeSpec:
-        """The same tree with ``damage`` (replacing any damage it had)."""
+        """The same tree with ``damage`` (replacing any damage it had).
+
+        Parameters
+        ----------
+        damage
+            Damage strings or records.
+
+        Returns
+        -------
+        TreeSpec
+
+        Raises
+        ------
+        ConfigurationError
+            A damage that does not parse or names no component of the tree.
+        """
         return TreeSpec(self.layers, self.k, self.b, self.masses, tuple(parse_damages(damage)))
 
     def constant(self, element: str, layer: int, index: int) -> float:
-        """The (possibly damaged) constant of one component."""
+        """The (possibly damaged) constant of one component.
+
+        Parameters
+        ----------
+        element
+            ``"spring"`` or ``"damper"``.
+        layer, index
+            The node's address.
+
+        Returns
+        -------
+        float
+            The nominal ``k`` or ``b`` times the damage factor.
+        """
         nominal = self.k if element == "spring" else self.b
         for d in self.damage:
             if d.element == element and d.address == (layer, index):
@@ -84,19 +126,56 @@ def _check_tree_address(d: Damage, layers: int) -> None:
 
 
 def tree_node_id(layer: int, index: int) -> int:
-    """Heap index of node (layer, index): the input is 0, children of node p are 2p+1, 2p+2."""
+    """Heap index of node (layer, index): the input is 0, children of node p are 2p+1, 2p+2.
+
+    Parameters
+    ----------
+    layer, index
+        The node's address (1-based).
+
+    Returns
+    -------
+    int
+        ``2^(layer−1) − 1 + index − 1``.
+    """
     return 2 ** (layer - 1) - 1 + (index - 1)
 
 
 def critical_components(layers: int) -> list[str]:
-    """Upper-edge springs ``k_{i,1}`` and lower-edge dampers ``b_{i,2^(i−1)}`` (Leyden §3.4)."""
+    """Upper-edge springs ``k_{i,1}`` and lower-edge dampers ``b_{i,2^(i−1)}`` (Leyden §3.4).
+
+    Parameters
+    ----------
+    layers
+        Number of layers of the tree.
+
+    Returns
+    -------
+    list of str
+        The components in damage syntax, springs first.
+    """
     springs = [f"spring:{i}:1" for i in range(1, layers + 1)]
     dampers = [f"damper:{i}:{2 ** (i - 1)}" for i in range(1, layers + 1)]
     return springs + dampers
 
 
 def tree_network(spec: TreeSpec) -> Network:
-    """The tree as a general :class:`Network` (2^layers − 1 nodes, 2^(layers+1) − 2 branches)."""
+    """The tree as a general :class:`Network` (2^layers − 1 nodes, 2^(layers+1) − 2 branches).
+
+    Parameters
+    ----------
+    spec
+        The tree.
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    ConfigurationError
+        A rigid (factor ∞) component, which has no finite network matrix.
+    """
     masses = np.repeat(spec.layer_masses, [2 ** (i - 1) for i in range(1, spec.layers + 1)])
     branches: list[Branch] = []
     for layer in range(1, spec.layers + 1):
@@ -118,7 +197,26 @@ def tree_network(spec: TreeSpec) -> Network:
 
 
 def tree_compliance(spec: TreeSpec, w: np.ndarray | float) -> np.ndarray:
-    """Exact ``G(jω) = X/F`` at the input node by the recursion (3.1), O(layers) per damage."""
+    """Exact ``G(jω) = X/F`` at the input node by the recursion (3.1), O(layers) per damage.
+
+    Parameters
+    ----------
+    spec
+        The tree.
+    w
+        Angular frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray of complex
+        ``G(jω)`` (m/N), shaped like ``w``.
+
+    Notes
+    -----
+    Leyden 2018, ch. 3, eq. 3.1 (module docstring), with node admittance
+    ``Y_node = m s² + Σ_branches Y_series(Y_element, Y_child)``; the healthy subtrees of one
+    layer are computed once, only the nodes on the root path of a damage are recomputed.
+    """
     w_arr = np.atleast_1d(np.asarray(w, dtype=float))
     s = 1j * w_arr
     spring_y = element_admittance("spring", spec.k, s)
