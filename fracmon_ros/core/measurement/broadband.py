@@ -63,8 +63,15 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True, eq=False)
 class BroadbandEstimate:
-    """A Welch H1 estimate: the response (``periods`` = segments averaged) and, per line, the
-    force's auto-spectrum ``S_FF = Σ_k |F_k|² / K`` (force unit², the scale of eq. (1))."""
+    """A Welch H1 estimate and the force's auto-spectrum per line.
+
+    Attributes
+    ----------
+    frf
+        The response (``periods`` = segments averaged).
+    force_power
+        ``S_FF = Σ_k |F_k|² / K`` per line (force unit², the scale of eq. (1)).
+    """
 
     frf: FrequencyResponse
     force_power: FloatArray
@@ -87,10 +94,37 @@ def estimate_welch_frf(force: npt.ArrayLike, displacement: npt.ArrayLike, sample
                        hold: Hold = None) -> BroadbandEstimate:
     """H1 estimate of ``X/F`` from unplanned excitation by Welch averaging (module docstring).
 
-    ``segment_samples`` ``L`` sets the resolution ``Δω = 2π/(L Δt)``; ``overlap`` is the
-    fraction two consecutive segments share (0 ≤ overlap < 1; the error formula (3) assumes 0.5
-    or 0).  ``hold`` divides the sample-to-continuous hold out as :func:`.frf.hold_response`.
-    Lines are the DFT bins ``1 … L/2 − 1`` (no DC, no Nyquist).
+    Parameters
+    ----------
+    force, displacement
+        The samples (1-D, one length, finite).
+    sample_period
+        ``Δt`` (s), > 0.
+    segment_samples
+        Segment length ``L`` (≥ 8); sets the resolution ``Δω = 2π/(L Δt)``.
+    overlap
+        Fraction two consecutive segments share, ``0 ≤ overlap < 1`` (the error formula (3)
+        assumes 0.5 or 0).
+    hold
+        The sample-to-continuous hold divided out, as :func:`.frf.hold_response`.
+
+    Returns
+    -------
+    BroadbandEstimate
+        Lines are the DFT bins ``1 … L/2 − 1`` (no DC, no Nyquist).
+
+    Raises
+    ------
+    InputDataError
+        Signals not 1-D of one length, non-finite, or too short for 2 segments.
+    ConfigurationError
+        ``sample_period``, ``segment_samples`` or ``overlap`` out of range.
+
+    Notes
+    -----
+    Eqs. (1)–(3) of the module docstring: Welch (1967) segments, the H1 estimator and coherence of
+    Bendat & Piersol (2010, eqs. 9.12, 9.13) and its random error (eq. 9.52), with the number of
+    independent averages ``n_d = K / (1 + 2 ρ²)`` (Harris 1978).
     """
     f = np.asarray(force, dtype=float)
     x = np.asarray(displacement, dtype=float)
@@ -143,9 +177,15 @@ def estimate_welch_frf(force: npt.ArrayLike, displacement: npt.ArrayLike, sample
 class LineSelection:
     """The lines of a broadband estimate that are fit to, and why the others are not.
 
-    ``mask`` (per line of the estimate): kept; ``low``/``high``: band of the kept lines (rad/s,
-    NaN when none); ``failed_coherence``, ``failed_level``, ``outside_band``, ``thinned``: how many
-    lines each rule removed (in that order of application)."""
+    Attributes
+    ----------
+    mask
+        Per line of the estimate: kept.
+    low, high
+        Band of the kept lines (rad/s, NaN when none).
+    failed_coherence, failed_level, outside_band, thinned
+        How many lines each rule removed (in that order of application).
+    """
 
     mask: npt.NDArray[np.bool_]
     low: float
@@ -164,12 +204,35 @@ class LineSelection:
 def select_lines(estimate: BroadbandEstimate, min_coherence: float = 0.9, max_drop_db: float = 20.0,
                  band: tuple[float, float] | None = None,
                  lines_per_decade: int | None = 10) -> LineSelection:
-    """Lines fit to: coherence and excitation-level thresholds, band, log thinning (module
-    docstring).
+    """Lines fit to: coherence and excitation-level thresholds, band, log thinning.
 
-    ``band`` ``(low, high)`` in rad/s; ``low`` 0 or ``high`` ∞ leaves that side open.
-    Thinning keeps, of the lines that pass, the one nearest (in log ω) to each of
-    ``lines_per_decade`` log-spaced targets per decade; ``None`` keeps all."""
+    Parameters
+    ----------
+    estimate
+        The Welch estimate.
+    min_coherence
+        Lowest coherence ``γ²`` kept, in [0, 1].
+    max_drop_db
+        How far (dB, ≥ 0) a line's ``S_FF`` may lie below the median of the coherent lines.
+    band
+        ``(low, high)`` in rad/s; ``low`` 0 or ``high`` ∞ leaves that side open; None: all.
+    lines_per_decade
+        Thinning keeps, of the lines that pass, the one nearest (in log ω) to each of this many
+        log-spaced targets per decade; None keeps all.
+
+    Returns
+    -------
+    LineSelection
+
+    Raises
+    ------
+    ConfigurationError
+        A threshold out of range, a band not ``0 ≤ low < high``, or ``lines_per_decade < 1``.
+
+    Notes
+    -----
+    The rules and their reasons are in the module docstring ("Which lines are fit").
+    """
     if not 0.0 <= min_coherence <= 1.0:
         raise ConfigurationError(f"min_coherence must be in [0, 1], got {min_coherence!r}")
     if not max_drop_db >= 0:
@@ -211,8 +274,17 @@ def select_lines(estimate: BroadbandEstimate, min_coherence: float = 0.9, max_dr
 
 @dataclass(frozen=True, eq=False)
 class BroadbandWindow:
-    """One window of a stream: samples ``[start_index, end_index)``, its estimate and the lines
-    kept; ``response`` is the estimate restricted to them (what is fitted)."""
+    """One window of a stream, its estimate and the lines kept.
+
+    Attributes
+    ----------
+    start_index, end_index
+        The window's samples ``[start_index, end_index)``.
+    estimate
+        Its Welch estimate.
+    selection
+        The lines kept.
+    """
 
     start_index: int
     end_index: int
@@ -221,15 +293,40 @@ class BroadbandWindow:
 
     @property
     def response(self) -> FrequencyResponse:
+        """The estimate restricted to the kept lines (what is fitted)."""
         return self.estimate.frf.at_lines(self.selection.mask)
 
 
 class StreamingWelchFRF:
-    """Broadband FRF of a block stream: a Welch H1 estimate of every window of ``window``
-    samples ending on a multiple of ``hop`` (sample indices, so a replay gives the same windows:
-    :class:`~.sliding.SlidingWindows`), with its line selection (:func:`select_lines` keyword
-    arguments in ``selection``).  A block that does not continue the previous one (a gap or an
-    overlap) restarts the accumulation at that block: no window spans a gap.
+    """Broadband FRF of a block stream: a Welch H1 estimate of every window.
+
+    The windows are ``window`` samples long and end on a multiple of ``hop`` (sample indices, so a
+    replay gives the same windows: :class:`~.sliding.SlidingWindows`).  A block that does not
+    continue the previous one (a gap or an overlap) restarts the accumulation at that block: no
+    window spans a gap.
+
+    Parameters
+    ----------
+    sample_period
+        ``Δt`` (s).
+    window
+        Window length (samples).
+    segment
+        Welch segment length (samples), ``8 ≤ segment ≤ window``.
+    hop
+        Spacing of the window ends (samples), ≥ 1.
+    overlap
+        Overlap of the segments (:func:`estimate_welch_frf`).
+    hold
+        The hold divided out (:func:`estimate_welch_frf`).
+    **selection
+        :func:`select_lines` keyword arguments.
+
+    Raises
+    ------
+    ConfigurationError
+        Sizes that are not integers or out of range, a window of fewer than 2 segments, or
+        settings :func:`estimate_welch_frf` or :func:`select_lines` refuses.
     """
 
     def __init__(self, sample_period: float, window: int, segment: int, hop: int,
@@ -266,7 +363,24 @@ class StreamingWelchFRF:
 
     def push(self, force: npt.ArrayLike, displacement: npt.ArrayLike,
              first_index: int) -> list[BroadbandWindow]:
-        """Add a block; the windows it completes, oldest first."""
+        """Add a block; the windows it completes, oldest first.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples.
+        first_index
+            Sample index of the block's first sample.
+
+        Returns
+        -------
+        list of BroadbandWindow
+
+        Raises
+        ------
+        InputDataError
+            Samples not 1-D of one length, or non-finite.
+        """
         out = []
         for start, f, x in self._windows.push(force, displacement, first_index):
             est = estimate_welch_frf(f, x, self.sample_period, self.segment, self.overlap,

@@ -133,7 +133,24 @@ def _sample_indices(start_index: Any, count: Any, modulus: int) -> IntArray:
 
 # --------------------------------------------------------------------------- multisine helpers
 def nearest_harmonics(targets: npt.ArrayLike, period: float) -> IntArray:
-    """Harmonic numbers ``h = round(ω · period / 2π)`` nearest the target frequencies (rad/s)."""
+    """Harmonic numbers ``h = round(ω · period / 2π)`` nearest the target frequencies.
+
+    Parameters
+    ----------
+    targets
+        Frequencies (rad/s).
+    period
+        The period ``T`` (s), > 0.
+
+    Returns
+    -------
+    ndarray of int
+
+    Raises
+    ------
+    ConfigurationError
+        Targets not a finite vector, or ``period`` not positive.
+    """
     w = _float_vector(targets, "targets")
     return np.rint(w * _positive_float(period, "period") / _TWO_PI).astype(np.int64)
 
@@ -159,15 +176,33 @@ def shortest_distinct_period(
 ) -> float:
     """Shortest period whose nearest harmonics of ``2π/period`` are distinct and ≥ 1.
 
+    Parameters
+    ----------
+    targets
+        Line frequencies (rad/s), strictly increasing.
+    sample_period
+        ``dt`` (s); None: the infimum over all real periods.
+    min_period
+        Search only periods ≥ this (s).
+
+    Returns
+    -------
+    float
+        Without ``sample_period`` the infimum ``T*`` of the admissible periods (a breakpoint; every
+        period slightly above it qualifies); with it, the shortest whole number of samples
+        ``N·dt`` that qualifies.  For the 25 targets ``10^−0.8 … 10^1.6`` rad/s this is ≈ 89.4 s.
+
+    Raises
+    ------
+    ConfigurationError
+        Targets not positive and strictly increasing, or a period not positive.
+
+    Notes
+    -----
     ``h_i(T) = round(ω_i T / 2π)`` is piecewise constant in ``T`` and changes only at the
     breakpoints ``T = 2π (m + ½)/ω_i``, so the periods that work form a union of intervals between
     breakpoints; the search walks the breakpoints in order up to ``2π / min Δω`` (beyond which
     targets are at least one harmonic apart and always distinct) and tests each interval.
-
-    Without ``sample_period`` the result is the infimum ``T*`` of the admissible periods (a
-    breakpoint; every period slightly above it qualifies).  With ``sample_period`` it is the
-    shortest whole number of samples ``N·dt`` that qualifies.  ``min_period`` restricts the search
-    to periods ≥ ``min_period``.  For the 25 targets ``10^−0.8 … 10^1.6`` rad/s this is ≈ 89.4 s.
     """
     w = _check_targets(targets)
     dt = None if sample_period is None else _positive_float(sample_period, "sample_period")
@@ -209,8 +244,28 @@ def shortest_distinct_period(
 def schroeder_phases(harmonics: npt.ArrayLike, amplitudes: npt.ArrayLike) -> FloatArray:
     """Schroeder (1970) phases on the harmonic grid, wrapped to [−π, π).
 
-    ``φ_h = −2π Σ_{l<h} (h − l) p_l`` with ``p_l = a_l²/Σ a²``; for consecutive harmonics
-    ``1 … K`` with equal amplitudes this is ``φ_k = −π k(k−1)/K``.
+    Parameters
+    ----------
+    harmonics
+        Harmonic numbers of the lines (1-D).
+    amplitudes
+        Their amplitudes (same length).
+
+    Returns
+    -------
+    ndarray
+        ``φ_h`` per line (rad).
+
+    Raises
+    ------
+    InputDataError
+        Arrays not 1-D of one length.
+
+    Notes
+    -----
+    ``φ_h = −2π Σ_{l<h} (h − l) p_l`` with ``p_l = a_l²/Σ a²`` (Schroeder, IEEE Trans. Inf.
+    Theory 16, 1970, eq. 11); for consecutive harmonics ``1 … K`` with equal amplitudes this is
+    ``φ_k = −π k(k−1)/K``.
     """
     h = np.asarray(harmonics, dtype=np.int64)
     a = np.asarray(amplitudes, dtype=float)
@@ -225,7 +280,22 @@ def schroeder_phases(harmonics: npt.ArrayLike, amplitudes: npt.ArrayLike) -> Flo
 
 
 def crest_factor(x: npt.ArrayLike) -> float:
-    """Peak over RMS, ``max|x| / sqrt(mean x²)``."""
+    """Peak over RMS, ``max|x| / sqrt(mean x²)``.
+
+    Parameters
+    ----------
+    x
+        The signal.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputDataError
+        An all-zero signal.
+    """
     arr = np.asarray(x, dtype=float)
     rms = math.sqrt(float(np.mean(arr**2)))
     if rms == 0:
@@ -276,9 +346,29 @@ def _clip_refine(harmonics: IntArray, amplitudes: FloatArray, phases: FloatArray
 class Multisine:
     """A periodic multisine ``u(t) = Σ_k a_k sin(ω_k t + φ_k)`` on the harmonics ``h_k`` of 2π/T.
 
-    ``frequencies`` (rad/s) are exactly ``2π h_k / period``; ``period = samples_per_period ·
-    sample_period`` (s).  Amplitudes are in the force unit (N), phases in rad.  Build one with
-    :func:`design_multisine`; the constructor only checks consistency.
+    Build one with :func:`design_multisine`; the constructor only checks consistency.
+
+    Attributes
+    ----------
+    frequencies
+        The lines (rad/s), exactly ``2π h_k / period``.
+    harmonics
+        ``h_k``, ≥ 1, strictly increasing, below Nyquist.
+    amplitudes
+        ``a_k`` in the force unit (N), ≥ 0.
+    phases
+        ``φ_k`` (rad).
+    period
+        ``T = samples_per_period · sample_period`` (s).
+    sample_period
+        ``dt`` (s).
+    samples_per_period
+        ``N``, ≥ 3.
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: inconsistent or out-of-range fields.
     """
 
     frequencies: FloatArray
@@ -370,6 +460,25 @@ class Multisine:
     def samples(self, start_index: int, count: int) -> FloatArray:
         """Force samples ``u(n·dt)`` for ``n = start_index … start_index + count − 1``.
 
+        Parameters
+        ----------
+        start_index
+            Plan index of the first sample, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray
+            ``count`` force samples.
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` not a whole number ≥ 0.
+
+        Notes
+        -----
         The phase of each line is ``2π ((h_k n) mod N)/N + φ_k`` with integer ``n mod N``, so
         ``samples(n, c)`` and ``samples(n + N, c)`` are bitwise equal for any ``n``.
         """
@@ -384,11 +493,21 @@ class Multisine:
         return out
 
     def crest_factor(self) -> float:
-        """Crest factor (peak / RMS) of one period on the sample grid."""
+        """Crest factor (peak / RMS) of one period on the sample grid.
+
+        Returns
+        -------
+        float
+        """
         return crest_factor(self.samples(0, self.samples_per_period))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python (JSON-ready) description, for the excitation-plan message."""
+        """Plain-Python (JSON-ready) description, for the excitation-plan message.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "kind": "multisine",
             "frequencies": self.frequencies.tolist(),
@@ -402,7 +521,24 @@ class Multisine:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Multisine:
-        """Inverse of :meth:`to_dict` (``kind``, if present, must be ``"multisine"``)."""
+        """Inverse of :meth:`to_dict` (``kind``, if present, must be ``"multisine"``).
+
+        Parameters
+        ----------
+        data
+            A mapping as :meth:`to_dict` returns.
+
+        Returns
+        -------
+        Multisine
+
+        Raises
+        ------
+        InputDataError
+            ``data`` names another kind or lacks a key.
+        ConfigurationError
+            The values make no valid plan.
+        """
         _check_plan_dict(data, "multisine", ("harmonics", "amplitudes", "phases",
                                              "sample_period", "samples_per_period"), "multisine")
         n = _index(data["samples_per_period"], "samples_per_period")
@@ -445,9 +581,22 @@ def design_multisine(
         (or ``G``) at the actual line frequencies.
     rms:
         RMS of the force (``sqrt(Σ a_k²/2)``), in the force unit.
+    min_period:
+        Shortest period allowed (s).
     crest_iterations:
         0 keeps the Schroeder phases; > 0 refines them by that many clipping iterations
         (van der Ouderaa et al. 1988), keeping the lowest crest factor seen.
+
+    Returns
+    -------
+    Multisine
+
+    Raises
+    ------
+    ConfigurationError
+        Targets not positive and increasing, a setting out of range, a period too short for
+        the targets (two on one harmonic, or one below half the fundamental), or a gain not
+        finite and positive.
     """
     w = _check_targets(targets)
     dt = _positive_float(sample_period, "sample_period")
@@ -537,12 +686,29 @@ class SteppedSine:
     are measured; then the next line starts at phase 0.  The sweep (all lines) repeats every
     ``sweep_samples`` samples, starting at plan index 0.
 
+    Attributes
+    ----------
+    frequencies
+        The lines (rad/s), positive, below Nyquist.
+    amplitudes, dwell_periods, settle_periods
+        Per line (or one for all): amplitude (force unit), measured and settling periods.
+    sample_period
+        ``dt`` (s).
+    settle_samples, dwell_samples, segment_starts
+        Derived: samples per settling stretch and dwell, and each line's first sample in a sweep.
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: a field out of range, or a dwell shorter than 4 samples.
+
+    Notes
+    -----
     *Approximation*: a whole number of periods of ``ω_k`` is rarely a whole number of samples, so
     both durations are rounded to whole samples, ``round(c · 2π/(ω_k dt))``; a dwell then holds
     ``dwell_periods`` cycles to within half a sample.  The estimator
     (:func:`fracmon_ros.core.measurement.frf.estimate_frf_stepped`) fits a sine by least squares,
-    which is
-    exact for any dwell length, so the rounding costs no accuracy.
+    which is exact for any dwell length, so the rounding costs no accuracy.
     """
 
     frequencies: FloatArray
@@ -614,31 +780,102 @@ class SteppedSine:
         return np.stack([starts, starts + self.settle_samples, self.segment_starts[1:]], axis=1)
 
     def dwell_range(self, line: int, sweep: int = 0) -> tuple[int, int]:
-        """Plan sample indices ``[first, stop)`` of the measured dwell of ``line`` in ``sweep``."""
+        """Plan sample indices ``[first, stop)`` of the measured dwell of ``line`` in ``sweep``.
+
+        Parameters
+        ----------
+        line
+            Line index.
+        sweep
+            Sweep number (0 is the first).
+
+        Returns
+        -------
+        tuple of int
+            ``(first, stop)``.
+        """
         row = self.schedule[line]
         base = sweep * self.sweep_samples
         return int(base + row[1]), int(base + row[2])
 
     def active_line(self, start_index: int, count: int) -> IntArray:
-        """Index of the line playing at each sample ``start_index … start_index + count − 1``."""
+        """Index of the line playing at each sample ``start_index … start_index + count − 1``.
+
+        Parameters
+        ----------
+        start_index
+            Plan index of the first sample, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray
+            Line index per sample.
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` not a whole number ≥ 0.
+        """
         pos = _sample_indices(start_index, count, self.sweep_samples)
         return np.searchsorted(self.segment_starts, pos, side="right").astype(np.int64) - 1
 
     def in_dwell(self, start_index: int, count: int) -> npt.NDArray[np.bool_]:
-        """True where the sample lies in a measured dwell (not in a settling stretch)."""
+        """True where the sample lies in a measured dwell (not in a settling stretch).
+
+        Parameters
+        ----------
+        start_index
+            Plan index of the first sample, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray of bool
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` not a whole number ≥ 0.
+        """
         pos = _sample_indices(start_index, count, self.sweep_samples)
         line = np.searchsorted(self.segment_starts, pos, side="right") - 1
         return pos >= self.segment_starts[line] + self.settle_samples[line]
 
     def samples(self, start_index: int, count: int) -> FloatArray:
-        """Force samples ``a_k sin(ω_k (n − s_k) dt)`` with ``s_k`` the start of the segment."""
+        """Force samples ``a_k sin(ω_k (n − s_k) dt)`` with ``s_k`` the start of the segment.
+
+        Parameters
+        ----------
+        start_index
+            Plan index of the first sample, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray
+            ``count`` force samples.
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` not a whole number ≥ 0.
+        """
         pos = _sample_indices(start_index, count, self.sweep_samples)
         line = np.searchsorted(self.segment_starts, pos, side="right") - 1
         local = pos - self.segment_starts[line]
         return self.amplitudes[line] * np.sin(self.frequencies[line] * (local * self.sample_period))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python description, for the excitation-plan message."""
+        """Plain-Python description, for the excitation-plan message.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "kind": "stepped_sine",
             "frequencies": self.frequencies.tolist(),
@@ -652,7 +889,24 @@ class SteppedSine:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> SteppedSine:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        data
+            A mapping as :meth:`to_dict` returns.
+
+        Returns
+        -------
+        SteppedSine
+
+        Raises
+        ------
+        InputDataError
+            ``data`` names another kind or lacks a key.
+        ConfigurationError
+            The values make no valid plan.
+        """
         _check_plan_dict(data, "stepped_sine", ("frequencies", "amplitudes", "dwell_periods",
                                                 "settle_periods", "sample_period"), "stepped-sine")
         return cls(np.asarray(data["frequencies"], dtype=float),
@@ -667,6 +921,26 @@ class SteppedSine:
 class LogChirp:
     """Periodic exponential (log) chirp from ``f0`` to ``f1`` (rad/s) over ``duration`` (s).
 
+    Attributes
+    ----------
+    f0, f1
+        Nominal start and stop frequencies (rad/s), positive, different, below Nyquist.
+    duration
+        The period ``T = N dt`` (s; rounded to whole samples on construction).
+    amplitude
+        ``A`` (force unit), ≥ 0.
+    sample_period
+        ``dt`` (s).
+    samples_per_period, cycles
+        Derived: ``N`` and ``M``.
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: a field out of range, fewer than 4 samples or less than one cycle.
+
+    Notes
+    -----
     ``u(t) = A sin θ(t mod T)``, ``θ(t) = 2π M (r^(t/T) − 1)/(r − 1)``, ``r = f1/f0``, with
     ``T = N dt``, ``N = round(duration/dt)``.  ``M`` (cycles per period) is
     ``round(f0 T (r − 1) / (2π ln r))``, so each period closes on a whole cycle and the repeated
@@ -740,13 +1014,36 @@ class LogChirp:
         return self._rate * self.f1 / self.f0
 
     def band_harmonics(self) -> IntArray:
-        """Harmonics of ``2π/T`` inside the swept band [start, stop] frequency."""
+        """Harmonics of ``2π/T`` inside the swept band [start, stop] frequency.
+
+        Returns
+        -------
+        ndarray of int
+        """
         lo, hi = sorted((self.start_frequency, self.stop_frequency))
         w0 = _TWO_PI / self.period
         return np.arange(math.ceil(lo / w0), math.floor(hi / w0) + 1, dtype=np.int64)
 
     def samples(self, start_index: int, count: int) -> FloatArray:
-        """Force samples ``A sin θ((n mod N) dt)`` for ``n = start_index … + count − 1``."""
+        """Force samples ``A sin θ((n mod N) dt)`` for ``n = start_index … + count − 1``.
+
+        Parameters
+        ----------
+        start_index
+            Plan index of the first sample, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray
+            ``count`` force samples.
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` not a whole number ≥ 0.
+        """
         pos = _sample_indices(start_index, count, self.samples_per_period)
         r = self.f1 / self.f0
         frac = pos / self.samples_per_period
@@ -754,7 +1051,12 @@ class LogChirp:
         return self.amplitude * np.sin(_TWO_PI * np.mod(cycles, 1.0))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python description, for the excitation-plan message."""
+        """Plain-Python description, for the excitation-plan message.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "kind": "chirp",
             "frequencies": [self.f0, self.f1],
@@ -770,7 +1072,24 @@ class LogChirp:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> LogChirp:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        data
+            A mapping as :meth:`to_dict` returns.
+
+        Returns
+        -------
+        LogChirp
+
+        Raises
+        ------
+        InputDataError
+            ``data`` names another kind or lacks a key.
+        ConfigurationError
+            The values make no valid plan.
+        """
         _check_plan_dict(data, "chirp", ("f0", "f1", "duration", "amplitude", "sample_period"),
                          "chirp")
         return cls(float(data["f0"]), float(data["f1"]), float(data["duration"]),
@@ -778,7 +1097,24 @@ class LogChirp:
 
 
 def plan_from_dict(data: Mapping[str, Any]) -> Multisine | SteppedSine | LogChirp:
-    """Rebuild a plan from ``to_dict()`` output, by its ``kind``."""
+    """Rebuild a plan from ``to_dict()`` output, by its ``kind``.
+
+    Parameters
+    ----------
+    data
+        A plan's ``to_dict()``.
+
+    Returns
+    -------
+    Multisine or SteppedSine or LogChirp
+
+    Raises
+    ------
+    InputDataError
+        An unknown kind, or a key missing.
+    ConfigurationError
+        The values make no valid plan.
+    """
     kinds: dict[str, Any] = {"multisine": Multisine, "stepped_sine": SteppedSine,
                              "chirp": LogChirp}
     kind = data.get("kind")
@@ -796,9 +1132,27 @@ def add_measurement_noise(
 ) -> FloatArray:
     """``x`` plus white Gaussian noise of standard deviation ``rms · 10^(−snr_db/20)``.
 
-    ``rms`` is the RMS of ``x`` itself, or ``reference_rms`` when given (use that when noise is
-    added block by block, so every block gets the same noise level).  ``rng`` is a numpy
-    Generator or a seed.
+    Parameters
+    ----------
+    x
+        The signal.
+    snr_db
+        Signal-to-noise ratio (dB).
+    rng
+        A numpy Generator or a seed.
+    reference_rms
+        The ``rms`` to scale by; None: the RMS of ``x`` itself (give it when noise is added
+        block by block, so every block gets the same noise level).
+
+    Returns
+    -------
+    ndarray
+        The noisy signal (a copy of an empty ``x``).
+
+    Raises
+    ------
+    ConfigurationError
+        ``snr_db`` not a real number or NaN, or ``reference_rms`` negative or non-finite.
     """
     arr = np.asarray(x, dtype=float)
     try:

@@ -85,10 +85,23 @@ _TWO_PI = 2.0 * math.pi
 class FrequencyResponse:
     """Measured frequency response ``G(jω) = X/F`` at a set of lines.
 
-    ``frequencies`` (rad/s); ``response`` (complex, displacement per force); ``magnitude_std``
-    (relative 1-σ uncertainty of ``|G|``); ``phase_std`` (1-σ, rad); ``coherence`` (γ², 0 … 1);
-    ``periods`` (periods, dwells or sweeps averaged); ``noise_variance`` (``σ_X²``, variance of
-    one period's complex displacement line amplitude, displacement unit²).
+    Attributes
+    ----------
+    frequencies
+        The lines (rad/s).
+    response
+        ``G(jω)`` (complex, displacement per force).
+    magnitude_std
+        Relative 1-σ uncertainty of ``|G|``.
+    phase_std
+        1-σ uncertainty of the phase (rad).
+    coherence
+        γ², 0 … 1 (module docstring, eq. 4).
+    periods
+        Periods, dwells or sweeps averaged.
+    noise_variance
+        ``σ_X²``, variance of one period's complex displacement line amplitude (displacement
+        unit²).
     """
 
     frequencies: FloatArray
@@ -110,13 +123,28 @@ class FrequencyResponse:
         return np.angle(self.response)
 
     def at_lines(self, keep: npt.ArrayLike) -> FrequencyResponse:
-        """The response at the lines ``keep`` selects (a boolean mask or indices)."""
+        """The response at the lines ``keep`` selects.
+
+        Parameters
+        ----------
+        keep
+            A boolean mask or indices of the lines.
+
+        Returns
+        -------
+        FrequencyResponse
+        """
         return FrequencyResponse(self.frequencies[keep], self.response[keep],
                                  self.magnitude_std[keep], self.phase_std[keep],
                                  self.coherence[keep], self.periods, self.noise_variance[keep])
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python description (magnitude and phase instead of complex numbers)."""
+        """Plain-Python description (magnitude and phase instead of complex numbers).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "frequencies": self.frequencies.tolist(),
             "magnitude": self.magnitude.tolist(),
@@ -130,7 +158,17 @@ class FrequencyResponse:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> FrequencyResponse:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        data
+            A mapping as :meth:`to_dict` returns.
+
+        Returns
+        -------
+        FrequencyResponse
+        """
         mag = np.asarray(data["magnitude"], dtype=float)
         ph = np.asarray(data["phase"], dtype=float)
         return cls(np.asarray(data["frequencies"], dtype=float), mag * np.exp(1j * ph),
@@ -145,8 +183,24 @@ def hold_response(frequencies: npt.ArrayLike, sample_period: float,
                   hold: Hold = "foh") -> ComplexArray:
     """Frequency response of the sample-to-continuous hold (module docstring).
 
-    ``"zoh"``: ``sinc(ωΔt/2) e^{−jωΔt/2}``; ``"foh"`` (linear interpolation): ``sinc²(ωΔt/2)``;
-    ``None`` / ``"none"``: 1.
+    Parameters
+    ----------
+    frequencies
+        Angular frequencies (rad/s).
+    sample_period
+        ``Δt`` (s), > 0 (not checked for no hold).
+    hold
+        ``"zoh"``, ``"foh"`` (linear interpolation), ``"none"`` or None.
+
+    Returns
+    -------
+    ndarray of complex
+        ``"zoh"``: ``sinc(ωΔt/2) e^{−jωΔt/2}``; ``"foh"``: ``sinc²(ωΔt/2)``; none: 1.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``hold``, or ``sample_period`` not finite and positive.
     """
     w = np.asarray(frequencies, dtype=float)
     if hold is None or hold == "none":
@@ -315,6 +369,10 @@ def estimate_multisine_frf(
     force, displacement:
         Equal-length sample arrays; ``force[0]`` has plan index ``start_index`` (the excitation
         began at plan index 0).
+    plan:
+        The multisine.
+    start_index:
+        Plan index of the first sample.
     discard:
         Transient to skip, in periods from the plan start: the windows are the plan-index
         ranges ``[D + pN, D + (p+1)N)``, ``D = round(discard·N)``, ``p = 0, 1, …``; every such
@@ -327,7 +385,18 @@ def estimate_multisine_frf(
         How the per-line noise variance is estimated (module docstring) and how many nearest
         non-excited harmonics per line serve as noise bins.
 
-    Raises InputDataError if no whole window fits in the data.
+    Returns
+    -------
+    FrequencyResponse
+        H1 (2) at the plan's lines, with the noise (3) and coherence (4) of the module
+        docstring.
+
+    Raises
+    ------
+    ConfigurationError
+        ``plan`` not a Multisine, or a setting out of range.
+    InputDataError
+        Bad samples, or no whole window fits in the data.
     """
     if not isinstance(plan, Multisine):
         raise ConfigurationError(f"plan must be a Multisine, got {type(plan).__name__}")
@@ -365,6 +434,22 @@ class StreamingMultisineFRF:
     ``first_index`` is not the sample after the previous block raises InputDataError and leaves the
     state unchanged; :meth:`reset` resynchronises (the partial window is dropped; accumulation
     resumes at the next whole window).
+
+    Parameters
+    ----------
+    plan
+        The multisine.
+    discard_periods
+        Transient to skip, in periods from the plan start.
+    window_periods
+        Periods in the sliding window, ≥ 1.
+    hold, noise, noise_bins
+        As in :func:`estimate_multisine_frf`.
+
+    Raises
+    ------
+    ConfigurationError
+        ``plan`` not a Multisine, or a setting out of range.
     """
 
     def __init__(self, plan: Multisine, discard_periods: float = 0.5, window_periods: int = 1,
@@ -404,9 +489,19 @@ class StreamingMultisineFRF:
         return len(self._history)
 
     def reset(self, first_index: int | None = None, clear_history: bool = False) -> None:
-        """Drop the partial period; the next block must start at ``first_index`` (any if None).
+        """Drop the partial period; the next block must start at ``first_index``.
 
-        Completed periods stay in the sliding window unless ``clear_history``.
+        Parameters
+        ----------
+        first_index
+            Plan index of the next block; None: any.
+        clear_history
+            Also drop the completed periods of the sliding window (kept otherwise).
+
+        Raises
+        ------
+        ConfigurationError
+            ``first_index`` not an integer.
         """
         self._next = None if first_index is None else _check_index(first_index, "first_index")
         self._window = None
@@ -419,7 +514,23 @@ class StreamingMultisineFRF:
              first_index: int) -> list[FrequencyResponse]:
         """Add a block whose first sample has plan index ``first_index``.
 
-        Returns one estimate per window completed by this block (usually zero or one).
+        Parameters
+        ----------
+        force_block, displacement_block
+            The block's samples (1-D, one length, finite).
+        first_index
+            Plan index of the block's first sample.
+
+        Returns
+        -------
+        list of FrequencyResponse
+            One estimate per window completed by this block (usually zero or one).
+
+        Raises
+        ------
+        InputDataError
+            Bad samples, or a block that does not continue the previous one (the state is
+            unchanged).
         """
         f, x = _check_pair(force_block, displacement_block)
         start = _check_index(first_index, "first_index")
@@ -467,15 +578,38 @@ def estimate_frf_stepped(
 ) -> FrequencyResponse:
     """H1 estimate of a stepped sine from every complete measured dwell in the data.
 
-    Each dwell of line ``k`` (plan indices from :meth:`SteppedSine.dwell_range`, sweeps
-    repeating from plan index 0) is fitted by least squares with the regressors
-    ``cos ω_k τ, −sin ω_k τ, 1`` (three-parameter sine fit, IEEE Std 1057), ``τ`` the time since
-    the line's segment began, giving the complex amplitudes ``F_r = A_F + jB_F`` and ``X_r``
-    (``y = Re(Y e^{jωτ}) + c``; exact for any dwell length).  ``Ĝ = Σ_r X_r F_r*/Σ_r |F_r|²``;
-    the noise variance of ``X_r`` is ``σ̂²(C_00 + C_11)`` with ``σ̂²`` the residual variance of the
-    displacement fit (``n − 3`` degrees of freedom; assumes white noise) and ``C = (RᵀR)⁻¹``;
-    ``var Ĝ = Σ_r v_r |F_r|² / (Σ_r |F_r|²)²``.  ``periods`` is the number of sweeps averaged
-    (the smallest count over the lines).  Raises InputDataError if some line has no complete dwell.
+    Parameters
+    ----------
+    force, displacement
+        Equal-length 1-D sample arrays; ``force[0]`` has plan index ``start_index``.
+    plan
+        The stepped sine.
+    start_index
+        Plan index of the first sample (sweeps repeat from plan index 0).
+    hold
+        As in :func:`estimate_multisine_frf`.
+
+    Returns
+    -------
+    FrequencyResponse
+        ``periods`` is the number of sweeps averaged (the smallest count over the lines).
+
+    Raises
+    ------
+    ConfigurationError
+        ``plan`` not a SteppedSine, or a bad ``start_index`` or ``hold``.
+    InputDataError
+        Bad samples, or some line has no complete dwell in the data.
+
+    Notes
+    -----
+    Each dwell of line ``k`` (plan indices from :meth:`SteppedSine.dwell_range`) is fitted by least
+    squares with the regressors ``cos ω_k τ, −sin ω_k τ, 1`` (three-parameter sine fit, IEEE Std
+    1057), ``τ`` the time since the line's segment began, giving the complex amplitudes
+    ``F_r = A_F + jB_F`` and ``X_r`` (``y = Re(Y e^{jωτ}) + c``; exact for any dwell length).
+    ``Ĝ = Σ_r X_r F_r*/Σ_r |F_r|²``; the noise variance of ``X_r`` is ``σ̂²(C_00 + C_11)`` with
+    ``σ̂²`` the residual variance of the displacement fit (``n − 3`` degrees of freedom; assumes
+    white noise) and ``C = (RᵀR)⁻¹``; ``var Ĝ = Σ_r v_r |F_r|² / (Σ_r |F_r|²)²``.
     """
     if not isinstance(plan, SteppedSine):
         raise ConfigurationError(f"plan must be a SteppedSine, got {type(plan).__name__}")
@@ -537,8 +671,25 @@ def _chirp_harmonics(plan: LogChirp) -> npt.NDArray[np.int64]:
 
 
 def chirp_band_centres(plan: LogChirp, bands: int | npt.ArrayLike) -> FloatArray:
-    """The frequencies (rad/s) :func:`estimate_frf_chirp` reports with ``bands`` (per decade,
-    or the centres themselves) for ``plan``."""
+    """The frequencies :func:`estimate_frf_chirp` reports with ``bands`` for ``plan``.
+
+    Parameters
+    ----------
+    plan
+        The log chirp.
+    bands
+        Centres per decade, or the centres themselves (rad/s).
+
+    Returns
+    -------
+    ndarray
+        The band centres (rad/s).
+
+    Raises
+    ------
+    ConfigurationError
+        No harmonic inside the sweep, or bad ``bands``.
+    """
     w_h = _TWO_PI * _chirp_harmonics(plan) / plan.period
     if w_h.size == 0:
         raise ConfigurationError("the chirp has no harmonic inside its sweep")
@@ -575,21 +726,48 @@ def estimate_frf_chirp(
 ) -> FrequencyResponse:
     """H1 estimate from a periodic log chirp, over every whole chirp period in the data.
 
-    Each window (as in :func:`estimate_multisine_frf`, ``discard`` in periods) is transformed by
-    (1) at every harmonic of ``2π/T`` inside the sweep.  With ``bands=None`` the result is H1
-    (2) per harmonic, with the scatter noise estimate (NaN uncertainty for one period).
+    Parameters
+    ----------
+    force, displacement
+        Equal-length 1-D sample arrays; ``force[0]`` has plan index ``start_index``.
+    plan
+        The log chirp.
+    start_index
+        Plan index of the first sample.
+    discard
+        Transient to skip, in periods (as in :func:`estimate_multisine_frf`).
+    hold
+        Divides each harmonic's displacement by :func:`hold_response` before fitting.
+    bands
+        None: H1 per harmonic; else centre frequencies (rad/s), or an integer: that many
+        log-spaced centres per decade at ``10^(i/bands)`` inside the sweep.
+    degree
+        Degree of the local polynomial per band, ≥ 0.
 
-    With ``bands`` (centre frequencies in rad/s, or an integer: that many log-spaced centres
-    per decade at ``10^(i/bands)`` inside the sweep) each band collects the harmonics between
-    the geometric midpoints of neighbouring centres and fits, by least squares over all its
-    harmonics and periods, the local polynomial ``X_p(h) = (Σ_{d≤degree} c_d u_h^d) F_p(h)``,
-    ``u_h = ln(ω_h/ω_c)`` (cf. the local polynomial method, Pintelon et al., Automatica 46,
-    2010); the reported ``G(jω_c) = c_0`` is free of the bias of plain band averaging up to
-    order ``degree`` (degree 1 leaves ≈ 0.3 % on a half-order response with 5 bands per
-    decade, degree 2 ≈ 0.01 %).  The residual gives ``σ_X²`` (``n − degree − 1`` complex degrees
-    of freedom) and ``var c_0 = σ_X² [(AᴴA)⁻¹]_00``.  A band needs ≥ ``degree + 2`` harmonics
-    (ConfigurationError otherwise: lengthen the chirp or use fewer bands).  ``hold`` divides each
-    harmonic's displacement by :func:`hold_response` before fitting.
+    Returns
+    -------
+    FrequencyResponse
+        Per harmonic (``bands=None``, with the scatter noise estimate: NaN uncertainty for one
+        period), or per band centre.
+
+    Raises
+    ------
+    ConfigurationError
+        ``plan`` not a LogChirp, a setting out of range, or a band with fewer than
+        ``degree + 2`` harmonics (lengthen the chirp or use fewer bands).
+    InputDataError
+        Bad samples, or no whole chirp period in the data.
+
+    Notes
+    -----
+    Each window is transformed by (1) at every harmonic of ``2π/T`` inside the sweep, and H1 is
+    (2).  With ``bands`` each band collects the harmonics between the geometric midpoints of
+    neighbouring centres and fits, by least squares over all its harmonics and periods, the local
+    polynomial ``X_p(h) = (Σ_{d≤degree} c_d u_h^d) F_p(h)``, ``u_h = ln(ω_h/ω_c)`` (cf. the local
+    polynomial method, Pintelon et al., Automatica 46, 2010); the reported ``G(jω_c) = c_0`` is
+    free of the bias of plain band averaging up to order ``degree`` (degree 1 leaves ≈ 0.3 % on a
+    half-order response with 5 bands per decade, degree 2 ≈ 0.01 %).  The residual gives ``σ_X²``
+    (``n − degree − 1`` complex degrees of freedom) and ``var c_0 = σ_X² [(AᴴA)⁻¹]_00``.
     """
     if not isinstance(plan, LogChirp):
         raise ConfigurationError(f"plan must be a LogChirp, got {type(plan).__name__}")

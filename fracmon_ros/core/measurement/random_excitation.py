@@ -35,8 +35,26 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True, eq=False)
 class BandLimitedNoise:
-    """Gaussian noise of RMS ``rms`` with a flat spectrum from ``low`` to ``high`` rad/s,
-    sampled at ``sample_period`` (module docstring, eq. 1); ``segment`` is L (even)."""
+    """Gaussian noise with a flat spectrum on a band (module docstring, eq. 1).
+
+    Attributes
+    ----------
+    low, high
+        The band (rad/s), ``0 < low < high ≤ π/Δt``.
+    rms
+        RMS ``σ`` of the force, > 0.
+    sample_period
+        ``Δt`` (s), > 0.
+    seed
+        Seed of the segments' coefficients.
+    segment
+        Segment length ``L`` (samples), even and ≥ 8.
+
+    Raises
+    ------
+    ConfigurationError
+        On construction: a value out of range, or no DFT bin of a segment in the band.
+    """
 
     low: float
     high: float
@@ -71,6 +89,7 @@ class BandLimitedNoise:
 
     @property
     def kind(self) -> str:
+        """``"random"``."""
         return "random"
 
     def _segment(self, c: int) -> FloatArray:
@@ -92,7 +111,25 @@ class BandLimitedNoise:
         return out
 
     def samples(self, start_index: int, count: int) -> FloatArray:
-        """``u_n`` for ``n = start_index … start_index + count − 1`` (n ≥ 0)."""
+        """``u_n`` for ``n = start_index … start_index + count − 1`` (n ≥ 0).
+
+        Parameters
+        ----------
+        start_index
+            First sample index, ≥ 0.
+        count
+            Number of samples, ≥ 0.
+
+        Returns
+        -------
+        ndarray
+            ``count`` samples of eq. (1).
+
+        Raises
+        ------
+        ConfigurationError
+            ``start_index`` or ``count`` negative.
+        """
         start, count = int(start_index), int(count)
         if start < 0 or count < 0:
             raise ConfigurationError(f"start_index and count must be ≥ 0, got {start_index!r}, "
@@ -109,6 +146,12 @@ class BandLimitedNoise:
         return self.rms * out
 
     def to_dict(self) -> dict[str, Any]:
+        """The signal's description (kind, band, rms, sample period, seed, segment).
+
+        Returns
+        -------
+        dict
+        """
         return {"kind": "random", "low": self.low, "high": self.high, "rms": self.rms,
                 "sample_period": self.sample_period, "seed": self.seed,
                 "segment": self.segment}

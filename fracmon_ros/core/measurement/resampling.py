@@ -48,9 +48,21 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True, eq=False)
 class ResampledBlock:
-    """``force`` and ``displacement`` at grid indices ``start_index …``; ``after_gap``: samples are
-    missing between the previous block and this one; ``after_restart``: the source clock was
-    reset before this block."""
+    """A block of force and displacement on the uniform grid.
+
+    Attributes
+    ----------
+    start_index
+        Grid index of the first sample.
+    sample_period
+        ``Δt`` (s).
+    force, displacement
+        The resampled samples.
+    after_gap
+        Samples are missing between the previous block and this one.
+    after_restart
+        The source clock was reset before this block.
+    """
 
     start_index: int
     sample_period: float
@@ -67,7 +79,21 @@ class ResampledBlock:
 
 @dataclass
 class ResamplerCounters:
-    """What happened to the input, for ``/diagnostics`` (nothing is dropped without a count)."""
+    """What happened to the input, for ``/diagnostics`` (nothing is dropped without a count).
+
+    Attributes
+    ----------
+    received
+        Messages received per stream.
+    late, duplicates, non_finite
+        Samples dropped as too late, as repeated stamps, as non-finite.
+    gaps, gap_seconds
+        Gaps not interpolated over, and their total length (s).
+    restarts
+        Source clock resets.
+    blocks, samples_out
+        Blocks and samples produced.
+    """
 
     received: dict[str, int] = field(default_factory=lambda: dict.fromkeys(STREAMS, 0))
     late: int = 0
@@ -115,11 +141,26 @@ class _Stream:
 class StreamResampler:
     """Align and resample the force and displacement streams onto ``t_n = n Δt`` (module doc).
 
-    ``sample_period`` Δt of the output grid; ``block_samples`` per output block;
-    ``reorder_window`` how late (s) a message may arrive and still be used; ``max_gap`` (s) the
-    longest spacing of input samples that is interpolated over (default 5 Δt); ``clock_jump`` (s)
-    how far back a stamp must go to count as a clock reset (default ``max(1 s, 4·reorder_window)``)
-    and ``restart_after`` how many such messages in a row confirm it.
+    Parameters
+    ----------
+    sample_period
+        ``Δt`` of the output grid (s), > 0.
+    block_samples
+        Samples per output block, a positive integer.
+    reorder_window
+        How late (s) a message may arrive and still be used, ≥ 0.
+    max_gap
+        The longest spacing of input samples (s) that is interpolated over, ≥ Δt (default 5 Δt).
+    clock_jump
+        How far back (s) a stamp must go to count as a clock reset, > ``reorder_window``
+        (default ``max(1 s, 4·reorder_window)``).
+    restart_after
+        How many such messages in a row confirm a reset.
+
+    Raises
+    ------
+    ConfigurationError
+        A setting out of range.
     """
 
     def __init__(self, sample_period: float, block_samples: int, reorder_window: float = 0.05,
@@ -164,7 +205,22 @@ class StreamResampler:
 
     # ----------------------------------------------------------------------- input
     def push(self, stream: str, stamp: float, value: float) -> None:
-        """One stamped sample of ``stream`` (``"force"`` or ``"displacement"``)."""
+        """One stamped sample of ``stream``.
+
+        Parameters
+        ----------
+        stream
+            ``"force"`` or ``"displacement"``.
+        stamp
+            Header stamp (s).
+        value
+            The sample.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown ``stream``.
+        """
         if stream not in self._streams:
             raise ConfigurationError(f"stream must be one of {STREAMS}, got {stream!r}")
         self.counters.received[stream] += 1
@@ -210,7 +266,12 @@ class StreamResampler:
 
     # ----------------------------------------------------------------------- output
     def pull(self) -> list[ResampledBlock]:
-        """The complete blocks the data received so far allow (module docstring: horizon)."""
+        """The complete blocks the data received so far allow (module docstring: horizon).
+
+        Returns
+        -------
+        list of ResampledBlock
+        """
         f, x = self._streams["force"], self._streams["displacement"]
         if not f.t or not x.t:
             return []
@@ -242,7 +303,13 @@ class StreamResampler:
         return out
 
     def flush(self) -> list[ResampledBlock]:
-        """Emit the partial block (at shutdown)."""
+        """Emit the partial block (at shutdown).
+
+        Returns
+        -------
+        list of ResampledBlock
+            The partial block, or nothing.
+        """
         out: list[ResampledBlock] = []
         self._close_partial(out)
         return out

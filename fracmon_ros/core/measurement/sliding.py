@@ -21,8 +21,24 @@ __all__ = ["SlidingWindows"]
 
 
 class SlidingWindows:
-    """The last ``window`` samples of force and displacement, and the windows each block ends
-    (module docstring)."""
+    """The last ``window`` samples of force and displacement, and the windows each block ends.
+
+    See the module docstring for the grid of window ends.
+
+    Parameters
+    ----------
+    window
+        Window length ``W`` (samples), a positive integer.
+    hop
+        Spacing of the window ends (samples), a positive integer.
+    origin
+        Sample index of the grid's origin.
+
+    Raises
+    ------
+    ConfigurationError
+        ``window`` or ``hop`` not a positive integer.
+    """
 
     def __init__(self, window: int, hop: int, origin: int = 0) -> None:
         if int(window) != window or int(hop) != hop or window < 1 or hop < 1:
@@ -33,7 +49,13 @@ class SlidingWindows:
         self.reset(origin)
 
     def reset(self, origin: int | None = None) -> None:
-        """Forget the samples (the next block starts a new stream); ``origin`` moves the grid."""
+        """Forget the samples (the next block starts a new stream).
+
+        Parameters
+        ----------
+        origin
+            New origin of the grid; None keeps it.
+        """
         if origin is not None:
             self.origin = int(origin)
         self._f = np.zeros(0)
@@ -47,8 +69,26 @@ class SlidingWindows:
 
     def push(self, force, displacement, first_index: int
              ) -> list[tuple[int, np.ndarray, np.ndarray]]:
-        """Add a block; ``(start index, force, displacement)`` of each window it ends, oldest
-        first."""
+        """Add a block and return the windows it ends.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples (1-D, one length).
+        first_index
+            Sample index of the block's first sample; one that does not continue the previous block
+            restarts the accumulation (counted in ``discontinuities``).
+
+        Returns
+        -------
+        list of tuple
+            ``(start index, force, displacement)`` of each window the block ends, oldest first.
+
+        Raises
+        ------
+        InputDataError
+            ``force`` and ``displacement`` not 1-D of one length.
+        """
         f = np.asarray(force, dtype=float)
         x = np.asarray(displacement, dtype=float)
         if f.ndim != 1 or f.shape != x.shape:
