@@ -35,9 +35,23 @@ FloatArray = npt.NDArray[np.float64]
 class SensorSampler:
     """Stamps and values of one simulated sensor, block by block (module docstring, eq. 1).
 
-    ``rate`` (Hz) nominal message rate; ``jitter`` fraction of the period (0 ≤ j < 0.5);
-    ``drop`` probability a message is lost; ``phase`` offset of the first stamp, in periods;
-    ``seed`` of the jitter and drops.
+    Parameters
+    ----------
+    rate
+        Nominal message rate ``R`` (Hz).
+    jitter
+        ``j``, fraction of the period (0 ≤ j < 0.5).
+    drop
+        Probability ``p`` a message is lost, in [0, 1).
+    phase
+        ``φ``, offset of the first stamp, in periods.
+    seed
+        Seed of the jitter and drops.
+
+    Raises
+    ------
+    ConfigurationError
+        A setting out of range.
     """
 
     def __init__(self, rate: float, jitter: float = 0.0, drop: float = 0.0, phase: float = 0.0,
@@ -65,9 +79,33 @@ class SensorSampler:
 
     def sample(self, start_time: float, grid_period: float, values: npt.ArrayLike
                ) -> tuple[FloatArray, FloatArray]:
-        """Messages ``(stamps, values)`` of the block whose grid samples ``values`` are at
-        ``start_time + i·grid_period``: every message whose instant (1) lies before the block's
-        last grid time and after the previous ones (blocks must be consecutive)."""
+        """The messages of one block of grid samples.
+
+        The block's grid samples ``values`` are at ``start_time + i·grid_period``; its messages
+        are those whose instant (1) lies before the block's last grid time and after the
+        previous ones (blocks must be consecutive).
+
+        Parameters
+        ----------
+        start_time
+            Time of the first grid sample (s).
+        grid_period
+            Grid spacing ``h`` (s), > 0.
+        values
+            The signal on the grid (non-empty, 1-D).
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(stamps, values)``, the values linearly interpolated at the stamps.
+
+        Raises
+        ------
+        InputDataError
+            ``values`` empty or not 1-D.
+        ConfigurationError
+            ``grid_period`` not finite and positive.
+        """
         v = np.asarray(values, dtype=float)
         if v.ndim != 1 or v.size == 0:
             raise InputDataError(f"values must be a non-empty 1-D array, got shape {v.shape}")
@@ -100,7 +138,15 @@ class SensorSampler:
 
 @dataclass(frozen=True, eq=False)
 class SensorMessages:
-    """One block's sensor messages: stamps (s) and values of the force and displacement."""
+    """One block's sensor messages.
+
+    Attributes
+    ----------
+    force_stamps, force
+        Stamps (s) and values of the force messages.
+    displacement_stamps, displacement
+        Stamps (s) and values of the displacement messages.
+    """
 
     force_stamps: FloatArray
     force: FloatArray
@@ -109,10 +155,19 @@ class SensorMessages:
 
 
 class SensorPair:
-    """A force sensor and a displacement sensor reading two signals on one grid: the
-    displacement sensor's instants at phase ½ of the force sensor's, each with its own jitter and
-    drops (seeds from ``seed``).  For signals known only on the grid the readout error is the
-    grid's linear-interpolation error, ``h² max|y''|/8`` (grid spacing ``h``)."""
+    """A force sensor and a displacement sensor reading two signals on one grid.
+
+    The displacement sensor's instants are at phase ½ of the force sensor's, each with its own
+    jitter and drops.  For signals known only on the grid the readout error is the grid's
+    linear-interpolation error, ``h² max|y''|/8`` (grid spacing ``h``).
+
+    Parameters
+    ----------
+    rate, jitter, drop
+        As :class:`SensorSampler`, for both.
+    seed
+        The two sensors' seeds are spawned from it.
+    """
 
     def __init__(self, rate: float, jitter: float = 0.0, drop: float = 0.0,
                  seed: int = 0) -> None:
@@ -126,12 +181,30 @@ class SensorPair:
         return self.force.dropped + self.displacement.dropped
 
     def reset(self) -> None:
+        """Restart both sensors' streams (the next block starts a new one)."""
         self.force.reset()
         self.displacement.reset()
 
     def read(self, start_time: float, grid_period: float, force: npt.ArrayLike,
              displacement: npt.ArrayLike) -> SensorMessages:
-        """The messages of one block of grid samples (see :meth:`SensorSampler.sample`)."""
+        """The messages of one block of grid samples (see :meth:`SensorSampler.sample`).
+
+        Parameters
+        ----------
+        start_time, grid_period
+            As :meth:`SensorSampler.sample`.
+        force, displacement
+            The two signals on the grid.
+
+        Returns
+        -------
+        SensorMessages
+
+        Raises
+        ------
+        InputDataError, ConfigurationError
+            As :meth:`SensorSampler.sample`.
+        """
         fs, fv = self.force.sample(start_time, grid_period, force)
         xs, xv = self.displacement.sample(start_time, grid_period, displacement)
         return SensorMessages(fs, fv, xs, xv)
@@ -141,10 +214,26 @@ class SensorReadout:
     """A network driven by force blocks and read out by a :class:`SensorPair`.
 
     The force samples (period ``dt``, first-order hold) are interpolated linearly onto a grid
-    ``oversample`` times finer and the network is simulated exactly on it — the same values at
-    the coarse samples as a simulation at ``dt`` — so the sensors read the response between the
-    samples to ``h² max|x''|/8`` on the fine grid.  ``oversample`` defaults to the smallest
-    integer giving a fine grid of at most a quarter of the sensor period.
+    ``oversample`` times finer and the network is simulated exactly on it — the same values at the
+    coarse samples as a simulation at ``dt`` — so the sensors read the response between the
+    samples to ``h² max|x''|/8`` on the fine grid.
+
+    Parameters
+    ----------
+    network
+        The network.
+    dt
+        Force sample period (s).
+    rate, jitter, drop, seed
+        The sensors (:class:`SensorPair`).
+    oversample
+        Fine-grid factor; None: the smallest integer giving a fine grid of at most a quarter of
+        the sensor period.
+
+    Raises
+    ------
+    ConfigurationError
+        ``oversample`` not a positive integer, or a setting the simulator or sensors refuse.
     """
 
     def __init__(self, network: Network, dt: float, rate: float, jitter: float = 0.0,
@@ -167,8 +256,22 @@ class SensorReadout:
 
     def step_block(self, start_time: float, force: npt.ArrayLike,
                    displacement_noise=None) -> SensorMessages:
-        """The messages of one force block whose first sample is at ``start_time`` (s);
-        ``displacement_noise(x)`` (optional) adds measurement noise to the fine response."""
+        """The messages of one force block whose first sample is at ``start_time`` (s).
+
+        Parameters
+        ----------
+        start_time
+            Time of the block's first sample (s); a block that does not follow the previous one
+            restarts the sensor streams.
+        force
+            The block's forces.
+        displacement_noise
+            Optional ``displacement_noise(x)``, adds measurement noise to the fine response.
+
+        Returns
+        -------
+        SensorMessages
+        """
         f = np.asarray(force, dtype=float)
         t = start_time + self.dt * np.arange(f.size)
         h = self.dt / self.oversample

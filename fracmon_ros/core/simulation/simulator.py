@@ -101,9 +101,28 @@ class BlockPropagator:
     """Recursion (2) of one discretised model, evaluated block-wise by (3).
 
     Works in modal coordinates when :func:`~fracmon_ros.core.simulation.state_space.modal_form` is
-    well
-    conditioned (``method`` "auto"/"modal"), else with the dense ``Φ`` of the matrix exponential.
-    ``coords`` ↔ state: ``ξ = V η`` (modal) or ``ξ = η`` (dense).
+    well conditioned (``method`` "auto"/"modal"), else with the dense ``Φ`` of the matrix
+    exponential.  ``coords`` ↔ state: ``ξ = V η`` (modal) or ``ξ = η`` (dense).
+
+    Parameters
+    ----------
+    ss
+        The continuous model.
+    dt
+        Sample period (s).
+    hold
+        ``"foh"`` or ``"zoh"``.
+    method
+        As :func:`~fracmon_ros.core.simulation.state_space.discretize`.
+    chunk
+        Chunk length ``L`` of the block solver (samples); None: chosen from the model size.
+
+    Raises
+    ------
+    ConfigurationError
+        A bad ``dt``, ``hold``, ``method`` or ``chunk``.
+    NumericalError
+        ``method="modal"`` with ill-conditioned eigenvectors.
     """
 
     def __init__(self, ss: StateSpace, dt: float, hold: Hold = "foh",
@@ -153,27 +172,90 @@ class BlockPropagator:
 
     # --- coordinates -----------------------------------------------------------------------
     def to_coords(self, state: np.ndarray) -> np.ndarray:
-        """Modal (or dense) coordinates of the carried state ``ξ``."""
+        """Modal (or dense) coordinates of the carried state ``ξ``.
+
+        Parameters
+        ----------
+        state
+            ``ξ``.
+
+        Returns
+        -------
+        ndarray
+        """
         return self._Vinv @ state if self.modal else np.array(state, dtype=float)
 
     def to_state(self, coords: np.ndarray) -> FloatArray:
-        """Carried state ``ξ`` (real) from coordinates."""
+        """Carried state ``ξ`` (real) from coordinates.
+
+        Parameters
+        ----------
+        coords
+            The coordinates.
+
+        Returns
+        -------
+        ndarray
+        """
         return np.real(self._V @ coords) if self.modal else np.array(coords, dtype=float)
 
     def start_from_initial(self, coords: np.ndarray, f0: float) -> np.ndarray:
-        """``ξ[k] = z[k] − Γ₁ f[k]`` from the coordinates of ``z[k]`` and the force ``f[k]``."""
+        """``ξ[k] = z[k] − Γ₁ f[k]`` from the coordinates of ``z[k]`` and the force ``f[k]``.
+
+        Parameters
+        ----------
+        coords
+            Coordinates of ``z[k]``.
+        f0
+            ``f[k]``.
+
+        Returns
+        -------
+        ndarray
+            Coordinates of ``ξ[k]``.
+        """
         return coords - self._g1 * f0
 
     def start_from_last(self, coords: np.ndarray, f_last: float) -> np.ndarray:
-        """``ξ[k] = Φ z[k−1] + Γ₀ f[k−1]`` from the last sample's state and force."""
+        """``ξ[k] = Φ z[k−1] + Γ₀ f[k−1]`` from the last sample's state and force.
+
+        Parameters
+        ----------
+        coords
+            Coordinates of ``z[k−1]``.
+        f_last
+            ``f[k−1]``.
+
+        Returns
+        -------
+        ndarray
+            Coordinates of ``ξ[k]``.
+        """
         return self._power_coords(coords, 1) + self._g0 * f_last
 
     def state_at_sample(self, xi: np.ndarray, f: float) -> np.ndarray:
-        """Coordinates of ``z[k] = ξ[k] + Γ₁ f[k]``."""
+        """Coordinates of ``z[k] = ξ[k] + Γ₁ f[k]``.
+
+        Parameters
+        ----------
+        xi
+            Coordinates of ``ξ[k]``.
+        f
+            ``f[k]``.
+
+        Returns
+        -------
+        ndarray
+        """
         return xi + self._g1 * f
 
     def discrete(self) -> DiscreteStateSpace:
-        """The model (1) as dense matrices (for inspection and reference loops)."""
+        """The model (1) as dense matrices (for inspection and reference loops).
+
+        Returns
+        -------
+        DiscreteStateSpace
+        """
         n = self.n_coords
         if self.modal:
             Phi = np.real((self._V * self._a) @ self._Vinv) if n else np.zeros((0, 0))
@@ -232,10 +314,20 @@ class BlockPropagator:
 
     # --- the block solver --------------------------------------------------------------------
     def run(self, coords: np.ndarray, force: FloatArray) -> tuple[FloatArray, np.ndarray]:
-        """Outputs ``y`` (N × n_out) of (2)–(3) for ``force`` from coordinates ``coords``.
+        """Outputs ``y`` of (2)–(3) for ``force`` from coordinates ``coords``.
 
-        ``coords`` are those of ``ξ`` at the first sample; returns ``(y, coords_last)`` with the
-        coordinates of ``ξ[N−1]``, at the last sample.
+        Parameters
+        ----------
+        coords
+            Coordinates of ``ξ`` at the first sample.
+        force
+            The block's forces (``N`` samples).
+
+        Returns
+        -------
+        tuple
+            ``(y, coords_last)``: ``y`` (N × n_out) and the coordinates of ``ξ[N−1]``, at the last
+            sample.
         """
         N = force.size
         n, n_out, L = self.n_coords, self.n_out, self.chunk
@@ -285,21 +377,40 @@ class BlockPropagator:
 class NetworkSimulator:
     """Streaming exact simulation of a network: force blocks in, displacement blocks out.
 
-    ``dt``: sample period (s); ``hold``: ``"foh"`` (force linear between samples, default — no
-    half-sample delay against ``G(jω)``) or ``"zoh"`` (force constant over each sample period);
-    ``outputs``: None for the input node's displacement (``step_block`` returns shape ``(N,)``),
-    or ``"all"`` / a sequence of node indices (shape ``(N, n_outputs)``).  ``initial_state``:
-    the state at the first sample (default: rest).  ``drive``: ``"force"`` (blocks are forces at
-    the input node) or ``"acceleration"`` (blocks are the input node's prescribed acceleration,
-    :func:`~fracmon_ros.core.simulation.state_space.network_state_space`).  ``method``: see
-    :func:`~fracmon_ros.core.simulation.state_space.discretize`; ``chunk`` overrides the block
-    solver's
-    chunk length.
-
     :attr:`state` is the state vector (coordinates: :attr:`state_space` ``.state_names``) at the
-    most recent processed sample, time ``time − dt``, whose force is :attr:`last_force`; before
-    the first sample of a run it is the initial state at :attr:`time` and ``last_force`` is None.
+    most recent processed sample, time ``time − dt``, whose force is :attr:`last_force`; before the
+    first sample of a run it is the initial state at :attr:`time` and ``last_force`` is None.
     Copying both to another simulator continues the run exactly.
+
+    Parameters
+    ----------
+    network
+        The network.
+    dt
+        Sample period (s).
+    hold
+        ``"foh"`` (force linear between samples, default — no half-sample delay against
+        ``G(jω)``) or ``"zoh"`` (force constant over each sample period).
+    outputs
+        None for the input node's displacement (``step_block`` returns shape ``(N,)``), or
+        ``"all"`` / a sequence of node indices (shape ``(N, n_outputs)``).
+    initial_state
+        The state at the first sample (default: rest).
+    method
+        See :func:`~fracmon_ros.core.simulation.state_space.discretize`.
+    chunk
+        Overrides the block solver's chunk length.
+    drive
+        ``"force"`` (blocks are forces at the input node) or ``"acceleration"`` (blocks are the
+        input node's prescribed acceleration,
+        :func:`~fracmon_ros.core.simulation.state_space.network_state_space`).
+
+    Raises
+    ------
+    ConfigurationError
+        A bad setting, or a network that has no state-space model.
+    NumericalError
+        ``method="modal"`` with ill-conditioned eigenvectors, or a singular condensation.
     """
 
     def __init__(self, network: Network, dt: float, hold: Hold = "foh",
@@ -392,7 +503,13 @@ class NetworkSimulator:
 
     # --- operations --------------------------------------------------------------------------
     def reset(self, initial_state: npt.ArrayLike | None = None) -> None:
-        """Back to sample 0 at ``initial_state`` (default rest); a pending network is applied."""
+        """Back to sample 0 at ``initial_state``; a pending network is applied.
+
+        Parameters
+        ----------
+        initial_state
+            The state at sample 0 (default rest).
+        """
         if self._pending:
             self._network, self._prop = self._pending
             self._pending = None
@@ -405,10 +522,19 @@ class NetworkSimulator:
     def set_network(self, network: Network) -> None:
         """Swap in ``network`` (e.g. a damaged copy) from the next sample on, at :attr:`time`.
 
-        The physical state is kept: at the first sample of the next block the node
-        displacements and velocities of the old network (with that sample's force) become the
-        new network's state (:meth:`StateSpace.state_from_nodes`).  The network must have the
-        same nodes and input node.
+        The physical state is kept: at the first sample of the next block the node displacements and
+        velocities of the old network (with that sample's force) become the new network's state
+        (:meth:`StateSpace.state_from_nodes`).
+
+        Parameters
+        ----------
+        network
+            The new network, with the same nodes and input node.
+
+        Raises
+        ------
+        ConfigurationError
+            Another node count or input node, or a network that has no state-space model.
         """
         old = self._network
         if network.n_nodes != old.n_nodes:
@@ -439,7 +565,23 @@ class NetworkSimulator:
         self._last_force = None  # z_new is the state at the next sample itself
 
     def step_block(self, force: npt.ArrayLike) -> FloatArray:
-        """Displacement at each sample of ``force`` (N), continuing from the carried state."""
+        """Displacement at each sample of ``force`` (N), continuing from the carried state.
+
+        Parameters
+        ----------
+        force
+            The block's input samples.
+
+        Returns
+        -------
+        ndarray
+            ``(N,)`` for the input node, else ``(N, n_outputs)``.
+
+        Raises
+        ------
+        InputDataError
+            ``force`` not 1-D or non-finite.
+        """
         f = _check_force(force)
         if f.size == 0:
             return np.zeros((0,) if self._outputs is None else (0, self._prop.n_out))
@@ -462,9 +604,27 @@ def simulate(network: Network, force: npt.ArrayLike, dt: float, hold: Hold = "fo
              method: DiscretizationMethod = "auto", drive: Drive = "force") -> FloatArray:
     """Displacement response of ``network`` to the input samples ``force`` (one block).
 
-    ``initial_state`` is the state at the first sample (default rest); otherwise as
-    :class:`NetworkSimulator` (``drive="acceleration"``: ``force`` is the input node's
-    prescribed acceleration).
+    Parameters
+    ----------
+    network, dt, hold, outputs, method, drive
+        As :class:`NetworkSimulator` (``drive="acceleration"``: ``force`` is the input node's
+        prescribed acceleration).
+    force
+        The input samples.
+    initial_state
+        The state at the first sample (default rest).
+
+    Returns
+    -------
+    ndarray
+        As :meth:`NetworkSimulator.step_block`.
+
+    Raises
+    ------
+    ConfigurationError, NumericalError
+        As :class:`NetworkSimulator`.
+    InputDataError
+        ``force`` not 1-D or non-finite.
     """
     sim = NetworkSimulator(network, dt, hold=hold, outputs=outputs, initial_state=initial_state,
                            method=method, drive=drive)

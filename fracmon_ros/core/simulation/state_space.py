@@ -120,7 +120,22 @@ not trusted and the matrix exponential (6) is used instead."""
 
 
 def check_dt(dt: float) -> float:
-    """Return ``dt`` as a float; ConfigurationError unless it is finite and positive."""
+    """``dt`` as a float, checked finite and positive.
+
+    Parameters
+    ----------
+    dt
+        Sample period (s).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        ``dt`` not a finite positive real.
+    """
     try:
         value = float(dt)
     except (TypeError, ValueError):
@@ -131,7 +146,22 @@ def check_dt(dt: float) -> float:
 
 
 def check_hold(hold: str) -> str:
-    """Raise ConfigurationError unless ``hold`` is ``"zoh"`` or ``"foh"``."""
+    """``hold``, checked to be ``"zoh"`` or ``"foh"``.
+
+    Parameters
+    ----------
+    hold
+        The hold.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ConfigurationError
+        Any other value.
+    """
     if hold not in _HOLDS:
         raise ConfigurationError(f"hold must be one of {_HOLDS}, got {hold!r}")
     return hold
@@ -144,10 +174,20 @@ def check_hold(hold: str) -> str:
 class NodeMap:
     """How the state ``z = [p; x_M; v_M]`` of a :class:`StateSpace` relates to the nodes.
 
-    ``displacement`` (n_nodes × n_config) and ``displacement_force`` (n_nodes) give all node
-    displacements ``x = P q + π f`` from the configuration ``q = z[:n_config] = [p; x_M]`` and the
-    force, eq. (3).  ``massless_basis`` is ``W`` (rows: ``massless_nodes``, columns: ``p``),
-    ``mass_nodes`` the nodes whose displacement and velocity are states.
+    Attributes
+    ----------
+    n_nodes
+        Number of nodes.
+    massless_nodes
+        The nodes without a state of their own.
+    mass_nodes
+        The nodes whose displacement and velocity are states.
+    massless_basis
+        ``W`` (rows: ``massless_nodes``, columns: ``p``).
+    displacement, displacement_force
+        ``P`` (n_nodes × n_config) and ``π`` (n_nodes): all node displacements
+        ``x = P q + π f`` from the configuration ``q = z[:n_config] = [p; x_M]`` and the force,
+        eq. (3).
     """
 
     n_nodes: int
@@ -172,13 +212,24 @@ class NodeMap:
 class StateSpace:
     """Continuous LTI model (2) ``ż = A z + B f``, ``y = C z + D f`` of a network.
 
-    ``A`` (n × n), ``B`` (n × 1), ``C`` (n_out × n), ``D`` (n_out × 1) are dense arrays; the input
-    is the force (N) at the network's input node (or, built with ``drive="acceleration"``, its
-    prescribed acceleration in m/s²), output ``j`` the displacement (m) of node
-    ``output_nodes[j]``.  ``state_names`` describes each state: ``"x[i]"`` displacement and
-    ``"v[i]"`` velocity of node ``i``, ``"p[i,j,…]#k"`` the ``k``-th zero-mean coordinate of a
-    floating group of massless nodes.  ``symmetric_pencil`` is ``(K_q, C_q)`` when the network has
-    no masses (then ``A = −C_q⁻¹ K_q``, both symmetric, ``C_q`` positive definite), else None.
+    The input is the force (N) at the network's input node (or, built with
+    ``drive="acceleration"``, its prescribed acceleration in m/s²); output ``j`` is the
+    displacement (m) of node ``output_nodes[j]``.
+
+    Attributes
+    ----------
+    A, B, C, D
+        Dense arrays, (n × n), (n × 1), (n_out × n), (n_out × 1).
+    state_names
+        Each state: ``"x[i]"`` displacement and ``"v[i]"`` velocity of node ``i``,
+        ``"p[i,j,…]#k"`` the ``k``-th zero-mean coordinate of a floating group of massless nodes.
+    output_nodes
+        The output nodes.
+    node_map
+        How the state relates to the nodes.
+    symmetric_pencil
+        ``(K_q, C_q)`` when the network has no masses (then ``A = −C_q⁻¹ K_q``, both symmetric,
+        ``C_q`` positive definite), else None.
     """
 
     A: FloatArray
@@ -198,7 +249,15 @@ class StateSpace:
     def transfer(self, w: npt.ArrayLike) -> ComplexArray:
         """Frequency response ``C (jωI − A)⁻¹ B + D`` at ``w`` (rad/s).
 
-        Shape ``w.shape + (n_out,)``.
+        Parameters
+        ----------
+        w
+            Angular frequencies (rad/s).
+
+        Returns
+        -------
+        ndarray of complex
+            Shape ``w.shape + (n_out,)`` (``w`` at least 1-D).
         """
         w_arr = np.atleast_1d(np.asarray(w, dtype=float))
         out = np.empty(w_arr.shape + (self.C.shape[0],), dtype=complex)
@@ -221,7 +280,20 @@ class StateSpace:
         return z
 
     def node_displacements(self, state: npt.ArrayLike, force: float = 0.0) -> FloatArray:
-        """Displacement of every node for state ``z`` and current force ``f``: ``x = P q + π f``."""
+        """Displacement of every node for state ``z`` and current force ``f``: ``x = P q + π f``.
+
+        Parameters
+        ----------
+        state
+            ``z``.
+        force
+            ``f`` (N).
+
+        Returns
+        -------
+        ndarray
+            One displacement per node (m).
+        """
         z = self._check_state(state)
         nm = self.node_map
         return nm.displacement @ z[: nm.n_config] + nm.displacement_force * float(force)
@@ -229,8 +301,19 @@ class StateSpace:
     def node_velocities(self, state: npt.ArrayLike, force: float = 0.0) -> FloatArray:
         """Velocity of every node, ``ẋ = P q̇`` with ``q̇`` from (2).
 
-        Exact for nodes with mass (their velocity is a state) and for massless nodes with a damper
-        path; for spring-held massless nodes it omits the ``π ḟ`` term (the force rate is unknown).
+        Parameters
+        ----------
+        state
+            ``z``.
+        force
+            ``f`` (N).
+
+        Returns
+        -------
+        ndarray
+            One velocity per node (m/s): exact for nodes with mass (their velocity is a
+            state) and for massless nodes with a damper path; for spring-held massless nodes
+            it omits the ``π ḟ`` term (the force rate is unknown).
         """
         z = self._check_state(state)
         nm = self.node_map
@@ -242,9 +325,23 @@ class StateSpace:
     ) -> FloatArray:
         """State ``z`` whose node displacements/velocities best match the given ones.
 
-        ``p = Wᵀ x_m`` (exact when ``x`` satisfies the constraints (3), a least-squares
-        projection otherwise), ``x_M`` and ``v_M`` taken from the nodes with mass;
-        ``velocities`` defaults to 0.
+        Parameters
+        ----------
+        displacements
+            One per node.
+        velocities
+            One per node; None: 0.
+
+        Returns
+        -------
+        ndarray
+            ``z``: ``p = Wᵀ x_m`` (exact when ``x`` satisfies the constraints (3), a least-squares
+            projection otherwise), ``x_M`` and ``v_M`` taken from the nodes with mass.
+
+        Raises
+        ------
+        InputDataError
+            An array not of one entry per node.
         """
         nm = self.node_map
         x = np.asarray(displacements, dtype=float)
@@ -288,12 +385,33 @@ def network_state_space(
 ) -> StateSpace:
     """State-space model (2) of ``network``: input at its input node → displacement(s).
 
-    ``outputs``: None (the input node, the compliance ``G(s)``), ``"all"`` (every node, in node
-    order) or a sequence of node indices.  ``drive``: ``"force"`` (the input is the force at the
-    input node) or ``"acceleration"`` (the input node's motion is prescribed, the input is its
-    acceleration).  Massless nodes are handled by eliminating the index-1 algebraic part (3);
-    a ConfigurationError if a group of massless nodes is held by nothing (the network has no unique
-    response) or a branch is a general admittance.
+    Parameters
+    ----------
+    network
+        The spring/damper network.
+    outputs
+        None (the input node, the compliance ``G(s)``), ``"all"`` (every node, in node order) or
+        a sequence of node indices.
+    drive
+        ``"force"`` (the input is the force at the input node) or ``"acceleration"`` (the input
+        node's motion is prescribed, the input is its acceleration).
+
+    Returns
+    -------
+    StateSpace
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``drive`` or output, a branch that is a general admittance, or a group of
+        massless nodes held by nothing (the network has no unique response).
+    NumericalError
+        The condensed stiffness of spring-held massless nodes is singular.
+
+    Notes
+    -----
+    Massless nodes are handled by eliminating the index-1 algebraic part, eqs. (3)–(4) of the
+    module docstring (static condensation, Guyan reduction).
     """
     if drive not in _DRIVES:
         raise ConfigurationError(f"drive must be one of {_DRIVES}, got {drive!r}")
@@ -469,6 +587,18 @@ def _check_floating_held(network: Network, groups: list[npt.NDArray[np.intp]],
 def phi_functions(z: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``φ₁(z) = (e^z − 1)/z`` and ``φ₂(z) = (e^z − 1 − z)/z²``, elementwise, accurate near 0.
 
+    Parameters
+    ----------
+    z
+        Real or complex arguments.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(φ₁(z), φ₂(z))``.
+
+    Notes
+    -----
     Taylor series ``φ₁ = Σ z^k/(k+1)!``, ``φ₂ = Σ z^k/(k+2)!`` for ``|z| < 0.5`` (30 terms, error
     below 1e-40), closed forms with ``expm1`` elsewhere.  The switch point is set by accuracy:
     ``(e^z − 1 − z)/z²`` subtracts ``z`` from ``expm1(z) ≈ z`` and so loses about
@@ -498,10 +628,21 @@ def phi_functions(z: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class ModalForm:
-    """``A = V diag(λ) V⁻¹`` with ``V⁻¹`` given explicitly (``Vinv``).
+    """``A = V diag(λ) V⁻¹`` with ``V⁻¹`` given explicitly.
 
-    Real (``λ ≤ 0`` real, ``V`` real and ``Vᵀ C_q V = I``) for networks without masses; complex
-    in general.  ``condition`` is the 2-norm condition number of ``V``.
+    Real (``λ ≤ 0`` real, ``V`` real and ``Vᵀ C_q V = I``) for networks without masses; complex in
+    general.
+
+    Attributes
+    ----------
+    eigenvalues
+        ``λ``.
+    V
+        Eigenvectors (unit-norm columns).
+    Vinv
+        ``V⁻¹`` (NaN when ``V`` is numerically singular).
+    condition
+        The 2-norm condition number of ``V``.
     """
 
     eigenvalues: np.ndarray
@@ -511,7 +652,17 @@ class ModalForm:
 
 
 def modal_form(ss: StateSpace) -> ModalForm:
-    """Eigen-decomposition of ``ss.A``: symmetric-definite if possible, else ``scipy eig``."""
+    """Eigen-decomposition of ``ss.A``: symmetric-definite if possible, else ``scipy eig``.
+
+    Parameters
+    ----------
+    ss
+        The model.
+
+    Returns
+    -------
+    ModalForm
+    """
     n = ss.n_states
     if n == 0:
         empty = np.zeros((0, 0))
@@ -542,9 +693,18 @@ def modal_form(ss: StateSpace) -> ModalForm:
 class DiscreteStateSpace:
     """Exact discretisation (5): ``z[n+1] = Φz[n] + Γ₀f[n] + Γ₁f[n+1]``, ``y[n] = Cz[n] + Df[n]``.
 
-    ``Phi`` (n × n), ``Gamma0``, ``Gamma1`` (n × 1), ``C``, ``D`` as in the continuous model;
-    ``Gamma1`` is zero for ``hold="zoh"``.  ``method`` says how it was computed (``"modal"`` or
-    ``"expm"``).
+    Attributes
+    ----------
+    Phi, Gamma0, Gamma1
+        ``Φ`` (n × n), ``Γ₀``, ``Γ₁`` (n × 1); ``Gamma1`` is zero for ``hold="zoh"``.
+    C, D
+        As in the continuous model.
+    dt
+        Sample period (s).
+    hold
+        ``"zoh"`` or ``"foh"``.
+    method
+        How it was computed (``"modal"`` or ``"expm"``).
     """
 
     Phi: FloatArray
@@ -560,8 +720,24 @@ class DiscreteStateSpace:
 def select_modal_form(ss: StateSpace, method: str) -> ModalForm | None:
     """The modal form to discretise with, or None for the matrix exponential (6).
 
-    ``method``: ``"modal"`` (raise if the eigenvectors are ill-conditioned), ``"expm"`` (None),
-    ``"auto"`` (modal form if its eigenvector condition number is at most 1e8).
+    Parameters
+    ----------
+    ss
+        The model.
+    method
+        ``"modal"`` (raise if the eigenvectors are ill-conditioned), ``"expm"`` (None),
+        ``"auto"`` (modal form if its eigenvector condition number is at most 1e8).
+
+    Returns
+    -------
+    ModalForm or None
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``method``.
+    NumericalError
+        ``"modal"`` with ill-conditioned eigenvectors.
     """
     if method not in _METHODS:
         raise ConfigurationError(f"method must be one of {_METHODS}, got {method!r}")
@@ -577,7 +753,24 @@ def select_modal_form(ss: StateSpace, method: str) -> ModalForm | None:
 
 def modal_gains(modal: ModalForm, b_modal: np.ndarray, dt: float, hold: str
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-mode ``(a, g₀, g₁)``: ``a = e^{λΔt}`` and the hold gains of (5) for modal input ``b``."""
+    """Per-mode ``(a, g₀, g₁)``: ``a = e^{λΔt}`` and the hold gains of (5) for modal input ``b``.
+
+    Parameters
+    ----------
+    modal
+        The modal form.
+    b_modal
+        ``V⁻¹ B``.
+    dt
+        Sample period (s).
+    hold
+        ``"zoh"`` or ``"foh"``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(a, g₀, g₁)`` per mode.
+    """
     z = modal.eigenvalues * dt
     a = np.exp(z)
     phi1, phi2 = phi_functions(z)
@@ -588,7 +781,26 @@ def modal_gains(modal: ModalForm, b_modal: np.ndarray, dt: float, hold: str
 
 def expm_discretization(A: FloatArray, B: FloatArray, dt: float, hold: str
                         ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(Φ, Γ₀, Γ₁)`` of (5) from the single matrix exponential (6)."""
+    """``(Φ, Γ₀, Γ₁)`` of (5) from the single matrix exponential (6).
+
+    Parameters
+    ----------
+    A, B
+        The continuous model.
+    dt
+        Sample period (s).
+    hold
+        ``"zoh"`` or ``"foh"``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(Φ, Γ₀, Γ₁)``.
+
+    Notes
+    -----
+    Van Loan (IEEE TAC 23, 1978), eq. (6) of the module docstring.
+    """
     n = A.shape[0]
     big = np.zeros((n + 2, n + 2))
     big[:n, :n] = A * dt
@@ -607,9 +819,34 @@ def discretize(ss: StateSpace, dt: float, hold: Hold = "foh",
                method: DiscretizationMethod = "auto") -> DiscreteStateSpace:
     """Exact discretisation (5) of ``ss`` at period ``dt`` with zero- or first-order hold.
 
-    ``method="modal"`` uses the eigen-decomposition (fails if its eigenvectors are
-    ill-conditioned), ``"expm"`` the augmented matrix exponential (6), ``"auto"`` the modal form
-    when its eigenvector condition number is at most 1e8, else (6).
+    Parameters
+    ----------
+    ss
+        The continuous model.
+    dt
+        Sample period (s).
+    hold
+        ``"zoh"`` or ``"foh"``.
+    method
+        ``"modal"`` uses the eigen-decomposition (fails if its eigenvectors are ill-conditioned),
+        ``"expm"`` the augmented matrix exponential (6), ``"auto"`` the modal form when its
+        eigenvector condition number is at most 1e8, else (6).
+
+    Returns
+    -------
+    DiscreteStateSpace
+
+    Raises
+    ------
+    ConfigurationError
+        A bad ``dt``, ``hold`` or ``method``.
+    NumericalError
+        ``method="modal"`` with ill-conditioned eigenvectors.
+
+    Notes
+    -----
+    Eq. (5) of the module docstring (Franklin, Powell & Workman, *Digital Control of Dynamic
+    Systems*, 3rd ed., §4.3.3 and §6.3.2).
     """
     dt = check_dt(dt)
     check_hold(hold)
