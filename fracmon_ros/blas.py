@@ -5,8 +5,8 @@ to 1 unless the caller set them.  OpenBLAS reads them once, when numpy loads it,
 must come before the first ``import numpy`` of the process: the ``fracmon`` command
 (:mod:`fracmon_ros.cli`), every node (:mod:`fracmon_ros.nodes`) and every benchmark script do
 so.  Why: the machine's cores are shared by several processes (nodes, fits), where BLAS threads
-only contend (a 0.01-grid fit took 3–7 s wall with the default threads on a busy machine against
-1.2–1.5 s with one), and multi-threaded BLAS changes the rounding order of the fit from run to
+only contend (on a busy machine a fit takes longer with the default threads than with one),
+and multi-threaded BLAS changes the rounding order of the fit from run to
 run, while a recorded bag should replay to bit-identical estimates.
 """
 

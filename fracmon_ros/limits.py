@@ -11,12 +11,12 @@ The limits and why they are where they are (each at least 10x what the project w
 
 * :data:`CSV_MAX_BYTES`, :data:`CSV_MAX_LINES`: a measured frequency response has hundreds to a
   few thousand lines (analysers export up to 25 600); 100 000 lines of ``omega,real,imag``
-  (about 60 bytes each, 6 MB) are read and fitted by ``fracmon identify`` in 10 s of CPU and
-  280 MiB, within :data:`PEAK_MEMORY_BOUND`;
+  (about 60 bytes each, 6 MB) are read and fitted by ``fracmon identify`` within
+  :data:`PEAK_MEMORY_BOUND` (``benchmarks/bench_limits.py`` measures the refusals);
 * :data:`YAML_MAX_BYTES`, :data:`YAML_MAX_NODES`: params files are a few KB; a bag's
   ``metadata.yaml`` is about 1.1 KB per topic (QoS text included), so 1 MiB is some 900
-  topics, parsed (libyaml) in 0.7 s of CPU; nodes are counted with aliases expanded (a
-  billion-laughs document is small on disk);
+  topics, parsed (libyaml) well within :data:`READ_SECONDS`; nodes are counted with aliases
+  expanded (a billion-laughs document is small on disk);
 * :data:`MCAP_MAX_RECORD_BYTES`: one MCAP record (compressed chunk, schema, channel, metadata,
   attachment) read whole; rosbag2 writes chunks of about 1 MiB, rosbags of 1 MiB;
 * :data:`MCAP_MAX_CHUNK_BYTES`: the uncompressed size a chunk may declare; it is read whole by

@@ -11,9 +11,9 @@ interpolation, gaps, clock resets), and publishes ``SampleBlock``s on ``response
 
 Subscriptions are best effort (they match reliable and best-effort sensor drivers alike) with a
 deep history, and each callback drains what else is waiting (up to ``DRAIN`` messages): the
-executor's per-message cost (a wait set per message: 2–3 ms on a loaded 2-core machine, against
-0.1 ms taking them in a loop) would otherwise cap the bridge at a few hundred messages a second
-(measured: 300 against 7200 WrenchStamped per second).  Nothing is dropped silently: late,
+executor builds a wait set for every message it delivers, which costs far more than taking the
+waiting messages in a loop, and would otherwise cap the bridge's message rate well below what
+a sensor driver publishes.  Nothing is dropped silently: late,
 duplicated, non-finite, unstamped, wrong-frame and unreadable messages, gaps and clock resets
 are counted on ``/diagnostics`` (WARN while they keep occurring), the node goes STALE when no
 block could be published for ``stale_after`` s, and it warns when an input arrives slower than

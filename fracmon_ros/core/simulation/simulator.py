@@ -63,8 +63,8 @@ FloatArray = npt.NDArray[np.float64]
 
 _TABLE_ENTRIES = 1 << 18
 """Budget (entries) for the free-response table ``L × n_out × n_modes``, which sets the chunk
-length ``L``: the table must stay in cache (measured: the 1000-mode ladder runs 3× faster with
-``L = 256`` than with ``L = 2048``)."""
+length ``L``: the table must stay in cache (a table that spills out of it slows the block
+solver down more than the shorter chunks cost)."""
 _GROUP_ENTRIES = 1 << 21
 """Budget (entries) for the per-group output temporaries of the block solver."""
 _MAX_CHUNK = 2048
