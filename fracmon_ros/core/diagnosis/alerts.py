@@ -57,8 +57,21 @@ NAN_WINDOW = (math.nan, math.nan)
 
 
 class ShiftStatistic(NamedTuple):
-    """One statistic of the uncertainty-based shift test
-    (:func:`~fracmon_ros.core.identification.uncertainty.shift_test`)."""
+    """One statistic of the uncertainty-based shift test.
+
+    (:func:`~fracmon_ros.core.identification.uncertainty.shift_test`.)
+
+    Attributes
+    ----------
+    name
+        ``"continuous"`` or ``"mean"`` (order).
+    delta
+        Its shift against the baseline.
+    threshold
+        The shift it may have without being called shifted (±).
+    beyond
+        ``|delta| > threshold``.
+    """
 
     name: str
     """``"continuous"`` or ``"mean"`` (order)."""
@@ -71,8 +84,39 @@ class ShiftStatistic(NamedTuple):
 
 @dataclass(frozen=True)
 class Alert:
-    """Content of a ``fracmon_msgs/DamageAlert``; the provenance fields are those of the module
-    docstring."""
+    """Content of a ``fracmon_msgs/DamageAlert``.
+
+    Attributes
+    ----------
+    level
+        ``LEVEL_OK`` (a return to the baseline), ``LEVEL_WARN`` or ``LEVEL_ERROR``.
+    kind
+        The kind code (:mod:`.kinds`).
+    baseline_order, current_order, order_shift
+        Dominant order of the baseline and of the estimate that raised the alert, and
+        ``current_order − baseline_order``.
+    baseline_mean_order, current_mean_order, mean_order_shift
+        The same for the share-weighted mean order.
+    magnitude_shift_db
+        Mean change of ``|G|`` over the band (dB).
+    severity
+        0 … 1 (:func:`~.detection.severity_of`).
+    detection_sample_time
+        Sample time of the estimate where the change was first seen (s).
+    sample_time
+        Sample time of the estimate that raised this alert (s).
+    alert_id, update_of, preliminary, localization_window, classification_source
+        Provenance, as in the module docstring.
+    network
+        Name of the monitored network.
+    order_signature_kind
+        The kind the order and magnitude shifts give (``kind`` unless the localisation named
+        another).
+    shift_statistics, shifted
+        The shift test's statistics and its verdict.
+    suspected_components, estimated_factors, likelihoods, localization_notes
+        The localisation's candidates, their factors and likelihoods, and its notes.
+    """
 
     level: int
     kind: int
@@ -110,6 +154,7 @@ class Alert:
 
     @property
     def kind_name(self) -> str:
+        """Name of :attr:`kind`."""
         return KIND_NAMES[self.kind]
 
     @property

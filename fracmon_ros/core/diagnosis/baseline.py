@@ -27,8 +27,25 @@ BASELINE_FORMAT = "fracmon-baseline/1"
 class Estimate:
     """What diagnosis needs of one identified window.
 
-    ``magnitude`` is the measured ``|G(jω)|`` (m/N) at ``frequencies`` (rad/s); it may be empty
-    when only the orders are known (then no magnitude shift can be computed).
+    Attributes
+    ----------
+    sample_time
+        Sample time of the window's estimate (s), finite.
+    dominant_order, mean_order
+        Dominant and share-weighted mean order, finite.
+    J
+        The fit's cost.
+    dominant_orders
+        The dominant orders of the fit's terms (default: ``(dominant_order,)``).
+    frequencies, magnitude
+        The measured ``|G(jω)|`` (m/N) at ``frequencies`` (rad/s); may be empty when only the
+        orders are known (then no magnitude shift can be computed).
+
+    Raises
+    ------
+    InputDataError
+        On construction: a non-finite order or time, or frequencies and magnitudes of different
+        lengths.
     """
 
     sample_time: float
@@ -57,8 +74,22 @@ class Estimate:
     @classmethod
     def from_fit(cls, fit, sample_time: float, frequencies: np.ndarray | None = None,
                  magnitude: np.ndarray | None = None) -> Estimate:
-        """From a :class:`~fracmon_ros.core.identification.fit.FitResult`; the magnitude defaults to
-        the data the fit was made to (``|fit.response|`` at ``fit.frequencies``)."""
+        """From a :class:`~fracmon_ros.core.identification.fit.FitResult`.
+
+        Parameters
+        ----------
+        fit
+            The fit.
+        sample_time
+            Its window's sample time (s).
+        frequencies, magnitude
+            The magnitude; default: the data the fit was made to (``|fit.response|`` at
+            ``fit.frequencies``).
+
+        Returns
+        -------
+        Estimate
+        """
         w = fit.frequencies if frequencies is None else frequencies
         m = np.abs(fit.response) if magnitude is None else magnitude
         return cls(float(sample_time), float(fit.dominant_order), float(fit.mean_order),
@@ -71,8 +102,19 @@ def magnitude_shift_db(frequencies: np.ndarray, magnitude: np.ndarray,
                        rtol: float = 1e-6) -> float:
     """Mean of ``20·log10(|G| / |G_ref|)`` over the lines both have (dB; > 0 = more compliant).
 
-    Lines are matched by frequency (relative tolerance ``rtol``); ``ref_log_magnitude`` is the
-    natural log of the reference magnitude.  NaN when no line matches.
+    Parameters
+    ----------
+    frequencies, magnitude
+        The estimate's lines (rad/s) and ``|G|``.
+    ref_frequencies, ref_log_magnitude
+        The reference's lines (increasing) and the natural log of its magnitude.
+    rtol
+        Relative tolerance of the frequency match.
+
+    Returns
+    -------
+    float
+        NaN when no line matches.
     """
     w = np.asarray(frequencies, float)
     m = np.asarray(magnitude, float)
@@ -95,7 +137,35 @@ def magnitude_shift_db(frequencies: np.ndarray, magnitude: np.ndarray,
 
 @dataclass
 class Baseline:
-    """The healthy reference: statistics of the first estimates of a run."""
+    """The healthy reference: statistics of the first estimates of a run.
+
+    Attributes
+    ----------
+    dominant_order, dominant_order_std
+        Mean and standard deviation of the dominant order.
+    mean_order, mean_order_std
+        The same for the mean order.
+    J
+        Mean cost of the fits.
+    frequencies, log_magnitude, log_magnitude_std
+        The lines (increasing) and the mean and standard deviation of ``ln |G|`` on them.
+    count
+        Estimates averaged, ≥ 1.
+    network
+        The monitored network's name.
+    sample_time
+        Sample time of the last estimate (s).
+    confidence
+        Pooled bootstrap confidence of the baseline's orders
+        (:meth:`~fracmon_ros.core.identification.uncertainty.OrderConfidence.as_dict`), if it
+        was computed: the reference of the uncertainty-based shift test.
+
+    Raises
+    ------
+    InputDataError
+        On construction: arrays of different lengths, frequencies not increasing, or
+        ``count < 1``.
+    """
 
     dominant_order: float
     dominant_order_std: float
@@ -133,6 +203,22 @@ class Baseline:
 
         Magnitudes are averaged on the lines of the first estimate that has any; estimates
         whose lines differ from those are ignored for the magnitude (not for the orders).
+
+        Parameters
+        ----------
+        estimates
+            The healthy estimates.
+        network
+            The network's name.
+
+        Returns
+        -------
+        Baseline
+
+        Raises
+        ------
+        InputDataError
+            No estimates.
         """
         if not estimates:
             raise InputDataError("baseline: needs at least one estimate")
@@ -154,12 +240,28 @@ class Baseline:
                    w, lm, ls, len(estimates), network, float(estimates[-1].sample_time))
 
     def magnitude_shift_db(self, estimate: Estimate) -> float:
-        """Mean change of ``|G|`` of ``estimate`` against this baseline (dB)."""
+        """Mean change of ``|G|`` of ``estimate`` against this baseline (dB).
+
+        Parameters
+        ----------
+        estimate
+            The estimate.
+
+        Returns
+        -------
+        float
+            :func:`magnitude_shift_db`; NaN when no line matches.
+        """
         return magnitude_shift_db(estimate.frequencies, estimate.magnitude, self.frequencies,
                                   self.log_magnitude)
 
     def to_dict(self) -> dict:
-        """JSON-ready form (see :meth:`save`)."""
+        """JSON-ready form (see :meth:`save`).
+
+        Returns
+        -------
+        dict
+        """
         extra = {} if self.confidence is None else {"confidence": self.confidence}
         return {
             "format": BASELINE_FORMAT,
@@ -179,7 +281,22 @@ class Baseline:
 
     @classmethod
     def from_dict(cls, data: dict) -> Baseline:
-        """Inverse of :meth:`to_dict`; says which field is missing or wrong."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        data
+            A mapping as :meth:`to_dict` returns.
+
+        Returns
+        -------
+        Baseline
+
+        Raises
+        ------
+        InputDataError
+            Not an object, another format, or a field missing or wrong (named).
+        """
         if not isinstance(data, dict):
             raise InputDataError("baseline: expected a JSON object")
         if data.get("format") != BASELINE_FORMAT:
@@ -200,7 +317,13 @@ class Baseline:
             raise InputDataError(f"baseline: bad field value ({exc})") from None
 
     def save(self, path: str | Path) -> None:
-        """Write as JSON (atomically: a temporary file renamed into place)."""
+        """Write as JSON (atomically: a temporary file renamed into place).
+
+        Parameters
+        ----------
+        path
+            The file.
+        """
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
@@ -208,7 +331,22 @@ class Baseline:
 
     @classmethod
     def load(cls, path: str | Path) -> Baseline:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`.
+
+        Parameters
+        ----------
+        path
+            The file.
+
+        Returns
+        -------
+        Baseline
+
+        Raises
+        ------
+        InputDataError
+            The file cannot be read, is not JSON, or is not a baseline.
+        """
         path = Path(path)
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -223,7 +361,20 @@ class Baseline:
 
 
 class BaselineLearner:
-    """Collects the first ``count`` estimates, then yields the :class:`Baseline`."""
+    """Collects the first ``count`` estimates, then yields the :class:`Baseline`.
+
+    Parameters
+    ----------
+    count
+        Estimates in the baseline, ≥ 1.
+    network
+        The network's name.
+
+    Raises
+    ------
+    ConfigurationError
+        ``count < 1``.
+    """
 
     def __init__(self, count: int, network: str = "") -> None:
         if count < 1:
@@ -233,7 +384,18 @@ class BaselineLearner:
         self.estimates: list[Estimate] = []
 
     def add(self, estimate: Estimate) -> Baseline | None:
-        """Add one estimate; returns the baseline once ``count`` have been added."""
+        """Add one estimate.
+
+        Parameters
+        ----------
+        estimate
+            The estimate.
+
+        Returns
+        -------
+        Baseline or None
+            The baseline once ``count`` have been added, else None.
+        """
         self.estimates.append(estimate)
         if len(self.estimates) >= self.count:
             return Baseline.from_estimates(self.estimates[: self.count], self.network)
@@ -241,4 +403,5 @@ class BaselineLearner:
 
     @property
     def remaining(self) -> int:
+        """Estimates still needed."""
         return max(0, self.count - len(self.estimates))

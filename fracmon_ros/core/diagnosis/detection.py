@@ -68,7 +68,19 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Signature:
-    """Predicted (order shift, magnitude shift) of one kind of change of a known network."""
+    """Predicted (order shift, magnitude shift) of one kind of change of a known network.
+
+    Attributes
+    ----------
+    kind
+        The kind code.
+    component
+        The change the prediction is for, in damage syntax (e.g. ``spring:1:1=0.1``).
+    order_shift
+        Predicted order shift.
+    magnitude_shift_db
+        Predicted change of ``|G|`` (dB).
+    """
 
     kind: int
     component: str
@@ -166,7 +178,30 @@ def severity_of(dominant_shift: float, mean_shift: float, magnitude_shift: float
 
 @dataclass(frozen=True)
 class Assessment:
-    """One estimate compared with the baseline."""
+    """One estimate compared with the baseline.
+
+    Attributes
+    ----------
+    sample_time
+        Sample time of the estimate (s).
+    dominant_order, mean_order
+        The estimate's dominant and share-weighted mean order.
+    dominant_shift, mean_shift
+        Their shifts against the baseline.
+    order_shift
+        Signed order shift used for classification: the dominant shift if the dominant order
+        moved, else the mean-order shift.
+    magnitude_shift_db
+        Mean change of ``|G|`` over the band (dB).
+    exceeded
+        Beyond the detection thresholds.
+    below_clear
+        Below the clearing thresholds (hysteresis).
+    kind
+        The kind code (:func:`classify_damage`).
+    severity
+        0 … 1 (:func:`severity_of`).
+    """
 
     sample_time: float
     dominant_order: float
@@ -186,12 +221,26 @@ class Assessment:
 
     @property
     def kind_name(self) -> str:
+        """Name of :attr:`kind`."""
         return KIND_NAMES[self.kind]
 
 
 @dataclass(frozen=True)
 class DetectorUpdate:
-    """Result of :meth:`DamageDetector.update`: the assessment and whether the state changed."""
+    """Result of :meth:`DamageDetector.update`: the assessment and whether the state changed.
+
+    Attributes
+    ----------
+    assessment
+        The estimate against the baseline.
+    active
+        A change is detected (and not cleared) after this estimate.
+    event
+        ``"detected"`` or ``"cleared"`` when the state changed with this estimate, else None.
+    onset_time
+        With an event: sample time of the first estimate of the debounce streak that changed the
+        state (where the change, or the return, was first seen); else NaN.
+    """
 
     assessment: Assessment
     active: bool
@@ -353,7 +402,13 @@ class DamageDetector:
         return DetectorUpdate(a, self.active, "detected" if self.active else "cleared", onset)
 
     def reset(self, baseline: Baseline | None = None) -> None:
-        """Forget the state (and optionally replace the baseline)."""
+        """Forget the state (and optionally replace the baseline).
+
+        Parameters
+        ----------
+        baseline
+            The new baseline; None keeps it.
+        """
         if baseline is not None:
             self.baseline = baseline
         self.active = False

@@ -118,7 +118,18 @@ _INVERT = np.array([[0, 1], [1, 0]], dtype=complex)
 class CandidateSet:
     """Möbius coefficients (2) of every candidate: ``G_c(f) = (M₀₀ f + M₀₁)/(M₁₀ f + M₁₁)``.
 
-    ``matrices`` has shape (candidates, lines, 2, 2); ``healthy`` is the nominal response.
+    Attributes
+    ----------
+    components
+        The candidates, in damage syntax.
+    critical
+        Per candidate: on the critical path.
+    frequencies
+        The lines (rad/s).
+    matrices
+        Shape (candidates, lines, 2, 2).
+    healthy
+        The nominal response at the lines.
     """
 
     components: tuple[str, ...]
@@ -129,7 +140,18 @@ class CandidateSet:
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def response(self, factors: np.ndarray | float) -> np.ndarray:
-        """``G_c(jω_i; f)``: factors of shape (C,) give (C, nf); shape (C, F) give (C, F, nf)."""
+        """``G_c(jω_i; f)`` of every candidate.
+
+        Parameters
+        ----------
+        factors
+            One factor for all, shape (C,) or shape (C, F).
+
+        Returns
+        -------
+        ndarray of complex
+            (C, nf), or (C, F, nf) for factors of shape (C, F); ``f = ∞`` gives the limit M₀₀/M₁₀.
+        """
         f = np.asarray(factors, dtype=float)
         m = self.matrices
         if f.ndim == 0:
@@ -151,7 +173,18 @@ class CandidateSet:
         return out
 
     def log_derivative(self, factors: np.ndarray) -> np.ndarray:
-        """``∂ ln G_c / ∂ ln f`` at one factor per candidate, shape (C, nf)."""
+        """``∂ ln G_c / ∂ ln f`` at one factor per candidate.
+
+        Parameters
+        ----------
+        factors
+            Shape (C,).
+
+        Returns
+        -------
+        ndarray of complex
+            Shape (C, nf).
+        """
         f = np.asarray(factors, dtype=float)[:, None]
         m = self.matrices
         return f * (m[..., 0, 0] / (m[..., 0, 0] * f + m[..., 0, 1])
@@ -160,9 +193,31 @@ class CandidateSet:
 
 def candidate_set(spec: TreeSpec | LadderSpec, w: np.ndarray,
                   components: Sequence[str] | None = None, pairs: int = 50) -> CandidateSet:
-    """Compose the Möbius matrices (2) of ``components`` (default
-    :meth:`~fracmon_ros.core.networks.model.NetworkModel.candidates`) of the nominal network
-    ``spec`` (its own ``damage`` must be empty) at frequencies ``w``."""
+    """Compose the Möbius matrices (2) of the candidates of a nominal network.
+
+    Parameters
+    ----------
+    spec
+        The nominal network (its own ``damage`` must be empty).
+    w
+        The lines (rad/s), finite and positive.
+    components
+        The candidates; default
+        :meth:`~fracmon_ros.core.networks.model.NetworkModel.candidates`.
+    pairs
+        Ladder pairs of the default candidates.
+
+    Returns
+    -------
+    CandidateSet
+
+    Raises
+    ------
+    InputDataError
+        Frequencies not a 1-D array of finite positive values.
+    ConfigurationError
+        A damaged spec, no candidates, or a component the network does not have.
+    """
     w = np.atleast_1d(np.asarray(w, dtype=float))
     if w.ndim != 1 or np.any(~np.isfinite(w)) or np.any(w <= 0):
         raise InputDataError("frequencies must be a 1-D array of finite positive values (rad/s)")
@@ -295,7 +350,23 @@ def _chi2(model: np.ndarray, inv_g: np.ndarray, inv_m: np.ndarray,
 
 @dataclass(frozen=True)
 class Candidate:
-    """One component's best single-damage explanation of the data."""
+    """One component's best single-damage explanation of the data.
+
+    Attributes
+    ----------
+    component
+        The component.
+    factor
+        The best factor.
+    chi2
+        ``χ²`` (1) at that factor.
+    likelihood
+        Relative likelihood ``exp(−Δχ²/2)``, normalised over the candidates.
+    critical
+        On the critical path.
+    factor_low, factor_high
+        1-σ interval of the factor from the Fisher information of ``ln f`` (clipped to bounds).
+    """
 
     component: str
     factor: float
@@ -307,6 +378,12 @@ class Candidate:
     """1-σ interval of the factor from the Fisher information of ``ln f`` (clipped to bounds)."""
 
     def as_dict(self) -> dict:
+        """Plain-Python description.
+
+        Returns
+        -------
+        dict
+        """
         return {"component": self.component, "factor": self.factor,
                 "likelihood": self.likelihood, "chi2": self.chi2, "critical": self.critical,
                 "factor_interval": [self.factor_low, self.factor_high]}
@@ -314,7 +391,19 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Identifiability:
-    """Largest weakening effect of one component, eq. (4), in noise standard deviations."""
+    """Largest weakening effect of one component, eq. (4), in noise standard deviations.
+
+    Attributes
+    ----------
+    component
+        The component.
+    critical
+        On the critical path.
+    max_effect_sigma
+        ``E_c`` of eq. (4).
+    identifiable
+        ``E_c`` at or above the threshold.
+    """
 
     component: str
     critical: bool
@@ -322,13 +411,35 @@ class Identifiability:
     identifiable: bool
 
     def as_dict(self) -> dict:
+        """Plain-Python description.
+
+        Returns
+        -------
+        dict
+        """
         return {"component": self.component, "critical": self.critical,
                 "max_effect_sigma": self.max_effect_sigma, "identifiable": self.identifiable}
 
 
 @dataclass
 class Localization:
-    """Every candidate ranked by fit (best first), the healthy fit and the identifiability."""
+    """Every candidate ranked by fit (best first), the healthy fit and the identifiability.
+
+    Attributes
+    ----------
+    candidates
+        Ranked, best first.
+    healthy_chi2
+        ``χ²`` of the nominal network.
+    lines
+        Lines fitted.
+    identifiability
+        Per candidate (eq. 4).
+    identifiable_sigma
+        The identifiability threshold (σ).
+    notes
+        Notes on the result (ambiguity, an unidentifiable best candidate, …).
+    """
 
     candidates: list[Candidate]
     healthy_chi2: float
@@ -339,6 +450,7 @@ class Localization:
 
     @property
     def best(self) -> Candidate:
+        """The best candidate."""
         return self.candidates[0]
 
     @property
@@ -347,19 +459,74 @@ class Localization:
         return max(0.0, float(self.healthy_chi2 - self.candidates[0].chi2))
 
     def top(self, count: int = 3) -> list[Candidate]:
+        """The ``count`` best candidates.
+
+        Parameters
+        ----------
+        count
+            How many.
+
+        Returns
+        -------
+        list of Candidate
+        """
         return self.candidates[:count]
 
     def rank_of(self, component: str) -> int:
-        """1-based rank of ``component`` (ConfigurationError if it was not a candidate)."""
+        """1-based rank of ``component``.
+
+        Parameters
+        ----------
+        component
+            The component.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ConfigurationError
+            ``component`` was not a candidate.
+        """
         for i, c in enumerate(self.candidates):
             if c.component == component:
                 return i + 1
         raise ConfigurationError(f"{component!r} was not a candidate")
 
     def candidate(self, component: str) -> Candidate:
+        """The candidate of ``component``.
+
+        Parameters
+        ----------
+        component
+            The component.
+
+        Returns
+        -------
+        Candidate
+
+        Raises
+        ------
+        ConfigurationError
+            ``component`` was not a candidate.
+        """
         return self.candidates[self.rank_of(component) - 1]
 
     def as_dict(self, top: int = 3, all_identifiability: bool = True) -> dict:
+        """Plain-Python description.
+
+        Parameters
+        ----------
+        top
+            Candidates included.
+        all_identifiability
+            Include the identifiability of every candidate (else an empty list).
+
+        Returns
+        -------
+        dict
+        """
         ident = self.identifiability
         return {
             "candidates": [c.as_dict() for c in self.top(top)],
@@ -431,6 +598,21 @@ def localize(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | float,
         iterations in the two grid cells around its best point.
     identifiable_sigma:
         Threshold of eq. (4) below which a component is reported not identifiable.
+    candidates:
+        A precomputed :func:`candidate_set` (instead of ``spec``).
+
+    Returns
+    -------
+    Localization
+
+    Raises
+    ------
+    InputDataError
+        Lines and response not 1-D of one length, a response not finite and non-zero, bad
+        noise levels, or a candidate set built for other frequencies.
+    ConfigurationError
+        Bad ``bounds`` or ``grid_points``, neither ``spec`` nor ``candidates``, or
+        candidates the network does not have.
     """
     w = np.atleast_1d(np.asarray(w, dtype=float))
     g = np.atleast_1d(np.asarray(g, dtype=complex))
@@ -501,7 +683,31 @@ def localize(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | float,
 def identifiability(candidates: CandidateSet, magnitude_std: np.ndarray | float,
                     phase_std: np.ndarray | float, bounds: tuple[float, float] = (1e-4, 1.0),
                     threshold: float = 3.0, grid_points: int = 41) -> list[Identifiability]:
-    """Eq. (4): the largest effect (in σ) of weakening each candidate within ``bounds``."""
+    """Eq. (4): the largest effect (in σ) of weakening each candidate within ``bounds``.
+
+    Parameters
+    ----------
+    candidates
+        The candidate set.
+    magnitude_std, phase_std
+        Per-line relative 1-σ of ``|G|`` and 1-σ of ``∠G`` (rad).
+    bounds
+        Factor range of the weakening.
+    threshold
+        ``E_c`` from which a component is identifiable.
+    grid_points
+        Log-spaced factors evaluated.
+
+    Returns
+    -------
+    list of Identifiability
+        One per candidate (cached per noise level on the candidate set).
+
+    Raises
+    ------
+    InputDataError
+        Noise levels not positive and finite, or of the wrong length.
+    """
     g0 = candidates.healthy
     inv_m = 1.0 / _check_noise(g0, magnitude_std, "magnitude_std")
     inv_p = 1.0 / _check_noise(g0, phase_std, "phase_std")

@@ -212,22 +212,58 @@ def refine(alert: Alert, loc: Localization | None, window: tuple[float, float],
 
 
 class SampleClock(NamedTuple):
-    """Sample index ↔ sample time of a stream: ``t = start_time + index·sample_period``."""
+    """Sample index ↔ sample time of a stream: ``t = start_time + index·sample_period``.
+
+    Attributes
+    ----------
+    start_time
+        Sample time of index 0 (s).
+    sample_period
+        ``Δt`` (s).
+    """
 
     start_time: float
     sample_period: float
 
     def time(self, index: int) -> float:
-        """Sample time of sample ``index`` (s)."""
+        """Sample time of sample ``index`` (s).
+
+        Parameters
+        ----------
+        index
+            Sample index.
+
+        Returns
+        -------
+        float
+        """
         return self.start_time + index * self.sample_period
 
     def index(self, time: float) -> int:
-        """The sample index nearest to sample time ``time``."""
+        """The sample index nearest to sample time ``time``.
+
+        Parameters
+        ----------
+        time
+            Sample time (s).
+
+        Returns
+        -------
+        int
+        """
         return int(round((time - self.start_time) / self.sample_period))
 
 
 class StageOutput(NamedTuple):
-    """What :meth:`AlertStage.step` gives for one estimate."""
+    """What :meth:`AlertStage.step` gives for one estimate.
+
+    Attributes
+    ----------
+    alert
+        The alert to publish (a detection, its update, or a return to the baseline), or None.
+    localization
+        The localisation made for it (None: none was made, or it failed).
+    """
 
     alert: Alert | None
     """The alert to publish (a detection, its update, or a return to the baseline)."""

@@ -59,7 +59,27 @@ between 0.99 and 0.95."""
 
 @dataclass(frozen=True)
 class RocRow:
-    """One cell: ``component`` at ``factor`` (``"healthy"``, factor 1, for the false alarms)."""
+    """One cell of the table.
+
+    Attributes
+    ----------
+    component
+        The changed component (``"healthy"``, factor 1, for the false alarms).
+    factor
+        Its factor.
+    snr_db
+        Time-domain SNR (dB).
+    line_std
+        Per-line noise 1-σ at that SNR.
+    trials
+        Trials run.
+    detection
+        Fraction of single estimates the shift test calls shifted.
+    detection_within_two
+        Fraction detected by one of two consecutive estimates.
+    by_statistic
+        Detection rate per statistic of the shift test.
+    """
 
     component: str
     factor: float
@@ -71,6 +91,12 @@ class RocRow:
     by_statistic: dict[str, float]
 
     def as_dict(self) -> dict:
+        """Plain-Python description.
+
+        Returns
+        -------
+        dict
+        """
         return {"component": self.component, "factor": self.factor, "snr_db": self.snr_db,
                 "line_std": self.line_std, "trials": self.trials, "detection": self.detection,
                 "detection_within_two": self.detection_within_two,
@@ -79,29 +105,78 @@ class RocRow:
 
 @dataclass
 class RocTable:
-    """All cells, and the settings they were computed with."""
+    """All cells, and the settings they were computed with.
+
+    Attributes
+    ----------
+    rows
+        The cells.
+    settings
+        The settings (network, lines, band, trials, design rates, noise model, …).
+    """
 
     rows: list[RocRow]
     settings: dict = field(default_factory=dict)
 
     def false_alarm(self, snr_db: float) -> RocRow:
+        """The false-alarm (healthy) row at ``snr_db``.
+
+        Parameters
+        ----------
+        snr_db
+            The SNR (dB).
+
+        Returns
+        -------
+        RocRow
+
+        Raises
+        ------
+        ConfigurationError
+            No healthy row at that SNR.
+        """
         for r in self.rows:
             if r.component == "healthy" and r.snr_db == snr_db:
                 return r
         raise ConfigurationError(f"no healthy row at {snr_db} dB")
 
     def components(self) -> list[str]:
+        """The changed components, in order of first appearance.
+
+        Returns
+        -------
+        list of str
+        """
         return list(dict.fromkeys(r.component for r in self.rows if r.component != "healthy"))
 
     def snrs(self) -> list[float]:
+        """The SNRs of the table, increasing.
+
+        Returns
+        -------
+        list of float
+        """
         return sorted({r.snr_db for r in self.rows})
 
     def as_dict(self) -> dict:
+        """Plain-Python description (settings and rows).
+
+        Returns
+        -------
+        dict
+        """
         return {"settings": dict(self.settings), "rows": [r.as_dict() for r in self.rows]}
 
     def to_markdown(self) -> str:
-        """One table per component: rows = factor, columns = SNR, cells = P(detect within two
-        estimates) with the single-estimate rate in parentheses; a false-alarm row first."""
+        """The table in Markdown.
+
+        One table per component: rows = factor, columns = SNR, cells = P(detect within two
+        estimates) with the single-estimate rate in parentheses; a false-alarm row first.
+
+        Returns
+        -------
+        str
+        """
         snrs = self.snrs()
         head = "| factor | " + " | ".join(f"{s:g} dB" for s in snrs) + " |"
         rule = "|---|" + "---:|" * len(snrs)
@@ -155,7 +230,44 @@ def roc_table(spec: TreeSpec | LadderSpec | None = None, w: np.ndarray | None = 
               progress: Callable[[str], None] | None = None) -> RocTable:
     """Detection and false-alarm rates on a grid of SNR × factor (see the module docstring).
 
-    Defaults: the 7-layer tree, its 25 reference lines 10^−0.8 … 10^1.6 rad/s.
+    Parameters
+    ----------
+    spec
+        The network; None: the 7-layer tree.
+    w
+        The lines (rad/s); None: its 25 reference lines 10^−0.8 … 10^1.6 rad/s.
+    snr_db
+        Time-domain SNRs (dB).
+    factors
+        Damage factors (finite, ≥ 0, not 1).
+    components
+        The components changed.
+    trials
+        Trials per cell, ≥ 1.
+    false_alarm, baseline_miss
+        Design rates of the shift test
+        (:func:`~fracmon_ros.core.identification.uncertainty.shift_test`).
+    n_boot
+        Bootstrap replicates of the baseline's confidence.
+    baseline_periods
+        Periods averaged into the baseline, ≥ 1.
+    samples_per_period, periods
+        Of one estimate (they set the per-line noise, :func:`line_noise_std`).
+    statistics
+        The shift test's statistics.
+    rng
+        Generator or seed.
+    progress
+        Called with one line per cell.
+
+    Returns
+    -------
+    RocTable
+
+    Raises
+    ------
+    ConfigurationError
+        ``trials`` or ``baseline_periods`` < 1, or a factor out of range.
     """
     spec = TreeSpec(7) if spec is None else spec
     w = 10 ** np.linspace(-0.8, 1.6, 25) if w is None else np.sort(np.asarray(w, float))
