@@ -60,7 +60,25 @@ _NAME = re.compile(r"^(?P<ns>(?:/[A-Za-z0-9_~]+)*)/(?P<node>[A-Za-z0-9_]+): (?P<
 
 @dataclass(frozen=True)
 class StatusRecord:
-    """One ``DiagnosticStatus`` as received."""
+    """One ``DiagnosticStatus`` as received.
+
+    Attributes
+    ----------
+    name
+        ``"<namespace>/<node>: <what>"``.
+    level
+        The status level.
+    message
+        Its message.
+    stamp
+        The array's header stamp (s, the publishing node's clock).
+    received
+        Arrival time (s, the receiver's monotonic clock; ``now`` is on the same clock).
+    values
+        Its key-values.
+    hardware_id
+        Its hardware id.
+    """
 
     name: str
     level: int
@@ -75,7 +93,29 @@ class StatusRecord:
 
 @dataclass(frozen=True)
 class FormationHealth:
-    """One formation's line of the summary."""
+    """One formation's line of the summary.
+
+    Attributes
+    ----------
+    formation
+        The formation (namespace).
+    level, message
+        Its health and why.
+    worst_node
+        The node that set the level.
+    order
+        The identifier's last dominant order (nan: none yet).
+    baseline
+        The identifier's baseline dominant order (nan: not learned yet).
+    alerts
+        Damage alerts received.
+    nodes
+        Statuses heard from the formation.
+    age
+        Seconds since its newest status arrived.
+    hardware_id
+        The formation's hardware id.
+    """
 
     formation: str
     level: int
@@ -94,11 +134,21 @@ class FormationHealth:
 
     @property
     def level_name(self) -> str:
+        """Name of :attr:`level`."""
         return LEVEL_NAMES[self.level]
 
 
 @dataclass(frozen=True)
 class FleetSummary:
+    """The fleet's health: its level and message, and each formation's.
+
+    Attributes
+    ----------
+    level, message
+        The fleet's (the worst formation's level).
+    formations
+        One line per formation, worst first.
+    """
     level: int
     message: str
     formations: tuple[FormationHealth, ...]
@@ -106,13 +156,24 @@ class FleetSummary:
 
     @property
     def level_name(self) -> str:
+        """Name of :attr:`level`."""
         return LEVEL_NAMES[self.level]
 
 
 def parse_name(name: str) -> tuple[str, str, str] | None:
-    """``(formation, node, what)`` of a status name (formation ``""``: the global namespace,
-    also for ``diagnostic_updater``'s ``"<node>: <what>"``), or None when the name is not
-    ``"<namespace>/<node>: <what>"``."""
+    """``(formation, node, what)`` of a status name.
+
+    Parameters
+    ----------
+    name
+        ``"<namespace>/<node>: <what>"``, or ``diagnostic_updater``'s ``"<node>: <what>"``.
+
+    Returns
+    -------
+    tuple of str or None
+        Formation ``""`` for the global namespace (also for ``"<node>: <what>"``); None when the
+        name has neither form.
+    """
     if not isinstance(name, str):
         return None
     # diagnostic_updater names its statuses "<node>: <what>", without the namespace
@@ -130,16 +191,48 @@ def _valid(rec: object) -> bool:
 
 def merge(latest: Mapping[str, StatusRecord], records: Iterable[object], stale_after: float
           ) -> tuple[dict[str, StatusRecord], int]:
-    """``latest`` updated with ``records`` (module docstring) and how many were ignored."""
+    """``latest`` updated with ``records`` (module docstring) and how many were ignored.
+
+    Parameters
+    ----------
+    latest
+        The newest record per status name.
+    records
+        Received records (anything that is not a valid :class:`StatusRecord` is ignored).
+    stale_after
+        Seconds after which a held record is replaced even by an older stamp (a restarted
+        node's clock).
+
+    Returns
+    -------
+    tuple
+        ``(updated copy of latest, records ignored)``.
+    """
     out = dict(latest)
     return out, merge_into(out, records, stale_after)
 
 
 def merge_into(latest: dict[str, StatusRecord], records: Iterable[object], stale_after: float
                ) -> int:
-    """:func:`merge` in place (a monitor's own table: O(records), not O(table) per array —
-    with 1000 formations a copy per array was 3000 entries copied 3000 times a second);
-    returns how many records were ignored."""
+    """:func:`merge` in place.
+
+    A monitor's own table: O(records) per array, not O(table) as a copy per array would be.
+
+    Parameters
+    ----------
+    latest
+        The newest record per status name.
+    records
+        Received records (anything that is not a valid :class:`StatusRecord` is ignored).
+    stale_after
+        Seconds after which a held record is replaced even by an older stamp (a restarted
+        node's clock).
+
+    Returns
+    -------
+    int
+        Records ignored.
+    """
     ignored = 0
     for rec in records:
         if not _valid(rec):
@@ -188,8 +281,23 @@ def _formation(name: str, records: list[StatusRecord], alerts: int, now: float,
 
 def fleet_summary(latest: Mapping[str, StatusRecord], now: float, stale_after: float,
                   alerts: Mapping[str, int] | None = None) -> FleetSummary:
-    """Each formation's health at ``now``, worst first, and the fleet's (module docstring);
-    ``alerts``: damage alerts per formation."""
+    """Each formation's health at ``now``, worst first, and the fleet's (module docstring).
+
+    Parameters
+    ----------
+    latest
+        The newest record per status name.
+    now
+        The time (s, the clock of ``StatusRecord.received``).
+    stale_after
+        Seconds without a status after which a formation is STALE.
+    alerts
+        Damage alerts per formation.
+
+    Returns
+    -------
+    FleetSummary
+    """
     groups: dict[str, list[StatusRecord]] = {}
     for rec in sorted(latest.values(), key=lambda r: r.name):
         parsed = parse_name(rec.name)
@@ -209,19 +317,58 @@ def fleet_summary(latest: Mapping[str, StatusRecord], now: float, stale_after: f
 
 
 def formation_of_topic(topic: str, leaf: str) -> str | None:
-    """``"f1"`` for ``("/f1/order_estimate", "order_estimate")``; None when ``topic`` is not
-    ``<namespace>/<leaf>`` with a namespace."""
+    """The formation of ``<namespace>/<leaf>``.
+
+    Parameters
+    ----------
+    topic
+        A topic name, e.g. ``"/f1/order_estimate"``.
+    leaf
+        Its expected last part, e.g. ``"order_estimate"``.
+
+    Returns
+    -------
+    str or None
+        ``"f1"``; None when ``topic`` is not ``<namespace>/<leaf>`` with a namespace.
+    """
     head, sep, tail = topic.rpartition("/")
     return head.lstrip("/") if sep and tail == leaf and head.strip("/") else None
 
 
 def is_detection(level: int, update_of: int) -> bool:
-    """Whether a ``DamageAlert`` is a new damage alert (not an update of one, nor a clearing)."""
+    """Whether a ``DamageAlert`` is a new damage alert (not an update of one, nor a clearing).
+
+    Parameters
+    ----------
+    level
+        The alert's level.
+    update_of
+        The alert it updates (0: none).
+
+    Returns
+    -------
+    bool
+    """
     return level > OK and update_of == 0
 
 
 @dataclass(frozen=True)
 class TimelineAlert:
+    """One damage alert on a formation's timeline.
+
+    Attributes
+    ----------
+    time
+        Detection sample time (s).
+    level
+        The alert's level.
+    kind
+        The kind's name.
+    preliminary
+        From a window that straddles the change.
+    update_of
+        The alert it updates (0: none).
+    """
     time: float
     """Detection sample time (s)."""
     level: int
@@ -231,13 +378,25 @@ class TimelineAlert:
 
     @property
     def is_detection(self) -> bool:
+        """A new damage alert (:func:`is_detection`)."""
         return is_detection(self.level, self.update_of)
 
 
 @dataclass
 class FormationTimeline:
-    """One formation's dominant orders (with their confidence interval, nan: none) and alerts
-    against sample time, in arrival order."""
+    """One formation's dominant orders and alerts against sample time, in arrival order.
+
+    Attributes
+    ----------
+    times, orders
+        Sample times (s) and dominant orders of the estimates.
+    ci_low, ci_high
+        Their confidence interval (nan: none).
+    alerts
+        The alerts.
+    baseline
+        The baseline dominant order the alerts were raised against (nan: no alert).
+    """
 
     times: list[float] = field(default_factory=list)
     orders: list[float] = field(default_factory=list)
@@ -248,18 +407,39 @@ class FormationTimeline:
     """The baseline dominant order the alerts were raised against (nan: no alert)."""
 
     def add_estimate(self, time: float, order: float, low: float, high: float) -> None:
+        """Append one estimate.
+
+        Parameters
+        ----------
+        time
+            Its sample time (s).
+        order
+            Its dominant order.
+        low, high
+            Its confidence interval (nan: none).
+        """
         self.times.append(time)
         self.orders.append(order)
         self.ci_low.append(low)
         self.ci_high.append(high)
 
     def add_alert(self, alert: TimelineAlert, baseline: float) -> None:
+        """Append one alert.
+
+        Parameters
+        ----------
+        alert
+            The alert.
+        baseline
+            The baseline order it was raised against (kept when finite).
+        """
         self.alerts.append(alert)
         if math.isfinite(baseline):
             self.baseline = baseline
 
     @property
     def detections(self) -> int:
+        """Number of new damage alerts."""
         return sum(a.is_detection for a in self.alerts)
 
 
@@ -267,9 +447,20 @@ class FormationTimeline:
 class FleetGrid:
     """Formations × time bins of a fleet's timelines, worst formation first (:func:`fleet_grid`).
 
-    ``shift[i, j]``: the dominant order of formation ``names[i]``'s last estimate in bin ``j``
-    (``edges[j] ≤ t < edges[j + 1]``) minus its baseline, carried forward over bins without an
-    estimate (NaN before the first); ``alerts[i]``: its detections as (time, level, kind).
+    Attributes
+    ----------
+    names
+        The formations, worst first.
+    edges
+        Bin edges (s).
+    shift
+        ``shift[i, j]``: the dominant order of formation ``names[i]``'s last estimate in bin ``j``
+        (``edges[j] ≤ t < edges[j + 1]``) minus its baseline, carried forward over bins without
+        an estimate (NaN before the first).
+    baselines
+        Each formation's baseline (:func:`timeline_baseline`).
+    alerts
+        ``alerts[i]``: its detections as (time, level, kind).
     """
 
     names: tuple[str, ...]
@@ -280,8 +471,21 @@ class FleetGrid:
 
 
 def timeline_baseline(tl: FormationTimeline, first: int = 3) -> float:
-    """The baseline order of a timeline: the one its alerts name, else the median of its first
-    ``first`` dominant orders (the identifier's baseline is learned from its first estimates)."""
+    """The baseline order of a timeline.
+
+    Parameters
+    ----------
+    tl
+        The timeline.
+    first
+        Estimates the median is taken over.
+
+    Returns
+    -------
+    float
+        The one its alerts name, else the median of its first ``first`` dominant orders (the
+        identifier's baseline is learned from its first estimates); NaN without estimates.
+    """
     if math.isfinite(tl.baseline):
         return tl.baseline
     return float(np.median(tl.orders[:first])) if tl.orders else math.nan
@@ -296,9 +500,21 @@ def _worst_key(name: str, tl: FormationTimeline) -> tuple:
 
 
 def fleet_grid(timelines: Mapping[str, FormationTimeline], bins: int = 120) -> FleetGrid:
-    """The heat-map data of ``timelines`` on ``bins`` equal bins of sample time from 0 (or the
-    earliest time, if negative) to the latest estimate or alert.  Cost O(estimates + formations
-    × bins)."""
+    """The heat-map data of ``timelines``.
+
+    Parameters
+    ----------
+    timelines
+        Timeline per formation.
+    bins
+        Equal bins of sample time from 0 (or the earliest time, if negative) to the latest
+        estimate or alert.
+
+    Returns
+    -------
+    FleetGrid
+        Computed in O(estimates + formations × bins).
+    """
     names = sorted(timelines, key=lambda n: _worst_key(n, timelines[n]))
     times = [t for tl in timelines.values() for t in (*tl.times, *(a.time for a in tl.alerts))
              if math.isfinite(t)]
