@@ -32,7 +32,39 @@ __all__ = ["Block", "EstimateResult", "PushResult"]
 
 @dataclass
 class EstimateResult:
-    """One identified window."""
+    """One identified window.
+
+    Attributes
+    ----------
+    fit
+        The fit.
+    frf
+        The frequency response the fit was made to.
+    estimate
+        What diagnosis takes of it.
+    window_start_index, window_end_index
+        The window's samples.
+    sample_time
+        Sample time of the last sample of the window (s).
+    periods_averaged
+        Periods (dwells, sweeps, segments) averaged.
+    model
+        The fitted model, as text.
+    baseline_ready
+        A baseline existed when this estimate was made (it was assessed against it).
+    assessment, alert, event
+        The detector's assessment, the alert raised and the event (``"detected"``,
+        ``"cleared"``), if any.
+    baseline_completed
+        This estimate completed the baseline.
+    skipped_before
+        Completed windows skipped just before this one (the consumer fell behind).
+    fit_seconds
+        Wall time of the fit and of the uncertainty, spectrum, band and localisation work.
+    confidence, spectrum, shift, band, localization
+        Confidence of the orders, order spectrum, shift test, automatic band and localisation,
+        each None when not made.
+    """
 
     fit: FitResult
     frf: FrequencyResponse
@@ -67,8 +99,14 @@ class EstimateResult:
     """Localisation of this window, when one was made (alerts)."""
 
     def local_orders(self) -> tuple[np.ndarray, np.ndarray]:
-        """The local orders of the :attr:`spectrum` (phase, slope) at the fit's lines, both
-        sorted by frequency; NaN where the window has no order spectrum."""
+        """The local orders of the :attr:`spectrum` at the fit's lines.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(phase order, slope order)``, both sorted by frequency; NaN where the window has no
+            order spectrum.
+        """
         if self.spectrum is None:
             nan = np.full(np.size(self.fit.frequencies), np.nan)
             return nan, nan
@@ -77,7 +115,19 @@ class EstimateResult:
 
 @dataclass
 class PushResult(BlockVerdict):
-    """What one block produced (deferred blocks: see :meth:`OrderMonitor.replay_early`)."""
+    """What one block produced (deferred blocks: see :meth:`OrderMonitor.replay_early`).
+
+    Attributes
+    ----------
+    estimates, alerts
+        The estimates made and alerts raised.
+    baseline
+        Set when the baseline was completed by this block.
+    skipped
+        Completed windows skipped (not estimated) by this call.
+    completed
+        End indices (exclusive) of the windows this block completed (:meth:`ingest`).
+    """
 
     estimates: list[EstimateResult] = field(default_factory=list)
     alerts: list[Alert] = field(default_factory=list)
@@ -89,7 +139,18 @@ class PushResult(BlockVerdict):
     """End indices (exclusive) of the windows this block completed (:meth:`ingest`)."""
 
     def merge(self, other: PushResult) -> PushResult:
-        """``self`` with the estimates, alerts, events and skips of ``other`` appended."""
+        """``self`` with the estimates, alerts, events and skips of ``other`` appended.
+
+        Parameters
+        ----------
+        other
+            A later result.
+
+        Returns
+        -------
+        PushResult
+            ``self``.
+        """
         self.estimates += other.estimates
         self.alerts += other.alerts
         self.events += other.events

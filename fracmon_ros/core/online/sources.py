@@ -32,7 +32,25 @@ __all__ = ["SourceSelector", "sources_report"]
 
 @dataclass
 class SourceSelector:
-    """The one followed publisher of ``topic`` (``source``: a node name, empty = the first)."""
+    """The one followed publisher of ``topic``.
+
+    Attributes
+    ----------
+    topic
+        The topic.
+    source
+        The node to follow (empty: the first heard).
+    followed, followed_node
+        GID and node name of the followed publisher.
+    nodes
+        GID -> node name of the publishers in the graph at the last update.
+    ignored
+        Messages ignored, per publisher (node name, or the GID in hex while unknown).
+    source_changes
+        Times the followed source restarted under a new GID.
+    heard
+        GIDs heard so far besides the followed one (never followed after).
+    """
 
     topic: str
     source: str = ""
@@ -47,21 +65,49 @@ class SourceSelector:
     """GIDs heard so far besides the followed one (never followed after)."""
 
     def publishers_seen(self, publishers: Iterable[tuple[bytes, str]]) -> None:
-        """The publishers (GID, fully qualified node name) the graph lists now."""
+        """Record the publishers the graph lists now.
+
+        Parameters
+        ----------
+        publishers
+            ``(GID, fully qualified node name)`` pairs.
+        """
         self.nodes = {bytes(gid): name for gid, name in publishers}
         if self.followed is not None and not self.followed_node:
             self.followed_node = self.nodes.get(self.followed, "")
 
     def knows(self, gid: bytes) -> bool:
-        """Whether ``gid`` is in the last graph update (else the adapter should update)."""
+        """Whether ``gid`` is in the last graph update (else the adapter should update).
+
+        Parameters
+        ----------
+        gid
+            A publisher's GID.
+
+        Returns
+        -------
+        bool
+        """
         return gid in self.nodes
 
     def _name(self, gid: bytes) -> str:
         return self.nodes.get(gid) or f"gid {gid.hex()}"
 
     def accept(self, gid: bytes) -> bool:
-        """Whether the message of publisher ``gid`` is from the followed source (following
-        it when no source is followed yet); otherwise it is counted and must be ignored."""
+        """Whether the message of publisher ``gid`` is from the followed source.
+
+        Parameters
+        ----------
+        gid
+            The message's publisher GID.
+
+        Returns
+        -------
+        bool
+            True for the followed source (following ``gid`` when no source is followed yet, or
+            when it is the followed node restarted); otherwise the message is counted and must be
+            ignored.
+        """
         node = self.nodes.get(gid, "")
         if gid == self.followed:
             return True
@@ -84,13 +130,29 @@ class SourceSelector:
         return len(self.nodes)
 
     def others(self) -> list[str]:
-        """Node names of the publishers that are not followed."""
+        """Node names of the publishers that are not followed.
+
+        Returns
+        -------
+        list of str
+        """
         return sorted(self._name(gid) for gid in self.nodes if gid != self.followed)
 
 
 def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict[str, object]]:
-    """(warn, text, key-values) for ``/diagnostics``: warn when any input has more than one
-    publisher or messages were ignored; the text names the nodes of the others."""
+    """The ``/diagnostics`` report of the inputs' publishers.
+
+    Parameters
+    ----------
+    selectors
+        One per input topic.
+
+    Returns
+    -------
+    tuple
+        ``(warn, text, key-values)``: warn when any input has more than one publisher or messages
+        were ignored; the text names the nodes of the others.
+    """
     warn, parts, values = False, [], {}
     for sel in selectors:
         values[f"{sel.topic}: publishers"] = sel.publisher_count

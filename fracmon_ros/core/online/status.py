@@ -45,8 +45,29 @@ _PROBLEMS = (("rejected", "bad blocks skipped"), ("rejected_plans", "plans refus
 
 @dataclass(frozen=True)
 class MonitorSnapshot:
-    """What ``/diagnostics`` shows of the monitor, copied after each batch (the reporting thread
-    never touches the monitor)."""
+    """What ``/diagnostics`` shows of the monitor, copied after each batch.
+
+    The reporting thread never touches the monitor.
+
+    Attributes
+    ----------
+    counters
+        The monitor's counters.
+    last, assessment, baseline, alert, active, localization
+        Its last estimate, assessment, baseline, alert, detection state and localisation.
+    lines
+        The lines the windows are measured on (None: no plan yet, or not fixed yet).
+    unplanned
+        No plan is expected (the monitor estimates by H1 whatever arrives).
+    learned, to_learn
+        Baseline estimates learned and needed.
+    latency
+        Wall seconds from the arrival of the block completing the last window to its estimate.
+    latency_p50, latency_p99, latency_max
+        Median, 99th percentile and largest latency (s).
+    lag_sample
+        Sample time of the newest block taken in minus that of the last estimate (s).
+    """
 
     counters: Counter[str]
     last: EstimateResult | None = None
@@ -72,8 +93,23 @@ class MonitorSnapshot:
     @classmethod
     def of(cls, monitor: OrderMonitor, latencies: Sequence[float], max_latency: float,
            newest_sample_time: float) -> MonitorSnapshot:
-        """The snapshot of ``monitor``; ``latencies``: the recent ones (s), oldest first;
-        ``max_latency``: the largest so far."""
+        """The snapshot of ``monitor``.
+
+        Parameters
+        ----------
+        monitor
+            The monitor.
+        latencies
+            The recent latencies (s), oldest first.
+        max_latency
+            The largest so far (s).
+        newest_sample_time
+            Sample time of the newest block taken in (s).
+
+        Returns
+        -------
+        MonitorSnapshot
+        """
         det = monitor.detector
         lat = np.array(latencies) if latencies else np.full(1, np.nan)
         last = monitor.last_estimate
@@ -89,7 +125,31 @@ class MonitorSnapshot:
 
 @dataclass(frozen=True)
 class NodeState:
-    """What the node knows at report time (wall times on one monotonic clock, s)."""
+    """What the node knows at report time (wall times on one monotonic clock, s).
+
+    Attributes
+    ----------
+    last_arrival
+        When the last response block arrived (None: none yet).
+    last_valid
+        When the last block that was not rejected was taken in (None: none yet).
+    queued
+        Blocks queued or being processed.
+    stale_after
+        Seconds without input after which the status is STALE.
+    dropped
+        Blocks dropped so far because the queue was full.
+    fit_seconds
+        Seconds of fit work of the last estimate (reported as ``fit_cpu_s``).
+    other_publishers
+        Other publishers on the estimate topic.
+    estimate_topic
+        The estimate topic.
+    last_error
+        The last processing error, if any.
+    reported
+        The counters (and ``dropped``) at the previous report.
+    """
 
     last_arrival: float | None
     """When the last response block arrived (None: none yet)."""
@@ -111,6 +171,16 @@ class NodeState:
 
 @dataclass(frozen=True)
 class StatusReport:
+    """The identifier's status.
+
+    Attributes
+    ----------
+    level, message, values
+        The ``DiagnosticStatus`` level, message and key-values.
+    reported
+        The counters (and ``dropped``) of this report: the next one's
+        :attr:`NodeState.reported`.
+    """
     level: int
     message: str
     values: dict[str, object]
@@ -194,8 +264,22 @@ def _stale(snap: MonitorSnapshot, node: NodeState, now: float) -> str | None:
 
 
 def identifier_status(snap: MonitorSnapshot, node: NodeState, now: float) -> StatusReport:
-    """Level, message and key-values of the identifier's status at wall time ``now`` (module
-    docstring)."""
+    """Level, message and key-values of the identifier's status at wall time ``now``.
+
+    Parameters
+    ----------
+    snap
+        The monitor's snapshot.
+    node
+        What the node knows.
+    now
+        Wall time (s, the clock of ``node``).
+
+    Returns
+    -------
+    StatusReport
+        By the rules of the module docstring, first match.
+    """
     values = _estimate_values(snap) | _stream_values(snap, node)
     reported = Counter(snap.counters)
     reported["dropped"] = node.dropped
