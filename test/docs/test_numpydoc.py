@@ -29,8 +29,6 @@ NOT_YET_DONE = frozenset({
     "identification/formatting.py", "identification/frf_fit.py",
     "identification/order_spectrum.py", "identification/robust.py",
     "identification/structure.py", "identification/uncertainty.py",
-    "online/block_guard.py", "online/config.py", "online/monitor.py", "online/session.py",
-    "online/windows.py",
     "walker/control.py", "walker/controller_order.py", "walker/dynamics.py", "walker/probe.py",
     "walker/sim.py", "walker/simulate.py", "walker/stream.py", "walker/study.py",
 })

@@ -19,7 +19,7 @@ right):
                    blocks may overtake the plan);
 ``too_long``       more than ``max_block_samples`` samples (default 2²⁰ = 1 048 576, 8 MiB
                    per channel): a producer that sends that much at once is broken, and
-                   streaming it would take seconds of uninterruptible work;
+                   streaming it would be one long uninterruptible computation;
 ``implausible``    an amplitude no physical sensor of this stream produces: a peak above
                    ``absolute_limit`` (1e100), or — once ``plausibility_blocks`` blocks set the
                    running level — a peak ``plausibility_ratio`` (10⁴, 80 dB) above the median
@@ -57,7 +57,23 @@ REJECT_REASONS = ("non_finite", "length", "sample_period", "duplicate", "backwar
 
 @dataclass
 class Block:
-    """One received sample block (see ``fracmon_msgs/SampleBlock``)."""
+    """One received sample block (see ``fracmon_msgs/SampleBlock``).
+
+    Attributes
+    ----------
+    first_index
+        Sample index of the first sample since the start of the run.
+    sample_period
+        Time between consecutive samples (s).
+    force, displacement
+        The samples of each channel (N, m); of one length.
+    stamp
+        Sample time of the first sample (s); NaN when not given.
+    sequence
+        The producer's block counter (incremented by 1 per block); negative: none.
+    source
+        Name of the producing node (empty: unknown; sequences are tracked per source).
+    """
 
     first_index: int
     sample_period: float
@@ -69,12 +85,30 @@ class Block:
 
     @property
     def count(self) -> int:
+        """Number of samples in the block (the force channel's)."""
         return int(np.size(self.force))
 
 
 @dataclass
 class GuardLimits:
-    """The limits of the block checks (the identifier's ROS parameters of the same names)."""
+    """The limits of the block checks (the identifier's ROS parameters of the same names).
+
+    Attributes
+    ----------
+    clock_restart_blocks
+        Contiguous "backwards"/"duplicate" blocks taken as a restart of the sample clock.
+    early_blocks
+        Blocks kept while no plan has arrived yet.
+    max_block_samples
+        Longest block accepted (samples).
+    absolute_limit
+        Magnitude beyond which a sample is ``implausible`` in any unit.
+    plausibility_ratio
+        Factor over the running median peak beyond which a block is ``implausible``.
+    plausibility_blocks
+        Accepted blocks before the running level is trusted, and the run of contiguous
+        blocks at a new level taken as a real change of level.
+    """
 
     clock_restart_blocks: int = 5
     """Contiguous "backwards"/"duplicate" blocks taken as a restart of the sample clock."""
@@ -93,7 +127,19 @@ class GuardLimits:
 
 @dataclass
 class BlockVerdict:
-    """Whether a block was used, and what happened to its stream."""
+    """Whether a block was used, and what happened to its stream.
+
+    Attributes
+    ----------
+    rejected
+        The reason (one of :data:`REJECT_REASONS`) the block is skipped, or None.
+    message
+        One line on why it was rejected or deferred (empty otherwise).
+    deferred
+        Kept until the sample period is known.
+    events
+        What happened to the stream at this accepted block, as text.
+    """
 
     rejected: str | None = None
     """The reason (one of :data:`REJECT_REASONS`) the block is skipped, or None."""
@@ -107,7 +153,24 @@ class BlockVerdict:
 
 @dataclass
 class Admission(BlockVerdict):
-    """The guard's verdict on one block."""
+    """The guard's verdict on one block.
+
+    Attributes
+    ----------
+    rejected, message, deferred, events
+        As in :class:`BlockVerdict`.
+    start
+        The stream position was unknown before this block.
+    restart
+        Producer restart, sample-clock restart or change of level at this block.
+    clock_restart
+        The sample clock restarted at this block.
+    gap
+        Samples lost between the previous accepted block and this one.
+    period_changed
+        A guard that follows the sample period: this block has a new one.
+    """
+
     start: bool = False
     """The stream position was unknown before this block (first block, new plan or clock)."""
     restart: bool = False
@@ -132,12 +195,21 @@ def _extend_run(run: list[Block], block: Block, length: int) -> bool:
 class BlockGuard:
     """The block checks and the stream position of one sampled stream (module docstring).
 
-    ``counters`` (shared with the caller, e.g. for ``/diagnostics``) count ``rejected``,
-    ``rejected_<reason>``, ``early_blocks``, ``gaps``, ``lost_samples``, ``clock_restarts``,
-    ``producer_restarts``, ``sequence_glitches`` and ``level_changes``.  ``channels``: the
-    channels checked, ``("force", "displacement")`` or ``("force",)`` for force-only blocks.
-    ``follow_period``: a block with a valid new sample period restarts the stream at it (a
-    simulator driven by whatever period it is given) instead of being rejected.
+    Parameters
+    ----------
+    limits
+        The limits of the checks (default :class:`GuardLimits`).
+    counters
+        Shared with the caller (e.g. for ``/diagnostics``); counts ``rejected``,
+        ``rejected_<reason>``, ``early_blocks``, ``gaps``, ``lost_samples``,
+        ``clock_restarts``, ``producer_restarts``, ``sequence_glitches`` and
+        ``level_changes`` (default: a new counter).
+    channels
+        The channels checked, ``("force", "displacement")`` or ``("force",)`` for force-only
+        blocks.
+    follow_period
+        A block with a valid new sample period restarts the stream at it (a simulator driven
+        by whatever period it is given) instead of being rejected.
     """
 
     def __init__(self, limits: GuardLimits | None = None, counters: Counter[str] | None = None,
@@ -164,7 +236,13 @@ class BlockGuard:
 
     # -- set-up --------------------------------------------------------------------------------
     def start(self, sample_period: float) -> None:
-        """A new stream at ``sample_period`` (a new plan): position and sequences forgotten."""
+        """A new stream at ``sample_period`` (a new plan): position and sequences forgotten.
+
+        Parameters
+        ----------
+        sample_period
+            The stream's sample period (s).
+        """
         self.sample_period = float(sample_period)
         self.restart()
 
@@ -177,7 +255,13 @@ class BlockGuard:
         self.sequence_suspect.clear()
 
     def take_early(self) -> list[Block]:
-        """The blocks kept before the sample period was known (emptied)."""
+        """The blocks kept before the sample period was known (emptied).
+
+        Returns
+        -------
+        list of Block
+            In the order received; the guard keeps none after the call.
+        """
         early, self.early = self.early, []
         return early
 
@@ -248,7 +332,28 @@ class BlockGuard:
 
     # -- the verdict ---------------------------------------------------------------------------
     def admit(self, block: Block) -> Admission:
-        """Check ``block`` and, when it is used, advance the stream to its end."""
+        """Check ``block`` and, when it is used, advance the stream to its end.
+
+        Parameters
+        ----------
+        block
+            The received block.
+
+        Returns
+        -------
+        Admission
+            ``rejected`` (counted under its reason) or ``deferred`` (no plan yet), or accepted
+            with the stream's events: start, gap, clock or producer restart, change of level.
+
+        Notes
+        -----
+        The rules of the module docstring, in order: the block's own checks (lengths, size,
+        finite samples, sample period), then those against the stream (the plan's period,
+        position, amplitude level).  A rejected "backwards"/"duplicate" block that completes
+        a run of ``clock_restart_blocks`` contiguous ones is a clock restart, an implausible
+        one that completes ``plausibility_blocks`` contiguous blocks at one level a change of
+        level; both are accepted.
+        """
         out = Admission()
         reason, message = self._check_samples(block)
         if reason is None:

@@ -37,7 +37,31 @@ __all__ = ["BandSettings", "BootstrapSettings", "DetectionSettings", "FitSetting
 
 @dataclass(frozen=True)
 class WindowSettings:
-    """How the window sources (:mod:`.windows`) measure the response."""
+    """How the window sources (:mod:`.windows`) measure the response.
+
+    Attributes
+    ----------
+    discard_periods
+        Periods discarded after a (re)start (the transient).
+    window_periods
+        Excitation periods averaged per window.
+    hops
+        Estimates per excitation period (sliding window hop = period / hops).
+    hold
+        Hold correction of the FRF (the simulator's hold); None for none.
+    chirp_bands_per_decade
+        Log-chirp plans: log-spaced bands per decade the response is reported on.
+    unplanned_segment_samples, unplanned_segments
+        No-plan mode: samples per Welch segment, and segments per window (50 % overlap).
+    unplanned_min_coherence
+        No-plan mode: least coherence of a fitted line in the first window.
+    unplanned_max_drop_db
+        No-plan mode: fitted lines lie at most this far below the median excited line (dB).
+    unplanned_lines_per_decade
+        No-plan mode: lines kept per decade (log thinning).
+    unplanned_band
+        No-plan mode: only lines inside (low, high) rad/s; None: wherever they pass.
+    """
 
     discard_periods: float = 1.0
     """Periods discarded after a (re)start: after half a period the transient still biases the
@@ -68,7 +92,17 @@ class WindowSettings:
 
 @dataclass(frozen=True)
 class FitSettings:
-    """The order grid of :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`."""
+    """The order grid of :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`.
+
+    Attributes
+    ----------
+    resolution
+        Grid step of the orders (a fraction, as text).
+    max_order
+        Highest order of the grid (as text).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+    """
 
     resolution: str = "1/6"
     """Grid step of the orders."""
@@ -78,7 +112,13 @@ class FitSettings:
     """Orders whose share is within this ratio of the largest are dominant too."""
 
     def options(self) -> dict[str, Any]:
-        """The keyword arguments of the fit (and of the fits the signatures are made with)."""
+        """The keyword arguments of the fit (and of the fits the signatures are made with).
+
+        Returns
+        -------
+        dict
+            ``resolution``, ``max_order`` and ``tie_ratio``.
+        """
         return {"resolution": self.resolution, "max_order": self.max_order,
                 "tie_ratio": self.tie_ratio}
 
@@ -86,7 +126,17 @@ class FitSettings:
 @dataclass(frozen=True)
 class BootstrapSettings:
     """The parametric bootstrap of the confidence intervals
-    (:func:`~fracmon_ros.core.identification.uncertainty.order_confidence`)."""
+    (:func:`~fracmon_ros.core.identification.uncertainty.order_confidence`).
+
+    Attributes
+    ----------
+    bootstrap_samples
+        Replicates per estimate (0: none; else ≥ 10).
+    confidence_level
+        Level of the intervals.
+    noise_floor
+        Lower bound of the per-line relative noise 1-σ of the intervals and the localisation.
+    """
 
     bootstrap_samples: int = 100
     """Replicates per estimate for the confidence intervals and the shift test (0: none — NaN
@@ -101,7 +151,15 @@ class BootstrapSettings:
 
 @dataclass(frozen=True)
 class BandSettings:
-    """The automatic band (:func:`~fracmon_ros.core.identification.auto_band.band_search`)."""
+    """The automatic band (:func:`~fracmon_ros.core.identification.auto_band.band_search`).
+
+    Attributes
+    ----------
+    auto_band
+        Choose (and report) the band where the dominant order is clearest, once per plan.
+    band_fits_per_estimate
+        Window fits of the band search done with each estimate (0: all at the first one).
+    """
 
     auto_band: bool = True
     """Choose (and report) the band where the dominant order is clearest, once per plan."""
@@ -114,7 +172,23 @@ class BandSettings:
 @dataclass(frozen=True)
 class DetectionSettings:
     """The baseline and the detector (:class:`~fracmon_ros.core.diagnosis.detection.DamageDetector`,
-    :func:`~fracmon_ros.core.identification.uncertainty.shift_test`)."""
+    :func:`~fracmon_ros.core.identification.uncertainty.shift_test`).
+
+    Attributes
+    ----------
+    baseline_estimates
+        Estimates averaged into the learned baseline.
+    dominant_threshold, mean_threshold, n_sigma, debounce, clear_ratio, magnitude_deadband_db
+        The detector's parameters of the same names
+        (:class:`~fracmon_ros.core.diagnosis.detection.DamageDetector`): shift of the dominant
+        order that counts as a change, floor of the mean-order threshold, its least number of
+        baseline standard deviations, consecutive estimates to change the state, the
+        hysteresis of clearing, and the magnitude dead band (dB).
+    false_alarm
+        Design false-alarm probability per estimate of the shift test.
+    baseline_miss
+        Probability that the baseline is further off than the shift test allows for.
+    """
 
     baseline_estimates: int = 3
     """Estimates averaged into the learned baseline."""
@@ -131,7 +205,14 @@ class DetectionSettings:
 
     def detector_options(self) -> dict[str, Any]:
         """The keyword arguments of the detector (and of its
-        :meth:`~fracmon_ros.core.diagnosis.detection.DamageDetector.tune`)."""
+        :meth:`~fracmon_ros.core.diagnosis.detection.DamageDetector.tune`).
+
+        Returns
+        -------
+        dict
+            ``dominant_threshold``, ``mean_threshold``, ``n_sigma``, ``debounce``,
+            ``clear_ratio`` and ``magnitude_deadband_db``.
+        """
         return {"dominant_threshold": self.dominant_threshold,
                 "mean_threshold": self.mean_threshold, "n_sigma": self.n_sigma,
                 "debounce": self.debounce, "clear_ratio": self.clear_ratio,
@@ -140,7 +221,15 @@ class DetectionSettings:
 
 @dataclass(frozen=True)
 class LocalizationSettings:
-    """The localisation of alerts (:func:`~fracmon_ros.core.diagnosis.localization.localize`)."""
+    """The localisation of alerts (:func:`~fracmon_ros.core.diagnosis.localization.localize`).
+
+    Attributes
+    ----------
+    network_spec
+        The nominal network; None: no localisation.
+    localization_pairs
+        Ladder: candidate pairs 1 … this.
+    """
 
     network_spec: TreeSpec | LadderSpec | None = None
     """The nominal network: alerts then carry the localisation; None for none."""
@@ -155,7 +244,17 @@ _GROUPS = (("windows", WindowSettings), ("fit", FitSettings), ("bootstrap", Boot
 
 @dataclass
 class MonitorConfig:
-    """The configuration of an :class:`~.monitor.OrderMonitor` (module docstring)."""
+    """The configuration of an :class:`~.monitor.OrderMonitor` (module docstring).
+
+    Attributes
+    ----------
+    network
+        The network's name in messages and on ``/diagnostics``.
+    max_queued_windows
+        Completed windows kept for :meth:`~.monitor.OrderMonitor.estimate`.
+    windows, fit, bootstrap, band, detection, localization, guard
+        The settings of each concept (the table of the module docstring).
+    """
 
     network: str = ""
     """The network's name in messages and on ``/diagnostics``."""
@@ -197,7 +296,14 @@ class MonitorConfig:
         return cls(**values, **groups)
 
     def flat(self) -> dict[str, Any]:
-        """Every leaf field by name (the inverse of :meth:`of`)."""
+        """Every leaf field by name (the inverse of :meth:`of`).
+
+        Returns
+        -------
+        dict
+            Field name → value, ``network`` and ``max_queued_windows`` first, then each
+            group's fields.
+        """
         out: dict[str, Any] = {"network": self.network,
                                "max_queued_windows": self.max_queued_windows}
         for group, kind in _GROUPS:

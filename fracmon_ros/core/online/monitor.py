@@ -173,7 +173,13 @@ class OrderMonitor:
         self.last_localization: Localization | None = None
 
     def replay_early(self) -> list[PushResult]:
-        """Push the blocks that arrived before the plan (call after :meth:`set_plan`)."""
+        """Push the blocks that arrived before the plan (call after :meth:`set_plan`).
+
+        Returns
+        -------
+        list of PushResult
+            One per kept block, in the order received; empty while there is no window source.
+        """
         if self.source is None:
             return []
         return [self.push(block) for block in self.guard.take_early()]
@@ -196,7 +202,13 @@ class OrderMonitor:
 
     def reconfigure(self, config: MonitorConfig) -> None:
         """Use ``config`` from now on; a running detector takes its thresholds, debounce and
-        hysteresis (:meth:`~.diagnosis.detection.DamageDetector.tune`) and keeps its state."""
+        hysteresis (:meth:`~.diagnosis.detection.DamageDetector.tune`) and keeps its state.
+
+        Parameters
+        ----------
+        config
+            The new configuration (the block checks take its ``guard`` limits).
+        """
         self.config = config
         if self.detector is not None:
             self.detector.tune(**config.detection.detector_options())
@@ -215,8 +227,13 @@ class OrderMonitor:
                               signatures=self.signatures)
 
     def set_signatures(self, signatures) -> None:
-        """Classify with these model signatures (:func:`~.diagnosis.model_signatures`); None
-        for the sign table."""
+        """Classify with these model signatures (:func:`~.diagnosis.model_signatures`).
+
+        Parameters
+        ----------
+        signatures
+            The predicted shifts of the monitored network; None (or empty) for the sign table.
+        """
         self.signatures = list(signatures) if signatures else None
         if self.detector is not None:
             self.detector.signatures = self.signatures
@@ -273,7 +290,13 @@ class OrderMonitor:
 
     def set_unplanned(self, sample_period: float) -> None:
         """No plan: estimate by H1 with Welch averaging whatever force arrives
-        (:class:`~.windows.BroadbandWindows`), blocks of ``sample_period`` s.
+        (:class:`~.windows.BroadbandWindows`).
+
+        Parameters
+        ----------
+        sample_period
+            Sample period of the blocks (s); a learned baseline is learned again, a loaded
+            one kept.
 
         Raises
         ------
@@ -306,7 +329,19 @@ class OrderMonitor:
 
     # -- per block -----------------------------------------------------------------------------
     def push(self, block: Block) -> PushResult:
-        """Ingest one block and estimate every window it completed (nothing skipped)."""
+        """Ingest one block and estimate every window it completed (nothing skipped).
+
+        Parameters
+        ----------
+        block
+            The received block.
+
+        Returns
+        -------
+        PushResult
+            The block's verdict (:meth:`ingest`) merged with the estimates of the queued
+            windows (:meth:`estimate`); a rejected or deferred block estimates nothing.
+        """
         out = self.ingest(block)
         if out.rejected is None and not out.deferred:
             out.merge(self.estimate())
@@ -314,7 +349,26 @@ class OrderMonitor:
 
     def ingest(self, block: Block) -> PushResult:
         """Check one block (:class:`~.block_guard.BlockGuard`) and feed it to the FRF streams;
-        the windows it completes are queued for :meth:`estimate`."""
+        the windows it completes are queued for :meth:`estimate`.
+
+        Parameters
+        ----------
+        block
+            The received block.
+
+        Returns
+        -------
+        PushResult
+            The verdict (rejected or deferred, with the reason), else the stream's events, the
+            end indices of the windows completed and the windows skipped because more than
+            ``max_queued_windows`` are queued.
+
+        Notes
+        -----
+        A restart (producer, sample clock, level) restarts the window source at the block,
+        transient discarded again, and drops the queued windows; a start or a gap resumes it
+        at the block.
+        """
         verdict = self.guard.admit(block)
         if verdict.deferred or verdict.rejected is not None:
             return PushResult(rejected=verdict.rejected, message=verdict.message,

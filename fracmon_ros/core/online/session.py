@@ -59,9 +59,33 @@ LATENCY_HISTORY = 256
 class SessionLog(Protocol):
     """Where a session reports what an operator should read (an rclpy logger fits)."""
 
-    def info(self, message: str) -> object: ...
+    def info(self, message: str) -> object:
+        """Report a line of information.
 
-    def error(self, message: str) -> object: ...
+        Parameters
+        ----------
+        message
+            The line.
+
+        Returns
+        -------
+        object
+            Ignored.
+        """
+
+    def error(self, message: str) -> object:
+        """Report a refusal or a failure.
+
+        Parameters
+        ----------
+        message
+            The line.
+
+        Returns
+        -------
+        object
+            Ignored.
+        """
 
 
 class _Silent:
@@ -123,8 +147,31 @@ class IdentifierSession:
     def plan(self, plan: Plan | Callable[[], Plan], plan_id: int | None = None,
              start_time: float = 0.0, frame_id: str = "") -> list[PushResult]:
         """Take an excitation plan (or the conversion that makes it: a plan that cannot be
-        converted is refused like an inconsistent one); returns what the blocks kept from
-        before the plan produced when they are replayed (nothing for a known or refused plan).
+        converted is refused like an inconsistent one).
+
+        Parameters
+        ----------
+        plan
+            The plan, or a callable that converts and checks it.
+        plan_id
+            Its identity (the same id and plan again: no change).
+        start_time
+            Sample time of its sample 0 (s).
+        frame_id
+            The plan's ``frame_id``: the network's name when none is configured.
+
+        Returns
+        -------
+        list of PushResult
+            What the blocks kept from before the plan produced when they were replayed
+            (ingested only when ``windows_only``); empty for a known, refused or (no plan
+            expected) ignored plan.
+
+        Notes
+        -----
+        A plan whose conversion or :meth:`~.monitor.OrderMonitor.set_plan` raises a
+        :class:`~fracmon_ros.core.errors.FracmonError` is refused: counted as
+        ``rejected_plans``, logged and kept in :attr:`last_error`; nothing is raised.
         """
         if self.unplanned:
             self.monitor.counters["ignored_plans"] += 1
@@ -183,9 +230,21 @@ class IdentifierSession:
         return True
 
     def ingest(self, block: Block, arrival: float | None = None) -> PushResult | None:
-        """Check one block and feed it to the windows (no fit: :meth:`estimate`); ``arrival``:
-        its wall time, recorded for the windows it completes.  None when no plan is expected
-        and the settings cannot measure blocks of its sample period (refused once)."""
+        """Check one block and feed it to the windows (no fit: :meth:`estimate`).
+
+        Parameters
+        ----------
+        block
+            The received block.
+        arrival
+            Its wall time, recorded for the windows it completes (None: not known).
+
+        Returns
+        -------
+        PushResult or None
+            The monitor's :meth:`~.monitor.OrderMonitor.ingest`; None when no plan is expected
+            and the settings cannot measure blocks of its sample period (refused once, logged).
+        """
         monitor = self.monitor
         if self.unplanned and monitor.source is None:
             if self.unplanned_refused or not self._start_unplanned(block.sample_period):
@@ -204,27 +263,73 @@ class IdentifierSession:
         return out
 
     def push(self, block: Block) -> PushResult | None:
-        """Offline: :meth:`ingest` one block, then estimate every window it completed."""
+        """Offline: :meth:`ingest` one block, then estimate every window it completed.
+
+        Parameters
+        ----------
+        block
+            The received block.
+
+        Returns
+        -------
+        PushResult or None
+            As :meth:`ingest`, with the estimates merged in.
+        """
         out = self.ingest(block)
         if out is not None and out.rejected is None and not out.deferred:
             out.merge(self.monitor.estimate())
         return out
 
     def take_windows(self) -> list[Window]:
-        """The completed windows, unestimated, removed from the queue (``identify --bag``)."""
+        """The completed windows, unestimated, removed from the queue (``identify --bag``).
+
+        Returns
+        -------
+        list of Window
+            Oldest first.
+        """
         windows = list(self.monitor.windows)
         self.monitor.windows.clear()
         return windows
 
     def window_sample_time(self, window: Window) -> float:
-        """Sample time of the last sample of ``window`` (s), the stamp of its estimate."""
+        """Sample time of the last sample of ``window``, the stamp of its estimate.
+
+        Parameters
+        ----------
+        window
+            A window of the current plan.
+
+        Returns
+        -------
+        float
+            ``plan_start_time + (end − 1)·Δt`` (s).
+        """
         return self.monitor.plan_start_time + (window.end - 1) * self.monitor.source.sample_period
 
     # -- estimates ------------------------------------------------------------------------------
     def estimate(self, now: float, max_lag: float) -> PushResult | None:
         """After a batch of blocks: fit the current windows (the skip rule of the module
-        docstring); None when none is queued.  The arrival times of the estimated windows are
-        kept for :meth:`latency`, those of the skipped ones dropped."""
+        docstring).
+
+        Parameters
+        ----------
+        now
+            Wall time now (the caller's monotonic clock, s).
+        max_lag
+            Windows whose completing block arrived at most this long ago are current (s).
+
+        Returns
+        -------
+        PushResult or None
+            The estimates of the newest ``max(1, min(current, hops))`` windows, the older ones
+            skipped; None when none is queued.
+
+        Notes
+        -----
+        The arrival times of the estimated windows are kept for :meth:`latency`, those of the
+        skipped ones dropped.
+        """
         monitor = self.monitor
         if not monitor.queued_windows:
             return None
@@ -244,8 +349,21 @@ class IdentifierSession:
         self.arrivals = {e: t for e, t in self.arrivals.items() if e in queued}
 
     def latency(self, result: EstimateResult, now: float) -> float:
-        """Account for one estimate about to be published: its fit time, and the wall time
-        from the arrival of the block that completed its window (NaN: not known)."""
+        """Account for one estimate about to be published: its fit time and its latency.
+
+        Parameters
+        ----------
+        result
+            The estimate.
+        now
+            Wall time now (s, the clock of the arrivals).
+
+        Returns
+        -------
+        float
+            Wall time from the arrival of the block that completed its window to ``now`` (s);
+            NaN when that arrival is not known.
+        """
         self.fit_seconds += result.fit_seconds
         arrival = self.arrivals.pop(result.window_end_index + 1, None)
         if arrival is None:
@@ -258,17 +376,39 @@ class IdentifierSession:
     # -- configuration and state ------------------------------------------------------------------
     def reconfigure(self, config: MonitorConfig) -> None:
         """Use ``config`` from now on, keeping the network's name; the detector's thresholds,
-        debounce and hysteresis change in place (its streak and state are kept)."""
+        debounce and hysteresis change in place (its streak and state are kept).
+
+        Parameters
+        ----------
+        config
+            The new configuration (its ``network`` is overwritten with the session's).
+        """
         config.network = self.network
         self.monitor.reconfigure(config)
 
     def internal_error(self, exc: BaseException) -> str:
-        """Count a failure outside the data checks (a bug); returns the line to log."""
+        """Count a failure outside the data checks (a bug).
+
+        Parameters
+        ----------
+        exc
+            The exception.
+
+        Returns
+        -------
+        str
+            The line to log (kept in :attr:`last_error`).
+        """
         self.last_error = f"{type(exc).__name__}: {exc}"
         self.monitor.counters["internal_errors"] += 1
         return self.last_error
 
     def snapshot(self) -> MonitorSnapshot:
-        """What ``/diagnostics`` reports of the session, frozen now."""
+        """What ``/diagnostics`` reports of the session, frozen now.
+
+        Returns
+        -------
+        MonitorSnapshot
+        """
         return MonitorSnapshot.of(self.monitor, self.latencies, self.max_latency,
                                   self.newest_sample_time)

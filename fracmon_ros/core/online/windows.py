@@ -56,7 +56,17 @@ __all__ = ["Window", "WindowSource", "WindowSettings", "MultisineWindows", "Swee
 
 @dataclass(frozen=True, eq=False)
 class Window:
-    """A completed window: samples ``[start, end)`` and the response measured on them."""
+    """A completed window: samples ``[start, end)`` and the response measured on them.
+
+    Attributes
+    ----------
+    start
+        Sample index of its first sample.
+    end
+        One past the sample index of its last sample.
+    response
+        The frequency response measured on it.
+    """
 
     start: int
     end: int
@@ -64,20 +74,73 @@ class Window:
 
 
 class WindowSource(Protocol):
+    """What the monitor asks of a window source (module docstring).
+
+    Attributes
+    ----------
+    sample_period
+        The blocks' sample period (s).
+    window_samples
+        Samples per window.
+    """
+
     sample_period: float
     window_samples: int
     """Samples per window (for lags, pooling and the localisation window)."""
 
-    def restart(self, base: int) -> None: ...
+    def restart(self, base: int) -> None:
+        """After a producer restart: discard the transient again from ``base``.
 
-    def resync(self, first_index: int) -> None: ...
+        Parameters
+        ----------
+        base
+            Sample index where the new transient begins.
+        """
+
+    def resync(self, first_index: int) -> None:
+        """After a gap: drop the partial window; the stream goes on at ``first_index``.
+
+        Parameters
+        ----------
+        first_index
+            Sample index of the block after the gap.
+        """
 
     def push(self, force: np.ndarray, displacement: np.ndarray,
-             first_index: int) -> list[Window]: ...
+             first_index: int) -> list[Window]:
+        """Feed one accepted block.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples.
+        first_index
+            Sample index of its first sample.
+
+        Returns
+        -------
+        list of Window
+            The windows it completed, by end.
+        """
 
 
 class MultisineWindows:
-    """Sliding multisine windows, ``hops`` per period (module docstring)."""
+    """Sliding multisine windows, ``hops`` per period (module docstring).
+
+    Parameters
+    ----------
+    plan
+        The multisine.
+    settings
+        ``hops``, ``discard_periods``, ``window_periods`` and ``hold``.
+    base
+        Sample index where the transient begins.
+
+    Raises
+    ------
+    ConfigurationError
+        ``hops`` below 1.
+    """
 
     def __init__(self, plan: Multisine, settings: WindowSettings, base: int = 0) -> None:
         if settings.hops < 1:
@@ -89,6 +152,13 @@ class MultisineWindows:
         self.restart(base)
 
     def restart(self, base: int) -> None:
+        """New streams on the window grid ``base + D + j·N/hops`` (the transient discarded).
+
+        Parameters
+        ----------
+        base
+            Sample index where the new transient begins.
+        """
         s, n = self.settings, self.plan.samples_per_period
         d = int(round(s.discard_periods * n))
         self.offsets = [base + d + (j * n) // s.hops for j in range(s.hops)]
@@ -97,11 +167,32 @@ class MultisineWindows:
                         for off in self.offsets]
 
     def resync(self, first_index: int) -> None:
+        """Every stream drops its partial window and goes on at ``first_index``.
+
+        Parameters
+        ----------
+        first_index
+            Sample index of the block after the gap.
+        """
         for stream in self.streams:
             stream.reset(first_index)
 
     def push(self, force: np.ndarray, displacement: np.ndarray,
              first_index: int) -> list[Window]:
+        """Feed one accepted block to every stream.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples.
+        first_index
+            Sample index of its first sample.
+
+        Returns
+        -------
+        list of Window
+            The windows it completed, by end.
+        """
         n = self.plan.samples_per_period
         stop = first_index + force.size
         out = []
@@ -116,7 +207,18 @@ class MultisineWindows:
 
 
 class SweepWindows:
-    """Whole-sweep windows of a stepped sine or a periodic log chirp (module docstring)."""
+    """Whole-sweep windows of a stepped sine or a periodic log chirp (module docstring).
+
+    Parameters
+    ----------
+    plan
+        The stepped sine or log chirp.
+    settings
+        ``discard_periods`` (in sweeps), ``window_periods`` (sweeps per window), ``hold`` and
+        ``chirp_bands_per_decade``.
+    base
+        Sample index where the transient begins.
+    """
 
     def __init__(self, plan: SteppedSine | LogChirp, settings: WindowSettings,
                  base: int = 0) -> None:
@@ -129,10 +231,24 @@ class SweepWindows:
         self.restart(base)
 
     def restart(self, base: int) -> None:
+        """Windows on the sweep grid ``base + D + p·L`` (the transient discarded).
+
+        Parameters
+        ----------
+        base
+            Sample index where the new transient begins.
+        """
         grid = base + int(round(self.settings.discard_periods * self.sweep))
         self._windows = SlidingWindows(self.window_samples, self.sweep, origin=grid)
 
     def resync(self, first_index: int) -> None:
+        """Drop the partial window (the grid stays).
+
+        Parameters
+        ----------
+        first_index
+            Sample index of the block after the gap.
+        """
         self._windows.reset()
 
     def _response(self, f: np.ndarray, x: np.ndarray, start: int) -> FrequencyResponse:
@@ -145,6 +261,20 @@ class SweepWindows:
 
     def push(self, force: np.ndarray, displacement: np.ndarray,
              first_index: int) -> list[Window]:
+        """Feed one accepted block; a completed window the plan cannot estimate is dropped.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples.
+        first_index
+            Sample index of its first sample.
+
+        Returns
+        -------
+        list of Window
+            The windows it completed, by end.
+        """
         out = []
         for start, f, x in self._windows.push(force, displacement, first_index):
             try:
@@ -156,7 +286,22 @@ class SweepWindows:
 
 
 class BroadbandWindows:
-    """H1 windows of an unplanned excitation, on the first window's lines (module docstring)."""
+    """H1 windows of an unplanned excitation, on the first window's lines (module docstring).
+
+    Parameters
+    ----------
+    sample_period
+        The blocks' sample period ``Δt`` (s).
+    settings
+        ``hops``, ``discard_periods`` (in segments), ``hold`` and the ``unplanned_*`` settings.
+
+    Raises
+    ------
+    ConfigurationError
+        ``hops`` below 1, fewer than two segments, a band whose low edge has fewer than two
+        Welch lines ``2π/(L·Δt)`` apart below it, or whose high edge is above the Nyquist
+        frequency ``π/Δt``.
+    """
 
     def __init__(self, sample_period: float, settings: WindowSettings) -> None:
         if settings.hops < 1:
@@ -194,15 +339,43 @@ class BroadbandWindows:
         self.restart(0)
 
     def restart(self, base: int) -> None:
+        """Drop the Welch averages; windows beginning before the transient's end are skipped.
+
+        Parameters
+        ----------
+        base
+            Sample index where the new transient begins.
+        """
         self.stream.reset()
         self._skip_until = base + int(round(self.settings.discard_periods
                                             * self.settings.unplanned_segment_samples))
 
     def resync(self, first_index: int) -> None:
+        """Drop the Welch averages (the partial window).
+
+        Parameters
+        ----------
+        first_index
+            Sample index of the block after the gap.
+        """
         self.stream.reset()
 
     def push(self, force: np.ndarray, displacement: np.ndarray,
              first_index: int) -> list[Window]:
+        """Feed one accepted block; the first window with three lines or more fixes the lines.
+
+        Parameters
+        ----------
+        force, displacement
+            The block's samples.
+        first_index
+            Sample index of its first sample.
+
+        Returns
+        -------
+        list of Window
+            The windows it completed, by end.
+        """
         out = []
         for w in self.stream.push(force, displacement, first_index):
             if w.start_index < self._skip_until:
