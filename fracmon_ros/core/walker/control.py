@@ -100,7 +100,19 @@ DEFAULT_KD: float = 60.0
 
 @dataclass(frozen=True)
 class VirtualConstraint:
-    """``h = θ1 − z(θ2)`` with ``z(θ2) = Σ_k coeffs[k] θ2^k`` (ascending powers)."""
+    """``h = θ1 − z(θ2)`` with ``z(θ2) = Σ_k coeffs[k] θ2^k`` (ascending powers).
+
+    Attributes
+    ----------
+    coeffs
+        Coefficients of ``z`` in ascending powers of ``θ2`` (default :data:`Z_COEFFS`, the
+        dissertation's, ch. 6).
+
+    Raises
+    ------
+    ConfigurationError
+        Empty or non-finite coefficients.
+    """
 
     coeffs: tuple[float, ...] = Z_COEFFS
 
@@ -114,33 +126,83 @@ class VirtualConstraint:
         object.__setattr__(self, "coeffs", c)
 
     def z(self, theta2: float) -> float:
-        """``z(θ2)``."""
+        """``z(θ2)`` (Horner's scheme).
+
+        Parameters
+        ----------
+        theta2
+            Swing-leg angle ``θ2`` (rad).
+
+        Returns
+        -------
+        float
+        """
         acc = 0.0
         for c in reversed(self.coeffs):
             acc = acc * theta2 + c
         return acc
 
     def dz(self, theta2: float) -> float:
-        """``z'(θ2)``."""
+        """``z'(θ2) = Σ_k k c_k θ2^(k−1)``.
+
+        Parameters
+        ----------
+        theta2
+            Swing-leg angle ``θ2`` (rad).
+
+        Returns
+        -------
+        float
+        """
         acc = 0.0
         for k in range(len(self.coeffs) - 1, 0, -1):
             acc = acc * theta2 + k * self.coeffs[k]
         return acc
 
     def ddz(self, theta2: float) -> float:
-        """``z''(θ2)``."""
+        """``z''(θ2) = Σ_k k(k−1) c_k θ2^(k−2)``.
+
+        Parameters
+        ----------
+        theta2
+            Swing-leg angle ``θ2`` (rad).
+
+        Returns
+        -------
+        float
+        """
         acc = 0.0
         for k in range(len(self.coeffs) - 1, 1, -1):
             acc = acc * theta2 + k * (k - 1) * self.coeffs[k]
         return acc
 
     def h(self, theta: npt.ArrayLike) -> float:
-        """``h = θ1 − z(θ2)``."""
+        """``h = θ1 − z(θ2)``.
+
+        Parameters
+        ----------
+        theta
+            Joint angles ``(θ1, θ2)`` (rad).
+
+        Returns
+        -------
+        float
+        """
         th = np.asarray(theta, dtype=float)
         return float(th[0] - self.z(float(th[1])))
 
     def dh(self, theta: npt.ArrayLike, dtheta: npt.ArrayLike) -> float:
-        """``ḣ = θ̇1 − z'(θ2) θ̇2``."""
+        """``ḣ = θ̇1 − z'(θ2) θ̇2``.
+
+        Parameters
+        ----------
+        theta, dtheta
+            Joint angles (rad) and rates (rad/s).
+
+        Returns
+        -------
+        float
+        """
         th = np.asarray(theta, dtype=float)
         dth = np.asarray(dtheta, dtype=float)
         return float(dth[0] - self.dz(float(th[1])) * dth[1])
@@ -156,7 +218,27 @@ def feedback_terms(
     p: WalkerParams = DEFAULT_PARAMS,
     constraint: VirtualConstraint = DEFAULT_CONSTRAINT,
 ) -> tuple[float, float, float, float]:
-    """Return ``(h, ḣ, L_f²h, L_g L_f h)`` at a state (module docstring; numpy reference)."""
+    """The terms of the feedback linearisation at a state (numpy reference).
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles (rad) and rates (rad/s).
+    p
+        Walker parameters.
+    constraint
+        The virtual constraint.
+
+    Returns
+    -------
+    tuple of float
+        ``(h, ḣ, L_f²h, L_g L_f h)``.
+
+    Notes
+    -----
+    With ``H = [1, −z'(θ2)]`` and ``θ̈ = D⁻¹(B u − C θ̇ − G)`` (module docstring; Leyden 2018,
+    ch. 6): ``L_f²h = H D⁻¹(−C θ̇ − G) − z''(θ2) θ̇2²`` and ``L_g L_f h = H D⁻¹ B``.
+    """
     th = np.asarray(theta, dtype=float)
     dth = np.asarray(dtheta, dtype=float)
     D = mass_matrix(th, p)
@@ -169,7 +251,25 @@ def feedback_terms(
 
 
 def linearising_torque(v: float, lf2h: float, lglfh: float) -> float:
-    """Hip torque ``u = (v − L_f²h) / L_g L_f h`` that makes ``ḧ = v``."""
+    """Hip torque ``u = (v − L_f²h) / L_g L_f h`` that makes ``ḧ = v``.
+
+    Parameters
+    ----------
+    v
+        Outer-loop input (the wanted ``ḧ``).
+    lf2h, lglfh
+        ``L_f²h`` and ``L_g L_f h`` (:func:`feedback_terms`).
+
+    Returns
+    -------
+    float
+        The torque ``u``.
+
+    Raises
+    ------
+    NumericalError
+        ``L_g L_f h`` zero or not finite (the decoupling is singular).
+    """
     if lglfh == 0.0 or not math.isfinite(lglfh):
         raise NumericalError(
             f"lglfh must be finite and non-zero (decoupling singular), got {lglfh!r}")
@@ -199,7 +299,18 @@ def derivative_term(v: npt.ArrayLike, h: npt.ArrayLike, kp: float, kd: float) ->
 
 @dataclass(frozen=True)
 class PDController:
-    """PD on the constraint output: ``v = −(K_D ḣ + K_P h)``.  No controller states."""
+    """PD on the constraint output: ``v = −(K_D ḣ + K_P h)``.  No controller states.
+
+    Attributes
+    ----------
+    kp, kd
+        Gains ``K_P``, ``K_D`` (finite, ≥ 0).
+
+    Raises
+    ------
+    ConfigurationError
+        A gain that is no finite non-negative number.
+    """
 
     kp: float = DEFAULT_KP
     kd: float = DEFAULT_KD
@@ -219,25 +330,88 @@ class PDController:
         return f"PD (K_P={self.kp:g}, K_D={self.kd:g})"
 
     def derivative_estimate(self, h: float, dh: float, x: FloatArray) -> float:
-        """``D¹h = ḣ`` exactly."""
+        """``D¹h = ḣ`` exactly.
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output ``h`` and its rate ``ḣ``.
+        x
+            Controller state.
+
+        Returns
+        -------
+        float
+        """
         return dh
 
     def v(self, h: float, dh: float, x: FloatArray) -> float:
-        """Outer-loop input ``v = −(K_D ḣ + K_P h)``."""
+        """Outer-loop input ``v = −(K_D ḣ + K_P h)``.
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output ``h`` and its rate ``ḣ``.
+        x
+            Controller state.
+
+        Returns
+        -------
+        float
+        """
         return -(self.kd * dh + self.kp * h)
 
     def state_derivative(self, h: float, x: FloatArray) -> FloatArray:
-        """``ẋ`` (empty)."""
+        """``ẋ`` (empty).
+
+        Parameters
+        ----------
+        h
+            Constraint output.
+        x
+            Controller state (empty).
+
+        Returns
+        -------
+        ndarray
+            Empty.
+        """
         return np.zeros(0)
 
     def initial_state(self, h: float, dh: float) -> FloatArray:
-        """Initial controller state (empty)."""
+        """Initial controller state (empty).
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output and rate at t = 0.
+
+        Returns
+        -------
+        ndarray
+            Empty.
+        """
         return np.zeros(0)
 
     def impact_reset(
         self, x: FloatArray, h_minus: float, h_plus: float, dh_plus: float
     ) -> FloatArray:
-        """Controller state after a heel strike (empty)."""
+        """Controller state after a heel strike (empty).
+
+        Parameters
+        ----------
+        x
+            Controller state just before the strike.
+        h_minus, h_plus
+            Constraint output before and after the impact map.
+        dh_plus
+            ``ḣ`` after the impact map.
+
+        Returns
+        -------
+        ndarray
+            Empty.
+        """
         return np.zeros(0)
 
 
@@ -260,12 +434,34 @@ def _pade_realisation(
 class FractionalPDController:
     """PD^q on the constraint output: ``v = −(K_D D^q h + K_P h)``, ``s^q`` by Padé.
 
-    Args:
-        q: derivative order, ``0 < q <= 1``; ``q = 1`` is PD (no states).
-        kp, kd: gains (``kd > 0``).
-        order: Padé order ``n`` (number of controller states).
-        s0: expansion point of the approximant [rad/s].
-        init, reset: controller-state conventions (module docstring).
+    Attributes
+    ----------
+    q
+        Derivative order, ``0 < q ≤ 1``; ``q = 1`` is PD (no states).
+    kp, kd
+        Gains (``kp ≥ 0``, ``kd > 0``).
+    order
+        Padé order ``n`` (number of controller states).
+    s0
+        Expansion point of the approximant (rad/s).
+    init, reset
+        Controller-state conventions (module docstring).
+    A, B, C, D
+        The realisation ``ẋ = A x + B h``, ``y = C x + D h ≈ D^q h`` (derived; empty for
+        ``q = 1``).
+
+    Raises
+    ------
+    ConfigurationError
+        ``q`` outside (0, 1], an order below 1, a non-positive ``s0``, an unknown convention
+        or a gain out of range.
+    NumericalError
+        The Padé realisation is not square.
+
+    Notes
+    -----
+    ``s^q`` is replaced by its Padé approximant of order ``n`` about ``s0``
+    (:mod:`fracmon_ros.core.fractional.pade`); Leyden 2018, ch. 6.
     """
 
     q: float
@@ -324,17 +520,53 @@ class FractionalPDController:
         return f"PD^{self.q:g} (K_P={self.kp:g}, K_D={self.kd:g})"
 
     def derivative_estimate(self, h: float, dh: float, x: FloatArray) -> float:
-        """``y = C x + D h ≈ D^q h`` (``ḣ`` for q = 1)."""
+        """``y = C x + D h ≈ D^q h`` (``ḣ`` for q = 1).
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output ``h`` and its rate ``ḣ``.
+        x
+            Controller state.
+
+        Returns
+        -------
+        float
+        """
         if self.n_states == 0:
             return dh
         return float(self.C @ x) + self.D * h
 
     def v(self, h: float, dh: float, x: FloatArray) -> float:
-        """Outer-loop input ``v = −(K_D y + K_P h)``."""
+        """Outer-loop input ``v = −(K_D y + K_P h)``.
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output ``h`` and its rate ``ḣ``.
+        x
+            Controller state.
+
+        Returns
+        -------
+        float
+        """
         return -(self.kd * self.derivative_estimate(h, dh, x) + self.kp * h)
 
     def state_derivative(self, h: float, x: FloatArray) -> FloatArray:
-        """``ẋ = A x + B h``."""
+        """``ẋ = A x + B h``.
+
+        Parameters
+        ----------
+        h
+            Constraint output.
+        x
+            Controller state.
+
+        Returns
+        -------
+        ndarray
+        """
         return self.A @ x + self.B * h
 
     def _state_with_output(self, target_cx: float) -> FloatArray:
@@ -342,7 +574,22 @@ class FractionalPDController:
         return self.C * (target_cx / float(self.C @ self.C))
 
     def initial_state(self, h: float, dh: float) -> FloatArray:
-        """``x(0)`` by the ``init`` convention."""
+        """``x(0)`` by the ``init`` convention.
+
+        Parameters
+        ----------
+        h, dh
+            Constraint output and rate at t = 0.
+
+        Returns
+        -------
+        ndarray
+
+        Notes
+        -----
+        ``"zero_v"``: the minimum-norm ``x`` with ``C x = −(D + K_P/K_D) h`` (so ``v(0) = 0``);
+        ``"pd_v"``: with ``C x = ḣ − D h`` (so ``y(0) = ḣ(0)``); ``"zero_state"``: ``x = 0``.
+        """
         if self.n_states == 0:
             return np.zeros(0)
         if self.init == "zero_v":
@@ -354,7 +601,28 @@ class FractionalPDController:
     def impact_reset(
         self, x: FloatArray, h_minus: float, h_plus: float, dh_plus: float
     ) -> FloatArray:
-        """Controller state after a heel strike by the ``reset`` convention."""
+        """Controller state after a heel strike by the ``reset`` convention.
+
+        Parameters
+        ----------
+        x
+            Controller state just before the strike.
+        h_minus, h_plus
+            Constraint output before and after the impact map.
+        dh_plus
+            ``ḣ`` after the impact map.
+
+        Returns
+        -------
+        ndarray
+
+        Notes
+        -----
+        ``"continuous_v"``: ``x`` plus the minimum-norm ``Δx`` with
+        ``C Δx = (D + K_P/K_D)(h⁻ − h⁺)``, which keeps ``v`` continuous through the jump of
+        ``h``; ``"continuous_state"``: ``x`` kept; ``"reinit"``: :meth:`initial_state` of
+        ``h⁺, ḣ⁺``.
+        """
         if self.n_states == 0:
             return np.zeros(0)
         if self.reset == "continuous_state":
@@ -377,7 +645,30 @@ def make_controller(
     init: InitMode = "zero_v",
     reset: ResetMode = "continuous_v",
 ) -> WalkerController:
-    """PD if ``q`` is None or 1, else PD^q with the given Padé order, point and conventions."""
+    """PD if ``q`` is None or 1, else PD^q with the given Padé order, point and conventions.
+
+    Parameters
+    ----------
+    q
+        Derivative order (None or 1: PD).
+    kp, kd
+        Gains.
+    order, s0
+        Padé order and expansion point (rad/s) of PD^q.
+    init, reset
+        Controller-state conventions of PD^q (module docstring).
+
+    Returns
+    -------
+    PDController or FractionalPDController
+
+    Raises
+    ------
+    ConfigurationError
+        A parameter out of range (see the two controllers).
+    NumericalError
+        The Padé realisation is not square.
+    """
     if q is None or float(q) == 1.0:
         return PDController(kp=kp, kd=kd)
     return FractionalPDController(q=q, kp=kp, kd=kd, order=order, s0=s0, init=init, reset=reset)
