@@ -71,7 +71,29 @@ _CHANNELS: tuple[str, ...] = ("v", "derivative")
 
 @dataclass(frozen=True)
 class ControllerOrderResult:
-    """Result of :func:`identify_controller_order` (module docstring)."""
+    """Result of :func:`identify_controller_order` (module docstring).
+
+    Attributes
+    ----------
+    q, kp, kd, pade_order, s0
+        The controller probed.
+    channel
+        ``"v"`` (h → v) or ``"derivative"`` (h → y).
+    band
+        The excited band (rad/s).
+    plan
+        The multisine ``h``.
+    frf
+        The measured response (force ``−v`` or ``y``, displacement ``h``).
+    fit
+        The fractional model fitted to it.
+    derivative_order, derivative_dominant
+        The weighted-mean and the largest-weight order of the derivative part
+        (:func:`derivative_orders`; for ``channel="derivative"`` the fit's mean and dominant
+        orders).
+    pade_phase_order
+        Local order of the approximant from its phase at ``ω = s0``: ``arg R_n(j s0)/(π/2)``.
+    """
 
     q: float
     kp: float
@@ -99,7 +121,14 @@ class ControllerOrderResult:
         return self.derivative_order - self.q
 
     def as_dict(self) -> dict[str, object]:
-        """Plain JSON-serialisable summary."""
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            The controller, channel, band, plan size and periods, the orders, the error and
+            the fit's own summary.
+        """
         return {
             "q": self.q,
             "kp": self.kp,
@@ -129,9 +158,30 @@ def controller_probe_plan(
 ) -> Multisine:
     """Multisine for ``h`` on ``lines`` log-spaced targets over ``band`` (rad/s).
 
-    Default band ``(s0/√10, s0·√10)``; the period is the shortest whole-sample period whose
-    nearest harmonics are distinct (44.8 s for 11 lines over one decade about 1 rad/s).
-    ``rms`` is the RMS of ``h`` [rad] (the controller is linear: it only scales the data).
+    Parameters
+    ----------
+    s0
+        Padé point (rad/s): the default band is ``(s0/√10, s0·√10)``.
+    band
+        The excited band ``(low, high)`` (rad/s); None: the default.
+    lines
+        Number of targets (≥ 2).
+    sample_period
+        Sample period (s).
+    rms
+        RMS of ``h`` (rad); the controller is linear: it only scales the data.
+
+    Returns
+    -------
+    Multisine
+        On the shortest whole-sample period whose nearest harmonics are distinct (44.8 s for
+        11 lines over one decade about 1 rad/s).
+
+    Raises
+    ------
+    ConfigurationError
+        A non-positive ``s0``, a band that is not ``0 < low < high``, fewer than two lines,
+        or a plan :func:`~fracmon_ros.core.measurement.excitation.design_multisine` refuses.
     """
     lo, hi = _band(s0, band)
     if not isinstance(lines, (int, np.integer)) or isinstance(lines, bool) or lines < 2:
@@ -160,14 +210,38 @@ def controller_probe_signals(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``(h, y, v)`` samples over ``periods`` periods of ``plan``, in periodic steady state.
 
-    ``h`` = ``plan.samples(0, periods·N)``; ``y ≈ D^q h`` from the controller's Padé states,
-    ``v = −(K_D y + K_P h)``.  The states are integrated exactly for ``h`` linear between the
-    points of a grid ``substeps`` times finer than the samples, on which ``h`` is the exact
-    multisine: the sampled ``y`` then matches the continuous-time controller to a relative
+    Parameters
+    ----------
+    controller
+        The PD^q controller (its realisation ``A, B, C, D`` and gains).
+    plan
+        The multisine ``h``.
+    periods
+        Periods of samples (≥ 1).
+    substeps
+        Fine-grid points per sample for the integration (≥ 1).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``h = plan.samples(0, periods·N)``; ``y ≈ D^q h`` from the controller's Padé states;
+        ``v = −(K_D y + K_P h)``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``periods`` or ``substeps`` not a positive integer.
+
+    Notes
+    -----
+    The states are integrated exactly for ``h`` linear between the points of a grid
+    ``substeps`` times finer than the samples, on which ``h`` is the exact multisine (the
+    step ``x⁺ = Φ x + Γ0 u_k + Γ1 (u_{k+1} − u_k)/Δt`` of one block matrix exponential, per
+    eigenmode of ``A``, started on the periodic steady state ``z0 = w_end/(1 − p^m)``: no
+    transient).  The sampled ``y`` then matches the continuous-time controller to a relative
     ``(ω Δt/substeps)²/12 · |R_n(∞)/R_n(jω) − 1|`` (the biproper approximant's direct term
     sees the interpolation error; 3e-5 at 3 rad/s, Δt = 0.01 s, 10 substeps, Padé order 2).
-    Started on the periodic steady state (no transient).  For ``q = 1`` (no states) ``y``
-    is the exact derivative of the multisine.
+    For ``q = 1`` (no states) ``y`` is the exact derivative of the multisine.
     """
     if not isinstance(periods, (int, np.integer)) or periods < 1:
         raise ConfigurationError(f"periods must be a positive integer, got {periods!r}")
@@ -224,8 +298,23 @@ def _foh_matrices(a: FloatArray, b: FloatArray, dt: float
 def derivative_orders(fit: FitResult, omega0: float | None = None) -> tuple[float, float]:
     """``(derivative_order, derivative_dominant)`` of a fit (module docstring).
 
-    Weights are ``a_α ω0^α`` for the present ``α > 0`` terms (``ω0`` default: the fit's band
-    centre).  NaN if the fit has no ``α > 0`` term.
+    Parameters
+    ----------
+    fit
+        The fit of ``N / (a_0 + Σ_α a_α s^α)``.
+    omega0
+        Frequency of the weights (rad/s); None: the fit's band centre.
+
+    Returns
+    -------
+    tuple of float
+        The weighted mean of the ``α > 0`` orders and the one of largest weight; NaN, NaN if
+        the fit has no ``α > 0`` term with a positive coefficient.
+
+    Notes
+    -----
+    Weights ``a_α ω0^α`` (each term's magnitude at ``ω0``): ``derivative_order =
+    Σ a_α ω0^α α / Σ a_α ω0^α``.
     """
     w0 = float(fit.omega0 if omega0 is None else omega0)
     orders = np.asarray(fit.orders, dtype=float)
@@ -255,15 +344,34 @@ def identify_controller_order(
 ) -> ControllerOrderResult:
     """Drive the PD^q controller with a multisine ``h`` and identify its order (module docstring).
 
-    Args:
-        q, kp, kd, pade_order, s0: the controller (:class:`.control.FractionalPDController`).
-        band: excited band (rad/s); default ``s0·10^±0.5``.
-        lines: number of multisine lines.
-        sample_period: sample period [s] (the walker_sim default, 0.01 s).
-        periods: periods of data averaged by the FRF estimate.
-        channel: ``"v"`` (force ``= −v``, the h → v relation) or ``"derivative"``
-            (force ``= y``, the h → D^q h estimate).
-        resolution, max_order: the identification's order grid.
+    Parameters
+    ----------
+    q, kp, kd, pade_order, s0
+        The controller (:class:`.control.FractionalPDController`).
+    band
+        Excited band (rad/s); default ``s0·10^±0.5``.
+    lines
+        Number of multisine lines.
+    sample_period
+        Sample period (s) (the walker_sim default, 0.01 s).
+    periods
+        Periods of data averaged by the FRF estimate.
+    channel
+        ``"v"`` (force ``= −v``, the h → v relation) or ``"derivative"`` (force ``= y``, the
+        h → D^q h estimate).
+    resolution, max_order
+        The identification's order grid.
+
+    Returns
+    -------
+    ControllerOrderResult
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown channel, a controller, plan or order-grid setting out of range.
+    InputDataError
+        From the FRF estimate or the fit (unusable samples or response).
     """
     if channel not in _CHANNELS:
         raise ConfigurationError(f"channel must be one of {_CHANNELS}, got {channel!r}")
