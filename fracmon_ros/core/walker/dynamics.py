@@ -86,13 +86,27 @@ FloatArray = npt.NDArray[np.float64]
 class WalkerParams:
     """Physical parameters of the two-link walker (dissertation ch. 6).
 
-    Attributes:
-        l: leg length [m] (1 m).
-        lc: distance of each leg's centre of mass from its foot [m] (0.8 m).
-        m: mass of each leg [kg] (0.3 kg).
-        J: inertia of each leg about its centre of mass [kg·m²] (0.03 kg·m²).
-        g: gravitational acceleration [m/s²].
-        slope: ground slope γ [rad], positive downhill in the walking direction (0 = flat).
+    Attributes
+    ----------
+    l
+        Leg length (m) (1 m).
+    lc
+        Distance of each leg's centre of mass from its foot (m) (0.8 m), in (0, l).
+    m
+        Mass of each leg (kg) (0.3 kg).
+    J
+        Inertia of each leg about its centre of mass (kg·m²) (0.03 kg·m²).
+    g
+        Gravitational acceleration (m/s²).
+    slope
+        Ground slope γ (rad), positive downhill in the walking direction (0 = flat);
+        ``|γ| < 0.5``.
+
+    Raises
+    ------
+    ConfigurationError
+        A parameter that is not finite and positive, ``lc`` outside (0, l), or the slope out
+        of range.
     """
 
     l: float = 1.0  # noqa: E741 (the dissertation's symbol)
@@ -133,7 +147,25 @@ def _pair(x: npt.ArrayLike, name: str) -> FloatArray:
 
 
 def mass_matrix(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> FloatArray:
-    """Inertia matrix ``D(θ)`` (see the module docstring)."""
+    """Inertia matrix ``D(θ)`` (see the module docstring).
+
+    Parameters
+    ----------
+    theta
+        Joint angles ``(θ1, θ2)`` (rad).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    ndarray
+        2 × 2, symmetric.
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     th1, _ = _pair(theta, "theta")
     a = p.l - p.lc
     c1 = math.cos(th1)
@@ -146,7 +178,25 @@ def mass_matrix(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> Float
 def mass_matrix_derivative(
     theta: npt.ArrayLike, dtheta: npt.ArrayLike, p: WalkerParams = WalkerParams()
 ) -> FloatArray:
-    """Time derivative ``Ḋ = (∂D/∂θ1) θ̇1`` of the inertia matrix, in closed form."""
+    """Time derivative ``Ḋ = (∂D/∂θ1) θ̇1`` of the inertia matrix, in closed form.
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    ndarray
+        ``k [[0, −1], [−1, 2]]`` with ``k = m l (l − l_c) sin θ1 θ̇1``.
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     th1, _ = _pair(theta, "theta")
     dth1, _ = _pair(dtheta, "dtheta")
     k = p.m * p.l * (p.l - p.lc) * math.sin(th1) * dth1
@@ -156,7 +206,25 @@ def mass_matrix_derivative(
 def coriolis_matrix(
     theta: npt.ArrayLike, dtheta: npt.ArrayLike, p: WalkerParams = WalkerParams()
 ) -> FloatArray:
-    """Coriolis/centrifugal matrix ``C(θ, θ̇)`` (see the module docstring)."""
+    """Coriolis/centrifugal matrix ``C(θ, θ̇)`` (see the module docstring).
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    ndarray
+        2 × 2 (``Ḋ − 2C`` is skew-symmetric).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     th1, _ = _pair(theta, "theta")
     dth1, dth2 = _pair(dtheta, "dtheta")
     k = p.m * p.l * (p.l - p.lc) * math.sin(th1)
@@ -164,7 +232,25 @@ def coriolis_matrix(
 
 
 def gravity_vector(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> FloatArray:
-    """Gravity vector ``G(θ) = ∂V/∂θ`` (see the module docstring)."""
+    """Gravity vector ``G(θ) = ∂V/∂θ`` (see the module docstring).
+
+    Parameters
+    ----------
+    theta
+        Joint angles ``(θ1, θ2)`` (rad).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    ndarray
+        Shape (2,).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     th1, th2 = _pair(theta, "theta")
     a = p.l - p.lc
     s12 = math.sin(th1 - th2)
@@ -172,14 +258,40 @@ def gravity_vector(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> Fl
 
 
 def input_matrix() -> FloatArray:
-    """Torque input matrix ``B = [1, 0]ᵀ``: the hip torque acts on ``θ1`` only."""
+    """Torque input matrix ``B = [1, 0]ᵀ``: the hip torque acts on ``θ1`` only.
+
+    Returns
+    -------
+    ndarray
+        ``[1, 0]``.
+    """
     return np.array([1.0, 0.0])
 
 
 def open_loop_acceleration(
     theta: npt.ArrayLike, dtheta: npt.ArrayLike, u: float = 0.0, p: WalkerParams = WalkerParams()
 ) -> FloatArray:
-    """Joint accelerations ``θ̈ = D⁻¹(B u − C θ̇ − G)`` for a hip torque ``u`` (numpy)."""
+    """Joint accelerations ``θ̈ = D⁻¹(B u − C θ̇ − G)`` for a hip torque ``u`` (numpy).
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    u
+        Hip torque (N·m).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    ndarray
+        ``θ̈`` (rad/s²).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers, or a non-finite ``u``.
+    """
     dq = _pair(dtheta, "dtheta")
     if not math.isfinite(u):
         raise InputDataError(f"u must be finite, got {u!r}")
@@ -190,13 +302,49 @@ def open_loop_acceleration(
 def kinetic_energy(
     theta: npt.ArrayLike, dtheta: npt.ArrayLike, p: WalkerParams = WalkerParams()
 ) -> float:
-    """Kinetic energy ``T = ½ θ̇ᵀ D(θ) θ̇``."""
+    """Kinetic energy ``T = ½ θ̇ᵀ D(θ) θ̇``.
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    float
+        ``T`` (J).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     dq = _pair(dtheta, "dtheta")
     return float(0.5 * dq @ mass_matrix(theta, p) @ dq)
 
 
 def potential_energy(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> float:
-    """Potential energy ``V = m g (l_c cos θ2 + l cos θ2 − (l − l_c) cos(θ2 − θ1))``."""
+    """Potential energy ``V = m g (l_c cos θ2 + l cos θ2 − (l − l_c) cos(θ2 − θ1))``.
+
+    Parameters
+    ----------
+    theta
+        Joint angles ``(θ1, θ2)`` (rad).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    float
+        ``V`` (J), zero at the stance foot's height.
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     th1, th2 = _pair(theta, "theta")
     phi = th2 - th1
     return p.m * p.g * (p.lc * math.cos(th2) + p.l * math.cos(th2) - (p.l - p.lc) * math.cos(phi))
@@ -205,7 +353,25 @@ def potential_energy(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> 
 def total_energy(
     theta: npt.ArrayLike, dtheta: npt.ArrayLike, p: WalkerParams = WalkerParams()
 ) -> float:
-    """Total mechanical energy ``E = T + V`` [J]."""
+    """Total mechanical energy ``E = T + V``.
+
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    float
+        ``E`` (J).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+    """
     return kinetic_energy(theta, dtheta, p) + potential_energy(theta, p)
 
 
@@ -214,13 +380,32 @@ def body_kinematics(
 ) -> dict[str, FloatArray | float]:
     """Positions, velocities and angular rates of the walker's points and legs.
 
-    Stance foot at the origin, ``x`` forward, ``y`` up (vertical, independent of
-    the slope).  Returned keys: ``stance_foot``, ``hip``, ``swing_foot``,
-    ``stance_com``, ``swing_com`` (positions), the same with a ``v_`` prefix
-    (velocities), and ``w_stance``, ``w_swing`` — the legs' angular velocities
-    about the out-of-plane axis, counter-clockwise positive (``−θ̇2`` and ``−φ̇``).
-    Computed from the geometry directly, not from ``D``, so it can check ``D``
-    and the impact map.
+    Parameters
+    ----------
+    theta, dtheta
+        Joint angles ``(θ1, θ2)`` (rad) and rates (rad/s).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    dict
+        ``stance_foot``, ``hip``, ``swing_foot``, ``stance_com``, ``swing_com`` (positions,
+        m), the same with a ``v_`` prefix (velocities, m/s), and ``w_stance``, ``w_swing`` —
+        the legs' angular velocities about the out-of-plane axis, counter-clockwise positive
+        (``−θ̇2`` and ``−φ̇``, rad/s).
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+
+    Notes
+    -----
+    Stance foot at the origin, ``x`` forward, ``y`` up (vertical, independent of the slope);
+    hip at ``l·(sin θ2, cos θ2)``, swing foot at ``hip − l·(sin φ, cos φ)``, ``φ = θ2 − θ1``.
+    Computed from the geometry directly, not from ``D``, so it can check ``D`` and the
+    impact map.
     """
     th1, th2 = _pair(theta, "theta")
     dth1, dth2 = _pair(dtheta, "dtheta")
@@ -260,17 +445,35 @@ def angular_momentum(
 ) -> float:
     """Angular momentum ``Σ m (r − r_P) × v + J ω`` about a point of the walker.
 
-    Args:
-        theta, dtheta: configuration and rates.
-        about: reference point ``"stance_foot"``, ``"swing_foot"`` or ``"hip"``
-            (its instantaneous position; velocities are absolute).
-        legs: ``"both"``, ``"stance"`` or ``"swing"`` — which legs to include.
-        p: walker parameters.
+    Parameters
+    ----------
+    theta, dtheta
+        Configuration (rad) and rates (rad/s).
+    about
+        Reference point ``"stance_foot"``, ``"swing_foot"`` or ``"hip"`` (its instantaneous
+        position; velocities are absolute).
+    legs
+        ``"both"``, ``"stance"`` or ``"swing"`` — which legs to include.
+    p
+        Walker parameters.
 
-    Counter-clockwise positive.  Used to verify the impact map: the whole
-    walker about the swing foot before the strike equals the whole walker about
-    the stance foot after it, and the old stance leg about the hip before equals
-    the new swing leg about the hip after.
+    Returns
+    -------
+    float
+        Counter-clockwise positive (kg·m²/s).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``about`` or ``legs``.
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+
+    Notes
+    -----
+    Used to verify the impact map: the whole walker about the swing foot before the strike
+    equals the whole walker about the stance foot after it, and the old stance leg about the
+    hip before equals the new swing leg about the hip after.
     """
     if about not in ("stance_foot", "swing_foot", "hip"):
         raise ConfigurationError(
@@ -294,7 +497,30 @@ def angular_momentum(
 def impact_matrices(
     theta1_minus: float, p: WalkerParams = WalkerParams()
 ) -> tuple[FloatArray, FloatArray]:
-    """Matrices ``(A, B)`` of the heel-strike velocity map ``A θ̇⁺ = B θ̇⁻`` (module docstring)."""
+    """Matrices ``(A, B)`` of the heel-strike velocity map ``A θ̇⁺ = B θ̇⁻`` (module docstring).
+
+    Parameters
+    ----------
+    theta1_minus
+        ``θ1⁻``, the inter-leg angle just before the strike (rad).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``A`` and ``B``, 2 × 2.
+
+    Raises
+    ------
+    InputDataError
+        A non-finite ``theta1_minus``.
+
+    Notes
+    -----
+    Row 1: the whole walker's angular momentum about the new stance foot is conserved; row 2:
+    the trailing leg's about the hip (module docstring; Leyden 2018, ch. 6).
+    """
     if not math.isfinite(theta1_minus):
         raise InputDataError(f"theta1_minus must be finite, got {theta1_minus!r}")
     a = p.l - p.lc
@@ -320,7 +546,26 @@ def impact_map(
 ) -> tuple[FloatArray, FloatArray]:
     """Heel strike: relabel the legs and map the rates, ``(θ⁻, θ̇⁻) → (θ⁺, θ̇⁺)``.
 
-    ``θ1⁺ = −θ1⁻``, ``θ2⁺ = θ2⁻ − θ1⁻``, ``θ̇⁺ = A⁻¹ B θ̇⁻`` (module docstring).
+    Parameters
+    ----------
+    theta, dtheta
+        ``θ⁻`` (rad) and ``θ̇⁻`` (rad/s) just before the strike.
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(θ⁺, θ̇⁺)``.
+
+    Raises
+    ------
+    InputDataError
+        An angle or rate pair that is not two finite numbers.
+
+    Notes
+    -----
+    ``θ1⁺ = −θ1⁻``, ``θ2⁺ = θ2⁻ − θ1⁻``, ``θ̇⁺ = A⁻¹ B θ̇⁻`` (:func:`impact_matrices`).
     """
     th = _pair(theta, "theta")
     dth = _pair(dtheta, "dtheta")
@@ -329,18 +574,72 @@ def impact_map(
 
 
 def strike_function(theta: npt.ArrayLike, slope: float = 0.0) -> float:
-    """Heel-strike switching function ``θ1 − 2(θ2 − γ)``: strike at its + → − crossing, θ2 > γ."""
+    """Heel-strike switching function ``θ1 − 2(θ2 − γ)``: strike at its + → − crossing, θ2 > γ.
+
+    Parameters
+    ----------
+    theta
+        Joint angles ``(θ1, θ2)`` (rad).
+    slope
+        Ground slope ``γ`` (rad).
+
+    Returns
+    -------
+    float
+        The first factor of the swing foot's height (module docstring).
+
+    Raises
+    ------
+    InputDataError
+        An angle pair that is not two finite numbers.
+    """
     th1, th2 = _pair(theta, "theta")
     return float(th1 - 2.0 * (th2 - slope))
 
 
 def swing_foot_height(theta: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> float:
-    """Swing-foot height normal to the ground, ``2 l sin(θ1/2 − θ2 + γ) sin(θ1/2)`` [m]."""
+    """Swing-foot height normal to the ground, ``2 l sin(θ1/2 − θ2 + γ) sin(θ1/2)``.
+
+    Parameters
+    ----------
+    theta
+        Joint angles ``(θ1, θ2)`` (rad).
+    p
+        Walker parameters (``l`` and the slope ``γ``).
+
+    Returns
+    -------
+    float
+        Height (m), ``l (cos(θ2 − γ) − cos(φ − γ))`` (module docstring).
+
+    Raises
+    ------
+    InputDataError
+        An angle pair that is not two finite numbers.
+    """
     th1, th2 = _pair(theta, "theta")
     return 2.0 * p.l * math.sin(0.5 * th1 - th2 + p.slope) * math.sin(0.5 * th1)
 
 
 def step_length(theta_minus: npt.ArrayLike, p: WalkerParams = DEFAULT_PARAMS) -> float:
-    """Distance between the feet at the strike, ``2 l |sin(θ1⁻/2)|`` [m] (flat: ``2 l sin θ2⁻``)."""
+    """Distance between the feet at the strike, ``2 l |sin(θ1⁻/2)|`` (flat: ``2 l sin θ2⁻``).
+
+    Parameters
+    ----------
+    theta_minus
+        Joint angles ``θ⁻`` at the strike (rad).
+    p
+        Walker parameters.
+
+    Returns
+    -------
+    float
+        Step length (m).
+
+    Raises
+    ------
+    InputDataError
+        An angle pair that is not two finite numbers.
+    """
     th1, _ = _pair(theta_minus, "theta_minus")
     return 2.0 * p.l * abs(math.sin(0.5 * th1))
