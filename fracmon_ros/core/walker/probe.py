@@ -60,7 +60,21 @@ _FORCE_UNITS = {"derivative": ("D^q h", "rad/s^q"), "minus_v": ("-v", "rad/s^2")
 
 @dataclass(frozen=True)
 class ProbeBlock:
-    """Samples ``first_index … first_index + count − 1`` of the probe."""
+    """Samples ``first_index … first_index + count − 1`` of the probe.
+
+    Attributes
+    ----------
+    first_index
+        Sample index of the first sample.
+    sample_period
+        ``Δt`` (s).
+    h
+        The multisine on the constraint error (rad): the displacement.
+    y
+        The controller's ``D^q h`` estimate ``C x + D h`` (rad/s^q).
+    v
+        The controller's virtual input ``v = −(K_D y + K_P h)`` (rad/s²).
+    """
 
     first_index: int
     sample_period: float
@@ -82,7 +96,22 @@ class ProbeBlock:
         return (self.first_index + np.arange(self.count)) * self.sample_period
 
     def force(self, channel: str = "derivative") -> FloatArray:
-        """The force samples of ``channel`` (:data:`PROBE_FORCES`)."""
+        """The force samples of ``channel`` (:data:`PROBE_FORCES`).
+
+        Parameters
+        ----------
+        channel
+            ``"derivative"`` (``y``) or ``"minus_v"`` (``−v``).
+
+        Returns
+        -------
+        ndarray
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown channel.
+        """
         if channel == "derivative":
             return self.y
         if channel == "minus_v":
@@ -92,7 +121,23 @@ class ProbeBlock:
 
 
 def force_label(channel: str) -> tuple[str, str]:
-    """``(name, unit)`` of a probe force channel, for the message's ``force_name/unit``."""
+    """``(name, unit)`` of a probe force channel, for the message's ``force_name/unit``.
+
+    Parameters
+    ----------
+    channel
+        One of :data:`PROBE_FORCES`.
+
+    Returns
+    -------
+    tuple of str
+        ``("D^q h", "rad/s^q")`` or ``("-v", "rad/s^2")``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown channel.
+    """
     try:
         return _FORCE_UNITS[channel]
     except KeyError:
@@ -110,9 +155,29 @@ def probe_plan(
 ) -> Multisine:
     """The probe's multisine on ``h``: ``lines`` targets over ``s0·10^band_low … s0·10^band_high``.
 
-    ``band_low`` and ``band_high`` are in decades relative to ``s0``; ``rms`` is the RMS of
-    ``h`` (rad).  ConfigurationError (with the reason) for an empty band, too few lines, or lines
-    above the Nyquist frequency of ``sample_period``.
+    Parameters
+    ----------
+    s0
+        Padé point (rad/s).
+    band_low, band_high
+        Band edges in decades relative to ``s0``.
+    lines
+        Number of log-spaced targets.
+    sample_period
+        ``Δt`` (s).
+    rms
+        RMS of ``h`` (rad).
+
+    Returns
+    -------
+    Multisine
+        :func:`.controller_order.controller_probe_plan` on that band.
+
+    Raises
+    ------
+    ConfigurationError
+        With the reason, for an empty band, a non-positive ``s0``, too few lines, or lines
+        above the Nyquist frequency of ``sample_period``.
     """
     lo, hi = float(band_low), float(band_high)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
@@ -129,11 +194,20 @@ def probe_plan(
 class ControllerProbe:
     """Block-by-block samples of ``controller`` driven by ``plan`` (module docstring).
 
-    Args:
-        controller: the PD^q controller (``q = 1``: PD, ``y = ḣ`` exactly).
-        plan: the multisine on ``h`` (:func:`probe_plan`).
-        substeps: fine-grid factor of the exact integration
-            (:func:`.controller_order.controller_probe_signals`).
+    Parameters
+    ----------
+    controller
+        The PD^q controller (``q = 1``: PD, ``y = ḣ`` exactly).
+    plan
+        The multisine on ``h`` (:func:`probe_plan`).
+    substeps
+        Fine-grid factor of the exact integration
+        (:func:`.controller_order.controller_probe_signals`).
+
+    Raises
+    ------
+    ConfigurationError
+        ``substeps`` not a positive integer.
     """
 
     def __init__(self, controller: FractionalPDController, plan: Multisine,
@@ -155,12 +229,36 @@ class ControllerProbe:
         return self.next_index * self.sample_period
 
     def set_controller(self, controller: FractionalPDController) -> None:
-        """Probe ``controller`` from the next block on (its periodic steady state)."""
+        """Probe ``controller`` from the next block on (its periodic steady state).
+
+        Parameters
+        ----------
+        controller
+            The new controller.
+        """
         h, y, v = controller_probe_signals(controller, self.plan, 1, self.substeps)
         self.controller, self._h, self._y, self._v = controller, h, y, v
 
     def block(self, first_index: int, count: int) -> ProbeBlock:
-        """Samples ``first_index … first_index + count − 1`` (any index; no state change)."""
+        """Samples ``first_index … first_index + count − 1`` (any index; no state change).
+
+        Parameters
+        ----------
+        first_index
+            Sample index of the first sample (≥ 0).
+        count
+            Number of samples (≥ 0).
+
+        Returns
+        -------
+        ProbeBlock
+            Sample ``k`` is sample ``k mod N`` of the steady-state period.
+
+        Raises
+        ------
+        InputDataError
+            A negative index or count.
+        """
         if first_index < 0 or count < 0:
             raise InputDataError(f"block from index {first_index} of {count} samples")
         idx = (int(first_index) + np.arange(int(count))) % self.plan.samples_per_period
@@ -168,7 +266,22 @@ class ControllerProbe:
                           self._v[idx])
 
     def advance(self, count: int) -> ProbeBlock:
-        """The next ``count`` samples."""
+        """The next ``count`` samples.
+
+        Parameters
+        ----------
+        count
+            Number of samples (≥ 0).
+
+        Returns
+        -------
+        ProbeBlock
+
+        Raises
+        ------
+        InputDataError
+            A negative count.
+        """
         out = self.block(self.next_index, count)
         self.next_index += int(count)
         return out
