@@ -42,7 +42,17 @@ _FAILURE_WORDS = ("fell", "singular", "timeout")
 
 
 def controller_name(q: float) -> str:
-    """``PD`` for ``q = 1``, else ``PDq``."""
+    """``PD`` for ``q = 1``, else ``PDq``.
+
+    Parameters
+    ----------
+    q
+        The controller's derivative order.
+
+    Returns
+    -------
+    str
+    """
     return "PD" if q == 1.0 else "PDq"
 
 
@@ -161,19 +171,47 @@ class Pacer:
     """Times the simulation fell behind the schedule and sample time was let slip."""
 
     def restart(self, now: float, next_index: int, rate: float | None = None) -> None:
-        """Schedule from sample ``next_index`` at wall time ``now`` (optionally at a new rate)."""
+        """Schedule from sample ``next_index`` at wall time ``now`` (optionally at a new rate).
+
+        Parameters
+        ----------
+        now
+            Wall time (s, the caller's monotonic clock).
+        next_index
+            Index of the next sample to produce.
+        rate
+            A new real-time factor; None: keep it.
+        """
         if rate is not None:
             self.rate = float(rate)
         self.wall0, self.sample0 = now, next_index
 
     def timer_period(self) -> float:
-        """Wall seconds between ticks: one block's worth, within 1 … 50 ms."""
+        """Wall seconds between ticks: one block's worth, within 1 … 50 ms.
+
+        Returns
+        -------
+        float
+            ``block·Δt/rate`` clipped to [0.001, 0.05] s; 0.001 s at rate 0.
+        """
         if self.rate <= 0:
             return 0.001
         return min(0.05, max(0.001, self.block * self.sample_period / self.rate))
 
     def allowed(self, now: float, next_index: int) -> float:
         """The sample index the schedule allows up to at ``now`` (∞ at rate 0).
+
+        Parameters
+        ----------
+        now
+            Wall time (s).
+        next_index
+            Index of the next sample to produce.
+
+        Returns
+        -------
+        float
+            The index (not rounded); ``inf`` at rate 0.
 
         Notes
         -----
@@ -270,7 +308,19 @@ class WalkerSim:
         return self.stream is not None and self.stream.stopped
 
     def describe(self, values: Mapping[str, object], rate: float) -> str:
-        """The start-up line: controller, start or probe, sampling."""
+        """The start-up line: controller, start or probe, sampling.
+
+        Parameters
+        ----------
+        values
+            The node's parameter values.
+        rate
+            The real-time factor.
+
+        Returns
+        -------
+        str
+        """
         controller = (f"{controller_name(self.q)} q = {self.q:g}, K_P = {values['kp']:g}, "
                       f"K_D = {values['kd']:g}, Padé order {values['pade_order']} about "
                       f"s0 = {values['s0']:g}")
@@ -339,6 +389,11 @@ class WalkerSim:
     def advance(self, count: int) -> StreamBlock | ProbeBlock:
         """The next ``count`` samples; counts the block and its steps, keeps the last event.
 
+        Parameters
+        ----------
+        count
+            Number of samples.
+
         Returns
         -------
         StreamBlock or ProbeBlock
@@ -360,11 +415,35 @@ class WalkerSim:
 
     @staticmethod
     def event_level(text: str) -> int:
-        """WARN for an event that reports a failure (fall, singularity, timeout), else OK."""
+        """WARN for an event that reports a failure (fall, singularity, timeout), else OK.
+
+        Parameters
+        ----------
+        text
+            The event's text (:class:`~.stream.WalkerStream`).
+
+        Returns
+        -------
+        int
+            :data:`WARN` or :data:`OK`.
+        """
         return WARN if any(word in text for word in _FAILURE_WORDS) else OK
 
     def force_samples(self, block: StreamBlock | ProbeBlock) -> tuple[np.ndarray, str, str]:
-        """The block's force channel: values, name and unit."""
+        """The block's force channel: values, name and unit.
+
+        Parameters
+        ----------
+        block
+            A walker or probe block of this simulation.
+
+        Returns
+        -------
+        values, name, unit
+            The samples of the ``response_force`` channel (:func:`response_force_values` with
+            the controller's gains when walking; :meth:`~.probe.ProbeBlock.force` when
+            probing) and their name and unit.
+        """
         if isinstance(block, ProbeBlock):
             return (block.force(self.force), *force_label(self.force))
         assert self.stream is not None
