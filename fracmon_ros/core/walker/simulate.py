@@ -78,9 +78,23 @@ DISTURBANCE_STATE: tuple[float, float, float, float] = (-0.25, -0.15, 2.1, 4.2)
 class StepRecord:
     """One step, from the previous strike (or t = 0) to this strike (times in s).
 
-    ``index`` counts steps from 1 within a :func:`simulate_walker` run (a
-    :class:`~.stream.WalkerStream` numbers them from 0 since its start); ``theta_minus`` /
-    ``dtheta_minus`` are the pre-impact configuration and rates.
+    Attributes
+    ----------
+    index
+        Counts steps from 1 within a :func:`simulate_walker` run (a
+        :class:`~.stream.WalkerStream` numbers them from 0 since its start).
+    t_start, t_end, duration
+        When the step began and ended, and its time (s).
+    length
+        Distance between the feet at the strike (m, :func:`.dynamics.step_length`).
+    speed
+        ``length / duration`` (m/s).
+    int_abs_h, int_abs_u
+        ``∫|h| dt`` and ``∫|u| dt`` over the step (quadrature states).
+    peak_abs_u
+        ``max |u|`` over the step (N·m).
+    theta_minus, dtheta_minus
+        The pre-impact configuration (rad) and rates (rad/s).
     """
 
     index: int
@@ -100,19 +114,27 @@ class StepRecord:
 class WalkerRun:
     """Result of :func:`simulate_walker`.
 
-    Attributes:
-        steps: completed steps.
-        status: ``"ok"`` (reached ``n_steps`` or ``t_final``), ``"fell"``,
-            ``"singular"`` or ``"timeout"``.
-        t_end: time the run ended [s].
-        int_abs_h, int_abs_u, peak_abs_u: ``∫|h|``, ``∫|u|`` and ``max|u|`` over
-            ``[0, t_end]`` (completed steps plus the unfinished one).
-        final_state: walker state ``[θ1, θ2, θ̇1, θ̇2]`` at ``t_end`` (post-impact
-            if the run ended at a strike).
-        final_controller_state: controller states at ``t_end``.
-        samples: sampled trajectory (``t``, ``theta1``, ``theta2``, ``dtheta1``,
-            ``dtheta2``, ``h``, ``dh``, ``v``, ``u``) if ``record_dt`` was given;
-            a strike appears twice (pre- and post-impact values at the same t).
+    Attributes
+    ----------
+    steps
+        Completed steps.
+    status
+        ``"ok"`` (reached ``n_steps`` or ``t_final``), ``"fell"``, ``"singular"`` or
+        ``"timeout"``.
+    t_end
+        Time the run ended (s).
+    int_abs_h, int_abs_u, peak_abs_u
+        ``∫|h|``, ``∫|u|`` and ``max|u|`` over ``[0, t_end]`` (completed steps plus the
+        unfinished one).
+    final_state
+        Walker state ``[θ1, θ2, θ̇1, θ̇2]`` at ``t_end`` (post-impact if the run ended at a
+        strike).
+    final_controller_state
+        Controller states at ``t_end``.
+    samples
+        Sampled trajectory (``t``, ``theta1``, ``theta2``, ``dtheta1``, ``dtheta2``, ``h``,
+        ``dh``, ``v``, ``u``) if ``record_dt`` was given; a strike appears twice (pre- and
+        post-impact values at the same t).
     """
 
     steps: list[StepRecord]
@@ -131,7 +153,18 @@ class WalkerRun:
         return len(self.steps)
 
     def to_dict(self, include_samples: bool = False) -> dict[str, object]:
-        """Plain JSON-serialisable dict."""
+        """Plain JSON-serialisable dict.
+
+        Parameters
+        ----------
+        include_samples
+            Include the sampled trajectory (when recorded), as lists.
+
+        Returns
+        -------
+        dict
+            Status, end time, step count, integrals, final states and the steps.
+        """
         out: dict[str, object] = {
             "status": self.status,
             "t_end": self.t_end,
@@ -615,9 +648,19 @@ def _samples(chunks: list[FloatArray]) -> dict[str, FloatArray]:
 class GaitFixedPoint:
     """Fixed point of the pre-impact Poincaré map (:func:`find_periodic_gait`).
 
-    ``section_state = (θ2⁻, θ̇1⁻, θ̇2⁻)`` with ``θ1⁻ = 2(θ2⁻ − γ)``;
-    ``eigenvalues`` of the map's Jacobian (finite differences); stable if all
-    have modulus < 1.
+    Attributes
+    ----------
+    section_state
+        ``(θ2⁻, θ̇1⁻, θ̇2⁻)`` with ``θ1⁻ = 2(θ2⁻ − γ)``.
+    state_minus
+        The full pre-impact state ``[θ1⁻, θ2⁻, θ̇1⁻, θ̇2⁻]``.
+    step_time, step_length, speed
+        Of the periodic step (s, m, m/s).
+    residual
+        ``max |P(x) − x|`` at the solution.
+    eigenvalues
+        Of the map's Jacobian (central finite differences): the Floquet multipliers; stable if
+        all have modulus < 1.
     """
 
     section_state: tuple[float, float, float]
