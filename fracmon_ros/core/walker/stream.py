@@ -65,7 +65,30 @@ _FIELDS = ("theta1", "theta2", "dtheta1", "dtheta2", "h", "dh", "v", "u")
 def initial_walker_state(
     choice: str, kp: float, kd: float, params: WalkerParams = DEFAULT_PARAMS
 ) -> tuple[float, float, float, float]:
-    """``[θ1, θ2, θ̇1, θ̇2]`` at t = 0 for ``choice`` in :data:`INITIAL_STATES` (module doc)."""
+    """``[θ1, θ2, θ̇1, θ̇2]`` at t = 0 for ``choice`` in :data:`INITIAL_STATES` (module doc).
+
+    Parameters
+    ----------
+    choice
+        ``"orbit"``, ``"nominal"`` or ``"disturbance"``.
+    kp, kd
+        PD gains of the periodic gait (``"orbit"`` only).
+    params
+        Walker parameters (the slope of the gait).
+
+    Returns
+    -------
+    tuple of float
+        The post-impact state of the PD gait's fixed point (``"orbit"``), or the
+        dissertation's start (disturbed).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown choice.
+    NumericalError
+        No periodic gait under PD with these gains and slope.
+    """
     if choice == "nominal":
         return NOMINAL_STATE
     if choice == "disturbance":
@@ -85,7 +108,29 @@ def initial_walker_state(
 
 @dataclass
 class StreamBlock:
-    """Samples ``first_index … first_index + count − 1`` and the steps that ended in them."""
+    """Samples ``first_index … first_index + count − 1`` and the steps that ended in them.
+
+    Attributes
+    ----------
+    first_index
+        Sample index of the first sample.
+    sample_period
+        ``Δt`` (s).
+    t
+        Sample times ``k·Δt`` (s).
+    theta1, theta2, dtheta1, dtheta2
+        Joint angles (rad) and rates (rad/s).
+    h, dh
+        Constraint output and its rate.
+    v
+        Outer-loop input (``ḧ = v``).
+    u
+        Hip torque (N·m).
+    steps
+        Steps that ended in the block, numbered 0, 1, … since the start of the stream.
+    events
+        Disturbances applied, failures and restarts, as text with their sample time.
+    """
 
     first_index: int
     sample_period: float
@@ -120,15 +165,32 @@ class _StepAcc:
 class WalkerStream:
     """Block-by-block simulation of the controlled walker (module docstring).
 
-    Args:
-        controller: PD or PD^q (:func:`.control.make_controller`).
-        state0: ``[θ1, θ2, θ̇1, θ̇2]`` at t = 0 (also the restart state).
-        sample_period: ``Δt`` [s].
-        params: walker parameters (slope).
-        disturbance_time, disturbance_size: ``θ̇2 += size`` at that sample time (size 0: none).
-        restart_on_failure: restart from ``state0`` after a fall (else stop).
-        max_step_time: a step longer than this is a failure [s].
-        rtol: integrator tolerance (rtol = atol).
+    Parameters
+    ----------
+    controller
+        PD or PD^q (:func:`.control.make_controller`).
+    state0
+        ``[θ1, θ2, θ̇1, θ̇2]`` at t = 0 (also the restart state).
+    sample_period
+        ``Δt`` (s).
+    params
+        Walker parameters (slope).
+    disturbance_time, disturbance_size
+        ``θ̇2 += size`` at that sample time (size 0: none).
+    restart_on_failure
+        Restart from ``state0`` after a fall (else stop).
+    max_step_time
+        A step longer than this is a failure (s).
+    rtol
+        Integrator tolerance (rtol = atol), in (0, 1e-3).
+    constraint
+        The virtual constraint.
+
+    Raises
+    ------
+    ConfigurationError
+        A ``state0`` that is not four finite numbers, a non-positive sample period or
+        ``max_step_time``, ``rtol`` out of range, or an invalid disturbance.
     """
 
     def __init__(
@@ -185,17 +247,47 @@ class WalkerStream:
         return np.asarray(controller.initial_state(h, dh), dtype=float)
 
     def set_controller(self, controller: WalkerController) -> None:
-        """Use ``controller`` from the current sample time on (state by its ``init`` rule)."""
+        """Use ``controller`` from the current sample time on (state by its ``init`` rule).
+
+        Parameters
+        ----------
+        controller
+            PD or PD^q; its state starts from the current ``h``, ``ḣ``.
+        """
         self.controller = controller
         self.xc = self._init_controller_state(controller, self.state)
 
     def set_slope(self, slope: float) -> None:
-        """Change the ground slope from the current sample time on."""
+        """Change the ground slope from the current sample time on.
+
+        Parameters
+        ----------
+        slope
+            Ground slope ``γ`` (rad).
+
+        Raises
+        ------
+        ConfigurationError
+            A slope :class:`~.dynamics.WalkerParams` refuses.
+        """
         p = self.params
         self.params = WalkerParams(l=p.l, lc=p.lc, m=p.m, J=p.J, g=p.g, slope=float(slope))
 
     def set_disturbance(self, time: float, size: float) -> None:
-        """Arm a disturbance ``θ̇2 += size`` at sample time ``time`` (size 0 disarms)."""
+        """Arm a disturbance ``θ̇2 += size`` at sample time ``time`` (size 0 disarms).
+
+        Parameters
+        ----------
+        time
+            Sample time (s, ≥ 0); one already past fires at the start of the next block.
+        size
+            Jump of ``θ̇2`` (rad/s).
+
+        Raises
+        ------
+        ConfigurationError
+            A negative or non-finite time, a non-finite size.
+        """
         t, s = float(time), float(size)
         if not (math.isfinite(t) and t >= 0.0):
             raise ConfigurationError(f"disturbance_time must be a finite time >= 0, got {time!r}")
@@ -215,7 +307,23 @@ class WalkerStream:
 
     # -- simulation ------------------------------------------------------------------------
     def advance(self, count: int) -> StreamBlock:
-        """Simulate the next ``count`` samples (fewer, or none, once the stream stopped)."""
+        """Simulate the next ``count`` samples (fewer, or none, once the stream stopped).
+
+        Parameters
+        ----------
+        count
+            Number of samples (≥ 1).
+
+        Returns
+        -------
+        StreamBlock
+            The samples, the steps completed and the events (disturbance, failure, restart).
+
+        Raises
+        ------
+        ConfigurationError
+            ``count`` not a positive integer.
+        """
         if not isinstance(count, (int, np.integer)) or count < 1:
             raise ConfigurationError(f"count must be a positive integer, got {count!r}")
         first = self.next_index
