@@ -29,7 +29,6 @@ NOT_YET_DONE = frozenset({
     "identification/formatting.py", "identification/frf_fit.py",
     "identification/order_spectrum.py", "identification/robust.py",
     "identification/structure.py", "identification/uncertainty.py",
-    "walker/study.py",
 })
 
 

@@ -99,7 +99,34 @@ def study_run(
     rtol: float = 1e-10,
     record_dt: float | None = None,
 ) -> WalkerRun:
-    """One study simulation: PD (``q`` None or 1) or PD^q from ``state0``."""
+    """One study simulation: PD (``q`` None or 1) or PD^q from ``state0``.
+
+    Parameters
+    ----------
+    q, kp, kd
+        The controller (:func:`.control.make_controller`).
+    t_final, n_steps
+        Stopping rule of :func:`.simulate.simulate_walker`: a time (s) or a number of steps.
+    pade_order, s0, init, reset
+        PD^q's Padé order and point (rad/s) and state conventions.
+    state0
+        Start state ``[θ1, θ2, θ̇1, θ̇2]`` (default: the disturbance case).
+    params
+        Walker parameters.
+    method, rtol
+        Integrator and its tolerance (rtol = atol).
+    record_dt
+        Sample the trajectory every ``record_dt`` s (None: no samples).
+
+    Returns
+    -------
+    WalkerRun
+
+    Raises
+    ------
+    ConfigurationError
+        A controller setting, state, stopping rule or limit out of range.
+    """
     controller = make_controller(q, kp, kd, order=pade_order, s0=s0, init=init, reset=reset)
     return simulate_walker(
         state0,
@@ -130,9 +157,43 @@ def reduced_gain_search(
 ) -> dict[str, object]:
     """Search reduced gains at ``q`` matching PD's ``∫|h|`` with lower ``∫|u|`` (module docstring).
 
-    Returns a dict with ``found``, ``kp``, ``kd``, ``kp_reduction``, ``kd_reduction``,
-    ``int_abs_h``, ``int_abs_u``, ``peak_u``, ``steps``, ``h_ratio``, ``u_ratio``
-    (the chosen candidate, ratios to PD) and ``candidates`` (one per K_D reduction).
+    Parameters
+    ----------
+    q, kp, kd
+        The derivative order and the full gains.
+    pd_row
+        PD's figures over the window (``int_abs_h``, ``int_abs_u``).
+    t_window
+        The comparison window (s): PD's time for its steps.
+    tolerance
+        A candidate's ``∫|h|`` lies within this fraction of PD's, in (0, 1).
+    kd_step, max_reduction
+        Step of the K_D reductions and the largest reduction of either gain, in (0, 1).
+    rp_tol
+        Bisection tolerance of the K_P reduction, in (0, 0.1).
+    full_gain_steps
+        Steps a candidate must take (None: as many as at full gains).
+    **run_kwargs
+        Passed to :func:`study_run`.
+
+    Returns
+    -------
+    dict
+        ``found``, ``q``, ``tolerance``, ``kp``, ``kd``, ``kp_reduction``, ``kd_reduction``,
+        ``int_abs_h``, ``int_abs_u``, ``peak_u``, ``steps``, ``h_ratio``, ``u_ratio`` (the
+        qualifying candidate of lowest ``∫|u|``, ratios to PD; None when none qualifies) and
+        ``candidates`` (one per K_D reduction, until K_D is too low at full K_P).
+
+    Raises
+    ------
+    ConfigurationError
+        A tolerance, step or reduction out of its range.
+
+    Notes
+    -----
+    For each ``r_d = 0, Δ, 2Δ, …`` the largest ``r_p`` with ``∫|h|(K_P(1 − r_p), K_D(1 − r_d))
+    ≤ ∫|h|(PD)`` on the window, by bisection; a candidate qualifies when ``|h_ratio − 1| ≤
+    tolerance`` and ``u_ratio < 1`` (Leyden 2018, ch. 6: 32 % less K_P and 16 % less K_D).
     """
     if not (0.0 < tolerance < 1.0):
         raise ConfigurationError(f"tolerance must lie in (0, 1), got {tolerance!r}")
@@ -241,11 +302,49 @@ def run_walker_study(
 ) -> dict[str, object]:
     """Run the walker study (module docstring) and return it as a JSON-serialisable dict.
 
-    Keys: ``rows`` (one per q: ``q``, ``int_abs_h``, ``int_abs_u``, ``peak_u``,
-    ``steps``, ``status``, ``t_end``, ``h_ratio`` over PD's window, and the
-    ``own_*`` figures over the walker's own ``n_steps`` steps), ``best_q``,
-    ``improvement``, ``improvement_own_steps``, ``reduced_gain``, ``pd`` (the PD
-    reference row), ``conventions`` (text) and ``settings`` (the arguments).
+    Parameters
+    ----------
+    q_values
+        The orders swept, each in (0, 1] (1: PD).
+    kp, kd
+        Gains of PD and of every PD^q.
+    pade_order, s0, init, reset
+        PD^q's Padé order and point (rad/s) and state conventions.
+    n_steps
+        Steps of PD that set the comparison window (≥ 1).
+    slope
+        Ground slope (rad).
+    state0
+        Start state (default: the disturbance case).
+    tolerance, kd_step, max_reduction, rp_tol
+        Of the reduced-gain search (:func:`reduced_gain_search`).
+    search_reduced_gains
+        Run that search at ``best_q`` (not when it is PD).
+    method, rtol
+        Integrator and its tolerance.
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per q: ``q``, ``int_abs_h``, ``int_abs_u``, ``peak_u``, ``steps``,
+        ``status``, ``t_end``, ``h_ratio`` over PD's window, and the ``own_*`` figures over the
+        walker's own ``n_steps`` steps), ``best_q``, ``improvement``,
+        ``improvement_own_steps``, ``reduced_gain``, ``pd`` (the PD reference row),
+        ``conventions`` (text) and ``settings`` (the arguments).
+
+    Raises
+    ------
+    ConfigurationError
+        No orders, an order outside (0, 1], ``n_steps`` not a positive integer, or a setting
+        of the runs or the search out of range.
+    RuntimeError
+        PD with these gains does not take ``n_steps`` steps from ``state0``.
+
+    Notes
+    -----
+    ``best_q`` minimises ``∫|h|`` over the window among the runs that did not fail;
+    ``improvement = 1 − ∫|h|(best_q) / ∫|h|(PD)`` (Leyden 2018, ch. 6, reports q = 0.93 and
+    24 %).
     """
     qs = [float(q) for q in q_values]
     if not qs:
@@ -401,7 +500,18 @@ def _fmt(x: object, spec: str) -> str:
 
 
 def format_markdown_table(result: dict[str, object]) -> str:
-    """Markdown summary: the sweep table, best q, improvement and the reduced-gain result."""
+    """Markdown summary: the sweep table, best q, improvement and the reduced-gain result.
+
+    Parameters
+    ----------
+    result
+        What :func:`run_walker_study` returned.
+
+    Returns
+    -------
+    str
+        The table, the summary lines and the conventions, ending in a newline.
+    """
     pd = result["pd"]
     assert isinstance(pd, dict)
     lines = [
