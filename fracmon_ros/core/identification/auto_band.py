@@ -33,7 +33,23 @@ __all__ = ["BandChoice", "WindowScore", "choose_band", "band_search", "band_wind
 
 @dataclass(frozen=True)
 class WindowScore:
-    """One evaluated window: line indices ``[start, stop)`` into the excited lines."""
+    """One evaluated window: line indices ``[start, stop)`` into the excited lines.
+
+    Attributes
+    ----------
+    start, stop
+        The window's lines ``[start, stop)`` among the excited lines, sorted by frequency.
+    low, high
+        Its first and last frequency (rad/s).
+    margin
+        ``share₁ − share₂`` of its fit.
+    j_per_line
+        ``J / n_lines`` of its fit.
+    score
+        Eq. (1) of the module docstring.
+    dominant_order
+        Dominant order of its fit.
+    """
 
     start: int
     stop: int
@@ -45,6 +61,13 @@ class WindowScore:
     dominant_order: float
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return {"start": self.start, "stop": self.stop, "low": self.low, "high": self.high,
                 "margin": self.margin, "j_per_line": self.j_per_line, "score": self.score,
                 "dominant_order": self.dominant_order}
@@ -52,7 +75,21 @@ class WindowScore:
 
 @dataclass
 class BandChoice:
-    """The chosen band, its fit and every window evaluated."""
+    """The chosen band, its fit and every window evaluated.
+
+    Attributes
+    ----------
+    low, high
+        The band's first and last line (rad/s).
+    indices
+        Indices of the chosen lines into the frequencies given to :func:`choose_band`.
+    fit
+        The fit on the chosen lines.
+    best
+        The chosen window's score.
+    windows
+        Every window evaluated, in the order fitted.
+    """
 
     low: float
     high: float
@@ -64,9 +101,18 @@ class BandChoice:
 
     @property
     def frequencies(self) -> np.ndarray:
+        """The chosen lines (rad/s), as fitted."""
         return self.fit.frequencies
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            The band, its lines, the best window's margin, score and cost per line, the fit's
+            dominant and mean orders, and the number of windows evaluated.
+        """
         return {"band_low": self.low, "band_high": self.high, "lines": int(self.indices.size),
                 "indices": self.indices.tolist(), "margin": self.best.margin,
                 "score": self.best.score, "j_per_line": self.best.j_per_line,
@@ -78,7 +124,31 @@ class BandChoice:
 def band_windows(w: np.ndarray, min_lines: int = 8, min_decades: float = 1.0,
                  edge_step: int = 1) -> list[tuple[int, int]]:
     """Contiguous windows ``[start, stop)`` of the sorted lines ``w`` that are at least
-    ``min_lines`` long and span at least ``min_decades`` (the full band always included)."""
+    ``min_lines`` long and span at least ``min_decades`` (the full band always included).
+
+    Parameters
+    ----------
+    w
+        The lines, sorted (rad/s).
+    min_lines
+        Shortest window (lines, ≥ 2).
+    min_decades
+        Least span ``log10(w[stop−1]) − log10(w[start])``.
+    edge_step
+        Starts on every ``edge_step``-th line from the first, stops from the last (≥ 1).
+
+    Returns
+    -------
+    list of tuple of int
+        ``(start, stop)`` pairs; ``(0, len(w))`` always among them.
+
+    Raises
+    ------
+    InputDataError
+        Fewer than two lines.
+    ConfigurationError
+        ``min_lines`` below 2 or ``edge_step`` below 1.
+    """
     n = w.size
     if n < 2:
         raise InputDataError("need at least two lines")
@@ -98,13 +168,29 @@ def band_windows(w: np.ndarray, min_lines: int = 8, min_decades: float = 1.0,
 
 
 def choose_band(w: np.ndarray, g: np.ndarray, **options) -> BandChoice:
-    """Pick the band by score (1); see the module docstring and :func:`band_search` (same
-    arguments: ``excited``, ``coherence``, ``min_coherence``, ``min_lines``, ``min_decades``,
-    ``edge_step``, ``penalty``, ``tie_tolerance``, ``fit``).
+    """Pick the band by score (1) of the module docstring.
 
-    ``fit(w, g) -> FitResult`` defaults to :func:`fit_fractional_model` with its defaults.
-    ``edge_step`` thins the window edges (2: every other line — about a quarter of the fits of
-    ``edge_step=1``).
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    **options
+        Those of :func:`band_search`: ``excited``, ``coherence``, ``min_coherence``,
+        ``min_lines``, ``min_decades``, ``edge_step``, ``penalty``, ``tie_tolerance``, ``fit``.
+
+    Returns
+    -------
+    BandChoice
+        The widest window among those tied for the best score (then the lowest ``J`` per
+        line).
+
+    Raises
+    ------
+    InputDataError
+        Frequencies and response (or the flags, coherences) of different shapes, or fewer
+        than two usable excited lines.
+    ConfigurationError
+        ``min_lines`` below 2 or ``edge_step`` below 1.
     """
     search = band_search(w, g, **options)
     while True:
@@ -120,9 +206,50 @@ def band_search(w: np.ndarray, g: np.ndarray, excited: np.ndarray | None = None,
                 penalty: float = 1.0, tie_tolerance: float = 0.005,
                 fit: Callable[[np.ndarray, np.ndarray], FitResult] | None = None
                 ) -> Generator[None, None, BandChoice]:
-    """:func:`choose_band` one window fit at a time: yields after each fit, returns the
-    :class:`BandChoice` (``StopIteration.value``).  A consumer that must stay responsive (the
-    identifier) spreads the search over its estimates with it.
+    """:func:`choose_band` one window fit at a time.
+
+    A consumer that must stay responsive (the identifier) spreads the search over its
+    estimates with it.
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    excited
+        One flag per line: the excited lines (None: all).
+    coherence, min_coherence
+        One coherence per line, and the least a line needs to be used (None: not checked).
+    min_lines, min_decades
+        Shortest window, in lines and in decades.
+    edge_step
+        Window edges on every ``edge_step``-th line (2: every other line — about a quarter of
+        the fits of ``edge_step=1``).
+    penalty
+        Weight of the cost per line in the score (1).
+    tie_tolerance
+        Windows within this of the best score are tied (the widest wins).
+    fit
+        ``fit(w, g) -> FitResult``; default :func:`fit_fractional_model` with its defaults.
+
+    Yields
+    ------
+    None
+        After each window fit; the generator's return value (``StopIteration.value``) is the
+        :class:`BandChoice`.  The checks below run at the first ``next``.
+
+    Raises
+    ------
+    InputDataError
+        Frequencies and response (or the flags, coherences) of different shapes, or fewer
+        than two usable excited lines.
+    ConfigurationError
+        ``min_lines`` below 2 or ``edge_step`` below 1.
+
+    Notes
+    -----
+    Eq. (1) of the module docstring, ``score = (share₁ − share₂) − penalty · J / n_lines``,
+    over every window of :func:`band_windows` of the usable excited lines (flagged, coherent
+    enough, finite and non-zero), after Leyden 2018, §7.2.1.
     """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
