@@ -88,19 +88,55 @@ class LinearFit(FitResult):
     """A comparison method's fit of eq. (1): a
     :class:`~fracmon_ros.core.identification.fit.FitResult` that also names its ``method`` (the
     chapter-4 tables are keyed by it).  The linear methods do not normalise the frequency, so
-    their ``omega0`` is 1 and their shares are the coefficients' sizes at 1 rad/s."""
+    their ``omega0`` is 1 and their shares are the coefficients' sizes at 1 rad/s.
+
+    Attributes
+    ----------
+    method
+        The method's key (:data:`METHODS`).
+
+    Notes
+    -----
+    The other attributes are those of
+    :class:`~fracmon_ros.core.identification.fit.FitResult`.
+    """
 
     method: str = ""
 
     def transfer_function(self) -> str:
-        """The model as text in the tables' style, e.g. ``562 / (s^(11/6) + … + 10)``."""
+        """The model as text in the tables' style, e.g. ``562 / (s^(11/6) + … + 10)``.
+
+        Returns
+        -------
+        str
+        """
         return format_transfer_function(self, TABLE_DENOMINATOR, 4)
 
 
 def normalised_dominant(orders: np.ndarray, coefficients: np.ndarray, omega0: float,
                         tie_ratio: float = 0.8) -> list[float]:
     """Dominant order(s) by the shares ``|a_k| ω₀^{α_k} / Σ`` — the terms' sizes at the band
-    centre ``ω₀`` instead of at 1 rad/s (the dissertation's shares use 1 rad/s)."""
+    centre ``ω₀`` instead of at 1 rad/s (the dissertation's shares use 1 rad/s).
+
+    Parameters
+    ----------
+    orders, coefficients
+        The denominator's orders and coefficients.
+    omega0
+        The band centre ``ω₀`` (rad/s).
+    tie_ratio
+        Orders whose size is within this ratio of the largest are dominant too.
+
+    Returns
+    -------
+    list of float
+        The dominant orders, largest size first.
+
+    Raises
+    ------
+    NumericalError
+        All coefficients zero.
+    """
     size = np.abs(np.asarray(coefficients, float)) * float(omega0) ** np.asarray(orders, float)
     top = size.max()
     if not top > 0:
@@ -137,7 +173,25 @@ def _summarise(method: str, orders: np.ndarray, den: np.ndarray, num_orders: np.
 
 
 def commensurate_orders(q: str | float | Fraction, n: int) -> np.ndarray:
-    """``0, q, 2q, … n q`` computed from the exact fraction ``q``."""
+    """``0, q, 2q, … n q`` computed from the exact fraction ``q``.
+
+    Parameters
+    ----------
+    q
+        Commensurate order (an exact fraction, or text like ``"1/6"``), > 0.
+    n
+        Highest multiple (a whole number ≥ 1).
+
+    Returns
+    -------
+    ndarray
+        ``n + 1`` orders.
+
+    Raises
+    ------
+    ConfigurationError
+        ``n`` not a whole number ≥ 1, or ``q`` not a positive order.
+    """
     if int(n) != n or n < 1:
         raise ConfigurationError(
             f"n = {n} must be a whole number ≥ 1 (denominator terms above order 0)")
@@ -148,7 +202,23 @@ def commensurate_orders(q: str | float | Fraction, n: int) -> np.ndarray:
 
 
 def vinagre_weights(w: np.ndarray) -> np.ndarray:
-    """Eq. (4): trapezoidal frequency steps over ``2ω²`` (NINTEGER ``levy`` with weights on)."""
+    """Eq. (4): trapezoidal frequency steps over ``2ω²`` (NINTEGER ``levy`` with weights on).
+
+    Parameters
+    ----------
+    w
+        Sorted frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray
+        One weight per frequency.
+
+    Raises
+    ------
+    InputDataError
+        Fewer than two frequencies.
+    """
     w = np.asarray(w, dtype=float)
     if w.size < 2:
         raise InputDataError("Vinagre's weights need at least two frequencies")
@@ -198,13 +268,75 @@ def levy_fit(w: np.ndarray, g: np.ndarray, q: str | float | Fraction = Fraction(
 
     The defaults (q = 1/6, n = 13, m = 0) give the model set of our fit (orders 0 … 13/6 over a
     constant numerator).
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    q
+        Commensurate order (an exact fraction, or text like ``"1/6"``).
+    n, m
+        Denominator terms ``kq`` (k = 0 … n, n ≥ 1) and numerator terms ``lq`` (l = 0 … m).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+
+    Returns
+    -------
+    LinearFit
+        ``extra`` holds ``q``, ``n``, ``m`` and the minimised ``linear_cost`` of eq. (3).
+
+    Raises
+    ------
+    InputDataError
+        An unusable frequency response.
+    ConfigurationError
+        ``n``, ``m`` or ``q`` out of range.
+    NumericalError
+        A fitted denominator that is identically zero.
+
+    Notes
+    -----
+    Levy 1959, extended to commensurate orders by Valério & Sá da Costa 2005 (module
+    docstring): eq. (3) solved by ``lstsq`` on the stacked real and imaginary parts with
+    equilibrated columns, ``a_0 = 1``.
     """
     return _weighted_levy("levy", w, g, q, n, m, np.ones_like, tie_ratio)
 
 
 def vinagre_fit(w: np.ndarray, g: np.ndarray, q: str | float | Fraction = Fraction(1, 6),
                 n: int = 13, m: int = 0, tie_ratio: float = 0.8) -> LinearFit:
-    """Vinagre's weighted Levy method: eq. (3) with the weights (4)."""
+    """Vinagre's weighted Levy method: eq. (3) with the weights (4).
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    q
+        Commensurate order (an exact fraction, or text like ``"1/6"``).
+    n, m
+        Denominator terms ``kq`` (k = 0 … n, n ≥ 1) and numerator terms ``lq`` (l = 0 … m).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+
+    Returns
+    -------
+    LinearFit
+        ``extra`` holds ``q``, ``n``, ``m`` and the minimised ``linear_cost`` of eq. (3).
+
+    Raises
+    ------
+    InputDataError
+        An unusable frequency response (or fewer than two frequencies).
+    ConfigurationError
+        ``n``, ``m`` or ``q`` out of range.
+    NumericalError
+        A fitted denominator that is identically zero.
+
+    Notes
+    -----
+    Vinagre, Podlubny, Hernández & Feliu 2000 (module docstring): the trapezoidal weights
+    correct Levy's high-frequency bias.
+    """
     return _weighted_levy("vinagre", w, g, q, n, m, vinagre_weights, tie_ratio)
 
 
@@ -214,8 +346,39 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
                    nonnegative: bool = True, tie_ratio: float = 0.8) -> LinearFit:
     """Oustaloup's linear minimax fit, the LP (5), on ``orders`` (default the 1/6 grid to 13/6).
 
-    Returns the model ``1 / Σ a_k s^{α_k}`` (scaled for reporting); ``extra["t"]`` is the optimal
-    largest real or imaginary part of the linearised error.
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    orders
+        The denominator's orders; None: the grid of ``resolution`` up to ``max_order``.
+    resolution, max_order
+        The default grid.
+    nonnegative
+        Bound ``a_k ≥ 0`` (as our own fit).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+
+    Returns
+    -------
+    LinearFit
+        The model ``1 / Σ a_k s^{α_k}`` (scaled for reporting); ``extra["t"]`` is the optimal
+        largest real or imaginary part of the linearised error.
+
+    Raises
+    ------
+    InputDataError
+        An unusable frequency response.
+    ConfigurationError
+        An empty order list or an invalid grid.
+    NumericalError
+        The LP fails, or its denominator is identically zero.
+
+    Notes
+    -----
+    Oustaloup 1995 (module docstring): ``e_i = 1 − D(jω_i) G_i`` with the lowest order and the
+    gain absorbed into ``D``; the LP (5) is solved by ``scipy.optimize.linprog`` (HiGHS) on
+    columns scaled to unit largest entry.
     """
     w, g = check_frequency_response(w, g)
     alphas = order_grid(resolution, max_order) if orders is None else np.asarray(orders, float)
@@ -250,13 +413,49 @@ def minimax_lp_fit(w: np.ndarray, g: np.ndarray, orders: Sequence[float] | None 
 
 
 def from_fit_result(fit: FitResult, method: str = "ours") -> LinearFit:
-    """Our :class:`~fracmon_ros.core.identification.fit.FitResult` named by ``method``."""
+    """Our :class:`~fracmon_ros.core.identification.fit.FitResult` named by ``method``.
+
+    Parameters
+    ----------
+    fit
+        The fit.
+    method
+        Its key (:data:`METHODS`).
+
+    Returns
+    -------
+    LinearFit
+        Every field of ``fit``, and ``method``.
+    """
     return LinearFit(**{f.name: getattr(fit, f.name) for f in fields(FitResult)}, method=method)
 
 
 def integer_order_fit(w: np.ndarray, g: np.ndarray, max_order: int = 4,
                       tie_ratio: float = 0.8) -> LinearFit:
-    """Integer orders 0 … ``max_order`` over a constant, by our J-minimising SQP."""
+    """Integer orders 0 … ``max_order`` over a constant, by our J-minimising SQP.
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    max_order
+        Highest integer order (≥ 1).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+
+    Returns
+    -------
+    LinearFit
+        :func:`~fracmon_ros.core.identification.fit.fit_fractional_model` on the orders
+        ``0, 1, …, max_order``, named ``"integer"``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``max_order`` not a whole number ≥ 1.
+    InputDataError
+        An unusable frequency response.
+    """
     if int(max_order) != max_order or max_order < 1:
         raise ConfigurationError(f"max_order = {max_order} must be a whole number ≥ 1")
     fit = fit_fractional_model(w, g, orders=np.arange(int(max_order) + 1, dtype=float),
