@@ -50,8 +50,27 @@ _LOG_BOUND = 60.0
 
 @dataclass(frozen=True)
 class ContinuousModel:
-    """One fitted model (1): ``orders`` α_k ascending, ``coefficients`` c_k in rad/s units
-    (the constant term, order 0, first), ``numerator`` N in the same scaling."""
+    """One fitted model (1) of the module docstring.
+
+    Attributes
+    ----------
+    terms
+        Number of fractional terms ``n``.
+    orders
+        ``α_k`` ascending, the constant term (order 0) first.
+    coefficients
+        ``c_k`` in rad/s units (``ĉ_k ω₀^(−α_k)``), scaled so the highest order's is 1.
+    numerator
+        ``N`` in the same scaling.
+    chi2
+        ``χ²`` of eq. (2) at the solution.
+    aic, bic
+        The information criteria (module docstring).
+    params
+        Raw parameters ``(ln N̂, ln ĉ₀, ln ĉ_k…, α_k…)`` in normalised frequency (warm starts).
+    omega0
+        The band's geometric centre ``ω₀`` (rad/s).
+    """
 
     terms: int
     orders: np.ndarray
@@ -66,17 +85,38 @@ class ContinuousModel:
 
     @property
     def shares(self) -> np.ndarray:
+        """``c_k / Σ c`` (rad/s units, the grid fit's convention)."""
         return self.coefficients / self.coefficients.sum()
 
     @property
     def dominant_order(self) -> float:
+        """The order of the largest share."""
         return float(self.orders[int(np.argmax(self.shares))])
 
     def evaluate(self, w: np.ndarray) -> np.ndarray:
+        """The model's response ``F(jω) = N / Σ c_k (jω)^{α_k}``.
+
+        Parameters
+        ----------
+        w
+            Frequencies (rad/s).
+
+        Returns
+        -------
+        ndarray of complex
+        """
         s = 1j * np.asarray(w, dtype=float)
         return self.numerator / (np.power.outer(s, self.orders) @ self.coefficients)
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            Terms, orders, coefficients, shares, numerator, ``χ²``, AIC, BIC and the dominant
+            order.
+        """
         return {"terms": self.terms, "orders": self.orders.tolist(),
                 "coefficients": self.coefficients.tolist(), "shares": self.shares.tolist(),
                 "numerator": self.numerator, "chi2": self.chi2, "aic": self.aic, "bic": self.bic,
@@ -85,7 +125,21 @@ class ContinuousModel:
 
 @dataclass(frozen=True)
 class ContinuousFit:
-    """All fitted models and the one selected by ``criterion``."""
+    """All fitted models and the one selected by ``criterion``.
+
+    Attributes
+    ----------
+    models
+        The fitted models, by number of terms.
+    selected
+        The one of least ``criterion``.
+    criterion
+        ``"aic"`` or ``"bic"``.
+    scale
+        ``"known"`` or ``"estimated"`` noise scale of the criteria.
+    extra
+        Further diagnostics (empty by default).
+    """
 
     models: tuple[ContinuousModel, ...]
     selected: ContinuousModel
@@ -100,6 +154,7 @@ class ContinuousFit:
 
     @property
     def terms(self) -> int:
+        """Number of terms of the selected model."""
         return self.selected.terms
 
     @property
@@ -111,12 +166,36 @@ class ContinuousFit:
         return float("nan")
 
     def model(self, terms: int) -> ContinuousModel:
+        """The fitted model with ``terms`` terms.
+
+        Parameters
+        ----------
+        terms
+            Number of fractional terms.
+
+        Returns
+        -------
+        ContinuousModel
+
+        Raises
+        ------
+        ConfigurationError
+            No such model was fitted.
+        """
         for m in self.models:
             if m.terms == terms:
                 return m
         raise ConfigurationError(f"no {terms}-term model was fitted")
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            The selected terms, dominant and single orders, criterion, scale and every model's
+            summary.
+        """
         return {"selected_terms": self.terms, "dominant_order": self.dominant_order,
                 "single_order": self.single_order, "criterion": self.criterion,
                 "scale": self.scale, "models": [m.as_dict() for m in self.models]}
@@ -172,7 +251,20 @@ def _criteria(chi2: float, n_res: int, p: int, scale: str) -> tuple[float, float
 
 
 def continuous_bounds(terms: int, max_order: float = 2.5) -> tuple[np.ndarray, np.ndarray]:
-    """The box of ``θ = (ln N̂, ln ĉ₀, ln ĉ_k…, α_k…)``: logs within ±60, ``0 ≤ α ≤ max_order``."""
+    """The box of ``θ = (ln N̂, ln ĉ₀, ln ĉ_k…, α_k…)``: logs within ±60, ``0 ≤ α ≤ max_order``.
+
+    Parameters
+    ----------
+    terms
+        Number of fractional terms ``n``.
+    max_order
+        Highest order.
+
+    Returns
+    -------
+    tuple of ndarray
+        Lower and upper bounds, ``2n + 2`` each.
+    """
     lo = np.concatenate([[-_LOG_BOUND] * (terms + 2), [0.0] * terms])
     hi = np.concatenate([[_LOG_BOUND] * (terms + 2), [max_order] * terms])
     return lo, hi
@@ -220,8 +312,50 @@ def fit_continuous_model(w: np.ndarray, g: np.ndarray, terms: int,
                          starts: Sequence[Sequence[float]] | None = None,
                          initial: ContinuousModel | None = None, max_order: float = 2.5,
                          scale: str = "estimated", max_nfev: int | None = None) -> ContinuousModel:
-    """Fit the ``terms``-term model (1) by eq. (2); best of the start orders ``starts`` (each a
-    sequence of ``terms`` orders) or a single warm start from ``initial`` (same terms)."""
+    """Fit the ``terms``-term model (1) by eq. (2).
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response (at least ``2·terms + 3`` lines).
+    terms
+        Number of fractional terms (≥ 1).
+    magnitude_std, phase_std
+        Per-line relative magnitude 1-σ ``σ_m,i`` and phase 1-σ ``σ_φ,i`` (rad), finite and
+        positive (a scalar for all lines); None: all lines weigh equally.
+    starts
+        Start orders, each a sequence of ``terms`` orders; the best solution wins.  None:
+        ``0.25, 0.5, 0.75, 1`` (one term) or the increasing pairs of ``0.25, 0.5, 1, 1.75``.
+    initial
+        A model of the same terms and band centre: a single warm start instead.
+    max_order
+        Highest order.
+    scale
+        ``"known"`` or ``"estimated"`` noise scale of the criteria.
+    max_nfev
+        Most residual evaluations per solve (None: scipy's default).
+
+    Returns
+    -------
+    ContinuousModel
+
+    Raises
+    ------
+    InputDataError
+        Frequencies and response that do not match or are too few, or noise levels that are
+        not finite and positive.
+    ConfigurationError
+        ``terms`` below 1, an unknown scale, a start of the wrong length, or an ``initial``
+        model of other terms or band centre.
+    NumericalError
+        A start model that is not finite.
+
+    Notes
+    -----
+    ``scipy.optimize.least_squares`` (trust-region reflective) on the weighted log residuals
+    (2) with their analytic Jacobian, within :func:`continuous_bounds`; each start matches
+    ``|F|`` to ``|G|`` at the band centre, with unit coefficients and a constant of 0.05.
+    """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     if w.ndim != 1 or w.shape != g.shape or w.size < 2 * terms + 3:
@@ -283,10 +417,45 @@ def fit_continuous_orders(w: np.ndarray, g: np.ndarray,
                           initial: Sequence[ContinuousModel] | None = None) -> ContinuousFit:
     """Fit the one- and two-term models (1) and select by ``criterion`` ("aic" or "bic").
 
-    ``grid_fit`` (a :class:`~fracmon_ros.core.identification.fit.FitResult` of the same data) seeds
-    the orders; without it a fixed set of starts is used.  ``initial`` (models of a previous
-    fit on the same lines, e.g. the baseline) gives single warm starts instead — the fast path
-    for bootstrap replicates.  Without noise levels, all lines weigh equally.
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    magnitude_std, phase_std
+        Per-line relative magnitude 1-σ ``σ_m,i`` and phase 1-σ ``σ_φ,i`` (rad), finite and
+        positive (a scalar for all lines); None: all lines weigh equally.
+    grid_fit
+        A :class:`~fracmon_ros.core.identification.fit.FitResult` of the same data: its
+        dominant and top-share orders seed the starts; None: a fixed set of starts.
+    terms
+        The numbers of terms fitted.
+    criterion
+        ``"aic"`` or ``"bic"``.
+    scale
+        ``"known"`` or ``"estimated"`` noise scale of the criteria.
+    max_order
+        Highest order.
+    initial
+        Models of a previous fit on the same lines (e.g. the baseline): single warm starts
+        instead, for the terms they have — the path for bootstrap replicates.
+
+    Returns
+    -------
+    ContinuousFit
+        Every model and the one of least criterion.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown criterion, or a setting :func:`fit_continuous_model` refuses.
+    InputDataError, NumericalError
+        As :func:`fit_continuous_model`.
+
+    Notes
+    -----
+    The criteria of the module docstring (Burnham & Anderson 2002, §2.2; Schwarz 1978):
+    ``AIC = χ² + 2p``, ``BIC = χ² + p ln n_r`` with a known scale, ``n_r ln(χ²/n_r)`` in
+    place of ``χ²`` with an estimated one (``n_r = 2K``, ``p = 2n + 2``).
     """
     if criterion not in ("aic", "bic"):
         raise ConfigurationError(f"criterion {criterion!r} is not 'aic' or 'bic'")
