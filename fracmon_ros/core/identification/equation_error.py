@@ -42,12 +42,36 @@ def equation_error_fit(den_cols: np.ndarray, num_cols: np.ndarray, g: np.ndarray
                        cost: Callable[[np.ndarray], float], iterations: int = 12,
                        tol: float = 1e-12, line_weights: np.ndarray | None = None
                        ) -> tuple[np.ndarray, float]:
-    """The re-weighted NNLS iterates described above; returns ``(θ, J(θ))`` of the best one.
+    """The re-weighted NNLS iterates described above, and the best of them.
 
-    ``den_cols`` (nf × nd) are ``ŝ_i^{α_k}``, ``num_cols`` (nf × nn) the numerator's extra
-    columns ``ŝ_i^{β_j}`` (the constant 1 is fixed), ``g`` the data and ``cost(θ)`` the fit's J.
-    Stops early when J falls below ``tol`` or the weights stop changing the iterate.
-    ``line_weights`` ``u_i`` (of a cost ``Σ u_i |e_i|``) multiply every iterate's weights.
+    Parameters
+    ----------
+    den_cols
+        ``ŝ_i^{α_k}`` (nf × nd).
+    num_cols
+        The numerator's extra columns ``ŝ_i^{β_j}`` (nf × nn; the constant 1 is fixed).
+    g
+        The data ``G_i``.
+    cost
+        ``cost(θ)``: the fit's J of ``θ = (d, n)``.
+    iterations
+        Most iterates.
+    tol
+        Stop once J falls below it.
+    line_weights
+        ``u_i`` of a cost ``Σ u_i |e_i|``: they multiply every iterate's weights (None: 1).
+
+    Returns
+    -------
+    tuple
+        ``(θ, J(θ))`` of the iterate with the lowest J.
+
+    Notes
+    -----
+    Iterate ``m`` solves ``min_{θ ≥ 0} Σ_i u_i^{(m)} |N_i − G_i D_i|²`` by Lawson–Hanson NNLS
+    on unit-norm columns, with ``u^{(1)} = 1`` and ``u_i^{(m)} ∝ 1/((|D_i^{(m−1)}| |G_i|)²
+    |e_i^{(m−1)}|)`` (Sanathanan & Koerner 1963 times the L1 IRLS factor, Björck 1996 §4.5;
+    module docstring).  It also stops when an iterate repeats the previous one.
     """
     nd = den_cols.shape[1]
     # equation error N − G·D = 1 + num_cols·n − (G ∘ den_cols)·d
