@@ -25,7 +25,15 @@ MODEL_DENOMINATOR = 100
 
 
 class FractionalModel(Protocol):
-    """Anything with the orders and coefficients of ``N(s)/D(s)`` (e.g. a ``FitResult``)."""
+    """Anything with the orders and coefficients of ``N(s)/D(s)`` (e.g. a ``FitResult``).
+
+    Attributes
+    ----------
+    orders, coefficients
+        The denominator's ``α_k`` and ``a_k``.
+    numerator_orders, numerator_coefficients
+        The numerator's ``β_l`` and ``b_l``.
+    """
 
     orders: np.ndarray
     coefficients: np.ndarray
@@ -35,7 +43,22 @@ class FractionalModel(Protocol):
 
 def format_order(alpha: float, max_denominator: int = TABLE_DENOMINATOR, digits: int = 4) -> str:
     """``alpha`` as a fraction with denominator ≤ ``max_denominator`` when it is one (``2/3``,
-    ``1``), else with ``digits`` significant digits (``0.22``)."""
+    ``1``), else with ``digits`` significant digits (``0.22``).
+
+    Parameters
+    ----------
+    alpha
+        The order.
+    max_denominator
+        Largest denominator written as a fraction.
+    digits
+        Significant digits of a decimal.
+
+    Returns
+    -------
+    str
+        The fraction when it is within 1e-9 of ``alpha``, else the decimal.
+    """
     value = float(alpha)
     frac = Fraction(value).limit_denominator(max_denominator)
     if abs(float(frac) - value) < 1e-9:
@@ -47,7 +70,22 @@ def format_order(alpha: float, max_denominator: int = TABLE_DENOMINATOR, digits:
 def format_polynomial(orders: np.ndarray, coefficients: np.ndarray,
                       max_denominator: int = TABLE_DENOMINATOR, digits: int = 4
                       ) -> tuple[str, int]:
-    """``Σ c_k s^α_k`` as text, highest order first, and the number of terms written."""
+    """``Σ c_k s^α_k`` as text, highest order first, and the number of terms written.
+
+    Parameters
+    ----------
+    orders, coefficients
+        ``α_k`` and ``c_k``.
+    max_denominator, digits
+        How the orders are written (:func:`format_order`); coefficients have 4 significant
+        digits.
+
+    Returns
+    -------
+    tuple
+        The text (``"0"`` when every coefficient is zero; zero terms omitted, a unit
+        coefficient dropped) and the number of terms written.
+    """
     terms: list[str] = []
     for alpha, c in sorted(zip(np.asarray(orders, dtype=float),
                                np.asarray(coefficients, dtype=float), strict=True),
@@ -69,7 +107,19 @@ def format_polynomial(orders: np.ndarray, coefficients: np.ndarray,
 def format_transfer_function(model: FractionalModel, max_denominator: int = MODEL_DENOMINATOR,
                              digits: int = 6) -> str:
     """``N(s) / (D(s))``, e.g. ``562 / (s^(11/6) + … + 10)``; a numerator of several terms in
-    parentheses.  The defaults are those of the identifier's model text."""
+    parentheses.  The defaults are those of the identifier's model text.
+
+    Parameters
+    ----------
+    model
+        The model.
+    max_denominator, digits
+        How the orders are written (:func:`format_order`).
+
+    Returns
+    -------
+    str
+    """
     num, count = format_polynomial(model.numerator_orders, model.numerator_coefficients,
                                    max_denominator, digits)
     den, _ = format_polynomial(model.orders, model.coefficients, max_denominator, digits)
