@@ -50,14 +50,47 @@ _FINE = Fraction(1, 100)
 
 
 def default_max_order(resolution: str | float | Fraction) -> str:
-    """Highest grid order when none is given: 2.2 at resolution 0.01, else 13/6 (ch. 4)."""
+    """Highest grid order when none is given: 2.2 at resolution 0.01, else 13/6 (ch. 4).
+
+    Parameters
+    ----------
+    resolution
+        The grid step.
+
+    Returns
+    -------
+    str
+        ``"2.2"`` or ``"13/6"``.
+
+    Raises
+    ------
+    ConfigurationError
+        A resolution that is no order.
+    """
     return "2.2" if parse_order(resolution) == _FINE else "13/6"
 
 
 def coefficient_count(resolution: str | float | Fraction, max_order: str | float | Fraction,
                       numerator_orders: Sequence[float]) -> int:
     """Coefficients solved for at once: the numerator's plus the grid's, at most
-    :data:`WORKING_SET` of those."""
+    :data:`WORKING_SET` of those.
+
+    Parameters
+    ----------
+    resolution, max_order
+        The order grid.
+    numerator_orders
+        The numerator's orders.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ConfigurationError
+        An invalid grid.
+    """
     return len(numerator_orders) + min(order_grid(resolution, max_order).size, WORKING_SET)
 
 
@@ -69,12 +102,45 @@ def identify_frf(omega: np.ndarray, response: np.ndarray,
                  robust: bool | None = None) -> FitResult:
     """Fit model (4.1) to the complex response ``response`` (X/F) at ``omega`` (rad/s).
 
-    The points may come in any order; ``max_order`` None is :func:`default_max_order`;
-    ``numerator_orders`` None chooses them (module docstring), ``robust`` None is robust
-    re-weighting exactly then.  An :class:`~fracmon_ros.core.errors.InputDataError` names the
-    first bad point (non-finite, ``ω ≤ 0``, ``G = 0``, values out of range, a frequency twice)
-    or the shortfall of points.  The result's ``extra`` holds ``structure`` (when chosen) and
-    ``down_weighted`` (robust: the lines whose weight was cut, with ω and weight).
+    Parameters
+    ----------
+    omega, response
+        Frequencies (rad/s) and the complex response X/F; the points may come in any order.
+    resolution, max_order
+        The order grid; ``max_order`` None is :func:`default_max_order`.
+    numerator_orders
+        The numerator's orders; None chooses them (:func:`~.structure.select_structure`).
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+    coherence
+        One coherence per point, in [0, 1]: the lines are weighted by it
+        (:func:`~.robust.coherence_weights`); None: unweighted.
+    robust
+        Robust re-weighting of wild lines (:mod:`.robust`); None: exactly when
+        ``numerator_orders`` is None.
+
+    Returns
+    -------
+    FitResult
+        Its ``extra`` holds ``structure`` (when chosen) and ``down_weighted`` (robust: the
+        lines whose weight was cut, with ω and weight).
+
+    Raises
+    ------
+    InputDataError
+        Naming the first bad point (non-finite, ``ω ≤ 0``, ``G = 0``, values out of range, a
+        frequency twice, a coherence outside [0, 1]), a coherence of 0 at all but one line, or
+        the shortfall of points: fewer than half as many points as coefficients solved for at
+        once (:func:`coefficient_count`).
+    ConfigurationError
+        An invalid order grid.
+
+    Notes
+    -----
+    Minimises J (eq. 4.2 of Leyden 2018) by :func:`~.fit.fit_fractional_model`.  Robust
+    re-weighting is IRLS with :func:`~.robust.huber_weights` of the relative errors, refitting
+    the chosen structure until the set of down-weighted lines repeats (at most
+    ``ROBUST_ITERATIONS`` times).
     """
     w = np.asarray(omega, dtype=float)
     g = np.asarray(response, dtype=complex)
