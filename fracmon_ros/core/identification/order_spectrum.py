@@ -35,7 +35,19 @@ __all__ = ["OrderSpectrum", "order_spectrum", "unwrapped_phase", "moved_band", "
 
 @dataclass(frozen=True, eq=False)
 class OrderSpectrum:
-    """Local orders (1) and (2) at ``frequencies`` (rad/s), with their 1-σ (NaN if unknown)."""
+    """Local orders (1) and (2) at ``frequencies`` (rad/s), with their 1-σ (NaN if unknown).
+
+    Attributes
+    ----------
+    frequencies
+        The lines, sorted (rad/s).
+    phase_order
+        ``q_φ`` of eq. (1).
+    slope_order
+        ``q_|G|`` of eq. (2) (NaN with one line).
+    phase_order_std, slope_order_std
+        Their 1-σ by small-noise propagation (NaN if unknown).
+    """
 
     frequencies: np.ndarray
     phase_order: np.ndarray
@@ -44,6 +56,14 @@ class OrderSpectrum:
     slope_order_std: np.ndarray
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            ``frequencies`` and ``local_order_phase``, ``local_order_slope`` with their
+            ``_std``.
+        """
         return {"frequencies": self.frequencies.tolist(),
                 "local_order_phase": self.phase_order.tolist(),
                 "local_order_slope": self.slope_order.tolist(),
@@ -63,7 +83,18 @@ def _derivative(y: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 def unwrapped_phase(g: np.ndarray) -> np.ndarray:
     """``∠G`` unwrapped along the lines, on the branch that puts the first line in
-    (−270°, 90°] (a compliance lags by 0 … 180° and more for masses)."""
+    (−270°, 90°] (a compliance lags by 0 … 180° and more for masses).
+
+    Parameters
+    ----------
+    g
+        The response, in line order.
+
+    Returns
+    -------
+    ndarray
+        The phase (rad).
+    """
     phase = np.unwrap(np.angle(np.asarray(g, dtype=complex)))
     if phase.size:
         phase = phase - 2 * np.pi * np.ceil((phase[0] - np.pi / 2) / (2 * np.pi))
@@ -72,7 +103,33 @@ def unwrapped_phase(g: np.ndarray) -> np.ndarray:
 
 def order_spectrum(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | float | None = None,
                    phase_std: np.ndarray | float | None = None) -> OrderSpectrum:
-    """Eqs. (1), (2) at every line of ``g`` (sorted by frequency); stds if noise is given."""
+    """Eqs. (1), (2) at every line of ``g`` (sorted by frequency); stds if noise is given.
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response, in any order.
+    magnitude_std
+        Per-line relative magnitude 1-σ ``σ_m,i`` (= std of ln|G|; a scalar for all); None:
+        unknown.
+    phase_std
+        Per-line phase 1-σ ``σ_φ,i`` (rad); None: unknown.
+
+    Returns
+    -------
+    OrderSpectrum
+
+    Raises
+    ------
+    InputDataError
+        Frequencies and response of different shapes, a frequency not positive, a response not
+        finite and non-zero, or a frequency twice.
+
+    Notes
+    -----
+    ``std q_φ = σ_φ/(π/2)``; ``std q_|G| = sqrt(Σ_j c_ij² σ_m,j²)`` with ``c_ij`` the
+    finite-difference stencil of (2) (module docstring; Leyden 2018, §3.3).
+    """
     w = np.atleast_1d(np.asarray(w, dtype=float))
     g = np.atleast_1d(np.asarray(g, dtype=complex))
     if w.ndim != 1 or w.shape != g.shape:
@@ -104,7 +161,21 @@ def order_spectrum(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | flo
 
 @dataclass(frozen=True)
 class MovedBand:
-    """Lines where the local order moved by more than ``n_sigma`` (or ``tolerance``)."""
+    """Lines where the local order moved by more than ``n_sigma`` (or ``tolerance``).
+
+    Attributes
+    ----------
+    moved
+        Boolean per line.
+    low, high
+        Band (rad/s) from the lowest to the highest moved line (NaN if none).
+    fraction
+        Fraction of the lines that moved.
+    decades
+        Width of the moved band in decades (0 for one line, NaN for none).
+    largest_shift
+        Largest |Δq| over the band (phase estimate).
+    """
 
     moved: np.ndarray
     """Boolean per line."""
@@ -119,6 +190,13 @@ class MovedBand:
     """Largest |Δq| over the band (phase estimate)."""
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return {"moved": self.moved.tolist(), "low": self.low, "high": self.high,
                 "fraction": self.fraction, "decades": self.decades,
                 "largest_shift": self.largest_shift}
@@ -126,8 +204,31 @@ class MovedBand:
 
 def moved_band(baseline: OrderSpectrum, current: OrderSpectrum, n_sigma: float = 4.0,
                tolerance: float = 0.01, use: str = "phase") -> MovedBand:
-    """Which band moved: lines whose local order (``use`` = "phase", "slope" or "both") differs
-    from the baseline by more than ``max(tolerance, n_sigma·sqrt(σ_b² + σ²))``."""
+    """Which band moved: lines whose local order differs from the baseline by more than
+    ``max(tolerance, n_sigma·sqrt(σ_b² + σ²))``.
+
+    Parameters
+    ----------
+    baseline, current
+        Order spectra on the same lines.
+    n_sigma
+        Standard errors a shift must exceed (an unknown σ counts as 0).
+    tolerance
+        Least shift that counts.
+    use
+        ``"phase"``, ``"slope"`` or ``"both"`` (either moved).
+
+    Returns
+    -------
+    MovedBand
+
+    Raises
+    ------
+    InputDataError
+        The spectra are on different lines.
+    ConfigurationError
+        An unknown ``use``.
+    """
     if baseline.frequencies.shape != current.frequencies.shape or not np.allclose(
             baseline.frequencies, current.frequencies):
         raise InputDataError("baseline and current order spectra are on different lines")
