@@ -48,7 +48,23 @@ ROBUST_ITERATIONS = 3
 
 
 def coherence_weights(coherence: np.ndarray) -> np.ndarray:
-    """``u_i ∝ |γ_i| / √(1 − γ_i²)`` from the coherence ``γ_i²`` (values in [0, 1]), max 1."""
+    """``u_i ∝ |γ_i| / √(1 − γ_i²)`` from the coherence ``γ_i²`` (values in [0, 1]), max 1.
+
+    Parameters
+    ----------
+    coherence
+        ``γ_i²`` per line, clipped to [0, :data:`COHERENCE_CAP`].
+
+    Returns
+    -------
+    ndarray
+        Weights scaled so the largest is 1 (all 0 when every coherence is 0).
+
+    Notes
+    -----
+    The inverse of the random relative error ``ε_i = √(1 − γ_i²) / (|γ_i| √(2 n_d))`` of an
+    averaged FRF (Bendat & Piersol 2010, eq. 9.90); ``n_d`` drops out.
+    """
     gamma2 = np.clip(np.asarray(coherence, dtype=float), 0.0, COHERENCE_CAP)
     u = np.sqrt(gamma2 / (1.0 - gamma2))
     top = float(u.max())
@@ -56,7 +72,18 @@ def coherence_weights(coherence: np.ndarray) -> np.ndarray:
 
 
 def huber_weights(errors: np.ndarray) -> np.ndarray:
-    """``min(1, HUBER_C · median(e) / e_i)`` for per-line errors ``e_i ≥ 0``."""
+    """``min(1, HUBER_C · median(e) / e_i)`` for per-line errors ``e_i ≥ 0``.
+
+    Parameters
+    ----------
+    errors
+        ``e_i = |F_i − G_i|/|G_i|`` per line.
+
+    Returns
+    -------
+    ndarray
+        The Huber weights on the L1 cost (module docstring); all 1 when the median is 0.
+    """
     e = np.asarray(errors, dtype=float)
     limit = HUBER_C * float(np.median(e))
     if limit <= 0:
