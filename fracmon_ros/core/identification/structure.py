@@ -46,7 +46,25 @@ NUMERATOR_STEP = Fraction(1, 10)
 
 def numerator_ladder(resolution: str | float | Fraction, max_order: str | float | Fraction
                      ) -> list[tuple[float, ...]]:
-    """The nested numerator order sets ``B_m`` tried, smallest first (each starts with 0)."""
+    """The nested numerator order sets ``B_m`` tried, smallest first (each starts with 0).
+
+    Parameters
+    ----------
+    resolution, max_order
+        The denominator's grid; the numerator's step is the resolution, at least
+        :data:`NUMERATOR_STEP` (when that divides ``max_order``).
+
+    Returns
+    -------
+    list of tuple of float
+        One order set per top of :data:`NUMERATOR_TOPS` (capped by ``max_order``), without
+        repeats.
+
+    Raises
+    ------
+    ConfigurationError
+        An invalid grid.
+    """
     res = max(parse_order(resolution), NUMERATOR_STEP)
     top = parse_order(max_order)
     res = res if (top / res).denominator == 1 else parse_order(resolution)
@@ -67,14 +85,48 @@ def active_terms(fit: FitResult) -> int:
 
 
 def bic(j: float, lines: int, terms: int) -> float:
-    """``2n ln(J/n) + k ln(2n)`` (module docstring); J floored at 1e-300."""
+    """``2n ln(J/n) + k ln(2n)`` (module docstring); J floored at 1e-300.
+
+    Parameters
+    ----------
+    j
+        The (weighted) cost ``J_u``.
+    lines
+        ``n``, the number of lines.
+    terms
+        ``k``, the coefficients charged.
+
+    Returns
+    -------
+    float
+
+    Notes
+    -----
+    The Bayesian information criterion for the L1 cost with Laplace errors (Schwarz 1978).
+    """
     return 2 * lines * float(np.log(max(j, 1e-300) / lines)) + terms * float(np.log(2 * lines))
 
 
 def select_structure(fit_one: Callable[[tuple[float, ...], list[FitResult]], FitResult],
                      ladder: list[tuple[float, ...]], lines: int) -> FitResult:
-    """Fit every numerator of ``ladder`` with ``fit_one(numerator_orders, starts)`` (the previous
-    fit as start) and return the one of lowest BIC, with ``extra["structure"]``."""
+    """Fit every numerator of ``ladder`` and return the fit of lowest BIC.
+
+    Parameters
+    ----------
+    fit_one
+        ``fit_one(numerator_orders, starts)``: the fit of one structure, ``starts`` the
+        previous structure's fit (empty for the first).
+    ladder
+        The numerator order sets (:func:`numerator_ladder`), smallest first.
+    lines
+        Number of lines ``n``.
+
+    Returns
+    -------
+    FitResult
+        With ``extra["structure"]``: the rule, the chosen structure's summary and every
+        candidate's (numerator orders, J, weighted J, k, BIC).
+    """
     tried: list[tuple[FitResult, dict]] = []
     previous: list[FitResult] = []
     for num in ladder:
