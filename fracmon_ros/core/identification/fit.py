@@ -70,7 +70,24 @@ ORDER_DENOMINATOR is that fraction: ``0.1666666667`` is 1/6 (``0.16667`` is not,
 
 def parse_order(value: str | float | Fraction) -> Fraction:
     """An order or resolution as an exact fraction: ``"1/6"``, ``"0.01"``, ``13/6``,
-    ``"0.1666666667"`` (1/6: ORDER_TOLERANCE) …"""
+    ``"0.1666666667"`` (1/6: ORDER_TOLERANCE) …
+
+    Parameters
+    ----------
+    value
+        A fraction, a float, or text (a decimal or ``p/q``).
+
+    Returns
+    -------
+    Fraction
+        The fraction of denominator ≤ ORDER_DENOMINATOR within ORDER_TOLERANCE of the value,
+        else the value's own exact fraction (a float's limited to denominators of 10⁶).
+
+    Raises
+    ------
+    ConfigurationError
+        Not a number or a fraction.
+    """
     if isinstance(value, Fraction):
         return value
     try:
@@ -89,6 +106,23 @@ def order_grid(resolution: str | float | Fraction = Fraction(1, 6),
 
     Building the grid from exact fractions makes the fit independent of how the grid was
     written (``k/6`` and ``arange`` round differently).
+
+    Parameters
+    ----------
+    resolution
+        The step ``r`` (:func:`parse_order`), > 0.
+    max_order
+        The top order, > 0, a whole multiple of ``r``.
+
+    Returns
+    -------
+    ndarray
+        ``max_order/r + 1`` orders.
+
+    Raises
+    ------
+    ConfigurationError
+        A non-positive step or top, or a step that does not divide the range.
     """
     res = parse_order(resolution)
     top = parse_order(max_order)
@@ -105,7 +139,36 @@ def order_grid(resolution: str | float | Fraction = Fraction(1, 6),
 
 @dataclass
 class FitResult:
-    """An identified fractional model ``numerator / Σ_k coefficients[k] s^orders[k]``."""
+    """An identified fractional model ``numerator / Σ_k coefficients[k] s^orders[k]``.
+
+    Attributes
+    ----------
+    orders
+        The grid of denominator orders ``α_k``.
+    coefficients
+        The denominator's ``a_k`` (rad/s units), 0 for absent terms, scaled so the highest
+        order present has coefficient 1.
+    numerator
+        The numerator's constant term in that scaling.
+    numerator_orders, numerator_coefficients
+        The numerator's orders ``β_j`` (0 first) and coefficients.
+    J
+        Eq. (4.2) of the fit.
+    shares
+        ``a_k / Σ a``.
+    dominant_order, dominant_orders
+        The order of the largest share, and every order whose share is within ``tie_ratio``
+        of it (largest first).
+    frequencies, response
+        The data fitted, sorted by frequency.
+    omega0
+        The band's geometric centre ``ω₀`` (rad/s) of the normalised fit.
+    iterations, starts
+        SQP iterations and starts spent.
+    extra
+        Further results: ``J_unpruned``, ``J_weighted`` (weighted fits), ``structure``,
+        ``down_weighted`` (:func:`~.frf_fit.identify_frf`) …
+    """
 
     orders: np.ndarray
     coefficients: np.ndarray
@@ -124,7 +187,18 @@ class FitResult:
     extra: dict = field(default_factory=dict)
 
     def evaluate(self, w: np.ndarray) -> np.ndarray:
-        """The fitted model at ``s = jω``."""
+        """The fitted model at ``s = jω``.
+
+        Parameters
+        ----------
+        w
+            Frequencies (rad/s).
+
+        Returns
+        -------
+        ndarray of complex
+            ``Σ_j b_j (jω)^{β_j} / Σ_k a_k (jω)^{α_k}``.
+        """
         s = 1j * np.asarray(w, dtype=float)
         den = np.power.outer(s, self.orders) @ self.coefficients
         num = np.power.outer(s, self.numerator_orders) @ self.numerator_coefficients
@@ -136,7 +210,15 @@ class FitResult:
         return float(self.shares @ self.orders)
 
     def as_dict(self) -> dict:
-        """JSON-ready summary (present terms only in ``orders``/``coefficients``)."""
+        """JSON-ready summary (present terms only in ``orders``/``coefficients``).
+
+        Returns
+        -------
+        dict
+            The present terms and their shares, the numerator, J, the dominant and mean
+            orders, the frequencies, the grid, ``omega0``, the model as text and (when known)
+            ``J_unpruned``.
+        """
         present = self.coefficients > 0
         return {
             "orders": self.orders[present].tolist(),
@@ -159,8 +241,22 @@ class FitResult:
 def check_frequency_response(w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Validate frequency-response data and return it sorted by frequency.
 
-    1-D arrays of the same length, at least two points, ω finite and > 0 (rad/s), G finite and
-    non-zero; an InputDataError says which condition failed.
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(w, g)`` as float and complex arrays, sorted by frequency.
+
+    Raises
+    ------
+    InputDataError
+        Saying which condition failed: 1-D arrays of the same length, at least two points, ω
+        finite and > 0, G finite and non-zero, values within the fit's range
+        (:func:`value_range_problem`).
     """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
@@ -194,8 +290,23 @@ RESPONSE_DECADES = 100
 
 def value_range_problem(w: np.ndarray, g: np.ndarray) -> tuple[int, str] | None:
     """``(index, one-line reason)`` of the first point whose finite values the fit cannot use
-    (VALUE_LIMIT, BAND_DECADES, RESPONSE_DECADES), or None.  The scale is measured without
-    overflow as ``max(|Re G|, |Im G|)``, within a factor √2 of |G|."""
+    (VALUE_LIMIT, BAND_DECADES, RESPONSE_DECADES), or None.
+
+    Parameters
+    ----------
+    w, g
+        Finite frequencies (rad/s) and response.
+
+    Returns
+    -------
+    tuple of (int, str) or None
+        The point and the reason; None when every value can be fitted.
+
+    Notes
+    -----
+    The scale of ``G`` is measured without overflow as ``max(|Re G|, |Im G|)``, within a factor
+    √2 of |G|.
+    """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
     size = np.maximum(np.abs(g.real), np.abs(g.imag))
@@ -216,12 +327,47 @@ def value_range_problem(w: np.ndarray, g: np.ndarray) -> tuple[int, str] | None:
 
 
 def cost_j(model: np.ndarray, data: np.ndarray) -> float:
-    """Eq. (4.2): ``Σ |F − G| / |G|``."""
+    """Eq. (4.2): ``Σ |F − G| / |G|``.
+
+    Parameters
+    ----------
+    model
+        ``F(jω_i)``.
+    data
+        ``G(jω_i)``.
+
+    Returns
+    -------
+    float
+        ``J`` (Leyden 2018, eq. 4.2).
+    """
     return float(np.sum(np.abs(model - data) / np.abs(data)))
 
 
 class FitProblem:
-    """J(θ) and its gradient in normalised frequency; θ = [d̂ (den), n̂ (numerator extras)]."""
+    """J(θ) and its gradient in normalised frequency; θ = [d̂ (den), n̂ (numerator extras)].
+
+    Calling it gives ``(J, ∂J/∂θ)``; a trial point where J or its gradient is not finite gives a
+    large cost and the finite part of the gradient.
+
+    Parameters
+    ----------
+    w_hat
+        Normalised frequencies ``ω/ω₀``.
+    g
+        The response fitted.
+    orders
+        The denominator's orders ``α_k``.
+    num_orders
+        The numerator's orders, 0 first (its constant is fixed at 1).
+    weights
+        Line weights ``u_i`` of ``J_u = Σ u_i |F_i − G_i| / |G_i|`` (None: 1).
+
+    Notes
+    -----
+    With ``r_i = u_i (F_i − G_i)/|G_i|``, ``∂J/∂θ = Σ_i Re( conj(r_i)/|r_i| ∂F_i/∂θ ) u_i/|G_i|``,
+    ``∂F/∂d_k = −F ŝ^{α_k}/D`` and ``∂F/∂n_j = ŝ^{β_j}/D`` (module docstring).
+    """
 
     def __init__(self, w_hat: np.ndarray, g: np.ndarray, orders: np.ndarray,
                  num_orders: np.ndarray, weights: np.ndarray | None = None) -> None:
@@ -237,7 +383,18 @@ class FitProblem:
         self.num_stack = _stack(np.power.outer(s, num_orders[1:]))    # constant fixed at 1
 
     def with_data(self, g: np.ndarray) -> FitProblem:
-        """The same frequencies and orders fitted to other data ``g`` (bootstrap replicates)."""
+        """The same frequencies and orders fitted to other data ``g`` (bootstrap replicates).
+
+        Parameters
+        ----------
+        g
+            The other response, on the same lines.
+
+        Returns
+        -------
+        FitProblem
+            Sharing the columns and the line weights.
+        """
         other = object.__new__(FitProblem)
         other.__dict__.update(self.__dict__)
         other.g = np.asarray(g, dtype=complex)
@@ -245,7 +402,18 @@ class FitProblem:
         return other
 
     def restricted(self, den_idx: np.ndarray) -> FitProblem:
-        """The same problem on the denominator columns ``den_idx`` (numerator terms kept)."""
+        """The same problem on the denominator columns ``den_idx`` (numerator terms kept).
+
+        Parameters
+        ----------
+        den_idx
+            Indices of the denominator orders kept.
+
+        Returns
+        -------
+        FitProblem
+            Whose θ is ``[d̂[den_idx], n̂]``.
+        """
         sub = object.__new__(FitProblem)
         sub.g, sub.inv_abs_g, sub.line_weights = self.g, self.inv_abs_g, self.line_weights
         sub.nd = den_idx.size
@@ -255,17 +423,51 @@ class FitProblem:
 
     @staticmethod
     def columns(stacked: np.ndarray) -> np.ndarray:
-        """The complex columns ``ŝ^α`` back from ``[Re C; Im C]``."""
+        """The complex columns ``ŝ^α`` back from ``[Re C; Im C]``.
+
+        Parameters
+        ----------
+        stacked
+            ``[Re C; Im C]`` (2 nf × n).
+
+        Returns
+        -------
+        ndarray of complex
+            ``C`` (nf × n).
+        """
         half = stacked.shape[0] // 2
         return stacked[:half] + 1j * stacked[half:]
 
     def term_sizes(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``|θ_k ŝ_i^{α_k}|`` (nf × nd) and the numerator's, constant 1 first (nf × 1 + nn)."""
+        """``|θ_k ŝ_i^{α_k}|`` (nf × nd) and the numerator's, constant 1 first (nf × 1 + nn).
+
+        Parameters
+        ----------
+        theta
+            ``[d̂ (den), n̂ (numerator extras)]`` in normalised frequency.
+
+        Returns
+        -------
+        tuple of ndarray
+            The denominator's and the numerator's term sizes.
+        """
         den = np.abs(self.columns(self.den_stack)) * theta[: self.nd]
         num = np.abs(self.columns(self.num_stack)) * theta[self.nd:]
         return den, np.hstack([np.ones((den.shape[0], 1)), num])
 
     def model(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The model ``F = N/D`` at the lines, with its numerator and denominator.
+
+        Parameters
+        ----------
+        theta
+            ``[d̂ (den), n̂ (numerator extras)]`` in normalised frequency.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(F, N, D)``; a zero ``D`` (an all-zero trial point) is replaced by 1e-300.
+        """
         den = self.columns(self.den_stack @ theta[: self.nd])
         den = np.where(den == 0, 1e-300, den)  # all-zero trial points of the line search
         num = 1.0 + self.columns(self.num_stack @ theta[self.nd:])
@@ -338,6 +540,41 @@ def fit_fractional_model(w: np.ndarray, g: np.ndarray,
     weighted one is ``extra["J_weighted"]``.  ``starts`` are earlier fits on the same points
     whose orders lie on this grid and numerator (nested structures): they replace the half-order
     starts of the full grid.
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response, in any order.
+    resolution, max_order
+        The order grid (:func:`order_grid`).
+    numerator_orders
+        The numerator's orders: finite, 0 first, increasing.
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+    max_iter
+        Most SLSQP iterations per run.
+    orders
+        The denominator's orders instead of the grid (finite, ≥ 0).
+    working_set_above
+        Grids with more coefficients are solved on a working set.
+    weights
+        Line weights ``u_i`` (one per point, ≥ 0, not all 0, in the order given).
+    starts
+        Earlier fits on the same points whose orders lie on this grid and numerator.
+
+    Returns
+    -------
+    FitResult
+        With ``extra["J_unpruned"]`` (J before pruning) and, when weighted,
+        ``extra["J_weighted"]``.
+
+    Raises
+    ------
+    InputDataError
+        Unusable frequency-response data (:func:`check_frequency_response`).
+    ConfigurationError
+        Invalid weights, grid, orders or numerator orders, or a start whose orders are not on
+        the grid.
     """
     if weights is not None:
         weights = np.asarray(weights, dtype=float)
@@ -537,7 +774,24 @@ def _below(terms: np.ndarray, share: float) -> np.ndarray:
 def refine(problem: FitProblem, theta0: np.ndarray, max_iter: int,
            den_idx: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """SLSQP on J from ``theta0`` over the denominator orders ``den_idx`` (default all) and the
-    numerator terms, bounds ``θ ≥ 0``; returns θ and the iteration count."""
+    numerator terms, bounds ``θ ≥ 0``.
+
+    Parameters
+    ----------
+    problem
+        The cost.
+    theta0
+        The start on the full grid.
+    max_iter
+        Most SLSQP iterations.
+    den_idx
+        The denominator orders that may be non-zero (None: all).
+
+    Returns
+    -------
+    tuple
+        θ on the full grid (the others 0, clipped at 0) and the iteration count.
+    """
     if den_idx is None:
         den_idx = np.arange(problem.nd)
     idx = np.concatenate([den_idx, np.arange(problem.nd, theta0.size)])
