@@ -23,7 +23,7 @@ CORE = ROOT / "fracmon_ros" / "core"
 NOT_YET_DONE = frozenset({
     # Modules whose public API still lacks sections: the list only shrinks —
     # a module that is complete must leave it (test_the_not_yet_done_list_is_current).
-    "identification/batch_refit.py", "identification/uncertainty.py",
+    "identification/uncertainty.py",
 })
 
 

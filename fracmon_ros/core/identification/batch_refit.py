@@ -44,7 +44,17 @@ _LAMBDA_MAX = 1e12
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Solutions ``theta`` (B × n), their cost (J or χ²) and which replicates converged."""
+    """Solutions ``theta`` (B × n), their cost (J or χ²) and which replicates converged.
+
+    Attributes
+    ----------
+    theta
+        One solution per replicate (B × n).
+    cost
+        Its J (grid model) or χ² (continuous model) (B).
+    converged
+        Per replicate: it converged (else the caller refits it one at a time) (B).
+    """
 
     theta: np.ndarray
     cost: np.ndarray
@@ -53,12 +63,30 @@ class BatchResult:
 
 def grid_cost(den_stack: np.ndarray, g: np.ndarray, inv_abs_g: np.ndarray, theta: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
-    """J (B) and ∂J/∂θ (B × nd) of eq. (1) for each row of ``theta`` with its row of ``g``.
+    """J (B) and ∂J/∂θ (B × nd) of the grid model (module docstring) for each row of ``theta``
+    with its row of ``g``.
 
     ``den_stack`` is ``[Re C; Im C]`` (2 nf × nd) as
     :class:`~fracmon_ros.core.identification.fit.FitProblem` keeps it; the arithmetic is that of
     ``FitProblem.__call__`` row by row (a trial point at a zero denominator gets the same large
-    cost and a finite gradient)."""
+    cost and a finite gradient).
+
+    Parameters
+    ----------
+    den_stack
+        ``[Re C; Im C]``, ``C_ik = ŝ_i^{α_k}`` (2 nf × nd).
+    g
+        One response per replicate (B × nf).
+    inv_abs_g
+        ``1/|G_i|`` (line weights included), broadcast against ``g``.
+    theta
+        One point per replicate (B × nd).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``J`` (B) and ``∂J/∂θ`` (B × nd).
+    """
     nf = g.shape[1]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         stacked = theta @ den_stack.T
@@ -85,7 +113,30 @@ def slsqp_many(cost: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.nda
     rows stepped together: ``cost(rows, x)`` returns f (k) and ∂f/∂x (k × n) of the rows
     ``rows`` at ``x`` (k × n).  Each row takes exactly the iterations ``scipy.optimize.minimize(
     method="SLSQP", jac=True, bounds=[(0, None)] * n, options={"maxiter": max_iter, "ftol":
-    ftol})`` takes on it; returns x (clipped at 0, as ``fit.refine`` does) and the iterations."""
+    ftol})`` takes on it; returns x (clipped at 0, as ``fit.refine`` does) and the iterations.
+
+    Parameters
+    ----------
+    cost
+        ``cost(rows, x)``: f (k) and ∂f/∂x (k × n) of the replicates ``rows`` at ``x``.
+    x0
+        The starts (B × n), clipped at 0.
+    max_iter
+        Most SLSQP iterations per row.
+    ftol
+        SLSQP's ``ftol``.
+
+    Returns
+    -------
+    tuple of ndarray
+        The solutions (B × n, clipped at 0) and each row's iteration count (B).
+
+    Notes
+    -----
+    Kraft's SLSQP (Kraft 1988) by scipy's reverse-communication step, called for each live row
+    in turn; the function values and gradients the rows ask for in a round are evaluated in one
+    call of ``cost`` (module docstring).
+    """
     b, n = x0.shape
     template = {"acc": ftol, "alpha": 0.0, "f0": 0.0, "gs": 0.0, "h1": 0.0, "h2": 0.0,
                 "h3": 0.0, "h4": 0.0, "t": 0.0, "t0": 0.0, "tol": 10.0 * ftol, "exact": 0,
@@ -144,7 +195,35 @@ def refit_continuous(log_s: np.ndarray, log_g: np.ndarray, inv_m: np.ndarray,
     """Least squares of the one-term model's weighted log residuals for each row of ``log_g``
     (B × nf, ``ln Ĝ``) from ``theta0`` (B × 4), inside the box ``lower ≤ θ ≤ upper``.
 
-    ``log_s`` is ``ln ŝ`` (nf), ``inv_m``/``inv_p`` the per-line weights ``1/σ`` (nf)."""
+    ``log_s`` is ``ln ŝ`` (nf), ``inv_m``/``inv_p`` the per-line weights ``1/σ`` (nf).
+
+    Parameters
+    ----------
+    log_s
+        ``ln ŝ`` of the lines (nf).
+    log_g
+        ``ln Ĝ`` of each replicate (B × nf).
+    inv_m, inv_p
+        Per-line weights ``1/σ_m`` and ``1/σ_φ`` (nf).
+    theta0
+        Warm starts ``(ln N, ln c₀, ln c₁, α₁)`` (B × 4).
+    lower, upper
+        The box (4 each).
+    max_iter
+        Most Levenberg–Marquardt steps.
+
+    Returns
+    -------
+    BatchResult
+        ``theta`` (B × 4), ``cost`` = χ² and ``converged``: False for a replicate whose step
+        would leave the box, whose damping grew beyond 1e12, or that did not finish.
+
+    Notes
+    -----
+    Levenberg–Marquardt (Moré 1978) on the stacked systems ``(JᵀJ + λ diag JᵀJ) δ = −Jᵀr``,
+    each replicate with its own λ (÷10 after a step that lowers χ², ×10 otherwise), until a
+    step changes χ² by less than 1e−15 relative (module docstring).
+    """
     theta = np.array(theta0, dtype=float)
     b = theta.shape[0]
     lam = np.full(b, 1e-3)
