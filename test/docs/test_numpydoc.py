@@ -20,11 +20,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "fracmon_ros" / "core"
 
-NOT_YET_DONE = frozenset({
-    # Modules whose public API still lacks sections: the list only shrinks —
-    # a module that is complete must leave it (test_the_not_yet_done_list_is_current).
-    "identification/uncertainty.py",
-})
+NOT_YET_DONE: frozenset[str] = frozenset()
+"""Modules whose public API still lacks sections (none left).  The list only shrinks: a module
+that is complete must leave it (test_the_not_yet_done_list_is_current)."""
 
 
 def has_section(doc: str, title: str) -> bool:

@@ -131,7 +131,29 @@ def line_noise_std(snr_db: float, lines: int,
                    output_weights: Sequence[float] | np.ndarray | None = None) -> np.ndarray:
     """Per-line relative 1-σ of ``|G|`` (= phase 1-σ in rad) for a time-domain SNR, eq. (1).
 
-    ``output_weights`` are the relative output line amplitudes ``u_k`` (default flat output).
+    Parameters
+    ----------
+    snr_db
+        Output SNR ``rms(x)/σ`` of the displacement samples (dB).
+    lines
+        Number of excited lines ``K``.
+    samples_per_period
+        ``N`` (≥ 2·lines).
+    periods
+        ``P``, periods averaged.
+    output_weights
+        The relative output line amplitudes ``u_k`` (default flat output).
+
+    Returns
+    -------
+    ndarray
+        ``σ_m,k = σ_φ,k = 10^(−SNR/20) · sqrt(Σ_j u_j²) / (u_k sqrt(N P))``, one per line.
+
+    Raises
+    ------
+    ConfigurationError
+        A non-finite SNR, fewer than one line, fewer than two samples per line or periods
+        below 1, or weights that are not one positive number per line.
     """
     snr = float(snr_db)
     if not math.isfinite(snr):
@@ -150,7 +172,21 @@ def line_noise_std(snr_db: float, lines: int,
 def add_line_noise(g: np.ndarray, magnitude_std: np.ndarray | float,
                    phase_std: np.ndarray | float,
                    rng: np.random.Generator | int | None = None) -> np.ndarray:
-    """``G (1 + σ_m ξ₁ + j σ_φ ξ₂)``: the frequency-domain noise model of this module."""
+    """``G (1 + σ_m ξ₁ + j σ_φ ξ₂)``: the frequency-domain noise model of this module.
+
+    Parameters
+    ----------
+    g
+        The response.
+    magnitude_std, phase_std
+        ``σ_m`` (relative) and ``σ_φ`` (rad), per line or for all.
+    rng
+        Generator or seed of the standard normal ``ξ`` (one pair of vectors per call).
+
+    Returns
+    -------
+    ndarray of complex
+    """
     g = np.asarray(g, dtype=complex)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     sm = np.broadcast_to(np.asarray(magnitude_std, float), g.shape)
@@ -162,7 +198,19 @@ def add_line_noise(g: np.ndarray, magnitude_std: np.ndarray | float,
 # --------------------------------------------------------------------------- fast grid refit
 @dataclass(frozen=True)
 class GridEstimate:
-    """The order statistics of one grid fit."""
+    """The order statistics of one grid fit.
+
+    Attributes
+    ----------
+    dominant_order, dominant_orders
+        The order of the largest share, and those within ``tie_ratio`` of it.
+    mean_order
+        The share-weighted mean order ``Σ shares_k α_k``.
+    J
+        Eq. (4.2) of the fit (NaN when not known).
+    theta
+        The normalised coefficients ``θ̂``.
+    """
 
     dominant_order: float
     dominant_orders: list[float]
@@ -176,6 +224,26 @@ class GridRefit:
 
     Cost ``J = Σ |F − G|/|G|`` with ``F = 1/Σ_k θ_k ŝ^{α_k}`` in normalised frequency
     ``ŝ = s/ω₀`` — :func:`fit_fractional_model` with its default numerator (a constant).
+
+    Parameters
+    ----------
+    w
+        The lines, strictly increasing (rad/s).
+    orders
+        The grid's orders; None: that of ``resolution`` and ``max_order``.
+    resolution, max_order
+        The default grid.
+    tie_ratio
+        Orders whose share is within this ratio of the largest are dominant too.
+    max_iter
+        Most SLSQP iterations per refit.
+
+    Raises
+    ------
+    InputDataError
+        Frequencies that are not strictly increasing.
+    ConfigurationError
+        An invalid grid.
     """
 
     def __init__(self, w: np.ndarray, orders: np.ndarray | None = None,
@@ -195,14 +263,47 @@ class GridRefit:
         self.max_iter = int(max_iter)
 
     def theta_from_fit(self, fit: FitResult) -> np.ndarray:
-        """The normalised coefficients ``θ̂`` of a :class:`FitResult` on the same grid."""
+        """The normalised coefficients ``θ̂`` of a :class:`FitResult` on the same grid.
+
+        Parameters
+        ----------
+        fit
+            A constant-numerator fit on this grid and band.
+
+        Returns
+        -------
+        ndarray
+            ``θ̂_k = a_k ω₀^{α_k} / numerator``.
+
+        Raises
+        ------
+        InputDataError
+            The fit has another grid, band or numerator.
+        """
         if fit.numerator_orders.size != 1 or not np.array_equal(fit.orders, self.orders) \
                 or not np.isclose(fit.omega0, self.omega0):
             raise InputDataError("the fit has another grid, band or numerator than this refitter")
         return fit.coefficients / fit.numerator * self.omega0 ** self.orders
 
     def refit(self, g: np.ndarray, theta0: np.ndarray) -> GridEstimate:
-        """One SLSQP run from ``theta0`` (bounds θ ≥ 0)."""
+        """One SLSQP run from ``theta0`` (bounds θ ≥ 0).
+
+        Parameters
+        ----------
+        g
+            The response on the refitter's lines.
+        theta0
+            The start ``θ̂``.
+
+        Returns
+        -------
+        GridEstimate
+
+        Notes
+        -----
+        The fit runs on ``g/c`` with ``θ' = c·θ``, ``c`` the geometric mean of ``|g|`` (J is
+        scale-free), so the coefficients are O(1) whatever the unit of the response.
+        """
         g = np.asarray(g, dtype=complex)
         # gain-normalised (J is scale-free): fit g/c with θ' = c·θ, so that the coefficients
         # are O(1) whatever the unit of the response
@@ -221,7 +322,20 @@ class GridRefit:
         the working-set rule of :func:`~fracmon_ros.core.identification.fit.fit_fractional_model`)
         is done — the same optimality conditions as SLSQP on all orders, at the cost of the few
         present; the other rows are refitted on the whole grid from ``theta0``, as :meth:`refit`
-        does."""
+        does.
+
+        Parameters
+        ----------
+        g
+            One response per replicate (B × lines).
+        theta0
+            The common start ``θ̂``.
+
+        Returns
+        -------
+        list of GridEstimate
+            One per row.
+        """
         g = np.asarray(g, dtype=complex)
         c = np.exp(np.mean(np.log(np.abs(g)), axis=1))
         gn = g / c[:, None]
@@ -250,7 +364,19 @@ class GridRefit:
         return [self.statistics(theta[b] / c[b], float(j[b])) for b in range(g.shape[0])]
 
     def statistics(self, theta: np.ndarray, j: float = float("nan")) -> GridEstimate:
-        """Dominant order(s) and share-weighted mean order of normalised coefficients θ̂."""
+        """Dominant order(s) and share-weighted mean order of normalised coefficients θ̂.
+
+        Parameters
+        ----------
+        theta
+            ``θ̂``; terms below 1e-9 of the largest count as absent.
+        j
+            Its J, carried along.
+
+        Returns
+        -------
+        GridEstimate
+        """
         d_hat = theta.copy()
         d_hat[d_hat < _ACTIVE * d_hat.max()] = 0.0
         den = d_hat * self.omega0 ** (-self.orders)
@@ -268,6 +394,24 @@ class OrderConfidence:
 
     ``dominant_distribution`` maps each dominant order seen in the bootstrap to its frequency.
     Continuous-order fields are NaN when ``continuous=False``.
+
+    Attributes
+    ----------
+    level
+        Level of the intervals.
+    method
+        ``"normal"``, ``"percentile"``, ``"basic"`` or (:func:`pool_confidence`) ``"pooled"``.
+    n_boot
+        Replicates.
+    dominant_order, dominant_ci, dominant_distribution
+        Point estimate, percentile interval and bootstrap distribution of the grid's dominant
+        order.
+    mean_order, mean_ci, mean_std
+        Point estimate, interval and bootstrap standard error of the share-weighted mean order.
+    continuous_order, continuous_ci, continuous_std
+        The same of the one-term continuous order ``α₁``.
+    samples
+        The replicates' statistics (``dominant``, ``mean``, ``continuous``).
     """
 
     level: float
@@ -285,6 +429,13 @@ class OrderConfidence:
     samples: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary (without the samples).
+
+        Returns
+        -------
+        dict
+            Every field but ``samples``; the distribution keyed by the orders as text.
+        """
         return {"level": self.level, "method": self.method, "n_boot": self.n_boot,
                 "dominant_order": self.dominant_order, "dominant_ci": list(self.dominant_ci),
                 "dominant_distribution": {f"{k:.6g}": v
@@ -296,7 +447,23 @@ class OrderConfidence:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> OrderConfidence:
-        """Inverse of :meth:`as_dict` (without the bootstrap samples)."""
+        """Inverse of :meth:`as_dict` (without the bootstrap samples).
+
+        Parameters
+        ----------
+        data
+            What :meth:`as_dict` returned (the continuous fields and the distribution may be
+            missing).
+
+        Returns
+        -------
+        OrderConfidence
+
+        Raises
+        ------
+        InputDataError
+            A missing field or a bad value.
+        """
         try:
             return cls(
                 level=float(data["level"]), method=str(data["method"]),
@@ -358,6 +525,51 @@ def order_confidence(w: np.ndarray, g: np.ndarray, magnitude_std: np.ndarray | f
     healthy periods — 40× its bootstrap spread — against ±1e−4 with uniform weights.  Fixed
     weights make the statistic comparable across estimates; the replicates still carry the
     measured noise.
+
+    Parameters
+    ----------
+    w, g
+        Frequencies (rad/s) and frequency response.
+    magnitude_std, phase_std
+        Per-line noise ``σ_m`` (relative) and ``σ_φ`` (rad), finite and ≥ 0.
+    n_boot
+        Replicates (≥ 10).
+    rng
+        Generator or seed; replicate ``b`` takes the ``b``-th pair of draws.
+    level
+        Level of the intervals, in (0, 1).
+    method
+        ``"normal"``, ``"basic"`` or ``"percentile"`` (module docstring).
+    fit, warm_start
+        The grid fit of ``g``, or a fit of a nearby condition on the same lines (see above).
+    continuous
+        Also the continuous order.
+    continuous_fit, continuous_start
+        The one-term fit of ``g``, or of a nearby condition (see above).
+    continuous_weights
+        ``"uniform"`` or ``"measured"``.
+    resolution, max_order, tie_ratio
+        The grid fit's, when it is made here.
+
+    Returns
+    -------
+    OrderConfidence
+
+    Raises
+    ------
+    InputDataError
+        Frequencies and response of different shapes, invalid noise levels, or a ``fit`` on
+        another grid, band or numerator.
+    ConfigurationError
+        A level, method, ``n_boot`` or ``continuous_weights`` out of range, or a
+        ``continuous_fit`` without a one-term model.
+
+    Notes
+    -----
+    Replicates ``Ĝ* = Ĝ (1 + σ_m ξ₁ + jσ_φ ξ₂)`` refitted from the point estimate
+    (:meth:`GridRefit.refit_many`, :func:`continuous_replicates`); intervals as in the module
+    docstring (Efron & Tibshirani 1993, §13.2–13.3; Davison & Hinkley 1997, §5.2); the dominant
+    order's is always the percentile interval.
     """
     w = np.asarray(w, dtype=float)
     g = np.asarray(g, dtype=complex)
@@ -460,7 +672,20 @@ def continuous_replicates(w: np.ndarray, g: np.ndarray, weights: tuple, start: C
 # --------------------------------------------------------------------------- alert thresholds
 @dataclass(frozen=True)
 class ShiftDecision:
-    """Outcome of :func:`shift_test`: per-statistic shifts, thresholds and the verdict."""
+    """Outcome of :func:`shift_test`: per-statistic shifts, thresholds and the verdict.
+
+    Attributes
+    ----------
+    shifted
+        Any statistic shifted.
+    statistics
+        Per statistic: ``delta``, ``threshold``, ``z``, ``shifted`` (and ``ratio`` of
+        ``|delta|`` to the threshold for the continuous ones).
+    false_alarm
+        The design false-alarm probability per estimate ``α``.
+    z_threshold
+        ``z_a`` of eq. (2).
+    """
 
     shifted: bool
     statistics: dict[str, dict[str, float | bool]]
@@ -468,12 +693,36 @@ class ShiftDecision:
     z_threshold: float
 
     def as_dict(self) -> dict:
+        """Plain JSON-serialisable summary.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return {"shifted": self.shifted, "false_alarm": self.false_alarm,
                 "z_threshold": self.z_threshold, "statistics": self.statistics}
 
 
 def shift_threshold(false_alarm: float = 1e-4, statistics: int = 2) -> float:
-    """``z_a = Φ⁻¹(1 − α/(2m))`` of eq. (2): two-sided, Bonferroni over ``m`` statistics."""
+    """``z_a = Φ⁻¹(1 − α/(2m))`` of eq. (2): two-sided, Bonferroni over ``m`` statistics.
+
+    Parameters
+    ----------
+    false_alarm
+        ``α``, in (0, 1).
+    statistics
+        ``m`` (at least 1 is used).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        ``α`` outside (0, 1).
+    """
     if not 0 < false_alarm < 1:
         raise ConfigurationError(f"false_alarm {false_alarm} must be in (0, 1)")
     return float(norm.isf(false_alarm / (2 * max(1, int(statistics)))))
@@ -499,6 +748,35 @@ def shift_test(baseline: OrderConfidence, estimate: OrderConfidence | Mapping[st
     ``continuous_std``; missing standard errors are taken as the baseline's — right only for an
     estimate as noisy as the baseline (not for a baseline pooled over several periods: there the
     single-period standard error is the baseline's times sqrt(periods)).
+
+    Parameters
+    ----------
+    baseline
+        The baseline's confidence.
+    estimate
+        The estimate's.
+    false_alarm
+        ``α``, the design false-alarm probability per estimate.
+    baseline_miss
+        ``β``, the probability that the baseline is further off than ``z_b·se_b``.
+    statistics
+        Tested among ``"dominant"``, ``"mean"``, ``"continuous"`` (a continuous one only when
+        the baseline has its standard error).
+
+    Returns
+    -------
+    ShiftDecision
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown statistic, or ``α``, ``β`` outside (0, 1).
+
+    Notes
+    -----
+    Continuous statistics: ``|Δ| > z_a·se + z_b·se_b`` (eq. 2); the dominant order: shifted
+    when it lies outside every value of the baseline's bootstrap (and, for an estimate with a
+    distribution, the baseline's lies outside every value of the estimate's).
     """
     unknown = set(statistics) - {"dominant", *_CONTINUOUS_STATS}
     if unknown:
@@ -556,6 +834,25 @@ def detector_thresholds(baseline: OrderConfidence, false_alarm: float = 1e-4,
     (z_a for two statistics, as in :func:`shift_test`), likewise ``continuous_threshold``;
     ``dominant_threshold`` = the largest dominant-order excursion the baseline bootstrap showed
     plus half a grid ``step`` (any move to a value never seen in the bootstrap is flagged).
+
+    Parameters
+    ----------
+    baseline
+        The baseline's confidence.
+    false_alarm, baseline_miss
+        ``α`` and ``β`` of eq. (2).
+    step
+        The grid step of the dominant order.
+
+    Returns
+    -------
+    dict
+        ``dominant_threshold``, ``mean_threshold`` and ``continuous_threshold``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``α`` or ``β`` outside (0, 1).
     """
     z = shift_threshold(false_alarm, 2) + _baseline_z(baseline_miss)
     return {"dominant_threshold": _dominant_threshold(baseline, step),
@@ -576,6 +873,23 @@ def pool_confidence(confidences: Sequence[OrderConfidence],
     windows that overlap average the same noise — and their mean is only as good as the mean
     of ``M_eff`` independent ones; the standard errors are then scaled by ``sqrt(M/M_eff)``
     (e.g. three one-period windows a quarter period apart span 1.5 periods: ``M_eff = 1.5``).
+
+    Parameters
+    ----------
+    confidences
+        The estimates' confidences.
+    effective
+        ``M_eff``, clipped to [1, M]; None: ``M``.
+
+    Returns
+    -------
+    OrderConfidence
+        Method ``"pooled"``, ``n_boot`` the sum of the estimates'.
+
+    Raises
+    ------
+    InputDataError
+        Nothing to pool.
     """
     items = list(confidences)
     if not items:
