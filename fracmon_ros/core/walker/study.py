@@ -126,6 +126,8 @@ def study_run(
     ------
     ConfigurationError
         A controller setting, state, stopping rule or limit out of range.
+    RuntimeError
+        The integration diverged or failed (:func:`.simulate.simulate_walker`).
     """
     controller = make_controller(q, kp, kd, order=pade_order, s0=s0, init=init, reset=reset)
     return simulate_walker(
