@@ -86,7 +86,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtri
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.identification.batch_refit import grid_cost, refit_continuous, slsqp_many
@@ -315,6 +315,16 @@ class OrderConfidence:
             raise InputDataError(f"order confidence: bad field value ({exc})") from None
 
 
+def _upper_quantile(tail: float) -> float:
+    """``Φ⁻¹(1 − tail)``, the standard normal quantile with upper-tail probability ``tail``.
+
+    Computed as ``−ndtri(tail)`` (ndtri = Φ⁻¹), which is what ``scipy.stats.norm.isf`` does and
+    exact for small tails; scipy.special, not scipy.stats, because importing scipy.stats costs
+    every process that imports this module ~0.6 s CPU.
+    """
+    return -float(ndtri(tail))
+
+
 def _pair(values) -> tuple[float, float]:
     lo, hi = (float(v) if v is not None else math.nan for v in values)
     return lo, hi
@@ -323,7 +333,7 @@ def _pair(values) -> tuple[float, float]:
 def _interval(point: float, samples: np.ndarray, level: float, method: str) -> tuple[float, float]:
     a = (1.0 - level) / 2.0
     if method == "normal":
-        half = float(norm.isf(a)) * float(np.std(samples, ddof=1))
+        half = _upper_quantile(a) * float(np.std(samples, ddof=1))
         return float(point - half), float(point + half)
     lo, hi = np.quantile(samples, [a, 1.0 - a])
     if method == "percentile":
@@ -476,13 +486,13 @@ def shift_threshold(false_alarm: float = 1e-4, statistics: int = 2) -> float:
     """``z_a = Φ⁻¹(1 − α/(2m))`` of eq. (2): two-sided, Bonferroni over ``m`` statistics."""
     if not 0 < false_alarm < 1:
         raise ConfigurationError(f"false_alarm {false_alarm} must be in (0, 1)")
-    return float(norm.isf(false_alarm / (2 * max(1, int(statistics)))))
+    return _upper_quantile(false_alarm / (2 * max(1, int(statistics))))
 
 
 def _baseline_z(baseline_miss: float) -> float:
     if not 0 < baseline_miss < 1:
         raise ConfigurationError(f"baseline_miss {baseline_miss} must be in (0, 1)")
-    return float(norm.isf(baseline_miss / 2))
+    return _upper_quantile(baseline_miss / 2)
 
 
 _CONTINUOUS_STATS = {"mean": ("mean_order", "mean_std"),
@@ -584,7 +594,7 @@ def pool_confidence(confidences: Sequence[OrderConfidence],
     m_eff = float(m if effective is None else min(max(float(effective), 1.0), m))
     inflate = math.sqrt(m / m_eff)
     level = items[0].level
-    z = float(norm.isf((1 - level) / 2))
+    z = _upper_quantile((1 - level) / 2)
 
     def pooled(point: str, std: str) -> tuple[float, float, tuple[float, float]]:
         p = float(np.mean([getattr(c, point) for c in items]))

@@ -22,15 +22,18 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES, LEVEL_OK, LEVEL_WARN, Alert
-from fracmon_ros.core.diagnosis.baseline import Baseline
-from fracmon_ros.core.diagnosis.detection import Assessment
-from fracmon_ros.core.diagnosis.localization import Localization
 from fracmon_ros.core.online.block_guard import REJECT_REASONS
-from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor
+
+if TYPE_CHECKING:  # annotations only: the fleet view reads statuses without the science
+    from fracmon_ros.core.diagnosis.baseline import Baseline
+    from fracmon_ros.core.diagnosis.detection import Assessment
+    from fracmon_ros.core.diagnosis.localization import Localization
+    from fracmon_ros.core.online.monitor import EstimateResult, OrderMonitor
 
 __all__ = ["LEVEL_STALE", "MonitorSnapshot", "NodeState", "StatusReport", "identifier_status"]
 
