@@ -68,6 +68,30 @@ def module_at(commit: str, path: str, name: str):
     return module
 
 
+def code_at(commit: str, into: Path) -> Path:
+    """``fracmon_ros/`` of ``commit`` unpacked by ``git archive`` under ``into`` (returned): put
+    it first on a child's ``PYTHONPATH``, with the child's working directory outside the
+    repository, and the child runs that commit's code (see :func:`check_code`)."""
+    import subprocess
+
+    repo = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "-C", str(repo), "archive", commit, "fracmon_ros"],
+                             check=True, capture_output=True).stdout
+    into.mkdir(parents=True, exist_ok=True)
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
+    return into
+
+
+def check_code(tree: Path, env: dict[str, str], cwd: Path) -> None:
+    """Children started with ``env`` in ``cwd`` import ``fracmon_ros`` from ``tree``."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", "import fracmon_ros; print(fracmon_ros.__file__)"],
+                         env=env, cwd=cwd, capture_output=True, text=True, check=True).stdout
+    if not Path(out.strip()).resolve().is_relative_to(tree.resolve()):
+        raise RuntimeError(f"children import fracmon_ros from {out.strip()}, not from {tree}")
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     return {"python": platform.python_version(), "machine": platform.machine(),

@@ -40,7 +40,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import machine, write_results  # noqa: E402
+from _common import check_code, code_at, machine, write_results  # noqa: E402
 from _graph import cpu_seconds, graph_env  # noqa: E402
 
 BASELINE_COMMIT = "4e7cae9"
@@ -54,14 +54,6 @@ PUBLISHERS = ("network_sim", "sweep_excitation", "recorder", "sensor_bridge", "f
 """Node kinds that report on /diagnostics when started alone with default parameters."""
 
 FLOOR = "import rclpy.node, fracmon_msgs.msg"
-
-
-def baseline_tree(commit: str, into: Path) -> Path:
-    """``fracmon_ros/`` of ``commit`` unpacked under ``into`` (returned: the PYTHONPATH entry)."""
-    archive = subprocess.run(["git", "-C", str(REPO), "archive", commit, "fracmon_ros"],
-                             check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
-    return into
 
 
 def child_env(tree: Path, base: dict[str, str]) -> dict[str, str]:
@@ -78,14 +70,6 @@ def run_cpu(code: str, env: dict[str, str], cwd: Path) -> float:
     if proc.returncode != 0:
         raise RuntimeError(f"{code!r} failed ({proc.returncode}): {err[-2000:]}")
     return usage.ru_utime + usage.ru_stime
-
-
-def check_tree(tree: Path, env: dict[str, str], cwd: Path) -> None:
-    """The children really import ``fracmon_ros`` from ``tree``."""
-    out = subprocess.run([sys.executable, "-c", "import fracmon_ros; print(fracmon_ros.__file__)"],
-                         env=env, cwd=cwd, capture_output=True, text=True, check=True).stdout
-    if not Path(out.strip()).resolve().is_relative_to(tree.resolve()):
-        raise RuntimeError(f"children import fracmon_ros from {out.strip()}, not from {tree}")
 
 
 def import_code(kind: str) -> str:
@@ -180,11 +164,10 @@ def main() -> None:
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
         work = Path(tmp)
-        (work / "base").mkdir()
-        trees = {args.base: baseline_tree(args.base, work / "base"), "this code": REPO}
+        trees = {args.base: code_at(args.base, work / "base"), "this code": REPO}
         envs = {name: child_env(tree, env) for name, tree in trees.items()}
         for name, tree in trees.items():
-            check_tree(tree, envs[name], work)
+            check_code(tree, envs[name], work)
         kinds = ["floor", *NODES, *(f"fracmon {c}" for c in COMMANDS)]
         imports: dict[str, dict[str, list[float]]] = {k: {n: [] for n in trees} for k in kinds}
         for _ in range(args.rounds):

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize._slsqplib import slsqp as _slsqp_step
 
-__all__ = ["BatchResult", "grid_cost", "slsqp_many", "refit_continuous"]
+__all__ = ["BatchResult", "grid_cost", "slsqp_one", "slsqp_many", "refit_continuous"]
 
 _BAD_COST = 1e6  # as fit._BAD_COST
 _LAMBDA_MAX = 1e12
@@ -79,48 +79,92 @@ def grid_cost(den_stack: np.ndarray, g: np.ndarray, inv_abs_g: np.ndarray, theta
     return j, grad
 
 
+_EVALUATE, _AGAIN, _DONE = 0, 1, 2
+
+
+class _SlsqpRun:
+    """One SLSQP run (scipy's, bounds ``x ≥ 0``, no constraints) by reverse communication:
+    :meth:`step` takes ``f`` and ``∂f/∂x`` at :attr:`at` and says what SLSQP needs next.
+
+    ``x`` (1-D float array, clipped at 0 by the caller) is SLSQP's iterate, updated in place;
+    the state and workspace are those ``minimize(method="SLSQP")`` allocates for it."""
+
+    __slots__ = ("state", "x", "at", "c", "d", "mult", "xl", "xu", "buffer", "indices")
+
+    def __init__(self, x: np.ndarray, max_iter: int, ftol: float) -> None:
+        n = x.size
+        self.state = {"acc": ftol, "alpha": 0.0, "f0": 0.0, "gs": 0.0, "h1": 0.0, "h2": 0.0,
+                      "h3": 0.0, "h4": 0.0, "t": 0.0, "t0": 0.0, "tol": 10.0 * ftol,
+                      "exact": 0, "inconsistent": 0, "reset": 0, "iter": 0,
+                      "itermax": int(max_iter), "line": 0, "m": 0, "meq": 0, "mode": 0, "n": n}
+        self.x = x
+        self.at = x.copy()
+        self.c, self.d = np.zeros((1, n), order="F"), np.zeros(1)
+        self.mult = np.zeros(2 * n + 2)
+        self.xl, self.xu = np.zeros(n), np.full(n, np.nan)
+        self.buffer = np.zeros(n * (n + 1) // 2 + 8 * n * n + 35 * n + 28 + 2 * n * (n + 1))
+        self.indices = np.zeros(2 * n + 2, dtype=np.int32)
+
+    def step(self, f: float, grad: np.ndarray) -> int:
+        """One call of SLSQP's step with ``f``, ``grad`` at :attr:`at`: ``_EVALUATE`` (f and
+        ∂f/∂x are wanted at :attr:`at`, now set to the new iterate), ``_AGAIN`` (call again
+        with the same values) or ``_DONE``."""
+        _slsqp_step(self.state, f, grad, self.c, self.d, self.x, self.mult, self.xl, self.xu,
+                    self.buffer, self.indices)
+        mode = self.state["mode"]
+        # f at a new point (mode 1), or the gradient at a point not yet evaluated (-1);
+        # minimize's memoised function evaluates exactly these
+        if mode == 1 or (mode == -1 and not (self.x == self.at).all()):
+            self.at[:] = self.x
+            return _EVALUATE
+        return _AGAIN if mode == -1 else _DONE
+
+    @property
+    def iterations(self) -> int:
+        return int(self.state["iter"])
+
+
+def slsqp_one(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x0: np.ndarray,
+              max_iter: int, ftol: float = 1e-13) -> tuple[np.ndarray, int]:
+    """SLSQP from ``x0`` with bounds ``x ≥ 0``: ``fun(x)`` returns f and ∂f/∂x.  The iterations
+    of ``scipy.optimize.minimize(fun, x0, jac=True, method="SLSQP", bounds=[(0, None)] * n,
+    options={"maxiter": max_iter, "ftol": ftol})`` without its per-evaluation wrappers;
+    returns x (clipped at 0) and the iteration count."""
+    x = np.clip(np.array(x0, dtype=float), 0.0, None)
+    run = _SlsqpRun(x, max_iter, ftol)
+    f, grad = fun(run.at)
+    while (what := run.step(f, grad)) != _DONE:
+        if what == _EVALUATE:
+            f, grad = fun(run.at)
+    return np.clip(x, 0.0, None), run.iterations
+
+
 def slsqp_many(cost: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
                x0: np.ndarray, max_iter: int, ftol: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
-    """SLSQP (scipy's, bounds ``x ≥ 0``, no constraints) from every row of ``x0`` (B × n), all
-    rows stepped together: ``cost(rows, x)`` returns f (k) and ∂f/∂x (k × n) of the rows
-    ``rows`` at ``x`` (k × n).  Each row takes exactly the iterations ``scipy.optimize.minimize(
-    method="SLSQP", jac=True, bounds=[(0, None)] * n, options={"maxiter": max_iter, "ftol":
-    ftol})`` takes on it; returns x (clipped at 0, as ``fit.refine`` does) and the iterations."""
-    b, n = x0.shape
-    template = {"acc": ftol, "alpha": 0.0, "f0": 0.0, "gs": 0.0, "h1": 0.0, "h2": 0.0,
-                "h3": 0.0, "h4": 0.0, "t": 0.0, "t0": 0.0, "tol": 10.0 * ftol, "exact": 0,
-                "inconsistent": 0, "reset": 0, "iter": 0, "itermax": int(max_iter), "line": 0,
-                "m": 0, "meq": 0, "mode": 0, "n": n}
-    size = n * (n + 1) // 2 + 8 * n * n + 35 * n + 28 + 2 * n * (n + 1)
-    states = [dict(template) for _ in range(b)]
-    xs = [np.clip(np.array(row, dtype=float), 0.0, None) for row in x0]
-    buffers = [np.zeros(size) for _ in range(b)]
-    indices = [np.zeros(2 * n + 2, dtype=np.int32) for _ in range(b)]
-    mults = [np.zeros(2 * n + 2) for _ in range(b)]
-    cs = [np.zeros((1, n), order="F") for _ in range(b)]
-    ds = [np.zeros(1) for _ in range(b)]
-    xl, xu = np.zeros(n), np.full(n, np.nan)
-    at = np.array(xs)
-    fx, gx = cost(np.arange(b), at)
-    fx, gx = list(fx), list(gx)
+    """:func:`slsqp_one` from every row of ``x0`` (B × n), all rows stepped together:
+    ``cost(rows, x)`` returns f (k) and ∂f/∂x (k × n) of the rows ``rows`` at ``x`` (k × n),
+    called once per round for every row that needs an evaluation.  Each row takes exactly the
+    iterations :func:`slsqp_one` (and ``minimize``) takes on it; returns x (clipped at 0, as
+    ``fit.refine`` does) and the iterations."""
+    b = x0.shape[0]
+    x = np.clip(np.array(x0, dtype=float), 0.0, None)
+    runs = [_SlsqpRun(row, max_iter, ftol) for row in x]  # rows of x, updated in place
+    fx, gx = cost(np.arange(b), x.copy())
+    fx, gx = np.array(fx, dtype=float), np.array(gx, dtype=float)
+    g_rows = list(gx)
     live = list(range(b))
     while live:
-        need = []
+        need, still = [], []
         for i in live:
-            _slsqp_step(states[i], fx[i], gx[i], cs[i], ds[i], xs[i], mults[i], xl, xu,
-                        buffers[i], indices[i])
-            mode = states[i]["mode"]
-            # f at a new point (mode 1), or the gradient at a point not yet evaluated (-1);
-            # minimize's memoised function evaluates exactly these
-            if mode == 1 or (mode == -1 and not np.array_equal(xs[i], at[i])):
+            what = runs[i].step(fx[i], g_rows[i])
+            if what == _EVALUATE:
                 need.append(i)
+            if what != _DONE:
+                still.append(i)
         if need:
-            at[need] = [xs[i] for i in need]
-            f_new, g_new = cost(np.asarray(need), at[need])
-            for k, i in enumerate(need):
-                fx[i], gx[i] = float(f_new[k]), g_new[k]
-        live = [i for i in live if abs(states[i]["mode"]) == 1]
-    return np.clip(np.array(xs), 0.0, None), np.array([s["iter"] for s in states])
+            fx[need], gx[need] = cost(np.asarray(need), x[need])
+        live = still
+    return np.clip(x, 0.0, None), np.array([run.iterations for run in runs])
 
 
 def _continuous_residuals(log_s: np.ndarray, log_g: np.ndarray, inv_m: np.ndarray,

@@ -42,14 +42,15 @@ share is within ``tie_ratio`` of it are reported with it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-from scipy.optimize import minimize
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
+from fracmon_ros.core.identification.batch_refit import slsqp_one
 from fracmon_ros.core.identification.equation_error import equation_error_fit
 from fracmon_ros.core.identification.formatting import format_transfer_function
 
@@ -272,18 +273,27 @@ class FitProblem:
         return num / den, num, den
 
     def __call__(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
+        # the optimisers' inner loop (~60 calls per SLSQP run): the numerator 1 (the default)
+        # skips its empty products, and no operation is repeated; the arithmetic is model()'s
+        plain_numerator = self.num_stack.shape[1] == 0
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            f, num, den = self.model(theta)
+            if plain_numerator:
+                den = self.columns(self.den_stack @ theta[: self.nd])
+                den = np.where(den == 0, 1e-300, den)
+                f = 1.0 / den
+            else:
+                f, _, den = self.model(theta)
             r = (f - self.g) * self.inv_abs_g
             mag = np.abs(r)
             j = float(mag.sum())
-            unit = np.where(mag > 0, np.conj(r) / np.where(mag > 0, mag, 1.0), 0.0)
+            nonzero = mag > 0
+            unit = np.where(nonzero, np.conj(r) / np.where(nonzero, mag, 1.0), 0.0)
             unit = unit * self.inv_abs_g
             # ∂F/∂d_k = −F/den · s^α_k ; ∂F/∂n_j = s^β_j / den
-            grad_den = _real_product(unit * (-f / den), self.den_stack)
-            grad_num = _real_product(unit / den, self.num_stack)
-        grad = np.concatenate([grad_den, grad_num])
-        if not np.isfinite(j) or not np.all(np.isfinite(grad)):
+            grad = _real_product(unit * (-f / den), self.den_stack)
+            if not plain_numerator:
+                grad = np.concatenate([grad, _real_product(unit / den, self.num_stack)])
+        if not math.isfinite(j) or not np.isfinite(grad).all():
             # a line-search trial at (numerically) zero denominator: steer back, never NaN
             return _BAD_COST, np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0)
         return j, grad
@@ -541,11 +551,10 @@ def refine(problem: FitProblem, theta0: np.ndarray, max_iter: int,
     if den_idx is None:
         den_idx = np.arange(problem.nd)
     idx = np.concatenate([den_idx, np.arange(problem.nd, theta0.size)])
-    res = minimize(problem.restricted(den_idx), theta0[idx], jac=True, method="SLSQP",
-                   bounds=[(0.0, None)] * idx.size, options={"maxiter": max_iter, "ftol": 1e-13})
+    x, nit = slsqp_one(problem.restricted(den_idx), theta0[idx], max_iter)
     theta = np.zeros_like(theta0)
-    theta[idx] = np.clip(res.x, 0.0, None)
-    return theta, int(res.nit)
+    theta[idx] = x
+    return theta, nit
 
 
 def _working_set_sqp(problem: FitProblem, theta0: np.ndarray, max_iter: int, allowed: np.ndarray,
