@@ -15,7 +15,9 @@ scipy's SLSQP (Kraft 1988), the one the fit uses: its reverse-communication step
 called for each replicate in turn, and the function values and gradients every replicate asks
 for in a round are computed in one array operation.  Each replicate thus follows SLSQP's own
 iterations; only the rounding of J and its gradient (a matrix product instead of matrix-vector
-products) can differ in the last bits.
+products) can differ in the last bits.  :func:`slsqp_one` is the same loop for one problem, which
+the fit's own SLSQP runs (``fit.refine``) use: ``minimize``'s iterations to the bit, without the
+wrappers it puts around every evaluation (about a third of a small fit's time).
 
 **One-term continuous model** (:func:`refit_continuous`): the weighted log residuals of
 :mod:`~fracmon_ros.core.identification.continuous` (eq. 2 there), ``θ = (ln N, ln c₀, ln c₁,
@@ -68,10 +70,11 @@ def grid_cost(den_stack: np.ndarray, g: np.ndarray, inv_abs_g: np.ndarray, theta
         r = (f - g) * inv_abs_g
         mag = np.abs(r)
         j = mag.sum(axis=1)
-        unit = np.where(mag > 0, np.conj(r) / np.where(mag > 0, mag, 1.0), 0.0) * inv_abs_g
+        nonzero = mag > 0
+        unit = np.where(nonzero, np.conj(r) / np.where(nonzero, mag, 1.0), 0.0) * inv_abs_g
         v = unit * (-f / den)
         grad = np.concatenate([v.real, -v.imag], axis=1) @ den_stack
-    bad = ~np.isfinite(j) | ~np.all(np.isfinite(grad), axis=1)
+    bad = ~np.isfinite(j) | ~np.isfinite(grad).all(axis=1)
     if bad.any():
         j = np.where(bad, _BAD_COST, j)
         grad = np.where(bad[:, None], np.nan_to_num(grad, nan=0.0, posinf=0.0, neginf=0.0),

@@ -231,8 +231,10 @@ class GridRefit:
         theta = np.zeros_like(start)
 
         def solve(rows: np.ndarray, idx: np.ndarray) -> None:
+            columns = stack[:, idx]
+
             def cost(sub: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                return grid_cost(stack[:, idx], gn[rows[sub]], inv[rows[sub]], x)
+                return grid_cost(columns, gn[rows[sub]], inv[rows[sub]], x)
 
             theta[rows] = 0.0
             theta[np.ix_(rows, idx)], _ = slsqp_many(cost, start[np.ix_(rows, idx)],

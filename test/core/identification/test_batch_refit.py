@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
-from fracmon_ros.core.identification.batch_refit import grid_cost, slsqp_many
+from fracmon_ros.core.identification.batch_refit import grid_cost, slsqp_many, slsqp_one
 from fracmon_ros.core.identification.continuous import fit_continuous_orders
 from fracmon_ros.core.identification.fit import FitProblem, fit_fractional_model, refine
 from fracmon_ros.core.identification.uncertainty import (
@@ -43,7 +44,8 @@ STEP_TOL = {"healthy": (1e-9, 1e-5), "mixed": (1e-6, 1e-3)}
 
 @pytest.mark.parametrize("case", sorted(STEP_TOL))
 def test_slsqp_many_takes_slsqps_own_steps(case):
-    """Each row ends where ``refine`` (scipy's minimize, SLSQP) ends."""
+    """Each row ends where ``refine`` (one SLSQP run, :func:`slsqp_one`: minimize's own
+    iterations, see the next test) ends."""
     tol_j, tol_theta = STEP_TOL[case]
     g = add_line_noise(_response(case), SIGMA, SIGMA, 3)
     refit = GridRefit(W)
@@ -62,6 +64,26 @@ def test_slsqp_many_takes_slsqps_own_steps(case):
         assert j_many == pytest.approx(j_ref, rel=tol_j)
         np.testing.assert_allclose(x[b], ref, rtol=0, atol=tol_theta * ref.max())
 
+
+
+@pytest.mark.parametrize("case", ["healthy", "mixed"])
+@pytest.mark.parametrize("numerator", [(0.0,), (0.0, 0.5)])
+def test_slsqp_one_is_minimize(case, numerator):
+    """``slsqp_one`` drives scipy's SLSQP step as ``minimize(method="SLSQP")`` does: from the
+    same start on the same function, the same iterations, to the same bits (the half-order start
+    and a convex-fit start, with and without a numerator term)."""
+    g = add_line_noise(_response(case), SIGMA, SIGMA, 5)
+    w_hat = W / np.exp(np.mean(np.log(W)))
+    orders = np.arange(14) / 6
+    problem = FitProblem(w_hat, g / np.abs(g).mean(), orders, np.array(numerator))
+    n = orders.size + len(numerator) - 1
+    starts = [np.eye(n)[3], np.full(n, 0.1)]
+    for x0 in starts:
+        res = minimize(problem, x0, jac=True, method="SLSQP", bounds=[(0.0, None)] * n,
+                       options={"maxiter": 500, "ftol": 1e-13})
+        x, nit = slsqp_one(problem, x0, 500)
+        assert nit == res.nit > 3
+        assert np.array_equal(x, np.clip(res.x, 0.0, None))
 
 def test_grid_cost_is_fitproblems_cost():
     g = _replicates(_response("healthy"), 3, 1)
