@@ -18,7 +18,7 @@ baseline are compared with this code's: dominant orders and their intervals exac
 the same estimates, mean-order interval bounds and standard errors within the replay tests'
 tolerance (3e-5 absolute), the fit's J relatively (replay tolerance 1e-9).
 
-Usage: ``.venv/bin/python benchmarks/bench_estimate.py [--rounds 2] [--profile]`` — prints a
+Usage: ``.venv/bin/python benchmarks/bench_estimate.py [--rounds 3] [--profile]`` — prints a
 markdown table and writes ``benchmarks/results/estimate.json``; ``--profile`` prints the
 cProfile of one run of today's code instead.
 """
@@ -163,7 +163,7 @@ def stats(cpu: list[float]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--child", type=Path, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()

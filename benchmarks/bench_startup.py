@@ -44,7 +44,7 @@ from _common import check_code, code_at, machine, write_results  # noqa: E402
 from _graph import cpu_seconds, graph_env  # noqa: E402
 
 BASELINE_COMMIT = "4e7cae9"
-"""The code before the nodes' imports were trimmed (issue 19, node start-up cost)."""
+"""The code before the nodes' imports were trimmed."""
 
 NODES = ("network_sim", "sweep_excitation", "recorder", "bag_player", "sensor_bridge",
          "fleet_monitor", "formation_host", "identifier")
