@@ -155,10 +155,13 @@ def compare(ours: list, base: list) -> dict:
     return worst
 
 
-def stats(cpu: list[float]) -> dict:
-    a = np.asarray(cpu)
-    return {"median": float(np.median(a)), "p90": float(np.quantile(a, 0.9)),
-            "mean": float(a.mean()), "count": int(a.size)}
+def stats(rounds: list[list[float]]) -> dict:
+    """Per estimate the least CPU over the rounds (the same estimate each round; the least is
+    the one least disturbed by other processes), then median, p90 and mean over estimates."""
+    best = np.min(np.asarray(rounds), axis=0)
+    return {"median": float(np.median(best)), "p90": float(np.quantile(best, 0.9)),
+            "mean": float(best.mean()), "count": int(best.size),
+            "median_all_runs": float(np.median(rounds)), "best": best.tolist()}
 
 
 def main() -> None:
@@ -187,7 +190,7 @@ def main() -> None:
         envs = {name: {**os.environ, "PYTHONPATH": str(tree)} for name, tree in trees.items()}
         for name, tree in trees.items():
             check_code(tree, envs[name], work)
-        cpu: dict[str, list[float]] = {name: [] for name in trees}
+        cpu: dict[str, list[list[float]]] = {name: [] for name in trees}
         last: dict[str, list] = {}
         for _ in range(args.rounds):
             for name in trees:
@@ -195,7 +198,7 @@ def main() -> None:
                                       str(work / "data.npz")], env=envs[name], cwd=work,
                                      capture_output=True, text=True, check=True).stdout
                 passes = json.loads(out.strip().splitlines()[-1])
-                cpu[name] += [c for c, _ in passes]
+                cpu[name].append([c for c, _ in passes])
                 last[name] = [s for _, s in passes]
     diff = {c: compare(last["this code"], last[c]) for c in BASELINES}
     rows = {k: stats(v) for k, v in cpu.items()}
@@ -204,12 +207,18 @@ def main() -> None:
     write_results("estimate", payload)
     print(f"load average {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, "
           f"{payload['seconds']:.0f} s, {args.rounds} alternating rounds")
-    print("\n| code | estimates | CPU per estimate median (s) | p90 (s) | mean (s) |")
-    print("|---|---:|---:|---:|---:|")
+    ours = np.asarray(rows["this code"]["best"])
+    print("\nCPU per estimate: each estimate's least over the rounds, then over the estimates; "
+          "the ratio is the median over estimates of (baseline / this code) for the same "
+          "estimate.\n")
+    print("| code | estimates | CPU per estimate median (s) | p90 (s) | mean (s) | "
+          "median of all runs (s) | ratio to this code |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
     for name, r in rows.items():
         label = name if name == "this code" else f"{name} ({BASELINES[name]})"
+        ratio = float(np.median(np.asarray(r["best"]) / ours))
         print(f"| {label} | {r['count']} | {r['median']:.3f} | {r['p90']:.3f} | "
-              f"{r['mean']:.3f} |")
+              f"{r['mean']:.3f} | {r['median_all_runs']:.3f} | {ratio:.2f}× |")
     for c, d in diff.items():
         print(f"\nThis code against {c}: dominant orders and intervals identical: "
               f"{d['same_dominant']}; alerts at the same estimates: {d['same_alerts']}; largest "
