@@ -30,11 +30,17 @@ def _scipy_loaded(action: str) -> set[str]:
     return set(json.loads(proc.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("node", ["network_sim", "sweep_excitation", "recorder",
-                                  "sensor_bridge", "fleet_monitor", "formation_host"])
-def test_node_module_does_not_load_scipy_stats(node):
-    loaded = _scipy_loaded(f"importlib.import_module('fracmon_ros.nodes.{node}')")
-    assert "scipy.stats" not in loaded
+@pytest.mark.parametrize("node", ["sweep_excitation", "recorder", "sensor_bridge",
+                                  "fleet_monitor", "formation_host"])
+def test_node_module_that_does_not_compute_loads_no_scipy(node):
+    """These nodes move, record or summarise messages (the formation host imports the node
+    classes of its formations when it starts them): no scipy at import."""
+    assert _scipy_loaded(f"importlib.import_module('fracmon_ros.nodes.{node}')") == set()
+
+
+def test_simulator_loads_no_statistics_or_optimiser():
+    loaded = _scipy_loaded("import fracmon_ros.nodes.network_sim")
+    assert not {"scipy.stats", "scipy.optimize"} & loaded, sorted(loaded)
 
 
 def test_bag_player_loads_no_scipy():
