@@ -21,7 +21,7 @@ from rclpy.node import Node
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.executors import make_executor
-from ..ros.lifetime import bounded_close, die_with_parent, exit_now
+from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import Param
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy, report_security_failure
@@ -162,58 +162,74 @@ class Worker:
 
 
 WORKER_PREFIX = "worker:"
-"""Name prefix of :class:`Worker` threads (how :func:`run_node` finds abandoned ones)."""
+"""Name prefix of :class:`Worker` threads."""
 
 SIGNAL_POLL = 0.1
 """Seconds between checks for a stop signal while spinning (the longest reaction time)."""
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, shut down cleanly.
+    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, close and end the process.
 
     rclpy's own signal handlers are off: they shut the context down at the signal, while a worker
     thread may still publish and ``close`` still logs (``publisher's context is invalid``). A signal
     only ends the spin (:class:`~fracmon_ros.ros.runtime.StopSignals`); then the node is closed and
-    destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``
-    (:func:`~fracmon_ros.ros.lifetime.bounded_close`); when a worker's job was abandoned, the
-    process then ends at once instead of finalising the interpreter around it. An invalid parameter
-    (from the command line or a params file) ends the process with status 2 and the reason on
-    stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops when that parent dies
-    (:func:`~fracmon_ros.ros.lifetime.die_with_parent`).
+    destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``, and the process ends there
+    (:func:`~fracmon_ros.ros.lifetime.close_then_exit`): a worker's job still running is abandoned,
+    the interpreter is not finalised. So this returns only when rclpy could not be initialised
+    (2); an invalid parameter (from the command line or a params file) ends the process with
+    status 2 and the reason on stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops
+    when that parent dies (:func:`~fracmon_ros.ros.lifetime.die_with_parent`).
     """
     if not init_rclpy(list(args) if args is not None else sys.argv, Path(sys.argv[0]).name):
         return 2
     stop = StopSignals()
     die_with_parent()
     node = None
+    status = 0
     try:
         try:
             node = factory()
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
-            return 2
+            status = 2
         except Exception as exc:
             if not report_security_failure(exc, Path(sys.argv[0]).name):
                 raise
-            return 2
-        executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
-        executor.add_node(node)
+            status = 2
+        if node is not None:
+            _spin(node, stop)
+    except BaseException:  # a bug: close as well, then let Python report it (status 1)
+        with bounded_close(_label(node)):
+            _close(node)
+        raise
+
+    def close() -> int:
+        _close(node)
+        return status
+
+    close_then_exit(_label(node), close)
+
+
+def _label(node: Node | None) -> str:
+    return node.get_name() if node is not None else "node"
+
+
+def _spin(node: Node, stop: StopSignals) -> None:
+    """Spin ``node`` until a stop signal, or until its context is shut down."""
+    executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
+    executor.add_node(node)
+    try:
         while stop.requested is None and node.context.ok():
             executor.spin_once(timeout_sec=SIGNAL_POLL)
     except ExternalShutdownException:
         pass
-    finally:
-        label = node.get_name() if node is not None else "node"
-        with bounded_close(label):
-            _close(node)
-    if any(t.name.startswith(WORKER_PREFIX) and t.is_alive() for t in threading.enumerate()):
-        exit_now(0)
-    return 0
 
 
 def _close(node: Node | None) -> None:
-    """Close and destroy ``node`` and shut rclpy down."""
+    """Close and destroy ``node`` and shut rclpy down (destroying the last node of the context
+    deletes its DDS participant: peers see it leave at once)."""
     if node is not None:
         close = getattr(node, "close", None)
         if close is not None:

@@ -86,6 +86,7 @@ from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.lifetime import (
     RECORDER_CLOSE_TIMEOUT,
     bounded_close,
+    close_then_exit,
     close_timeout,
     die_with_parent,
 )
@@ -546,34 +547,44 @@ class Recorder(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1 on
     a bag error or after a failed write (the bag finished with what was on disk); closing (drain,
-    bag, node) is bounded like every node's (:func:`~fracmon_ros.ros.lifetime.bounded_close`),
+    bag, node) is bounded like every node's (:func:`~fracmon_ros.ros.lifetime.close_then_exit`),
     with its own budget (status 3 after ``RECORDER_CLOSE_TIMEOUT``, 4 s: the bag is closed
-    first)."""
+    first), and the process ends right after it. Returns only when rclpy could not be
+    initialised (2)."""
     if not init_rclpy(argv, "recorder"):
         return 2
     stop = StopSignals()
     die_with_parent()
     recorder: Recorder | None = None
     executor: SingleThreadedExecutor | None = None
-    status = 0
+    budget = close_timeout(RECORDER_CLOSE_TIMEOUT)
+    refused = False
     try:
         try:
             recorder = Recorder()
         except (BagError, ValueError, ParameterException) as exc:
             print(f"recorder: error: {exc}", file=sys.stderr)
-            return 2
+            refused = True
         except Exception as exc:
             if not report_security_failure(exc, "recorder"):
                 raise
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(recorder)
-        while stop.requested is None and rclpy.ok() and recorder.failure is None:
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        with bounded_close("recorder", close_timeout(RECORDER_CLOSE_TIMEOUT)):
-            status = _close(recorder, executor, stop)
-    return status
+            refused = True
+        if recorder is not None:
+            executor = SingleThreadedExecutor()
+            executor.add_node(recorder)
+            while stop.requested is None and rclpy.ok() and recorder.failure is None:
+                executor.spin_once(timeout_sec=0.1)
+    except BaseException:  # a bug: still finish the bag, then let Python report it (status 1)
+        with bounded_close("recorder", budget):
+            _close(recorder, executor, stop)
+        raise
+
+    def close() -> int:
+        status = _close(recorder, executor, stop)
+        return 2 if refused else status
+
+    # the bag closed and the node gone, the process ends at once (ros/lifetime.py)
+    close_then_exit("recorder", close, budget)
 
 
 def _close(recorder: Recorder | None, executor: SingleThreadedExecutor | None,

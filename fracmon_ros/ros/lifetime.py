@@ -12,6 +12,12 @@
   :class:`~fracmon_ros.commands.demos.processes.NodeProcess`) asks the kernel to send it SIGTERM
   when its parent dies (``prctl(PR_SET_PDEATHSIG)``, Linux), so a demo killed with SIGKILL leaves no
   orphan: each node then stops as on a Ctrl-C (the recorder closes its bag).
+* :func:`close_then_exit` — the end of every node process: the bounded close, then
+  :func:`exit_now`. Once the node is closed (the bag finished, the node destroyed, which with the
+  last node deletes the DDS participant, and rclpy shut down) nothing the process still owns needs
+  the interpreter's finalisation, and that costs most of a stop on a loaded machine: garbage
+  collection and module teardown of rclpy, numpy and scipy took 2-3 s at load 15-20 on 2 cores,
+  against 0.1-0.2 s for everything before it (BENCHMARKS.md, "Stopping").
 """
 
 from __future__ import annotations
@@ -22,12 +28,13 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import NoReturn
 
 __all__ = ["CLOSE_TIMEOUT", "CLOSE_TIMEOUT_ENV", "CLOSE_TIMEOUT_STATUS", "PARENT_ENV",
            "RECORDER_CLOSE_TIMEOUT",
-           "bounded_close", "close_timeout", "die_with_parent", "exit_now"]
+           "bounded_close", "close_then_exit", "close_timeout", "die_with_parent", "exit_now"]
 
 CLOSE_TIMEOUT = 3.0
 """Seconds a node may take to close after it noticed a stop signal (it notices within 0.1 s on
@@ -52,15 +59,33 @@ PARENT_ENV = "FRACMON_PARENT_PID"
 _PR_SET_PDEATHSIG = 1
 
 
-def exit_now(status: int) -> None:
-    """Flush stdout and stderr and end the process at once (``os._exit``): no interpreter
-    finalisation, which would wait for, or race with, abandoned daemon threads."""
+def exit_now(status: int) -> NoReturn:
+    """Flush stdout and stderr (Python's and the C library's, where rcutils may log) and end the
+    process at once (``os._exit``): no interpreter finalisation, which would wait for, or race
+    with, abandoned daemon threads, and takes seconds on a loaded machine."""
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):
             pass
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
     os._exit(status)
+
+
+def close_then_exit(label: str, close: Callable[[], int],
+                    timeout: float | None = None) -> NoReturn:
+    """Run ``close`` (the node's closing; it returns the exit status) under
+    :func:`bounded_close` and end the process with its status by :func:`exit_now`.
+
+    An exception out of ``close`` propagates (Python prints it and exits 1, finalising as usual):
+    a bug in closing stays visible.
+    """
+    with bounded_close(label, timeout):
+        status = close()
+    exit_now(status)
 
 
 def close_timeout(default: float = CLOSE_TIMEOUT) -> float:
