@@ -7,6 +7,7 @@ model for ``amplitudes: inverse_gain``), so one ``/**:`` section of a params fil
 
 from __future__ import annotations
 
+import ctypes
 import sys
 import threading
 from collections import deque
@@ -73,10 +74,9 @@ class Worker:
     not queue without end).  Other jobs (plans, parameter changes) are never dropped.  After
     each batch of jobs taken from the queue ``after_batch`` runs, e.g. the expensive step of a
     pipeline whose cheap step the jobs are (the identifier: ingest every block, then estimate
-    the newest window once).  :meth:`stop` drops the queued jobs and waits a moment for the
-    running one; a job still running then (a fit, a huge block) is abandoned: the thread is a
-    daemon, its errors are no longer reported, and the process ends without waiting for it
-    (:func:`run_node`).
+    the newest window once).  :meth:`stop` drops the queued jobs and cancels a job still running
+    (a fit, a huge block): it is interrupted at its next Python bytecode, unreported, and the
+    thread (a daemon) ends; the process does not wait for it (:func:`run_node`).
     """
 
     def __init__(self, name: str, on_error: Callable[[BaseException], None],
@@ -123,6 +123,12 @@ class Worker:
         return len(self._jobs) + int(self._busy)
 
     def _run(self) -> None:
+        try:
+            self._serve()
+        except _Cancelled:  # raised between two jobs (stop() while it was taking a batch)
+            pass
+
+    def _serve(self) -> None:
         while True:
             with self._cond:
                 while not self._jobs and not self.stopping:
@@ -150,15 +156,37 @@ class Worker:
             if not self.stopping:
                 self._on_error(exc)
 
-    def stop(self, timeout: float = 0.3) -> bool:
-        """Stop taking jobs; wait up to ``timeout`` s for the running one.  True if done, False
-        if it is abandoned."""
+    def stop(self, timeout: float = 0.0) -> bool:
+        """Stop taking jobs and drop the queued ones; wait up to ``timeout`` s (default: not at
+        all) for the running one.  True if no job is running then, False if one is cancelled
+        (:meth:`_cancel`)."""
         with self._cond:
             self.stopping = True
             self._jobs.clear()
             self._cond.notify_all()
-        self._thread.join(timeout)
-        return not self._thread.is_alive()
+            busy = self._busy
+        if busy and timeout > 0:
+            self._thread.join(timeout)
+        if not (self._busy and self._thread.is_alive()):
+            return True
+        self._cancel()
+        return False
+
+    def _cancel(self) -> None:
+        """Raise :class:`_Cancelled` in the worker thread at its next Python bytecode
+        (``PyThreadState_SetAsyncExc``, CPython's way to interrupt another thread): the job
+        ends there, unreported, and so does the thread; it no longer competes for the GIL and
+        the CPU with the closing main thread (at load 40 on 2 cores a fit still running made the
+        identifier's ``destroy_node`` take 1.2 s instead of 0.3 s). A long C call (one large
+        LAPACK solve) finishes first."""
+        ident = self._thread.ident
+        if ident is not None:
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(ident),
+                                                       ctypes.py_object(_Cancelled))
+
+
+class _Cancelled(BaseException):
+    """Raised in a :class:`Worker`'s thread to cancel its running job (:meth:`Worker.stop`)."""
 
 
 WORKER_PREFIX = "worker:"
@@ -175,7 +203,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     thread may still publish and ``close`` still logs (``publisher's context is invalid``). A signal
     only ends the spin (:class:`~fracmon_ros.ros.runtime.StopSignals`); then the node is closed and
     destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``, and the process ends there
-    (:func:`~fracmon_ros.ros.lifetime.close_then_exit`): a worker's job still running is abandoned,
+    (:func:`~fracmon_ros.ros.lifetime.close_then_exit`): a worker's job still running is cancelled,
     the interpreter is not finalised. So this returns only when rclpy could not be initialised
     (2); an invalid parameter (from the command line or a params file) ends the process with
     status 2 and the reason on stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops

@@ -44,7 +44,7 @@ from rclpy.node import Node
 
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.executors import EXECUTOR_ENV, EXECUTORS, executor_kind, make_executor
-from ..ros.lifetime import bounded_close, die_with_parent
+from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy
@@ -246,27 +246,39 @@ def main(args: Sequence[str] | None = None) -> int:
     stop = StopSignals()
     die_with_parent()
     host = None
+    status = 0
     try:
         t0 = time.monotonic()
         try:
             host = FormationHost(argv)
         except Exception as exc:  # the host's own parameters: one line, status 2
             print(f"error: {exc}", file=sys.stderr)
-            return 2
-        executor = make_executor(host.executor_kind)
-        executor.add_node(host)
-        for node in host.hosted:
-            executor.add_node(node)
-        host.get_logger().info(f"{len(host.hosted)} nodes up in {time.monotonic() - t0:.1f} s")
-        spin_host(host, executor, lambda: stop.requested is not None)
-    finally:
+            status = 2
+        if host is not None:
+            executor = make_executor(host.executor_kind)
+            executor.add_node(host)
+            for node in host.hosted:
+                executor.add_node(node)
+            host.get_logger().info(f"{len(host.hosted)} nodes up in "
+                                   f"{time.monotonic() - t0:.1f} s")
+            spin_host(host, executor, lambda: stop.requested is not None)
+    except BaseException:  # a bug: close as well, then let Python report it (status 1)
         with bounded_close("formation_host"):
-            if host is not None:
-                host.close()
-                host.destroy_node()
-            rclpy.try_shutdown()
-    return 0
+            _close(host)
+        raise
 
+    def close() -> int:
+        _close(host)
+        return status
+
+    close_then_exit("formation_host", close)  # closed: the process ends at once
+
+
+def _close(host: FormationHost | None) -> None:
+    if host is not None:
+        host.close()
+        host.destroy_node()
+    rclpy.try_shutdown()
 
 if __name__ == "__main__":
     sys.exit(main())

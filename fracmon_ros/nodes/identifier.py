@@ -359,7 +359,7 @@ class IdentifierNode(Node):
         """Stop the worker before the node goes: nothing is published after shutdown."""
         self.closing = True
         if not self.worker.stop():
-            self.get_logger().info("stopping: the running fit is abandoned")
+            self.get_logger().info("stopping: the running fit is cancelled")
 
 
 def main(args=None) -> int:

@@ -358,9 +358,9 @@ class NetworkSimNode(Node):
         return Status(level, text, values)
 
     def close(self) -> None:
-        """Stop the worker (a block still being simulated is abandoned)."""
+        """Stop the worker (a block still being simulated is cancelled)."""
         if not self.worker.stop():
-            self.get_logger().info("stopping: the block being simulated is abandoned")
+            self.get_logger().info("stopping: the block being simulated is cancelled")
 
 
 def main(args=None) -> int:

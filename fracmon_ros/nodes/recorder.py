@@ -105,6 +105,13 @@ __all__ = ["Recorder", "main"]
 DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
 
+TAKE_LIMIT = 1.0
+"""Seconds after a stop signal during which the recorder still takes queued messages into the
+bag (draining the executor, then each reader's queue); what the readers hold after that is left
+out, and the close log says so. Taking is not free (a 1.6 MB block costs milliseconds of CPU,
+seconds of wall time at load 40 on 2 cores), and the bag's summary must still be written inside
+the close budget (``RECORDER_CLOSE_TIMEOUT``)."""
+
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 integer: bool = False) -> ParameterDescriptor:
@@ -194,6 +201,10 @@ class Recorder(Node):
         """Why writing to the bag failed (then the recording stops)."""
         self.unwritten: Counter[str] = Counter()
         """Messages received after the failed write, per topic (not in the bag)."""
+        self._take_until = float("inf")
+        """Monotonic time after which queued messages are no longer taken (set by :meth:`drain`)."""
+        self.left_queued = False
+        """Whether :data:`TAKE_LIMIT` ran out with messages still queued."""
         self._durable_positions: dict[str, dict[str, int]] = {}
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
@@ -368,6 +379,9 @@ class Recorder(Node):
             try:
                 with sub.handle:
                     while done < limit:
+                        if time.monotonic() >= self._take_until:
+                            self.left_queued = True
+                            break
                         taken = sub.handle.take_message(sub.msg_type, True)
                         if taken is None:
                             break
@@ -509,10 +523,12 @@ class Recorder(Node):
     def drain(self, executor: SingleThreadedExecutor, idle: float = 0.1,
               limit: float = 0.5) -> None:
         """Stop discovery and take the messages still queued: spin until nothing arrived for
-        ``idle`` seconds (at most ``limit`` seconds)."""
+        ``idle`` seconds (at most ``limit`` seconds); from now on queued messages are taken for
+        :data:`TAKE_LIMIT` seconds at most (here and in :meth:`close`)."""
         self._discovery_timer.cancel()
         self._flush_timer.cancel()
-        deadline = time.monotonic() + limit
+        self._take_until = time.monotonic() + TAKE_LIMIT
+        deadline = time.monotonic() + min(limit, TAKE_LIMIT)
         last, quiet_since = self.message_total, time.monotonic()
         while time.monotonic() < deadline and time.monotonic() - quiet_since < idle:
             executor.spin_once(timeout_sec=0.02)
@@ -541,6 +557,10 @@ class Recorder(Node):
                 log.info(f"  {name}: {count}")
         for name, why in sorted(self._skipped.items()):
             log.info(f"  {name}: not recorded ({why})")
+        if self.left_queued:
+            log.warning(f"stopped taking queued messages {TAKE_LIMIT:g} s after the stop signal "
+                        "(so the bag closes in time): what the readers still held is not in the "
+                        "bag")
         return counts
 
 

@@ -39,7 +39,7 @@ __all__ = ["CLOSE_TIMEOUT", "CLOSE_TIMEOUT_ENV", "CLOSE_TIMEOUT_STATUS", "PARENT
 CLOSE_TIMEOUT = 3.0
 """Seconds a node may take to close after it noticed a stop signal (it notices within 0.1 s on
 an idle machine). Closing takes well under a second when nothing hangs (a running fit or block is
-abandoned, not awaited); the budget is the bound for when something does, chosen so that with
+cancelled, not awaited); the budget is the bound for when something does, chosen so that with
 the SIGALRM backstop (one second later) a node still ends inside the 5 s ``ros2 launch`` waits
 before it escalates to SIGTERM. The environment variable ``FRACMON_CLOSE_TIMEOUT`` (seconds)
 overrides it."""
