@@ -36,13 +36,12 @@ import struct
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from io import StringIO
 from pathlib import Path
 
+import yaml
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.metadata import dump_qos_v9
-from ruamel.yaml import YAML
 
 from .errors import BagError
 from .typedefs import MessageDefinition
@@ -232,13 +231,22 @@ class BagWriter:
 
     def close(self) -> dict[str, int]:
         """Finish the MCAP file (summary, footer) and write the final ``metadata.yaml``;
-        returns the message count per topic."""
+        returns the message count per topic.
+
+        rosbags' ``Writer.close`` less its two metadata dumps by ruamel's pure-Python emitter
+        (17 ms of CPU each for 8 topics, most of a recorder's close: seconds of wall time at
+        load 40 on 2 cores); the same metadata, dumped by libyaml (:func:`_yaml_text`)."""
         if self._open:
             self._open = False
             with contextlib.suppress(OSError):
                 os.unlink(self.path / RESERVE_NAME)  # the room the summary and metadata need
+            info = self._metadata(self.counts, self._custom_data or None)
+            storage = self._writer.storage
             try:
-                self._writer.close()
+                storage.close(BAG_VERSION, _yaml_text(info).strip())
+                self._writer.storage = None
+                _replace_text(self.path / "metadata.yaml",
+                              _yaml_text({"rosbag2_bagfile_information": info}))
             except (WriterError, OSError) as exc:
                 raise BagError(f"cannot finish bag {self.path}: {exc}") from None
         return self.counts
@@ -257,14 +265,21 @@ class BagWriter:
                                     state: str = "recording") -> None:
         """``metadata.yaml`` of the messages written (or ``counts`` of them), marked with
         ``custom_data`` ``fracmon.state`` (readers warn while it says ``recording``)."""
-        counts = self.counts if counts is None else counts
+        info = self._metadata(self.counts if counts is None else counts,
+                              {**self._custom_data, "fracmon.state": state})
+        _replace_text(self.path / "metadata.yaml",
+                      _yaml_text({"rosbag2_bagfile_information": info}))
+
+    def _metadata(self, counts: dict[str, int], custom_data: dict[str, str] | None) -> dict:
+        """The ``rosbag2_bagfile_information`` of ``metadata.yaml`` (as rosbags writes it) for
+        ``counts`` messages per topic."""
         firsts = [t.first_ns for t in self.topics.values() if t.first_ns is not None]
         lasts = [t.last_ns for t in self.topics.values() if t.last_ns is not None]
         start = min(firsts) if firsts else 0
         duration = max(0, (max(lasts) if lasts else 0) - start)
         count = sum(counts.get(t.name, 0) for t in self.topics.values())
         name = self.storage_path.name
-        info = {
+        return {
             "version": BAG_VERSION,
             "storage_identifier": "mcap",
             "relative_file_paths": [name],
@@ -292,14 +307,21 @@ class BagWriter:
                 "duration": {"nanoseconds": duration},
                 "message_count": count,
             }],
-            "custom_data": {**self._custom_data, "fracmon.state": state},
+            "custom_data": custom_data,
             "ros_distro": "rosbags",
         }
-        yaml = YAML(typ="safe")
-        yaml.default_flow_style = False
-        text = StringIO()
-        yaml.dump({"rosbag2_bagfile_information": info}, text)
-        meta = self.path / "metadata.yaml"
-        tmp = meta.with_suffix(".yaml.tmp")
-        tmp.write_text(text.getvalue(), "utf-8")
-        tmp.replace(meta)
+
+
+def _yaml_text(data: dict) -> str:
+    """``data`` as block-style YAML, by libyaml when PyYAML has it (ten times faster than
+    ruamel's pure-Python emitter)."""
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(data, Dumper=dumper, default_flow_style=False, sort_keys=False,
+                     allow_unicode=True)
+
+
+def _replace_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` by a rename (readers see the old file or the new one)."""
+    tmp = path.with_suffix(".yaml.tmp")
+    tmp.write_text(text, "utf-8")
+    tmp.replace(path)
