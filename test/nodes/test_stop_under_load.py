@@ -1,11 +1,11 @@
 """Stopping is bounded, under load, and nothing outlives the process that started it.
 
 * A formation (excitation, simulator, identifier, recorder) under two busy loops gets SIGINT
-  while blocks are simulated and ingested (at a lower load, while a window is fitted): every
-  node ends by itself, with status 0 (closed within its budget: 3 s, the recorder 4 s) or 3
-  and one line saying the budget ran out; never killed. The stop times are printed: the goals
-  (2 s, launch's 5 s) are figures, not assertions, on a shared machine (at load 40 on 2 cores a
-  process gets a twentieth of a core).
+  while huge blocks are simulated and ingested and windows fitted, and is stopped as
+  ``ros2 launch`` stops it: no node needs launch's SIGTERM, 5 s after the SIGINT; each ends by
+  itself, with status 0 (closed within its budget: 3 s, the recorder 4 s) or 3 and one line
+  saying the budget ran out; the simulator's running block is cancelled. The stop times are
+  printed; they are measured in ``benchmarks/bench_stop.py`` (BENCHMARKS.md, "Stopping").
 * SIGTERM to a node already closing ends it at once (the kernel's default action), and a close
   that hangs past ``CLOSE_TIMEOUT`` (3 s) ends the process with status 3 and one line.
 * ``fracmon demo`` stopped with SIGTERM, or killed with SIGKILL, leaves no node process behind:
@@ -44,20 +44,42 @@ def busy_loops():
         loop.wait()
 
 
-def _stop_times(procs: dict, limit: float) -> dict[str, float | None]:
-    """Seconds from now until each (conftest) Process ended; None if not within ``limit``."""
+LAUNCH_SIGTERM_TIMEOUT = 5.0
+"""Seconds ``ros2 launch`` waits after SIGINT before it escalates to SIGTERM (its
+``sigterm_timeout`` default), then as long again before SIGKILL."""
+
+
+def _stop_like_launch(procs: dict) -> dict[str, float | None]:
+    """SIGINT to every (conftest) Process, then what ``ros2 launch`` does: SIGTERM to those still
+    running after :data:`LAUNCH_SIGTERM_TIMEOUT`. Seconds from SIGINT until each ended by
+    itself; None for one that needed SIGTERM (it is then left to end, or to the fixture)."""
+    for proc in procs.values():
+        proc.send(signal.SIGINT)
     start, times = time.monotonic(), {}
-    while len(times) < len(procs) and time.monotonic() - start < limit:
+    while len(times) < len(procs) and time.monotonic() - start < LAUNCH_SIGTERM_TIMEOUT:
         for name, proc in procs.items():
             if name not in times and proc.popen.poll() is not None:
                 times[name] = time.monotonic() - start
         time.sleep(0.02)
+    for name, proc in procs.items():
+        if name not in times:
+            proc.send(signal.SIGTERM)
     return {name: times.get(name) for name in procs}
 
 
 def test_formation_stops_within_budget_under_load(spawn, tmp_path: Path, busy_loops):
+    """Blocks of 100 000 samples as fast as the simulator answers and 3000 bootstrap replicates
+    per fit: network_sim is always simulating a huge block, the identifier ingesting one or
+    fitting, when SIGINT comes."""
     bag = tmp_path / "bag"
-    formation = ("--params-file", str(DATA / "coverage_small.yaml"))
+    heavy = (DATA / "coverage_small.yaml").read_text()
+    for small, big in (("block_size: 250", "block_size: 100000"),
+                       ("real_time_factor: 10.0", "real_time_factor: 0.0"),
+                       ("bootstrap_samples: 30", "bootstrap_samples: 3000")):
+        assert small in heavy
+        heavy = heavy.replace(small, big)
+    (tmp_path / "heavy.yaml").write_text(heavy)
+    formation = ("--params-file", str(tmp_path / "heavy.yaml"))
     nodes = {
         "recorder": spawn(_node("recorder", "-p", f"output:={bag}"), name="recorder"),
         "network_sim": spawn(_node("network_sim", *formation), name="network_sim"),
@@ -67,17 +89,16 @@ def test_formation_stops_within_budget_under_load(spawn, tmp_path: Path, busy_lo
                                         "-p", "min_response_subscribers:=2"),
                                   name="sweep_excitation"),
     }
-    nodes["identifier"].wait_for("estimates every", timeout=180, stream="stderr")
-    time.sleep(3.0)  # blocks are being simulated and ingested: both workers are busy
-    for proc in nodes.values():
-        proc.send(signal.SIGINT)
-    times = _stop_times(nodes, 30.0)
-    print(f"stop times under two busy loops (load {os.getloadavg()[0]:.1f}): "
-          + ", ".join(f"{n} {t:.2f} s" if t is not None else f"{n} > 30 s"
+    nodes["sweep_excitation"].wait_for("excitation started", timeout=180, stream="stderr")
+    time.sleep(5.0)  # huge blocks are being simulated and ingested: both workers are busy
+    times = _stop_like_launch(nodes)
+    print(f"SIGINT -> exit under two busy loops (load {os.getloadavg()[0]:.1f}): "
+          + ", ".join(f"{n} {t:.2f} s" if t is not None else f"{n} needed SIGTERM"
                       for n, t in times.items()))
     for name, proc in nodes.items():
-        assert times[name] is not None, f"{name} still running 30 s after SIGINT:\n" \
-            + proc.describe()
+        assert times[name] is not None, (
+            f"{name} still running {LAUNCH_SIGTERM_TIMEOUT:g} s after SIGINT: launch would "
+            f"have escalated to SIGTERM\n" + proc.describe())
         code = proc.wait(5.0)
         assert "Traceback" not in proc.stderr, proc.describe()
         # closed in time (0), or out of its budget and said so in one line (3); never killed
@@ -85,6 +106,9 @@ def test_formation_stops_within_budget_under_load(spawn, tmp_path: Path, busy_lo
         if code == 3:
             over = [line for line in proc.stderr.splitlines() if "closing took longer" in line]
             assert len(over) == 1, proc.describe()
+    # it really stopped in the middle of a block (cancelled, not awaited)
+    assert "the block being simulated is cancelled" in nodes["network_sim"].stderr, \
+        nodes["network_sim"].describe()
     if nodes["recorder"].popen.returncode == 0:
         files = list(bag.glob("*.mcap"))
         assert len(files) == 1 and (bag / "metadata.yaml").is_file()
