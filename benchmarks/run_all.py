@@ -43,6 +43,7 @@ TITLES = {
     "executor": "Executors: EventsExecutor vs SingleThreadedExecutor",
     "fleet": "fleet_monitor at 100 and 1000 formations",
     "limits": "Hostile files: bounded readers",
+    "stop": "Stopping: SIGINT to exit, idle and under load, against the old stop path",
 }
 
 
