@@ -105,7 +105,7 @@ __all__ = ["Recorder", "main"]
 DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
 
-TAKE_LIMIT = 1.0
+TAKE_LIMIT = 0.5
 """Seconds after a stop signal during which the recorder still takes queued messages into the
 bag (draining the executor, then each reader's queue); what the readers hold after that is left
 out, and the close log says so. Taking is not free (a 1.6 MB block costs milliseconds of CPU,
@@ -201,10 +201,16 @@ class Recorder(Node):
         """Why writing to the bag failed (then the recording stops)."""
         self.unwritten: Counter[str] = Counter()
         """Messages received after the failed write, per topic (not in the bag)."""
-        self._take_until = float("inf")
-        """Monotonic time after which queued messages are no longer taken (set by :meth:`drain`)."""
+        self._take_until: float | None = None
+        """Monotonic time after which queued messages are no longer taken (set by :meth:`drain`;
+        None while recording)."""
         self.left_queued = False
         """Whether :data:`TAKE_LIMIT` ran out with messages still queued."""
+        self.stop_requested: Callable[[], bool] = lambda: False
+        """Whether a stop signal came (set by :func:`main`): a callback taking a batch of queued
+        messages ends it then, so the main loop notices the signal at once (a batch of 64 large
+        blocks is seconds of writing on a loaded machine); :meth:`drain` takes the rest, for
+        :data:`TAKE_LIMIT` seconds."""
         self._durable_positions: dict[str, dict[str, int]] = {}
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
@@ -379,11 +385,13 @@ class Recorder(Node):
             try:
                 with sub.handle:
                     while done < limit:
-                        if time.monotonic() >= self._take_until:
-                            self.left_queued = True
-                            break
+                        if self._take_until is None and self.stop_requested():
+                            break  # the main loop ends now; drain() goes on
                         taken = sub.handle.take_message(sub.msg_type, True)
                         if taken is None:
+                            break
+                        if self._take_until is not None and time.monotonic() > self._take_until:
+                            self.left_queued = True  # this one and the rest stay out
                             break
                         handle(*taken)
                         done += 1
@@ -590,6 +598,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise
             refused = True
         if recorder is not None:
+            recorder.stop_requested = lambda: stop.requested is not None
             executor = SingleThreadedExecutor()
             executor.add_node(recorder)
             while stop.requested is None and rclpy.ok() and recorder.failure is None:

@@ -13,6 +13,13 @@ read-only parameter, even to the value it has): :func:`guard_fixed` refuses a *c
 setting the value it already has, so ``ros2 param dump NODE > f.yaml; ros2 param load NODE f.yaml``
 succeeds on an untouched node. An empty array comes back from YAML as a ``BOOL_ARRAY`` (``[]``
 has no element type); set on an empty array parameter of another type it is taken as that type.
+
+rclpy declares one read-only parameter of its own on every node, ``start_type_description_service``
+(``ros2 param dump`` includes it, ``ros2 param load`` sends it back, and rclpy's
+``Node._apply_descriptor`` refuses it: "Trying to set a read-only parameter"), so a dump of any
+rclpy node does not load back cleanly. :func:`guard_fixed` also makes the node's parameter
+services accept a read-only parameter set to the value it has, as the no-op it is (nothing is set,
+no parameter event); a different value is still refused by rclpy.
 """
 
 from __future__ import annotations
@@ -120,6 +127,28 @@ def guard_fixed(node: Node, fixed: Callable[[str], bool]) -> None:
 
     node.add_pre_set_parameters_callback(keep_type)
     node.add_on_set_parameters_callback(refuse_change)
+    _accept_unchanged_read_only(node)
+
+
+def _accept_unchanged_read_only(node: Node) -> None:
+    """Let ``node.set_parameters_atomically`` — what rclpy's parameter services call, once per
+    parameter for ``set_parameters`` — leave out the read-only parameters set to the value they
+    have (successfully: nothing to do) and set the rest; see the module text. Only this node
+    instance's method is replaced."""
+    base = node.set_parameters_atomically
+
+    def unchanged_read_only(param: Parameter) -> bool:
+        current = _current(node, param.name)
+        return (current is not None and node.describe_parameter(param.name).read_only
+                and same_value(current.value, param.value))
+
+    def set_parameters_atomically(parameter_list: list[Parameter]) -> SetParametersResult:
+        rest = [p for p in parameter_list if not unchanged_read_only(p)]
+        if parameter_list and not rest:
+            return SetParametersResult(successful=True)
+        return base(rest)
+
+    node.set_parameters_atomically = set_parameters_atomically
 
 
 @dataclass(frozen=True)

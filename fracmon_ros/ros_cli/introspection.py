@@ -122,6 +122,19 @@ def select_field(msg: Any, path: str) -> Any:
     return value
 
 
+def plain_field_text(value: Any, as_json: bool = False) -> str:
+    """What ``ros2 topic echo --field`` prints for a selected field that is not a message:
+    ``print(value, end='\\n---\\n')`` (ros2topic/verb/echo.py), i.e. Python's ``str`` of the
+    value as rclpy holds it — ``array('d', [0.5, 1.0])`` for a ``float64[]`` sequence (an
+    ``array.array``), numpy's ``[0.5 1. ]`` for a ``float64[2]`` array, the repr of each
+    message for a message sequence, never truncated; without the final newline. ``as_json``:
+    one line of JSON instead (:func:`format_json`; arrays as lists, messages as objects),
+    fracmon's ``--json``."""
+    if not as_json:
+        return f"{value}\n---"
+    return format_json(_plain(value, _Options()))
+
+
 class _Dumper(yaml.SafeDumper):
     """Block-style YAML like ``ros2 topic echo``, floats with full precision."""
 
@@ -155,7 +168,7 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def format_json(data: dict[str, Any]) -> str:
+def format_json(data: Any) -> str:
     """``data`` as one line of strict JSON (non-finite floats become the strings ``"NaN"``,
     ``"Infinity"``, ``"-Infinity"``)."""
     return json.dumps(_json_safe(data), separators=(",", ":"), allow_nan=False)

@@ -25,6 +25,9 @@ CASES: dict[str, list[str]] = {
     "param_set_fixed": ["param", "set", f"{NS}/identifier", "hops", "5"],
     "param_list_recorder": ["param", "list", f"{NS}/recorder"],
     "topic_info_estimate": ["topic", "info", f"{NS}/order_estimate"],
+    # derived from ros2cli's code, not recorded (test/data/ros2cli/derive_echo_field.py)
+    "topic_echo_field_frequencies": ["topic", "echo", "--once", f"{NS}/excitation/plan",
+                                     "--field", "frequencies"],
     "interface_show_estimate": ["interface", "show", "fracmon_msgs/msg/OrderEstimate"],
     "interface_show_absent": ["interface", "show", "fracmon_msgs/msg/Absent"],
 }

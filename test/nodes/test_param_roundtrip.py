@@ -2,9 +2,10 @@
 when one is declared without a value: the recorder's ``topics`` once was), and a dump loads back
 through the parameter service, as ``ros2 param load`` does, without a refusal: a parameter fixed
 at start-up may be "set" to the value it has, an empty array keeps its type, a float dumped as
-``1.0e-10`` (``'1e-10'`` to PyYAML) is taken as the double it is. The one refusal left is rclpy's
-own read-only ``start_type_description_service``, refused by rclpy for every rclpy node. A dump is
-also a valid ``--params-file``: the recorder starts from its own (``topics: []``)."""
+``1.0e-10`` (``'1e-10'`` to PyYAML) is taken as the double it is, and rclpy's own read-only
+``start_type_description_service`` (in every dump; rclpy alone refuses every set of it) is accepted
+unchanged: no refusal at all. A dump is also a valid ``--params-file``: the recorder starts from its
+own (``topics: []``, ``start_type_description_service``, ``use_sim_time``)."""
 
 from __future__ import annotations
 
@@ -57,7 +58,8 @@ def test_every_parameter_dumps_and_loads_back(spawn, run, tmp_path: Path):
         assert sorted(values) == report["names"] and len(values) > 3, (name, values)
         unset = [n for n, v in values.items() if v is None]
         assert not unset, f"{name}: parameters without a value: {unset}"
-        assert set(report["refused"]) <= {RCLPY_READ_ONLY}, (name, report["refused"])
+        assert RCLPY_READ_ONLY in values and "use_sim_time" in values, (name, sorted(values))
+        assert report["refused"] == {}, (name, report["refused"])
     recorder = yaml.safe_load((dumps / "roundtrip_recorder.yaml").read_text())
     assert recorder[f"{NS}/recorder"]["ros__parameters"]["topics"] == []
     # the dump as a params file: the recorder starts from it (own bag directory)

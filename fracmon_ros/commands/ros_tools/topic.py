@@ -187,6 +187,7 @@ def run_echo(args: argparse.Namespace) -> int:
         format_yaml,
         message_to_csv,
         message_to_data,
+        plain_field_text,
         select_field,
     )
 
@@ -228,9 +229,7 @@ def run_echo(args: argparse.Namespace) -> int:
                 if args.field is not None:
                     msg = select_field(msg, args.field)
                 if not hasattr(msg, "get_fields_and_field_types"):  # a selected plain field
-                    value = msg.tolist() if hasattr(msg, "tolist") else msg
-                    value = list(value) if isinstance(value, (tuple, bytes)) else value
-                    return json.dumps(value) if args.json else f"{value}\n---"
+                    return plain_field_text(msg, args.json)
                 if args.csv:
                     return message_to_csv(msg, limit, args.no_arr, args.no_str)
                 data = message_to_data(msg, limit, args.no_arr, args.no_str)

@@ -1,7 +1,11 @@
 """The ``fracmon node/param/topic/interface`` stand-ins answer as the real ``ros2`` tools do:
 each command's exit status, stdout and stderr, line by line, against the ros2cli output recorded
 on the same graph (``test/data/ros2cli/<case>.txt``, made by ``test/data/ros2cli/record.py``; see
-the README there). CI cannot run ros2cli, so only the recordings are compared."""
+the README there). CI cannot run ros2cli, so only the recordings are compared. One case is derived
+from ros2cli's code, not recorded: ``topic echo --field`` of a ``float64[]`` field,
+``topic_echo_field_frequencies.txt`` — ros2cli prints the field's Python value as rclpy holds it
+(``print(submsg, end='\n---\n')`` in ros2topic/verb/echo.py: ``array('d', [...])``); see
+``test/data/ros2cli/derive_echo_field.py``."""
 
 from __future__ import annotations
 
