@@ -50,7 +50,7 @@ PHASES = Path(__file__).resolve().parent / "_stop_phases.py"
 NODES = ("recorder", "network_sim", "identifier", "sweep_excitation")
 LAUNCH_SIGTERM_TIMEOUT = 5.0
 BASELINE = "4e7cae9"
-"""The last commit before the stop path was reworked (issue 21's last rough edges)."""
+"""The last commit before the stop path was reworked (the close that ends the process)."""
 
 
 def heavy_params(out: Path) -> Path:

@@ -13,15 +13,15 @@ import time
 from pathlib import Path
 
 from ...errors import UsageError
+from .options import command_group
 
 __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``bag`` with its sub-commands."""
-    bag = sub.add_parser("bag", help="inspect, replay and repair recorded bags",
-                         description="Work with rosbag2 bags (MCAP storage).")
-    bsub = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
+    bsub = command_group(sub, "bag", "inspect, replay and repair recorded bags",
+                         "Work with rosbag2 bags (MCAP storage).")
 
     info = bsub.add_parser("info", help="topics, types, counts, duration, definitions")
     info.add_argument("path", type=Path, help="bag directory or .mcap file")

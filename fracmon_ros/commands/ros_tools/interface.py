@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ...errors import ToolAnswer, UsageError
+from .options import command_group
 
 __all__ = ["interface_file", "interfaces", "register", "show_lines"]
 
@@ -26,9 +27,8 @@ INDEX = Path("share") / "ament_index" / "resource_index" / "rosidl_interfaces"
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``interface`` with its sub-commands."""
-    iface = sub.add_parser("interface", help="list and show message/service/action definitions",
-                           description="The ROS 2 interface definitions installed.")
-    isub = iface.add_subparsers(dest="interface_command", metavar="SUBCOMMAND", required=True)
+    isub = command_group(sub, "interface", "list and show message/service/action definitions",
+                         "The ROS 2 interface definitions installed.")
 
     lst = isub.add_parser("list", help="every installed interface type")
     lst.add_argument("-m", "--only-msgs", action="store_true", help="only messages")

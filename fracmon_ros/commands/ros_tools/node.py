@@ -12,34 +12,28 @@ from __future__ import annotations
 import argparse
 
 from ...errors import ToolAnswer
+from .options import command_group, spin_time_option
 
 __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``node`` with its sub-commands."""
-    node = sub.add_parser("node", help="list the graph's nodes, show one node's endpoints",
-                          description="Inspect the nodes of the running ROS 2 graph.")
-    nsub = node.add_subparsers(dest="node_command", metavar="SUBCOMMAND", required=True)
+    nsub = command_group(sub, "node", "list the graph's nodes, show one node's endpoints",
+                         "Inspect the nodes of the running ROS 2 graph.")
 
     lst = nsub.add_parser("list", help="full names of the nodes on the graph")
     lst.add_argument("-a", "--all", action="store_true", help="also hidden nodes")
     lst.add_argument("-c", "--count-nodes", action="store_true", help="only count them")
-    _spin_time(lst)
+    spin_time_option(lst)
     lst.set_defaults(func=run_list)
 
     info = nsub.add_parser("info", help="topics, services and actions of one node")
     info.add_argument("node", help="node name, e.g. /coverage/identifier")
     info.add_argument("--include-hidden", action="store_true",
                       help="also hidden topics and services (e.g. the parameter events)")
-    _spin_time(info)
+    spin_time_option(info)
     info.set_defaults(func=run_info)
-
-
-def _spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=float, default=0.5, metavar="S",
-                        help="at least S seconds of discovery, then until the graph is "
-                             "unchanged for 3.5 s (at most 15 s; default 0.5)")
 
 
 def run_list(args: argparse.Namespace) -> int:

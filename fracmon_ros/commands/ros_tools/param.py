@@ -20,6 +20,7 @@ import yaml
 from rcl_interfaces.msg import ParameterType
 
 from ...errors import ToolAnswer, UsageError
+from .options import command_group, spin_time_option
 
 __all__ = ["NEGATIVE_NUMBER", "register"]
 
@@ -30,10 +31,9 @@ NEGATIVE_NUMBER = re.compile(r"^-((\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|\.?inf)$", re
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``param`` with its sub-commands."""
-    param = sub.add_parser("param", help="get and set parameters of running nodes",
-                           description="Read and change node parameters through the standard "
-                                       "parameter services.")
-    psub = param.add_subparsers(dest="param_command", metavar="SUBCOMMAND", required=True)
+    psub = command_group(sub, "param", "get and set parameters of running nodes",
+                         "Read and change node parameters through the standard parameter "
+                         "services.")
 
     get = psub.add_parser("get", help="print a parameter's value")
     get.add_argument("node", help="node name, e.g. /coverage/network_sim")
@@ -58,9 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="only names matching REGEX (from their start)")
     lst.add_argument("--include-hidden-nodes", action="store_true",
                      help="also nodes whose name starts with '_'")
-    lst.add_argument("--spin-time", type=float, default=0.5, metavar="S",
-                     help="without a node: at least S seconds of discovery, then until the "
-                          "graph is unchanged for 3.5 s (at most 15 s; default 0.5)")
+    spin_time_option(lst, without="without a node")
     _timeout(lst)
     lst.set_defaults(func=run_list)
 

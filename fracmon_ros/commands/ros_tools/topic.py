@@ -13,29 +13,33 @@ import argparse
 import json
 import sys
 import time
+from contextlib import contextmanager
 
 from ...errors import ToolAnswer, UsageError
+from .options import at_least, command_group, positive_float, spin_time_option
 
 __all__ = ["register", "positive_float"]
+
+_positive_int = at_least(1)
+_window = at_least(2)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``topic`` with its sub-commands."""
-    topic = sub.add_parser("topic", help="list, inspect, echo and time the graph's topics",
-                           description="Inspect the topics of the running ROS 2 graph.")
-    tsub = topic.add_subparsers(dest="topic_command", metavar="SUBCOMMAND", required=True)
+    tsub = command_group(sub, "topic", "list, inspect, echo and time the graph's topics",
+                         "Inspect the topics of the running ROS 2 graph.")
 
     lst = tsub.add_parser("list", help="topics on the graph")
     lst.add_argument("-t", "--show-types", action="store_true", help="also print the types")
     lst.add_argument("-c", "--count-topics", action="store_true", help="only count them")
-    _spin_time(lst)
+    spin_time_option(lst)
     lst.set_defaults(func=run_list)
 
     info = tsub.add_parser("info", help="type, publishers and subscribers of a topic")
     info.add_argument("topic")
     info.add_argument("-v", "--verbose", action="store_true",
                       help="every endpoint: node, GID, QoS (as ros2 topic info -v)")
-    _spin_time(info)
+    spin_time_option(info)
     info.set_defaults(func=run_info)
 
     echo = tsub.add_parser("echo", help="print the messages of a topic")
@@ -71,34 +75,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="give up when the topic has no publisher after S seconds (exit 1)")
     hz.add_argument("--json", action="store_true", help="print reports as JSON lines")
     hz.set_defaults(func=run_hz)
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def _window(text: str) -> int:
-    value = int(text)
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"must be at least 2, got {value}")
-    return value
-
-
-def positive_float(text: str) -> float:
-    """An argparse type: a number of seconds (or other quantity) that must be > 0."""
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
-def _spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=positive_float, default=0.5, metavar="S",
-                        help="at least S seconds of discovery, then until the graph is "
-                             "unchanged for 3.5 s (at most 15 s; default 0.5)")
 
 
 def _absolute(topic: str) -> str:
@@ -162,22 +138,43 @@ def run_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _wait_for_publisher(node: object, topic: str, timeout: float | None) -> list[str]:
+def _wait_for_publisher(node: object, topic: str, timeout: float | None, verb: str
+                        ) -> list[str]:
+    """The types of ``topic`` once it has a publisher; ToolAnswer (exit 1) naming ``fracmon
+    topic VERB`` when it has none after ``timeout`` seconds."""
     from ...ros_cli.graph import wait_for_topic
 
     types = wait_for_topic(node, topic, min(2.0, timeout) if timeout else 2.0)
-    if types is None:
-        if timeout is not None and timeout <= 2.0:
-            raise _NoMessages(f"topic {topic} has no publisher after {timeout:g} s")
+    if types is None and not (timeout is not None and timeout <= 2.0):
         print(f"waiting for a publisher on {topic} ...", file=sys.stderr, flush=True)
         types = wait_for_topic(node, topic, None if timeout is None else timeout - 2.0)
-        if types is None:
-            raise _NoMessages(f"topic {topic} has no publisher after {timeout:g} s")
+    if types is None:
+        raise ToolAnswer(f"fracmon topic {verb}: topic {topic} has no publisher after "
+                         f"{timeout:g} s")
     return types
 
 
-class _NoMessages(Exception):
-    """Timed out waiting (exit status 1)."""
+@contextmanager
+def _listening(verb: str, topic: str, timeout: float | None, depth: int):
+    """What ``echo`` and ``hz`` start with: a command-line node, SIGINT/SIGTERM caught (they end
+    the listening loop), a publisher of ``topic`` waited for; yields ``(node, stop, message
+    class, QoS)`` — a keep-last ``depth`` profile matching the topic's publishers. A type that
+    is not installed here is a usage error."""
+    from ...ros.runtime import StopSignals, import_message_type, subscription_qos
+    from ...ros_cli.graph import cli_node
+
+    with cli_node(verb) as node:
+        stop = StopSignals()
+        try:
+            types = _wait_for_publisher(node, topic, timeout, verb)
+            try:
+                cls = import_message_type(types[0])
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
+            yield node, stop, cls, subscription_qos(node.get_publishers_info_by_topic(topic),
+                                                     depth)
+        finally:
+            stop.restore()
 
 
 def run_echo(args: argparse.Namespace) -> int:
@@ -191,70 +188,49 @@ def run_echo(args: argparse.Namespace) -> int:
         select_field,
     )
 
-    from ...ros.runtime import StopSignals, import_message_type, subscription_qos
-    from ...ros_cli.graph import cli_node
-
     topic = _absolute(args.topic)
     if args.csv and args.json:
         raise UsageError("--csv and --json exclude each other")
     wanted = 1 if args.once else args.count
     limit = None if args.full_length else args.truncate_length
     started = time.monotonic()
-    with cli_node("echo") as node:
-        stop = StopSignals()
-        try:
-            try:
-                types = _wait_for_publisher(node, topic, args.timeout)
-            except _NoMessages as exc:
-                print(f"fracmon topic echo: {exc}", file=sys.stderr)
-                return 1
-            try:
-                cls = import_message_type(types[0])
-            except ValueError as exc:
-                raise UsageError(str(exc)) from None
+    with _listening("echo", topic, args.timeout, 100) as (node, stop, cls, qos):
+        if args.field is not None:
+            select_field(cls(), args.field)  # a bad field: one line now, not per message
+        seen = 0
+
+        def show(msg: object) -> None:
+            nonlocal seen
+            if wanted is not None and seen >= wanted:
+                return
+            seen += 1
+            print(_echo_text(msg), flush=True)
+
+        def _echo_text(msg: object) -> str:
+            """One message as ros2 topic echo prints it (YAML + ---, --csv, --field)."""
             if args.field is not None:
-                select_field(cls(), args.field)  # a bad field: one line now, not per message
-            qos = subscription_qos(node.get_publishers_info_by_topic(topic), 100)
-            seen = 0
+                msg = select_field(msg, args.field)
+            if not hasattr(msg, "get_fields_and_field_types"):  # a selected plain field
+                return plain_field_text(msg, args.json)
+            if args.csv:
+                return message_to_csv(msg, limit, args.no_arr, args.no_str)
+            data = message_to_data(msg, limit, args.no_arr, args.no_str)
+            return format_json(data) if args.json else format_yaml(data) + "---"
 
-            def show(msg: object) -> None:
-                nonlocal seen
-                if wanted is not None and seen >= wanted:
-                    return
-                seen += 1
-                print(_echo_text(msg), flush=True)
+        node.create_subscription(cls, topic, show, qos)
+        import rclpy
 
-            def _echo_text(msg: object) -> str:
-                """One message as ros2 topic echo prints it (YAML + ---, --csv, --field)."""
-                if args.field is not None:
-                    msg = select_field(msg, args.field)
-                if not hasattr(msg, "get_fields_and_field_types"):  # a selected plain field
-                    return plain_field_text(msg, args.json)
-                if args.csv:
-                    return message_to_csv(msg, limit, args.no_arr, args.no_str)
-                data = message_to_data(msg, limit, args.no_arr, args.no_str)
-                return format_json(data) if args.json else format_yaml(data) + "---"
-
-            node.create_subscription(cls, topic, show, qos)
-            import rclpy
-
-            while stop.requested is None and (wanted is None or seen < wanted):
-                if args.timeout is not None and time.monotonic() - started > args.timeout:
-                    print(f"fracmon topic echo: {seen} message(s) on {topic} within "
-                          f"{args.timeout:g} s", file=sys.stderr)
-                    return 1
-                rclpy.spin_once(node, timeout_sec=0.1)
-        finally:
-            stop.restore()
+        while stop.requested is None and (wanted is None or seen < wanted):
+            if args.timeout is not None and time.monotonic() - started > args.timeout:
+                raise ToolAnswer(f"fracmon topic echo: {seen} message(s) on {topic} within "
+                                 f"{args.timeout:g} s")
+            rclpy.spin_once(node, timeout_sec=0.1)
     return 0
 
 
 def run_hz(args: argparse.Namespace) -> int:
     """``fracmon topic hz``."""
     from fracmon_ros.ros_cli.introspection import RateWindow, format_hz
-
-    from ...ros.runtime import StopSignals, import_message_type, subscription_qos
-    from ...ros_cli.graph import cli_node
 
     topic = _absolute(args.topic)
     window = RateWindow(args.window)
@@ -272,47 +248,33 @@ def run_hz(args: argparse.Namespace) -> int:
         elif stats is not None:
             print(format_hz(stats), flush=True)
 
-    with cli_node("hz") as node:
-        stop = StopSignals()
-        try:
-            try:
-                types = _wait_for_publisher(node, topic, args.timeout)
-            except _NoMessages as exc:
-                print(f"fracmon topic hz: {exc}", file=sys.stderr)
-                return 1
-            try:
-                cls = import_message_type(types[0])
-            except ValueError as exc:
-                raise UsageError(str(exc)) from None
-            qos = subscription_qos(node.get_publishers_info_by_topic(topic), 1000)
+    with _listening("hz", topic, args.timeout, 1000) as (node, stop, cls, qos):
 
-            def arrived(_data: bytes, info: dict) -> None:
-                nonlocal received
-                if args.count is not None and received >= args.count:
-                    return
-                received += 1
-                stamp = info.get("received_timestamp")
-                window.add(stamp / 1e9 if stamp else time.time())
+        def arrived(_data: bytes, info: dict) -> None:
+            nonlocal received
+            if args.count is not None and received >= args.count:
+                return
+            received += 1
+            stamp = info.get("received_timestamp")
+            window.add(stamp / 1e9 if stamp else time.time())
 
-            node.create_subscription(cls, topic, arrived, qos, raw=True)
-            import rclpy
+        node.create_subscription(cls, topic, arrived, qos, raw=True)
+        import rclpy
 
-            start = time.monotonic()
-            next_report = start + 1.0
-            while stop.requested is None:
-                if args.count is not None and received >= args.count:
-                    break
-                if args.duration is not None and time.monotonic() - start >= args.duration:
-                    break
-                rclpy.spin_once(node, timeout_sec=0.05)
-                if time.monotonic() >= next_report:
-                    next_report += 1.0
-                    if window.stats() is None:
-                        print("no new messages", file=sys.stderr, flush=True)
-                    else:
-                        report()
-        finally:
-            stop.restore()
+        start = time.monotonic()
+        next_report = start + 1.0
+        while stop.requested is None:
+            if args.count is not None and received >= args.count:
+                break
+            if args.duration is not None and time.monotonic() - start >= args.duration:
+                break
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if time.monotonic() >= next_report:
+                next_report += 1.0
+                if window.stats() is None:
+                    print("no new messages", file=sys.stderr, flush=True)
+                else:
+                    report()
     report(final=True)
     if window.stats() is None and (args.count is not None or args.duration is not None):
         print(f"fracmon topic hz: fewer than 2 messages on {topic}", file=sys.stderr)
