@@ -7,7 +7,7 @@ blocks of 100 000 samples as fast as the simulator answers and 3000 bootstrap re
 fit, so when SIGINT comes network_sim is simulating a huge block and the identifier ingesting
 one or fitting. ``--loops`` busy-loop processes (``python -c 'while True: pass'``, started
 before the formation and killed after it) load the machine: 0 (idle), 2 (the test's load) and
-12 (to reach a load of 20 and more on 2 cores). Every node gets SIGINT at once; measured per
+20 (a load of 20 and more on 2 cores). Every node gets SIGINT at once; measured per
 node: the seconds until the process is gone (a waiting thread per process), its exit status,
 and, from the phase marks of ``benchmarks/_stop_phases.py`` (the node module run under a
 wrapper that only marks the functions it calls), the seconds until the signal handler ran, the
@@ -222,8 +222,8 @@ def phases(runs: list[dict], count: int) -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--loops", type=int, nargs="*", default=[0, 2, 12],
-                        help="busy-loop processes per condition (default 0 2 12)")
+    parser.add_argument("--loops", type=int, nargs="*", default=[0, 2, 20],
+                        help="busy-loop processes per condition (default 0 2 20)")
     parser.add_argument("--repeats", type=int, default=2, help="runs per code and condition")
     parser.add_argument("--baseline", default=BASELINE, help="commit of the baseline code")
     args = parser.parse_args()
