@@ -44,6 +44,7 @@ TITLES = {
     "fleet": "fleet_monitor at 100 and 1000 formations",
     "limits": "Hostile files: bounded readers",
     "startup": "Node start-up: CPU to import and to the first publish",
+    "stop": "Stopping: SIGINT to exit, idle and under load, against the old stop path",
 }
 
 

@@ -7,6 +7,7 @@ model for ``amplitudes: inverse_gain``), so one ``/**:`` section of a params fil
 
 from __future__ import annotations
 
+import ctypes
 import sys
 import threading
 from collections import deque
@@ -21,7 +22,7 @@ from rclpy.node import Node
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
 from ..ros.executors import make_executor
-from ..ros.lifetime import bounded_close, die_with_parent, exit_now
+from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import Param
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy, report_security_failure
@@ -73,10 +74,9 @@ class Worker:
     not queue without end).  Other jobs (plans, parameter changes) are never dropped.  After
     each batch of jobs taken from the queue ``after_batch`` runs, e.g. the expensive step of a
     pipeline whose cheap step the jobs are (the identifier: ingest every block, then estimate
-    the newest window once).  :meth:`stop` drops the queued jobs and waits a moment for the
-    running one; a job still running then (a fit, a huge block) is abandoned: the thread is a
-    daemon, its errors are no longer reported, and the process ends without waiting for it
-    (:func:`run_node`).
+    the newest window once).  :meth:`stop` drops the queued jobs and cancels a job still running
+    (a fit, a huge block): it is interrupted at its next Python bytecode, unreported, and the
+    thread (a daemon) ends; the process does not wait for it (:func:`run_node`).
     """
 
     def __init__(self, name: str, on_error: Callable[[BaseException], None],
@@ -123,6 +123,12 @@ class Worker:
         return len(self._jobs) + int(self._busy)
 
     def _run(self) -> None:
+        try:
+            self._serve()
+        except _Cancelled:  # raised between two jobs (stop() while it was taking a batch)
+            pass
+
+    def _serve(self) -> None:
         while True:
             with self._cond:
                 while not self._jobs and not self.stopping:
@@ -150,70 +156,108 @@ class Worker:
             if not self.stopping:
                 self._on_error(exc)
 
-    def stop(self, timeout: float = 0.3) -> bool:
-        """Stop taking jobs; wait up to ``timeout`` s for the running one.  True if done, False
-        if it is abandoned."""
+    def stop(self, timeout: float = 0.0) -> bool:
+        """Stop taking jobs and drop the queued ones; wait up to ``timeout`` s (default: not at
+        all) for the running one.  True if no job is running then, False if one is cancelled
+        (:meth:`_cancel`)."""
         with self._cond:
             self.stopping = True
             self._jobs.clear()
             self._cond.notify_all()
-        self._thread.join(timeout)
-        return not self._thread.is_alive()
+            busy = self._busy
+        if busy and timeout > 0:
+            self._thread.join(timeout)
+        if not (self._busy and self._thread.is_alive()):
+            return True
+        self._cancel()
+        return False
+
+    def _cancel(self) -> None:
+        """Raise :class:`_Cancelled` in the worker thread at its next Python bytecode
+        (``PyThreadState_SetAsyncExc``, CPython's way to interrupt another thread): the job
+        ends there, unreported, and so does the thread; it no longer competes for the GIL and
+        the CPU with the closing main thread (at load 40 on 2 cores a fit still running made the
+        identifier's ``destroy_node`` take 1.2 s instead of 0.3 s). A long C call (one large
+        LAPACK solve) finishes first."""
+        ident = self._thread.ident
+        if ident is not None:
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(ident),
+                                                       ctypes.py_object(_Cancelled))
+
+
+class _Cancelled(BaseException):
+    """Raised in a :class:`Worker`'s thread to cancel its running job (:meth:`Worker.stop`)."""
 
 
 WORKER_PREFIX = "worker:"
-"""Name prefix of :class:`Worker` threads (how :func:`run_node` finds abandoned ones)."""
+"""Name prefix of :class:`Worker` threads."""
 
 SIGNAL_POLL = 0.1
 """Seconds between checks for a stop signal while spinning (the longest reaction time)."""
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, shut down cleanly.
+    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, close and end the process.
 
     rclpy's own signal handlers are off: they shut the context down at the signal, while a worker
     thread may still publish and ``close`` still logs (``publisher's context is invalid``). A signal
     only ends the spin (:class:`~fracmon_ros.ros.runtime.StopSignals`); then the node is closed and
-    destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``
-    (:func:`~fracmon_ros.ros.lifetime.bounded_close`); when a worker's job was abandoned, the
-    process then ends at once instead of finalising the interpreter around it. An invalid parameter
-    (from the command line or a params file) ends the process with status 2 and the reason on
-    stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops when that parent dies
-    (:func:`~fracmon_ros.ros.lifetime.die_with_parent`).
+    destroyed, and the context shut down last, within ``CLOSE_TIMEOUT``, and the process ends there
+    (:func:`~fracmon_ros.ros.lifetime.close_then_exit`): a worker's job still running is cancelled,
+    the interpreter is not finalised. So this returns only when rclpy could not be initialised
+    (2); an invalid parameter (from the command line or a params file) ends the process with
+    status 2 and the reason on stderr. Started with ``FRACMON_PARENT_PID`` set, the process stops
+    when that parent dies (:func:`~fracmon_ros.ros.lifetime.die_with_parent`).
     """
     if not init_rclpy(list(args) if args is not None else sys.argv, Path(sys.argv[0]).name):
         return 2
     stop = StopSignals()
     die_with_parent()
     node = None
+    status = 0
     try:
         try:
             node = factory()
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
-            return 2
+            status = 2
         except Exception as exc:
             if not report_security_failure(exc, Path(sys.argv[0]).name):
                 raise
-            return 2
-        executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
-        executor.add_node(node)
+            status = 2
+        if node is not None:
+            _spin(node, stop)
+    except BaseException:  # a bug: close as well, then let Python report it (status 1)
+        with bounded_close(_label(node)):
+            _close(node)
+        raise
+
+    def close() -> int:
+        _close(node)
+        return status
+
+    close_then_exit(_label(node), close)
+
+
+def _label(node: Node | None) -> str:
+    return node.get_name() if node is not None else "node"
+
+
+def _spin(node: Node, stop: StopSignals) -> None:
+    """Spin ``node`` until a stop signal, or until its context is shut down."""
+    executor = make_executor()  # $FRACMON_EXECUTOR (ros/executors.py)
+    executor.add_node(node)
+    try:
         while stop.requested is None and node.context.ok():
             executor.spin_once(timeout_sec=SIGNAL_POLL)
     except ExternalShutdownException:
         pass
-    finally:
-        label = node.get_name() if node is not None else "node"
-        with bounded_close(label):
-            _close(node)
-    if any(t.name.startswith(WORKER_PREFIX) and t.is_alive() for t in threading.enumerate()):
-        exit_now(0)
-    return 0
 
 
 def _close(node: Node | None) -> None:
-    """Close and destroy ``node`` and shut rclpy down."""
+    """Close and destroy ``node`` and shut rclpy down (destroying the last node of the context
+    deletes its DDS participant: peers see it leave at once)."""
     if node is not None:
         close = getattr(node, "close", None)
         if close is not None:

@@ -86,6 +86,7 @@ from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.lifetime import (
     RECORDER_CLOSE_TIMEOUT,
     bounded_close,
+    close_then_exit,
     close_timeout,
     die_with_parent,
 )
@@ -103,6 +104,13 @@ __all__ = ["Recorder", "main"]
 
 DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
+
+TAKE_LIMIT = 0.5
+"""Seconds after a stop signal during which the recorder still takes queued messages into the
+bag (draining the executor, then each reader's queue); what the readers hold after that is left
+out, and the close log says so. Taking is not free (a 1.6 MB block costs milliseconds of CPU,
+seconds of wall time at load 40 on 2 cores), and the bag's summary must still be written inside
+the close budget (``RECORDER_CLOSE_TIMEOUT``)."""
 
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
@@ -193,6 +201,16 @@ class Recorder(Node):
         """Why writing to the bag failed (then the recording stops)."""
         self.unwritten: Counter[str] = Counter()
         """Messages received after the failed write, per topic (not in the bag)."""
+        self._take_until: float | None = None
+        """Monotonic time after which queued messages are no longer taken (set by :meth:`drain`;
+        None while recording)."""
+        self.left_queued = False
+        """Whether :data:`TAKE_LIMIT` ran out with messages still queued."""
+        self.stop_requested: Callable[[], bool] = lambda: False
+        """Whether a stop signal came (set by :func:`main`): a callback taking a batch of queued
+        messages ends it then, so the main loop notices the signal at once (a batch of 64 large
+        blocks is seconds of writing on a loaded machine); :meth:`drain` takes the rest, for
+        :data:`TAKE_LIMIT` seconds."""
         self._durable_positions: dict[str, dict[str, int]] = {}
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
@@ -367,8 +385,13 @@ class Recorder(Node):
             try:
                 with sub.handle:
                     while done < limit:
+                        if self._take_until is None and self.stop_requested():
+                            break  # the main loop ends now; drain() goes on
                         taken = sub.handle.take_message(sub.msg_type, True)
                         if taken is None:
+                            break
+                        if self._take_until is not None and time.monotonic() > self._take_until:
+                            self.left_queued = True  # this one and the rest stay out
                             break
                         handle(*taken)
                         done += 1
@@ -508,10 +531,12 @@ class Recorder(Node):
     def drain(self, executor: SingleThreadedExecutor, idle: float = 0.1,
               limit: float = 0.5) -> None:
         """Stop discovery and take the messages still queued: spin until nothing arrived for
-        ``idle`` seconds (at most ``limit`` seconds)."""
+        ``idle`` seconds (at most ``limit`` seconds); from now on queued messages are taken for
+        :data:`TAKE_LIMIT` seconds at most (here and in :meth:`close`)."""
         self._discovery_timer.cancel()
         self._flush_timer.cancel()
-        deadline = time.monotonic() + limit
+        self._take_until = time.monotonic() + TAKE_LIMIT
+        deadline = time.monotonic() + min(limit, TAKE_LIMIT)
         last, quiet_since = self.message_total, time.monotonic()
         while time.monotonic() < deadline and time.monotonic() - quiet_since < idle:
             executor.spin_once(timeout_sec=0.02)
@@ -540,40 +565,55 @@ class Recorder(Node):
                 log.info(f"  {name}: {count}")
         for name, why in sorted(self._skipped.items()):
             log.info(f"  {name}: not recorded ({why})")
+        if self.left_queued:
+            log.warning(f"stopped taking queued messages {TAKE_LIMIT:g} s after the stop signal "
+                        "(so the bag closes in time): what the readers still held is not in the "
+                        "bag")
         return counts
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``recorder``; exit status 0 after a clean stop, 2 on bad parameters, 1 on
     a bag error or after a failed write (the bag finished with what was on disk); closing (drain,
-    bag, node) is bounded like every node's (:func:`~fracmon_ros.ros.lifetime.bounded_close`),
+    bag, node) is bounded like every node's (:func:`~fracmon_ros.ros.lifetime.close_then_exit`),
     with its own budget (status 3 after ``RECORDER_CLOSE_TIMEOUT``, 4 s: the bag is closed
-    first)."""
+    first), and the process ends right after it. Returns only when rclpy could not be
+    initialised (2)."""
     if not init_rclpy(argv, "recorder"):
         return 2
     stop = StopSignals()
     die_with_parent()
     recorder: Recorder | None = None
     executor: SingleThreadedExecutor | None = None
-    status = 0
+    budget = close_timeout(RECORDER_CLOSE_TIMEOUT)
+    refused = False
     try:
         try:
             recorder = Recorder()
         except (BagError, ValueError, ParameterException) as exc:
             print(f"recorder: error: {exc}", file=sys.stderr)
-            return 2
+            refused = True
         except Exception as exc:
             if not report_security_failure(exc, "recorder"):
                 raise
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(recorder)
-        while stop.requested is None and rclpy.ok() and recorder.failure is None:
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        with bounded_close("recorder", close_timeout(RECORDER_CLOSE_TIMEOUT)):
-            status = _close(recorder, executor, stop)
-    return status
+            refused = True
+        if recorder is not None:
+            recorder.stop_requested = lambda: stop.requested is not None
+            executor = SingleThreadedExecutor()
+            executor.add_node(recorder)
+            while stop.requested is None and rclpy.ok() and recorder.failure is None:
+                executor.spin_once(timeout_sec=0.1)
+    except BaseException:  # a bug: still finish the bag, then let Python report it (status 1)
+        with bounded_close("recorder", budget):
+            _close(recorder, executor, stop)
+        raise
+
+    def close() -> int:
+        status = _close(recorder, executor, stop)
+        return 2 if refused else status
+
+    # the bag closed and the node gone, the process ends at once (ros/lifetime.py)
+    close_then_exit("recorder", close, budget)
 
 
 def _close(recorder: Recorder | None, executor: SingleThreadedExecutor | None,
