@@ -251,13 +251,13 @@ def _f(value, fmt: str = ".1f") -> str:
 def print_section(rows: list[dict]) -> None:
     print(f"1× real time, {PERIOD} s excitation period, one estimate per period; each point in "
           "its own network namespace (data by shared memory, so the UDP datagrams are discovery "
-          "and metatraffic); points measured one after another, the load average at each point "
-          "in the table (the machine was shared: 2 cores, load 30–55 from other sessions).\n")
+          "and metatraffic); points measured one after another, each row with the time it ended "
+          "and the load average then (the machine is shared by other sessions: 2 cores).\n")
     print("| layout | N | discovery | processes | nodes up (s) | first estimates (s) | "
           "CPU % / formation | RSS total (MB) | UDP datagrams start-up / per s | "
           "blocks published / lost bag / lost identifiers | latency p50 / p99 worst (s) | "
-          "skipped windows | detection (periods) | load | ok |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "skipped windows | detection (periods) | load | measured | ok |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     key = {"node": 0}
     for r in sorted(rows, key=lambda r: (key.get(r["layout"], r["hosts"]), r["N"],
                                          r["discovery"])):
@@ -273,7 +273,8 @@ def print_section(rows: list[dict]) -> None:
               f"{_f(r['published'], '.0f')} / {_f(r['bag_lost'], '.0f')} / "
               f"{_f(r['identifier_lost_blocks'], '.0f')} | {_f(r['latency_p50_s'], '.2f')} / "
               f"{_f(r['latency_p99_worst_s'], '.2f')} | {_f(r['skipped_windows'], '.0f')} | "
-              f"{det} | {_f(r['load_average'])} | {'yes' if r['ok'] else 'no'} |")
+              f"{det} | {_f(r['load_average'])} | {r.get('finished', '—')} | "
+              f"{'yes' if r['ok'] else 'no'} |")
     print()
     _ratios(rows)
     layouts: dict[str, list[dict]] = {}
