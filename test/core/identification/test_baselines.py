@@ -82,8 +82,11 @@ def test_our_record_and_the_integer_fit_scale_with_the_data():
     np.testing.assert_allclose(record.evaluate(w), fit.evaluate(w), rtol=1e-12)
     base, scaled = integer_order_fit(w, g), integer_order_fit(w, 100.0 * g)
     assert scaled.J == pytest.approx(base.J, abs=1e-6)
+    # J pins the coefficients less tightly than itself: with other SIMD/BLAS kernels
+    # (NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4", OPENBLAS_CORETYPE=Haswell) the SQP's end point
+    # for the scaled data moved by 3.3e-6 relative while J agreed to 1e-6
     np.testing.assert_allclose(scaled.numerator_coefficients,
-                               100.0 * base.numerator_coefficients, rtol=1e-6)
+                               100.0 * base.numerator_coefficients, rtol=2e-5)
 
 
 def test_record_text_and_normalised_dominant():
