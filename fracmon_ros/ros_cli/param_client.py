@@ -283,6 +283,27 @@ class ParameterClient:
             values[n] = single.values[0] if single.values else None
         return values
 
+    def load_file(self, path: str, use_wildcard: bool = True) -> list[SetOutcome]:
+        """``ros2 param load``: this node's parameters in the params file ``path`` (and those
+        under ``/**`` when ``use_wildcard``) sent in one ``set_parameters`` request, as rclpy's
+        ``AsyncParameterClient.load_parameter_file`` (what ``ros2 param load`` calls) sends them;
+        the node's outcome per parameter, in the file's order. A file that is not a params file,
+        or has no parameters for the node, raises :class:`ParameterServiceError` saying so (the
+        caller checks the file's size first: rclpy reads it whole)."""
+        from rclpy.parameter import parameter_dict_from_yaml_file
+
+        try:
+            params = parameter_dict_from_yaml_file(path, use_wildcard, [self.target])
+        except (RuntimeError, AttributeError, TypeError, KeyError) as exc:
+            raise ParameterServiceError(f"{path}: {exc}") from None
+        if not params:
+            raise ParameterServiceError(f"{path}: no parameters for {self.target}")
+        reply = self._wait(self._client.set_parameters(list(params.values())),
+                           "set_parameters")
+        return [SetOutcome(name, parameter_value_to_python(msg.value), bool(r.successful),
+                           r.reason) for (name, msg), r in zip(params.items(), reply.results,
+                                                               strict=True)]
+
     def set(self, name: str, value: Any) -> SetOutcome:
         """Ask the node to set ``name``; ``value`` a Python value or command-line text (parsed
         with :func:`parse_value` against the declared type). The outcome carries the node's

@@ -5,7 +5,9 @@ at start-up may be "set" to the value it has, an empty array keeps its type, a f
 ``1.0e-10`` (``'1e-10'`` to PyYAML) is taken as the double it is, and rclpy's own read-only
 ``start_type_description_service`` (in every dump; rclpy alone refuses every set of it) is accepted
 unchanged: no refusal at all. A dump is also a valid ``--params-file``: the recorder starts from its
-own (``topics: []``, ``start_type_description_service``, ``use_sim_time``)."""
+own (``topics: []``, ``start_type_description_service``, ``use_sim_time``). ``fracmon param load``
+loads a dump back with a ``Set parameter NAME successful`` line a parameter, and says which one
+the node refused (on stderr) when a value fixed at start-up changes."""
 
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / "test" / "data"
 NS = "/roundtrip"
 RCLPY_READ_ONLY = "start_type_description_service"
+FRACMON = [sys.executable, "-m", "fracmon_ros.cli"]
 
 
 def _node(name: str, *extra: str) -> list[str]:
@@ -60,6 +63,20 @@ def test_every_parameter_dumps_and_loads_back(spawn, run, tmp_path: Path):
         assert not unset, f"{name}: parameters without a value: {unset}"
         assert RCLPY_READ_ONLY in values and "use_sim_time" in values, (name, sorted(values))
         assert report["refused"] == {}, (name, report["refused"])
+    # fracmon param load, as ros2 param load answers: a line a parameter, refusals on stderr
+    dump_file = dumps / "roundtrip_identifier.yaml"
+    names = sorted(yaml.safe_load(dump_file.read_text())[f"{NS}/identifier"]["ros__parameters"])
+    loaded = run([*FRACMON, "param", "load", f"{NS}/identifier", str(dump_file)], timeout=120)
+    assert loaded.returncode == 0 and loaded.stderr == "", loaded.stdout + loaded.stderr
+    assert sorted(loaded.stdout.splitlines()) == [f"Set parameter {n} successful" for n in names]
+    changed = yaml.safe_load(dump_file.read_text())
+    changed[f"{NS}/identifier"]["ros__parameters"]["hops"] = 5  # fixed at start-up (it is 4)
+    (tmp_path / "changed.yaml").write_text(yaml.safe_dump(changed), encoding="utf-8")
+    refused = run([*FRACMON, "param", "load", f"{NS}/identifier", str(tmp_path / "changed.yaml")],
+                  timeout=120)
+    assert refused.returncode == 0, refused.stdout + refused.stderr
+    assert refused.stderr.splitlines() == [
+        "Set parameter hops failed: hops is fixed at start-up; restart the node to change it"]
     recorder = yaml.safe_load((dumps / "roundtrip_recorder.yaml").read_text())
     assert recorder[f"{NS}/recorder"]["ros__parameters"]["topics"] == []
     # the dump as a params file: the recorder starts from it (own bag directory)

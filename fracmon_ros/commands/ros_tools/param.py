@@ -1,8 +1,9 @@
-"""``fracmon param get | set | list | describe | dump`` — the standard parameter services of a
-running node (``/NODE/get_parameters`` etc.), like ``ros2 param``, with its output: ``get``
+"""``fracmon param get | set | list | describe | dump | load`` — the standard parameter services
+of a running node (``/NODE/get_parameters`` etc.), like ``ros2 param``, with its output: ``get``
 prints ``Double value is: 2.5`` (``--hide-type``: the value alone), ``set`` prints
 ``Set parameter successful``, ``list`` without a node lists every node's parameters under
-``/node:`` headers, ``describe`` prints the descriptor's ``Constraints:`` block.
+``/node:`` headers, ``describe`` prints the descriptor's ``Constraints:`` block, ``load`` one
+``Set parameter NAME successful`` line a parameter of the file.
 
 As ``ros2 param``: ``set`` prints ``Setting parameter failed: <the node's reason>`` on stderr when
 the node refuses the value (out of range, wrong type, read-only, ...) and still exits 0; an absent
@@ -72,6 +73,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     dump.add_argument("node")
     _timeout(dump)
     dump.set_defaults(func=run_dump)
+
+    load = psub.add_parser("load", help="set a node's parameters from a params file "
+                                        "(e.g. a dump)")
+    load.add_argument("node")
+    load.add_argument("parameter_file", help="params-file YAML")
+    load.add_argument("--no-use-wildcard", action="store_true",
+                      help="do not load the parameters under '/**' into the node")
+    _timeout(load)
+    load.set_defaults(func=run_load)
 
 
 def _regex(text: str) -> re.Pattern:
@@ -166,6 +176,28 @@ def run_set(args: argparse.Namespace) -> int:
     print("Setting parameter failed" + (f": {outcome.reason}" if outcome.reason else ""),
           file=sys.stderr)
     return 0  # as ros2 param set
+
+
+def run_load(args: argparse.Namespace) -> int:
+    """``fracmon param load NODE FILE``, as ``ros2 param load`` answers: ``Set parameter NAME
+    successful`` on stdout or ``Set parameter NAME failed: <the node's reason>`` on stderr, one
+    line a parameter of the file, exit status 0 either way. The file is read within the YAML
+    limits first (:func:`~fracmon_ros.limits.load_yaml`)."""
+    from ...limits import load_yaml
+    from ...ros_cli.graph import cli_node
+
+    if not isinstance(load_yaml(args.parameter_file, UsageError), dict):
+        raise UsageError(f"{args.parameter_file}: not a params file (a YAML mapping of node "
+                         "names to ros__parameters)")
+    with cli_node("param") as node:
+        outcomes = _call(_client(node, args).load_file, args.parameter_file,
+                         not args.no_use_wildcard)
+    for outcome in outcomes:
+        verdict = "successful" if outcome.successful else "failed"
+        print(f"Set parameter {outcome.name} {verdict}"
+              + (f": {outcome.reason}" if outcome.reason else ""),
+              file=sys.stdout if outcome.successful else sys.stderr)
+    return 0
 
 
 def run_list(args: argparse.Namespace) -> int:
