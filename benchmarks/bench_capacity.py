@@ -56,10 +56,10 @@ sys.path.insert(0, str(HERE))
 from _common import write_results  # noqa: E402
 from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
-from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
 from fracmon_ros.commands.demos.discovery import DiscoveryServer  # noqa: E402
 from fracmon_ros.commands.demos.processes import node_command, write_overrides  # noqa: E402
+from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
 PERIOD = 18.3
 """Excitation period of the benchmark's multisine (s of sample time = wall s at 1×)."""

@@ -72,7 +72,7 @@ def main() -> int:
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
                 sub = node.create_subscription(
                     import_message_type(types[0]), topic,
-                    lambda m, f=fields: got.append(_callback(m, f.split("."))), qos)
+                    lambda m, f=fields, out=got: out.append(_callback(m, f.split("."))), qos)
                 while not got and time.monotonic() < deadline:
                     rclpy.spin_once(node, timeout_sec=0.2)
                 node.destroy_subscription(sub)
