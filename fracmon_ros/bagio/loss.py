@@ -83,13 +83,17 @@ class TopicLoss:
     dds_lost: int = 0
     restarts: int = 0
     undecodable: int = 0
+    left_at_stop: int = 0
+    """Messages the reader still held when the stopping recorder's time for writing ran out:
+    taken and counted, not written (no later message would show them as a gap)."""
 
     @property
     def lost(self) -> int:
         """Messages missing while recording: the sequence gaps, or the middleware's count when
         it saw more.  Both see the same drops, and the middleware's also counts those lost
-        between matching and the first block received, already in :attr:`before_start`."""
-        return max(self.lost_messages, self.dds_lost - self.before_start)
+        between matching and the first block received, already in :attr:`before_start`.  Plus
+        :attr:`left_at_stop`."""
+        return max(self.lost_messages, self.dds_lost - self.before_start) + self.left_at_stop
 
     @property
     def anything_missing(self) -> bool:
@@ -176,6 +180,11 @@ class LossTracker:
     def message_lost(self, name: str, count_change: int) -> None:
         """A middleware *sample lost* event of ``name``'s subscription."""
         self._topics[name].loss.dds_lost += max(0, int(count_change))
+
+    def not_written(self, name: str, count: int = 1) -> None:
+        """``count`` messages of ``name`` taken at the stop and not written
+        (:attr:`TopicLoss.left_at_stop`)."""
+        self._topics[name].loss.left_at_stop += count
 
     def topic(self, name: str) -> TopicLoss:
         return self._topics[name].loss

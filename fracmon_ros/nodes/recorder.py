@@ -106,11 +106,12 @@ DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
 
 TAKE_LIMIT = 0.5
-"""Seconds after a stop signal during which the recorder still takes queued messages into the
-bag (draining the executor, then each reader's queue); what the readers hold after that is left
-out, and the close log says so. Taking is not free (a 1.6 MB block costs milliseconds of CPU,
-seconds of wall time at load 40 on 2 cores), and the bag's summary must still be written inside
-the close budget (``RECORDER_CLOSE_TIMEOUT``)."""
+"""Seconds after a stop signal during which the recorder still writes queued messages into the
+bag (draining the executor, then each reader's queue); what the readers hold after that is taken
+and counted as lost (``left_at_stop`` in ``fracmon.loss``), not written, and the close log says
+so. Writing is not free (a 1.6 MB block costs milliseconds of CPU, seconds of wall time at load
+40 on 2 cores), and the bag's summary must still be written inside the close budget
+(``RECORDER_CLOSE_TIMEOUT``)."""
 
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
@@ -204,8 +205,9 @@ class Recorder(Node):
         self._take_until: float | None = None
         """Monotonic time after which queued messages are no longer taken (set by :meth:`drain`;
         None while recording)."""
-        self.left_queued = False
-        """Whether :data:`TAKE_LIMIT` ran out with messages still queued."""
+        self.left_queued = 0
+        """Messages still queued when :data:`TAKE_LIMIT` ran out (taken, counted as lost, not
+        written)."""
         self.stop_requested: Callable[[], bool] = lambda: False
         """Whether a stop signal came (set by :func:`main`): a callback taking a batch of queued
         messages ends it then, so the main loop notices the signal at once (a batch of 64 large
@@ -391,9 +393,10 @@ class Recorder(Node):
                         if taken is None:
                             break
                         if self._take_until is not None and time.monotonic() > self._take_until:
-                            self.left_queued = True  # this one and the rest stay out
-                            break
-                        handle(*taken)
+                            self.loss.not_written(name)  # out of time: counted, not written
+                            self.left_queued += 1
+                        else:
+                            handle(*taken)
                         done += 1
             except InvalidHandle:  # destroyed meanwhile (shutting down)
                 pass
@@ -566,9 +569,9 @@ class Recorder(Node):
         for name, why in sorted(self._skipped.items()):
             log.info(f"  {name}: not recorded ({why})")
         if self.left_queued:
-            log.warning(f"stopped taking queued messages {TAKE_LIMIT:g} s after the stop signal "
-                        "(so the bag closes in time): what the readers still held is not in the "
-                        "bag")
+            log.warning(f"{self.left_queued} messages still queued {TAKE_LIMIT:g} s after the "
+                        "stop signal are not in the bag (so that it closes in time); counted as "
+                        "lost (left_at_stop)")
         return counts
 
 

@@ -179,3 +179,17 @@ def test_tracker_counts_gaps_restarts_and_garbage() -> None:
     assert (s.received, s.lost_messages, s.dds_lost, s.lost) == (3, 2, 4, 4)
     assert set(tracker.missing()) == {"/r", "/s"}
     assert json.loads(tracker.to_json())["/r"]["lost"] == 2
+
+
+def test_messages_left_at_the_stop_count_as_lost() -> None:
+    """What a stopping recorder had no time left to write (TAKE_LIMIT) is lost, and says so."""
+    tracker = LossTracker()
+    tracker.add_topic("/r", "fracmon_msgs/msg/SampleBlock")
+    for seq in range(3):
+        tracker.observe("/r", _block(seq, seq * 10, 10), b"A")
+    assert not tracker.missing()
+    tracker.not_written("/r", 2)
+    r = tracker.topic("/r")
+    assert (r.received, r.lost_messages, r.left_at_stop, r.lost) == (3, 0, 2, 2)
+    report = json.loads(tracker.to_json())["/r"]
+    assert (report["lost"], report["left_at_stop"]) == (2, 2) and "/r" in tracker.missing()
