@@ -92,10 +92,11 @@ test: venv
 	$(VENV)/bin/ruff check . || rc=$$((rc == 0 ? 1 : rc)); \
 	exit $$rc
 
-# The quick unit run: no ROS processes, no long offline studies (under a minute on 2 cores).
+# The quick unit run: no ROS processes, no long offline studies (under a minute on 2 cores,
+# in the same two workers; CPU-bound: one worker takes about 75 s).
 quick: venv
 	@export ROS_DOMAIN_ID=$$(( $$$$ % 101 + 1 )) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; \
-	$(VPY) -m pytest -q test -m "not graph and not slow" $(PYTEST_ARGS)
+	$(VPY) -m pytest -q -n $(TEST_WORKERS) test -m "not graph and not slow" $(PYTEST_ARGS)
 
 demo: venv
 	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
