@@ -21,6 +21,7 @@ from rclpy.node import Node
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
+from ..ros.diagnostics import DiagnosticsReporter
 from ..ros.executors import make_executor
 from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import Param
@@ -265,5 +266,8 @@ def _close(node: Node | None) -> None:
                 close()
             except Exception as exc:  # shutting down: report, do not mask the status
                 print(f"warning: while closing: {exc}", file=sys.stderr)
+        reporter = getattr(node, "diagnostics", None)
+        if isinstance(reporter, DiagnosticsReporter):
+            reporter.wait_delivered()
         node.destroy_node()
     rclpy.try_shutdown()

@@ -641,6 +641,7 @@ def _close(recorder: Recorder | None, executor: SingleThreadedExecutor | None,
                     recorder.bag.close()
                 except BagError:
                     recorder.bag.abort()
+            recorder.diagnostics.wait_delivered()  # the last status, an ERROR after a failure
             recorder.destroy_node()
         rclpy.try_shutdown()
     return status

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from .topics import DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC
@@ -31,6 +32,11 @@ class Status:
     level: int
     message: str
     values: dict[str, object] = field(default_factory=dict)
+
+
+DELIVERY_WAIT = 0.2
+"""Seconds a closing node waits for its last statuses to be acknowledged (well inside the
+bounded close of :mod:`fracmon_ros.ros.lifetime`)."""
 
 
 def status_name(node: Node, what: str) -> str:
@@ -61,6 +67,16 @@ class DiagnosticsReporter:
         """Publish ``task()`` as ``"<this node's name>: <what>"``, or as ``name`` if given
         (a formation host reports its hosted nodes' failures under their names)."""
         self._tasks.append((name or status_name(self.node, what), task))
+
+    def wait_delivered(self, timeout: float = DELIVERY_WAIT) -> bool:
+        """Wait at most ``timeout`` seconds until every reader has acknowledged the statuses
+        published so far (a no-op once the node's context is shut down); whether they all
+        were.  A node about to exit calls it before it is destroyed: its last status (the
+        ERROR saying why it stops) would otherwise go with its DDS participant, since deleting
+        a reliable writer does not wait for its readers."""
+        if not self.node.context.ok():
+            return False
+        return bool(self._pub.wait_for_all_acked(Duration(seconds=timeout)))
 
     def publish_now(self) -> None:
         """Publish every status now (a no-op once the node's context is shut down); waits for a

@@ -139,10 +139,19 @@ def test_recorder_on_a_full_disk(spawn, observer, small_disk: Path) -> None:
     recorder = spawn([RECORDER, "--ros-args", "-r", "__ns:=/full", "-p", f"output:={bag}", "-p",
                       f"topics:=[{topic}]", "-p", "flush_period:=0.1", "-p",
                       "discovery_period:=0.2"], name="recorder")
-    spawn([sys.executable, str(HELPERS / "block_publisher.py"), "--prefix", "/full",
-           "--count", "3000", "--samples", str(samples), "--rate", "300"], name="publisher")
-    # /diagnostics says ERROR with the reason (then the recorder exits)
-    obs.spin_until(lambda: obs.level("recorder: recording") == 2, 60, "ERROR on /diagnostics")
+    # the observer hears the recorder before the disk fills (it lives two seconds after that)
+    obs.spin_until(lambda: obs.level("recorder: recording") is not None, 60,
+                   "the recorder on /diagnostics", [recorder])
+    publisher = spawn([sys.executable, str(HELPERS / "block_publisher.py"), "--prefix", "/full",
+                       "--count", "3000", "--samples", str(samples), "--rate", "300"],
+                      name="publisher")
+    # /diagnostics says ERROR with the reason (then the recorder exits: the status must reach
+    # the observer all the same)
+    try:
+        obs.spin_until(lambda: obs.level("recorder: recording") == 2, 60,
+                       "ERROR on /diagnostics", [publisher])
+    except AssertionError as exc:
+        raise AssertionError(f"{exc}\n{recorder.describe()}") from None
     assert "No space left on device" in obs.status["/full/recorder: recording"].message
     assert recorder.wait(60) == 1, recorder.describe()
     errors = [x for x in recorder.lines("stderr") if x.startswith("recorder: error:")]
