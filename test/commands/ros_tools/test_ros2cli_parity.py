@@ -10,6 +10,7 @@ from ros2cli's code, not recorded: ``topic echo --field`` of a ``float64[]`` fie
 from __future__ import annotations
 
 import difflib
+import re
 import sys
 from pathlib import Path
 
@@ -21,8 +22,9 @@ from cli_graph import CASES, node_commands, render  # noqa: E402
 
 RECORDED = Path(__file__).resolve().parents[2] / "data" / "ros2cli"
 FRACMON = [sys.executable, "-m", "fracmon_ros.cli"]
-
-
+WAITING = re.compile(r"^waiting for a publisher on \S+ \.\.\.\n", re.M)
+"""The stand-ins' progress line when discovering a publisher takes over 2 s (a loaded machine:
+it came in one fresh-clone run); it says nothing about the answer, which is compared."""
 
 
 @pytest.fixture
@@ -39,7 +41,7 @@ def test_stand_ins_answer_as_ros2cli(cli_graph, run, tmp_path: Path):
     diffs = []
     for name, args in CASES.items():
         done = run([*FRACMON, *args], timeout=120)
-        got = render(done.returncode, done.stdout, done.stderr, tmp_path / "bag",
+        got = render(done.returncode, done.stdout, WAITING.sub("", done.stderr), tmp_path / "bag",
                      Path(sys.prefix)).splitlines()
         want = (RECORDED / f"{name}.txt").read_text(encoding="utf-8").splitlines()
         if got != want:
