@@ -21,7 +21,7 @@ from rclpy.node import Node
 
 from fracmon_ros.core.networks.model import NETWORK_KINDS, NetworkModel, parse_network
 
-from ..ros.diagnostics import DiagnosticsReporter
+from ..ros.diagnostics import DELIVERY_WAIT, DiagnosticsReporter
 from ..ros.executors import make_executor
 from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import Param
@@ -256,18 +256,26 @@ def _spin(node: Node, stop: StopSignals) -> None:
         pass
 
 
+def close_node(node: Node, deliver_wait: float = DELIVERY_WAIT) -> None:
+    """Run ``node.close()`` if it has one (a failure is reported, not raised: the others still
+    close), wait at most ``deliver_wait`` seconds for its last /diagnostics statuses to be
+    delivered, destroy it."""
+    close = getattr(node, "close", None)
+    if close is not None:
+        try:
+            close()
+        except Exception as exc:  # shutting down: report, do not mask the status
+            print(f"warning: while closing {node.get_fully_qualified_name()}: {exc}",
+                  file=sys.stderr)
+    reporter = getattr(node, "diagnostics", None)
+    if isinstance(reporter, DiagnosticsReporter):
+        reporter.wait_delivered(deliver_wait)
+    node.destroy_node()
+
+
 def _close(node: Node | None) -> None:
     """Close and destroy ``node`` and shut rclpy down (destroying the last node of the context
     deletes its DDS participant: peers see it leave at once)."""
     if node is not None:
-        close = getattr(node, "close", None)
-        if close is not None:
-            try:
-                close()
-            except Exception as exc:  # shutting down: report, do not mask the status
-                print(f"warning: while closing: {exc}", file=sys.stderr)
-        reporter = getattr(node, "diagnostics", None)
-        if isinstance(reporter, DiagnosticsReporter):
-            reporter.wait_delivered()
-        node.destroy_node()
+        close_node(node)
     rclpy.try_shutdown()

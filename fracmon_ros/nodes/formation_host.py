@@ -48,7 +48,7 @@ from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy
-from ._common import SIGNAL_POLL
+from ._common import SIGNAL_POLL, close_node
 
 __all__ = ["NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "forwarded_args", "main"]
 
@@ -215,14 +215,8 @@ class FormationHost(Node):
         """Close and destroy every hosted node (their ``close`` first, e.g. the recorder's
         bag, the workers' threads)."""
         for node in reversed(self.hosted):
-            close = getattr(node, "close", None)
-            try:
-                if close is not None:
-                    close()
-            except Exception as exc:  # shutting down: report, do not stop closing the others
-                print(f"warning: while closing {node.get_fully_qualified_name()}: {exc}",
-                      file=sys.stderr)
-            node.destroy_node()
+            # no wait for each of many nodes' statuses: the host's close budget could not hold it
+            close_node(node, deliver_wait=0.0)
         self.hosted.clear()
 
 
