@@ -49,6 +49,7 @@ from .typedefs import MessageDefinition
 __all__ = ["BagWriteFailed", "BagWriter", "RecordedTopic", "default_output_path"]
 
 BAG_VERSION = 9
+_ROOT = "rosbag2_bagfile_information"
 RESERVE_BYTES = 256 * 1024
 """Disk space held back (a file of zeros in the bag directory) for finishing a bag on a full
 disk: the closing records (about 60 bytes) and ``metadata.yaml`` (about 1 KB per topic)."""
@@ -109,6 +110,9 @@ class BagWriter:
         self.durable: dict[str, int] = {}
         """Messages per topic on disk in complete chunks as of the last successful flush."""
         self._durable_offset = 0
+        self._topic_texts: dict[str, str] = {}
+        """Topic name -> its ``topic_metadata`` lines in ``metadata.yaml`` (they do not
+        change once the topic is added)."""
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Set a ``custom_data`` entry of ``metadata.yaml`` (also in the MCAP file's ``rosbag2``
@@ -246,7 +250,7 @@ class BagWriter:
                 storage.close(BAG_VERSION, _yaml_text(info).strip())
                 self._writer.storage = None
                 _replace_text(self.path / "metadata.yaml",
-                              _yaml_text({"rosbag2_bagfile_information": info}))
+                              self._metadata_text(self.counts, self._custom_data or None))
             except (WriterError, OSError) as exc:
                 raise BagError(f"cannot finish bag {self.path}: {exc}") from None
         return self.counts
@@ -265,14 +269,51 @@ class BagWriter:
                                     state: str = "recording") -> None:
         """``metadata.yaml`` of the messages written (or ``counts`` of them), marked with
         ``custom_data`` ``fracmon.state`` (readers warn while it says ``recording``)."""
-        info = self._metadata(self.counts if counts is None else counts,
-                              {**self._custom_data, "fracmon.state": state})
-        _replace_text(self.path / "metadata.yaml",
-                      _yaml_text({"rosbag2_bagfile_information": info}))
+        _replace_text(self.path / "metadata.yaml", self._metadata_text(
+            self.counts if counts is None else counts,
+            {**self._custom_data, "fracmon.state": state}))
 
-    def _metadata(self, counts: dict[str, int], custom_data: dict[str, str] | None) -> dict:
+    def _metadata_text(self, counts: dict[str, int], custom_data: dict[str, str] | None) -> str:
+        """``metadata.yaml``: the text of ``_yaml_text({"rosbag2_bagfile_information":
+        self._metadata(counts, custom_data)})``, at a fraction of its cost.
+
+        Most of that file is the topics' ``topic_metadata`` (a few KB for a topic with many
+        publishers' QoS profiles: 0.5 MB for a fleet's 500 topics, 0.2 s of CPU a dump), which
+        does not change after :meth:`add_topic`: each is dumped once, at the column it has in
+        the whole file (so it is the same text), and kept; the rest (counts, times,
+        ``custom_data``) is dumped at every call, around them."""
+        info = self._metadata(counts, custom_data, topics=False)
+        keys = list(info)
+        at = keys.index("topics_with_message_count")
+        parts = [f"{_ROOT}:\n", _nested({k: info[k] for k in keys[:at]})]
+        if self.topics:
+            parts.append("  topics_with_message_count:\n")
+            for t in self.topics.values():
+                parts.append(self._topic_text(t))
+                parts.append(f"    message_count: {int(counts.get(t.name, 0))}\n")
+        else:
+            parts.append(_nested({"topics_with_message_count": []}))
+        parts.append(_nested({k: info[k] for k in keys[at + 1:]}))
+        return "".join(parts)
+
+    def _topic_text(self, topic: RecordedTopic) -> str:
+        """The ``- topic_metadata:`` lines of ``topic`` in ``metadata.yaml`` (cached)."""
+        text = self._topic_texts.get(topic.name)
+        if text is None:
+            entry = _nested({"topics_with_message_count": [
+                {"topic_metadata": _topic_metadata(topic), "message_count": 0}]})
+            lines = entry.splitlines(keepends=True)
+            if lines[0] != "  topics_with_message_count:\n" or \
+                    lines[-1] != "    message_count: 0\n":
+                raise AssertionError(f"unexpected YAML layout of a topic: {entry!r}")
+            text = self._topic_texts[topic.name] = "".join(lines[1:-1])
+        return text
+
+    def _metadata(self, counts: dict[str, int], custom_data: dict[str, str] | None, *,
+                  topics: bool = True) -> dict:
         """The ``rosbag2_bagfile_information`` of ``metadata.yaml`` (as rosbags writes it) for
-        ``counts`` messages per topic."""
+        ``counts`` messages per topic (``topics`` False: an empty
+        ``topics_with_message_count``)."""
         firsts = [t.first_ns for t in self.topics.values() if t.first_ns is not None]
         lasts = [t.last_ns for t in self.topics.values() if t.last_ns is not None]
         start = min(firsts) if firsts else 0
@@ -287,17 +328,8 @@ class BagWriter:
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": count,
             "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": t.name,
-                        "type": t.typename,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": dump_qos_v9(t.qos),
-                        "type_description_hash": t.connection.digest,
-                    },
-                    "message_count": counts.get(t.name, 0),
-                }
-                for t in self.topics.values()
+                {"topic_metadata": _topic_metadata(t), "message_count": counts.get(t.name, 0)}
+                for t in self.topics.values() if topics
             ],
             "compression_format": "",
             "compression_mode": "",
@@ -310,6 +342,23 @@ class BagWriter:
             "custom_data": custom_data,
             "ros_distro": "rosbags",
         }
+
+
+def _topic_metadata(topic: RecordedTopic) -> dict:
+    """The ``topic_metadata`` of ``topic`` in ``metadata.yaml``."""
+    return {
+        "name": topic.name,
+        "type": topic.typename,
+        "serialization_format": "cdr",
+        "offered_qos_profiles": dump_qos_v9(topic.qos),
+        "type_description_hash": topic.connection.digest,
+    }
+
+
+def _nested(data: dict) -> str:
+    """The lines ``data`` has in ``metadata.yaml`` as keys of ``rosbag2_bagfile_information``
+    (dumped at that depth, so that the emitter puts and folds them as in the whole file)."""
+    return _yaml_text({_ROOT: data}).removeprefix(f"{_ROOT}:\n")
 
 
 def _yaml_text(data: dict) -> str:

@@ -306,3 +306,42 @@ def test_topic_selection() -> None:
     assert only.missing(["/a", "/x"]) == ["/b"]
     with pytest.raises(ValueError, match=r"exclude = '\(\[' is not a regular expression"):
         TopicFilter(exclude="([")
+
+
+def test_provisional_metadata_text_is_the_full_dump(tmp_path: Path) -> None:
+    """metadata.yaml from the cached topic texts is, character for character, libyaml's dump of
+    the whole metadata: no topic, topics with many QoS profiles, odd names, long custom data
+    that the emitter folds, a topic added after a flush."""
+    from fracmon_ros.bagio.writer import _yaml_text
+    from fracmon_ros.ros.runtime import bag_qos
+    from fracmon_ros.ros.topics import BLOCK_QOS, DIAGNOSTICS_QOS
+
+    types = TypeDefinitions()
+    bag = BagWriter(tmp_path / "bag", custom_data={"fracmon.recorder": "/recorder"})
+    bag.open()
+
+    def same(counts: dict[str, int], custom: dict[str, str] | None) -> None:
+        full = _yaml_text({"rosbag2_bagfile_information": bag._metadata(counts, custom)})
+        assert bag._metadata_text(counts, custom) == full
+
+    same({}, None)
+    diag = bag.add_topic("/diagnostics", types.definition("diagnostic_msgs/msg/DiagnosticArray"),
+                         typename="diagnostic_msgs/msg/DiagnosticArray",
+                         offered_qos=[bag_qos(DIAGNOSTICS_QOS)] * 30)
+    block = types.definition("fracmon_msgs/msg/SampleBlock")
+    topics = [bag.add_topic(name, block, typename="fracmon_msgs/msg/SampleBlock",
+                            offered_qos=[bag_qos(BLOCK_QOS)])
+              for name in ("/f0/response", "/a b/'quoted': #x", "/" + "long" * 40)]
+    for i, topic in enumerate([diag, *topics]):
+        for k in range(i):
+            bag.write(topic, 1_700_000_000_000_000_000 + 1000 * i + k, b"\0\1\0\0")
+    custom = {"fracmon.loss": json.dumps({f"/f{i}": {"received": i} for i in range(300)}),
+              "fracmon.write_failure": "No space left on device, " * 12, "odd": "it's: #x"}
+    same(bag.counts, custom)
+    bag.flush()
+    bag.add_topic("/later", block, typename="fracmon_msgs/msg/SampleBlock")
+    same(bag.counts, {**custom, "fracmon.state": "recording"})
+    bag.close()
+    on_disk = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())
+    assert on_disk["rosbag2_bagfile_information"]["message_count"] == 6
+    assert inspect_bag(tmp_path / "bag").topic("/a b/'quoted': #x").count == 2
