@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import json
 import struct
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from fracmon_ros.core.errors import InputDataError
 
@@ -215,13 +215,16 @@ class LossTracker:
     def report(self) -> dict[str, dict[str, object]]:
         """Per topic: every count, plus ``lost`` (see :attr:`TopicLoss.lost`), ``publishers``
         and, with several, ``per_publisher`` counts."""
+        # vars(), not dataclasses.asdict (a deep copy): this runs at every flush, for every
+        # topic (74 ms for a fleet's 500 topics with asdict, the recorder's largest cost after
+        # the metadata dump)
         out: dict[str, dict[str, object]] = {}
         for name, t in sorted(self._topics.items()):
-            entry: dict[str, object] = {**asdict(t.loss), "lost": t.loss.lost,
+            entry: dict[str, object] = {**vars(t.loss), "lost": t.loss.lost,
                                         "publishers": len(t.streams)}
             if len(t.streams) > 1:
                 entry["per_publisher"] = {
-                    self._label(gid): {k: v for k, v in asdict(s).items()
+                    self._label(gid): {k: v for k, v in vars(s).items()
                                        if k not in ("next_sequence", "next_index")}
                     for gid, s in t.streams.items()}
             out[name] = entry
