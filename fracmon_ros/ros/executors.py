@@ -19,10 +19,12 @@ BENCHMARKS.md ("Executors").  A host process that runs many nodes (the formation
 from __future__ import annotations
 
 import os
+import time
 
 from rclpy.executors import Executor, SingleThreadedExecutor
 
-__all__ = ["DEFAULT", "EXECUTOR_ENV", "EXECUTORS", "executor_kind", "make_executor"]
+__all__ = ["DEFAULT", "EXECUTOR_ENV", "EXECUTORS", "PacedExecutor", "executor_kind",
+           "make_executor"]
 
 EXECUTOR_ENV = "FRACMON_EXECUTOR"
 EXECUTORS = ("events", "single")
@@ -46,3 +48,37 @@ def make_executor(kind: str | None = None, context=None) -> Executor:
 
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
+
+
+class PacedExecutor(SingleThreadedExecutor):
+    """A ``SingleThreadedExecutor`` that starts a new wait at most every ``interval`` seconds.
+
+    Each wait costs a rebuild of the wait set in Python, in proportion to the node's entities
+    (rclpy 9: every subscription, and every event handler, with a list search per handler):
+    about 1 ms for a recorder of 500 topics, and one wait per arrival when 500 messages a second
+    arrive at different moments — most of its CPU.  Waiting first for ``interval`` (minus the
+    time the last round took) lets the arrivals of that time be taken in one round; a busy
+    executor does not wait at all.  Messages wait in their readers' queues meanwhile (the
+    middleware's reception time is what a recorder logs), so this adds at most ``interval`` of
+    latency to each callback, timers included; :meth:`hurry` (a callback that left work
+    queued) makes the next wait start at once.  ``interval`` 0: rclpy's executor.
+    """
+
+    def __init__(self, interval: float, *, context=None) -> None:
+        super().__init__(context=context)
+        self.interval = interval
+        """Seconds between the starts of two waits (may be changed while spinning)."""
+        self._round = 0.0
+        self._hurry = False
+
+    def hurry(self) -> None:
+        """Start the next wait without pausing."""
+        self._hurry = True
+
+    def _wait_for_ready_callbacks(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        delay = self._round + self.interval - time.monotonic()
+        hurry, self._hurry = self._hurry, False
+        if delay > 0 and not hurry:
+            time.sleep(delay)
+        self._round = time.monotonic()
+        yield from super()._wait_for_ready_callbacks(*args, **kwargs)

@@ -3,6 +3,8 @@ subscription; a wrong value is one clear error naming the variable."""
 
 from __future__ import annotations
 
+import time
+
 import pytest
 import rclpy
 from std_msgs.msg import String
@@ -72,6 +74,36 @@ def test_events_executor_still_cannot_deliver_message_info():
             executor.shutdown()
             assert outcome == ("delivered" if kind == "single" else "SystemError"), kind
             infos.clear()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_paced_executor_waits_between_rounds_unless_hurried():
+    """PacedExecutor: a 1 ms timer runs at most once per interval (one wait per interval), and
+    at every round when hurried."""
+    from fracmon_ros.ros.executors import PacedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = rclpy.create_node("executor_paced", context=context)
+        executor = PacedExecutor(0.1, context=context)
+        ticks = []
+        node.create_timer(0.001, lambda: ticks.append(1))
+        executor.add_node(node)
+        start = time.monotonic()
+        while time.monotonic() - start < 0.5:
+            executor.spin_once(timeout_sec=0.05)
+        assert 1 <= len(ticks) <= 0.5 / 0.1 + 2
+        # hurried: 20 more ticks within 3 s (paced at 1 s per round: at most 4)
+        executor.interval, goal = 1.0, len(ticks) + 20
+        start = time.monotonic()
+        while len(ticks) < goal and time.monotonic() - start < 3.0:
+            executor.hurry()
+            executor.spin_once(timeout_sec=0.05)
+        assert len(ticks) >= goal
+        executor.shutdown()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
