@@ -9,7 +9,8 @@ Parameters (all fixed at start-up):
 ``output`` (string, default ``runs/<YYYYmmdd-HHMMSS>/bag``)
     bag directory to create; must not exist;
 ``discovery_period`` (s, default 0.5)
-    how often the graph is searched for new topics;
+    how often the graph is searched for new topics (the publishers of recorded topics are
+    counted again at every :data:`RECOUNT_EVERY`-th search);
 ``flush_period`` (s, default 1.0)
     how often messages are put into complete MCAP chunks on disk (bounds the loss on SIGKILL);
 ``queue_depth`` (default 1000)
@@ -83,6 +84,7 @@ from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import BagWriteFailed, RecordedTopic
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.executors import PacedExecutor
 from ..ros.lifetime import (
     RECORDER_CLOSE_TIMEOUT,
     bounded_close,
@@ -101,6 +103,20 @@ from ..ros.security import init_rclpy, report_security_failure
 from ..ros.sources import node_of
 
 __all__ = ["Recorder", "main"]
+
+WAIT_INTERVAL = 0.1
+"""Seconds between the starts of two executor waits while recording
+(:class:`~fracmon_ros.ros.executors.PacedExecutor`): a recorder of a fleet's 500 topics
+rebuilt its wait set (10-30 ms of CPU) for nearly every message, most of its CPU; now the
+messages of 0.1 s are taken in one round (stamped with their reception time, so the bag does
+not see the delay), and a round right away when a callback left messages queued (a batch of
+:data:`DRAIN_BATCH` taken), so a fast topic is not held to 64 messages per round."""
+
+RECOUNT_EVERY = 4
+"""Every how many discoveries the publishers of the topics already recorded are counted (new
+publishers: QoS check, names, several block publishers); a new topic is found at every one.
+Counting is a graph query per topic: a fleet's 500 topics twice a second were a quarter of
+what was left of the recorder's CPU."""
 
 DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
@@ -213,9 +229,13 @@ class Recorder(Node):
         messages ends it then, so the main loop notices the signal at once (a batch of 64 large
         blocks is seconds of writing on a loaded machine); :meth:`drain` takes the rest, for
         :data:`TAKE_LIMIT` seconds."""
+        self.hurry: Callable[[], None] = lambda: None
+        """Called when a callback stopped at its batch limit (set by :func:`main` to the
+        executor's :meth:`~fracmon_ros.ros.executors.PacedExecutor.hurry`)."""
         self._durable_positions: dict[str, dict[str, int]] = {}
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
+        self._discoveries = 0
         self._unnamed: set[str] = set()
         """Topics with a publisher whose node name the graph did not know yet."""
         self.get_logger().info(f"recording to {self.bag.path}")
@@ -230,6 +250,8 @@ class Recorder(Node):
         if not self.bag.is_open:
             return
         pending: list[_Pending] = []
+        self._discoveries += 1
+        recount = self._discoveries % RECOUNT_EVERY == 0
         for name in list(self._unnamed):
             self._note_publishers(name, self.get_publishers_info_by_topic(name))
         for name, types in self.get_topic_names_and_types():
@@ -237,6 +259,8 @@ class Recorder(Node):
                 continue
             recording = self._recording.get(name)
             if recording is not None:
+                if not recount:
+                    continue
                 count = self.count_publishers(name)
                 if count != recording.publishers:  # only then ask for the QoS of each
                     recording.publishers = count
@@ -280,7 +304,10 @@ class Recorder(Node):
         recording = _Recording(item.name, item.typename, None, qos.reliability, qos.durability,
                                len(item.publishers))
         self.loss.add_topic(item.name, item.typename)
-        events = SubscriptionEventCallbacks(message_lost=self._lost_handler(item.name))
+        # no rclpy default handlers (incompatible QoS or type: two more waitables per topic,
+        # which every executor wait walks in Python; _check_publishers warns about QoS itself)
+        events = SubscriptionEventCallbacks(message_lost=self._lost_handler(item.name),
+                                            use_default_callbacks=False)
         try:
             recording.subscription = self.create_subscription(
                 item.cls, item.name, self._writer_for(recording), qos, raw=True,
@@ -290,7 +317,8 @@ class Recorder(Node):
             self._warn_once(("lost-events",), f"DDS sample-lost events are {self.lost_events}; "
                             "loss is detected from sequence gaps only")
             recording.subscription = self.create_subscription(
-                item.cls, item.name, self._writer_for(recording), qos, raw=True)
+                item.cls, item.name, self._writer_for(recording), qos, raw=True,
+                event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self._recording[item.name] = recording
         return recording
 
@@ -398,6 +426,8 @@ class Recorder(Node):
                         else:
                             handle(*taken)
                         done += 1
+                    else:
+                        self.hurry()  # more may be queued: the next round at once
             except InvalidHandle:  # destroyed meanwhile (shutting down)
                 pass
             return done
@@ -538,6 +568,8 @@ class Recorder(Node):
         :data:`TAKE_LIMIT` seconds at most (here and in :meth:`close`)."""
         self._discovery_timer.cancel()
         self._flush_timer.cancel()
+        if isinstance(executor, PacedExecutor):
+            executor.interval = 0.0  # stopping: take what is queued at once
         self._take_until = time.monotonic() + TAKE_LIMIT
         deadline = time.monotonic() + min(limit, TAKE_LIMIT)
         last, quiet_since = self.message_total, time.monotonic()
@@ -602,7 +634,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             refused = True
         if recorder is not None:
             recorder.stop_requested = lambda: stop.requested is not None
-            executor = SingleThreadedExecutor()
+            executor = PacedExecutor(WAIT_INTERVAL)
+            recorder.hurry = executor.hurry
             executor.add_node(recorder)
             while stop.requested is None and rclpy.ok() and recorder.failure is None:
                 executor.spin_once(timeout_sec=0.1)
