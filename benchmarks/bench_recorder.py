@@ -17,8 +17,19 @@
    writer (``mcap.writer.Writer``, same chunk size, same serialized messages, no ROS at all)
    on this machine in the same run.
 
+3. **Fleet** (``--fleet N``, alone: ``--skip-formations --skip-capacity``).  The topics of
+   ``N`` formations as bench_capacity's fleet publishes them (``_fleet_load.py``: per formation
+   force and response blocks of 500 samples, ``--fleet-rate`` blocks/s each, an excitation plan,
+   an estimate per 18.3 s, an alert topic, 3 nodes' ``/diagnostics`` at 1 Hz), from one
+   process, recorded by two recorders side by side: this tree's and the ``--baseline``
+   revision's (its ``fracmon_ros`` package extracted by ``git archive`` into a temporary
+   directory and run by this venv's interpreter).  Reported per recorder: CPU % of one core over
+   ``--fleet-seconds`` after the subscriptions are matched, peak RSS, and, after the load
+   stops, the blocks published against those in its bag and the loss it reported.
+
 Uses ``ROS_DOMAIN_ID`` from the environment, else 200 + pid mod 33; discovery on localhost.
-Prints a Markdown section, writes ``benchmarks/results/recorder.json``.
+Prints a Markdown section, writes ``benchmarks/results/recorder.json`` (``recorder_fleet.json``
+for the fleet comparison alone).
 """
 
 from __future__ import annotations
@@ -38,7 +49,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_results  # noqa: E402
-from _graph import DiagnosticsWatch, bag_blocks, bag_loss_record, cpu_seconds, graph_env  # noqa: E402
+from _graph import (  # noqa: E402
+    DiagnosticsWatch,
+    bag_blocks,
+    bag_loss_record,
+    cpu_seconds,
+    graph_env,
+    rss_mb,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -226,6 +244,105 @@ def capacity(env: dict[str, str], out: Path, topics: int, samples: int, rates: l
     return {"steps": steps, "raw": raw_writers(topics, samples, n, out)}
 
 
+FLEET_LOAD = Path(__file__).resolve().parent / "_fleet_load.py"
+BASELINE_RUNNER = """import sys
+root = sys.argv[1]
+sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f)]
+sys.path.insert(0, root)
+sys.argv = ['recorder', *sys.argv[2:]]
+import fracmon_ros.blas
+from fracmon_ros.nodes.recorder import main
+assert main.__code__.co_filename.startswith(root), main.__code__.co_filename
+sys.exit(main())
+"""
+"""Runs the recorder of a ``fracmon_ros`` tree at ``argv[1]`` instead of the installed
+(editable) one."""
+
+
+def baseline_tree(rev: str, out: Path) -> tuple[Path, str]:
+    """``fracmon_ros`` of git revision ``rev`` extracted under ``out``; (root, full hash)."""
+    import subprocess
+    import tarfile
+
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", rev], check=True,
+                            capture_output=True, text=True).stdout.strip()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "fracmon_ros"],
+                             check=True, capture_output=True).stdout
+    import io
+
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(out, filter="data")
+    return out, commit
+
+
+def _bag_counts(bag: Path) -> dict[str, int]:
+    from mcap.reader import make_reader
+
+    with open(next(bag.glob("*.mcap")), "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    return {summary.channels[cid].topic: n
+            for cid, n in summary.statistics.channel_message_counts.items()}
+
+
+def fleet(env: dict[str, str], out: Path, formations: int, seconds: float, rate: float,
+          baseline: str) -> dict:
+    """The fleet's topics recorded by this tree's recorder and the baseline's, side by side."""
+    root, commit = baseline_tree(baseline, out / "baseline")
+    args = ["-p", "exclude:=/rosout", "-p", "queue_depth:=1000"]
+    recorders = {
+        "new": NodeProcess("recorder_new", [
+            *node_command("recorder"), "--ros-args", "-p", f"output:={out / 'bag_new'}",
+            *args, "-r", "__node:=recorder_new"], env, out / "recorder_new.log"),
+        "old": NodeProcess("recorder_old", [
+            sys.executable, "-c", BASELINE_RUNNER, str(root), "--ros-args", "-p",
+            f"output:={out / 'bag_old'}", *args, "-r", "__node:=recorder_old"], env,
+            out / "recorder_old.log")}
+    load = NodeProcess("fleet_load", [
+        sys.executable, str(FLEET_LOAD), "--formations", str(formations), "--block-rate",
+        str(rate), "--wait-subscribers", "2", "--timeout", "300"], env, out / "fleet_load.log")
+    ready = _wait_line(out / "fleet_load.log", '"ready"', 320)
+    if ready is None:
+        raise RuntimeError(f"fleet load not matched: {load.tail()}")
+    time.sleep(5.0)  # the recorders subscribe to the topics without a block publisher
+    pids = {k: r.popen.pid for k, r in recorders.items()}
+    cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
+    t0, loads, rss = time.monotonic(), [], dict.fromkeys(pids, 0.0)
+    while time.monotonic() - t0 < seconds:
+        time.sleep(min(5.0, max(0.0, seconds - (time.monotonic() - t0))))
+        loads.append(os.getloadavg()[0])
+        rss = {k: max(rss[k], rss_mb(pid)) for k, pid in pids.items()}
+        print(f"[recorder] fleet: {time.monotonic() - t0:.0f} s", file=sys.stderr, flush=True)
+    wall = time.monotonic() - t0
+    cpu = {k: cpu_seconds(pid) - cpu0[k] for k, pid in pids.items()}
+    load.interrupt()
+    done = _wait_line(out / "fleet_load.log", '"done"', 30)
+    load.wait(10)
+    time.sleep(2.0)  # the recorders take what is still queued
+    codes = {k: r.stop(60) for k, r in recorders.items()}
+    published = json.loads(done)["published"] if done else {}
+    blocks = {t: n for t, n in published.items() if t.endswith(("/response", "/force"))}
+    runs = {}
+    for k in recorders:
+        bag = out / f"bag_{k}"
+        try:
+            counts, reported = _bag_counts(bag), bag_loss_record(bag)
+        except Exception as exc:  # the recorder did not finish its bag: say so in the table
+            print(f"[recorder] {k}: bag unreadable ({exc})", file=sys.stderr)
+            counts, reported = {}, {}
+        runs[k] = {
+            "cpu_s": cpu[k], "cpu_percent": 100 * cpu[k] / wall, "rss_mb": rss[k],
+            "exit": codes[k], "topics": len(counts),
+            "blocks_published": sum(blocks.values()),
+            "blocks_in_bag": sum(counts.get(t, 0) for t in blocks),
+            "blocks_reported_missing": sum(int(reported.get(t, {}).get("lost", 0))
+                                           + int(reported.get(t, {}).get("before_start", 0))
+                                           for t in blocks),
+            "diagnostics_in_bag": counts.get("/diagnostics", 0),
+            "diagnostics_reported_lost": int(reported.get("/diagnostics", {}).get("lost", -1))}
+    return {"formations": formations, "block_rate": rate, "seconds": wall,
+            "baseline": commit, "load_average": loads, "recorders": runs, "out": str(out)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--formations", type=int, default=10)
@@ -241,6 +358,13 @@ def main() -> int:
     parser.add_argument("--skip-formations", action="store_true")
     parser.add_argument("--wait-for-recorder", action="store_true",
                         help="formations: the sweeps wait for the recorder's subscriptions")
+    parser.add_argument("--fleet", type=int, default=0, metavar="N",
+                        help="fleet: N formations' topics, this recorder against --baseline's")
+    parser.add_argument("--fleet-seconds", type=float, default=60.0)
+    parser.add_argument("--fleet-rate", type=float, default=1.0,
+                        help="fleet: blocks/s per block topic")
+    parser.add_argument("--baseline", default="main",
+                        help="fleet: git revision of the recorder to compare with")
     parser.add_argument("--both", action="store_true",
                         help="formations: one run without waiting, one with")
     args = parser.parse_args()
@@ -262,7 +386,14 @@ def main() -> int:
         cap_dir.mkdir()
         payload["capacity"] = capacity(env, cap_dir, args.topics, args.samples, args.rates,
                                        args.step_seconds)
-    path = write_results("recorder", payload)
+    if args.fleet:
+        fleet_dir = out / "fleet"
+        fleet_dir.mkdir()
+        payload["fleet"] = fleet(env, fleet_dir, args.fleet, args.fleet_seconds,
+                                 args.fleet_rate, args.baseline)
+    # the fleet comparison alone goes to a file of its own (recorder.json keeps the others)
+    alone = args.fleet and args.skip_formations and args.skip_capacity
+    path = write_results("recorder_fleet" if alone else "recorder", payload)
     print_section(payload, path)
     return 0
 
@@ -333,6 +464,23 @@ def print_section(payload: dict, path: Path) -> None:
               f" | {raw['bagwriter_mb_per_s']:.1f} |")
         print(f"| raw `mcap` writer | {raw['mcap_messages_per_s']:.0f} | "
               f"{raw['mcap_mb_per_s']:.1f} |")
+    fl = payload.get("fleet")
+    if fl:
+        loads = fl["load_average"]
+        print(f"**Fleet**: {fl['formations']} formations' topics (`_fleet_load.py`: "
+              f"{2 * fl['formations']} block topics at {fl['block_rate']:g} block/s, "
+              f"{3 * fl['formations']} nodes' /diagnostics at 1 Hz), two recorders side by side "
+              f"for {fl['seconds']:.0f} s; load average {min(loads):.1f}–{max(loads):.1f} on "
+              f"{os.cpu_count()} cores.\n")
+        print("| recorder | CPU % of a core | RSS (MB) | topics | blocks published | in the bag "
+              "| reported missing | /diagnostics in the bag | /diagnostics reported lost |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for k, label in (("old", f"baseline {fl['baseline'][:7]}"), ("new", "this tree")):
+            r = fl["recorders"][k]
+            print(f"| {label} | {r['cpu_percent']:.1f} | {r['rss_mb']:.0f} | {r['topics']} | "
+                  f"{r['blocks_published']} | {r['blocks_in_bag']} | "
+                  f"{r['blocks_reported_missing']} | {r['diagnostics_in_bag']} | "
+                  f"{r['diagnostics_reported_lost']} |")
     print(f"\n(raw: `{path.relative_to(ROOT)}`)")
 
 
