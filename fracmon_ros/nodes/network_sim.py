@@ -178,8 +178,7 @@ class NetworkSimNode(Node):
         try:
             probe = NetworkSimulator(model.network(items), getattr(self, "dt", None) or
                                      _PROBE_DT, hold=self._declared("hold", "foh"))
-            phi = probe.discrete.Phi
-            radius = float(np.max(np.abs(np.linalg.eigvals(phi)))) if phi.size else 0.0
+            radius = probe.spectral_radius
         except np.linalg.LinAlgError as exc:
             return numerical.format(f"linear algebra failed: {exc}")
         except FracmonError as exc:
@@ -188,10 +187,14 @@ class NetworkSimNode(Node):
             return f"{cannot}: {exc}"  # e.g. a node whose motion is undetermined
         # a passive network's exact discretisation has spectral radius ≤ 1; more means the
         # rounding errors dominate and the simulated displacement would diverge
-        if not (np.all(np.isfinite(phi)) and radius <= 1.0 + 1e-9):
+        if not radius <= 1.0 + 1e-9:  # NaN too
             return numerical.format(f"its discretised model has spectral radius {radius:.6g} "
                                     "> 1")
+        self._checked = (tuple(items), probe)  # _apply_damage takes its discretisation
         return None
+
+    _checked: tuple[tuple[str, ...], NetworkSimulator] | None = None
+    """The last damage value accepted and the simulator built to check it."""
 
     def _declared(self, name: str, default):
         """Value of parameter ``name``, or ``default`` while it is not declared yet (checks run
@@ -243,10 +246,14 @@ class NetworkSimNode(Node):
     def _apply_damage(self, items: list[str]) -> None:
         if items == self.damage:
             return
+        checked, self._checked = self._checked, None
         network = self.model.network(items)
         expected = self.guard.expected_index or 0
         if self.sim is not None:
-            self.sim.set_network(network)
+            # the check's simulator if it is of these items (and of this dt and hold: else
+            # set_network discretises again)
+            self.sim.set_network(checked[1] if checked and checked[0] == tuple(items)
+                                 else network)
             at = self._start_time + expected * (self.dt or 0.0)
         else:
             self._initial_network = network

@@ -69,6 +69,12 @@ class NetworkModel:
         return f"{size}, k = {spec.k:g}, b = {spec.b:g}"
 
     @property
+    def n_nodes(self) -> int:
+        """Node count: ``2^L − 1`` for an L-layer binary tree, one per vehicle of a ladder."""
+        spec = self.spec
+        return 2 ** spec.layers - 1 if isinstance(spec, TreeSpec) else spec.vehicles
+
+    @property
     def input_address(self) -> str:
         """Address of the spring and damper at the input node: ``1:1`` (tree layer 1) or ``1``
         (ladder pair 1)."""

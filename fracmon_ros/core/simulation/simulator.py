@@ -266,6 +266,27 @@ class BlockPropagator:
         return DiscreteStateSpace(Phi, G0[:, None], G1[:, None], self.ss.C, self.ss.D, self.dt,
                                   self.hold, "modal" if self.modal else "expm")
 
+    def spectral_radius(self) -> float:
+        """``max |eig Φ|``: 1 at most for the exact discretisation of a passive network.
+
+        In the modal form the eigenvalues of ``Φ = V diag(a) V⁻¹`` are the ``a = e^{λΔt}``
+        themselves, so no n × n matrix is formed; the dense form asks LAPACK.
+
+        Returns
+        -------
+        float
+            0 for a model without states; NaN if ``Φ`` is not finite.
+        """
+        if self.n_coords == 0:
+            return 0.0
+        if self.modal:
+            a = self._a
+        else:
+            if not np.all(np.isfinite(self._Phi)):
+                return float("nan")
+            a = np.linalg.eigvals(self._Phi)
+        return float(np.max(np.abs(a))) if np.all(np.isfinite(a)) else float("nan")
+
     # --- tables ----------------------------------------------------------------------------
     def _power_coords(self, coords: np.ndarray, m: int) -> np.ndarray:
         """``a^m ⊙ η`` (modal) or ``Φ^m ξ`` (dense)."""
@@ -433,6 +454,11 @@ class NetworkSimulator:
         if initial_state is not None:
             self.state = initial_state
 
+    @property
+    def _settings(self) -> tuple:
+        """What besides the network determines the propagator."""
+        return (self._dt, self._hold, self._outputs, self._drive, self._method, self._chunk)
+
     def _propagator(self, network: Network) -> BlockPropagator:
         ss = network_state_space(network, self._outputs, self._drive)
         return BlockPropagator(ss, self._dt, self._hold, self._method, self._chunk)
@@ -462,6 +488,11 @@ class NetworkSimulator:
     def discrete(self) -> DiscreteStateSpace:
         """The exact discrete model (1) of that network."""
         return self._prop.discrete()
+
+    @property
+    def spectral_radius(self) -> float:
+        """``max |eig Φ|`` of that discrete model (:meth:`BlockPropagator.spectral_radius`)."""
+        return self._prop.spectral_radius()
 
     @property
     def output_nodes(self) -> tuple[int, ...]:
@@ -519,7 +550,7 @@ class NetworkSimulator:
         if initial_state is not None:
             self.state = initial_state
 
-    def set_network(self, network: Network) -> None:
+    def set_network(self, network: Network | NetworkSimulator) -> None:
         """Swap in ``network`` (e.g. a damaged copy) from the next sample on, at :attr:`time`.
 
         The physical state is kept: at the first sample of the next block the node displacements and
@@ -529,13 +560,21 @@ class NetworkSimulator:
         Parameters
         ----------
         network
-            The new network, with the same nodes and input node.
+            The new network, with the same nodes and input node; or a simulator of it, whose
+            discretisation is taken instead of computed again if its settings (``dt``, hold,
+            outputs, drive, method, chunk) are these (for a 1000-node ladder that is most of a
+            second: a caller that has built one to check the network passes it here).
 
         Raises
         ------
         ConfigurationError
             Another node count or input node, or a network that has no state-space model.
         """
+        prepared = None
+        if isinstance(network, NetworkSimulator):
+            if network._settings == self._settings and not network._pending:
+                prepared = network._prop
+            network = network.network
         old = self._network
         if network.n_nodes != old.n_nodes:
             raise ConfigurationError(
@@ -544,7 +583,7 @@ class NetworkSimulator:
         if network.input_node != old.input_node:
             raise ConfigurationError(f"network: input node {network.input_node} differs from "
                                      f"{old.input_node}")
-        self._pending = (network, self._propagator(network))
+        self._pending = (network, prepared or self._propagator(network))
 
     def _state_now(self, f0: float) -> np.ndarray:
         """Coordinates of the state at :attr:`time`, whose force sample is ``f0``."""

@@ -418,8 +418,10 @@ def network_state_space(
     n = network.n_nodes
     out_nodes = _resolve_outputs(network, outputs)
     masses = network.masses
-    K = network.stiffness_matrix().toarray()
-    Cd = network.damping_matrix().toarray()
+    # sparse Laplacians and selection matrices: for a 1000-node ladder the dense products
+    # were most of a second, the sparse ones are milliseconds
+    K = network.stiffness_matrix()
+    Cd = network.damping_matrix()
     e_in = np.zeros(n)
     carries_state = masses > 0  # displacement and velocity are states
     if drive == "force":
@@ -481,12 +483,13 @@ def network_state_space(
     T0 = np.zeros((n, n_cfg))
     T0[massless, :n_p] = W
     T0[mass_nodes, n_p:] = np.eye(n_M)
+    T0s = sp.csr_matrix(T0)
     Tz = np.zeros((n, n_z))
     Tz[massless, :] = Z
 
     if n_z:
         _check_floating_held(network, floating_groups, masses)
-        Kzz = Tz.T @ K @ Tz
+        Kzz = Tz.T @ (K @ Tz)
         try:
             cho = sla.cho_factor(Kzz)
         except np.linalg.LinAlgError:
@@ -495,16 +498,16 @@ def network_state_space(
                 f"{network.name}: the massless nodes {nodes} (held by springs only) "
                 "have a singular condensed stiffness; the network cannot be "
                 "reduced") from None
-        P = T0 - Tz @ sla.cho_solve(cho, Tz.T @ K @ T0)
+        P = T0 - Tz @ sla.cho_solve(cho, (T0s.T @ (K @ Tz)).T)
         pi_f = Tz @ sla.cho_solve(cho, Tz.T @ e_in)
     else:
         P = T0
         pi_f = np.zeros(n)
 
-    Cq = T0.T @ Cd @ T0
-    Kq = T0.T @ K @ P
+    Cq = (T0s.T @ Cd @ T0s).toarray()
+    Kq = np.asarray(T0s.T @ (K @ P))
     Kq = 0.5 * (Kq + Kq.T)
-    bq = T0.T @ (e_in - K @ pi_f)
+    bq = T0s.T @ (e_in - K @ pi_f)
 
     n_st = n_cfg + n_M
     E = np.zeros((n_st, n_st))
@@ -528,7 +531,11 @@ def network_state_space(
         E[row, row] = 1.0
         F[row] = 0.0
         G[row] = 1.0
-    if n_st:
+    if n_st and not np.any(E - np.diag(np.diag(E))):  # e.g. every damper to the ground
+        e = np.diag(E)
+        A = F / e[:, None]
+        B = G / e
+    elif n_st:
         A = np.linalg.solve(E, F)
         B = np.linalg.solve(E, G)
     else:
@@ -651,6 +658,28 @@ class ModalForm:
     condition: float
 
 
+def _pencil_eigh(Kq: np.ndarray, Cq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``w, V`` of ``Kq v = w Cq v`` with ``Vᵀ Cq V = I`` (ascending ``w``), and the sorted
+    eigenvalues of ``Cq``.
+
+    A diagonal ``Cq`` (every damper to the ground, as in a ladder) makes it the standard problem
+    of ``S = Cq^(−1/2) Kq Cq^(−1/2)``, ``V = Cq^(−1/2) Q``; a tridiagonal ``S`` (a chain) is then
+    solved by LAPACK's tridiagonal solver (``stemr``, O(n²)) instead of the dense generalised one
+    (O(n³): 0.5 s for 1000 nodes, against some 0.05 s).
+    """
+    d = np.diag(Cq)
+    if np.any(Cq - np.diag(d)) or not np.all(d > 0):
+        return (*sla.eigh(Kq, Cq), np.linalg.eigvalsh(Cq))
+    r = 1.0 / np.sqrt(d)
+    S = (r[:, None] * Kq) * r[None, :]
+    n = S.shape[0]
+    if n > 2 and not np.any(np.triu(S, 2)):
+        w, Q = sla.eigh_tridiagonal(np.diag(S).copy(), np.diag(S, 1).copy())
+    else:
+        w, Q = np.linalg.eigh(S)
+    return w, r[:, None] * Q, np.sort(d)
+
+
 def modal_form(ss: StateSpace) -> ModalForm:
     """Eigen-decomposition of ``ss.A``: symmetric-definite if possible, else ``scipy eig``.
 
@@ -669,13 +698,14 @@ def modal_form(ss: StateSpace) -> ModalForm:
         return ModalForm(np.zeros(0), empty, empty, 1.0)
     if ss.symmetric_pencil is not None:
         Kq, Cq = ss.symmetric_pencil
-        w, V = sla.eigh(Kq, Cq)  # Kq v = w Cq v, Vᵀ Cq V = I
+        w, V, c_eig = _pencil_eigh(Kq, Cq)  # Kq v = w Cq v, Vᵀ Cq V = I
         # Scale columns to unit norm for a meaningful condition number; keep V⁻¹ = D⁻¹ Vᵀ Cq.
         scale = np.linalg.norm(V, axis=0)
         Vn = V / scale
-        Vinv = (V.T @ Cq) * scale[:, None]
+        d = np.diag(Cq)
+        VtC = V.T * d if not np.any(Cq - np.diag(d)) else V.T @ Cq
+        Vinv = VtC * scale[:, None]
         # V = Cq^(−1/2) Q with Q orthogonal, so cond(V) ≈ cond(Cq)^(1/2) (no SVD needed).
-        c_eig = np.linalg.eigvalsh(Cq)
         cond = float(np.sqrt(c_eig[-1] / c_eig[0])) if c_eig[0] > 0 else np.inf
         return ModalForm(-w, Vn, Vinv, cond)
     lam, V = sla.eig(ss.A)

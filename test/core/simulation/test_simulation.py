@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+import scipy.linalg
 from conftest import TREE
 from scipy.integrate import solve_ivp
 
@@ -627,3 +628,48 @@ def test_bad_drive_is_rejected() -> None:
         simulate(net, [0.0, 1.0], 0.1, drive="velocity")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="node_mass"):
         rewire_ground(net, -1.0)
+
+
+def test_chain_pencil_by_the_tridiagonal_solver_matches_the_dense_one() -> None:
+    # a massless ladder: every damper to the ground (diagonal Cq), springs in a chain
+    # (tridiagonal Kq), so modal_form takes LAPACK's tridiagonal solver
+    ss = network_state_space(ladder_network(LadderSpec(300, k=100.0, b=1.0)))
+    Kq, Cq = ss.symmetric_pencil
+    assert not np.any(Cq - np.diag(np.diag(Cq))) and not np.any(np.triu(Kq, 2))
+    modal = modal_form(ss)
+    w_ref = scipy.linalg.eigh(Kq, Cq, eigvals_only=True)
+    np.testing.assert_allclose(np.sort(-modal.eigenvalues), w_ref, rtol=1e-9,
+                               atol=1e-12 * w_ref.max())
+    V, Vinv = modal.V, modal.Vinv
+    np.testing.assert_allclose(Vinv @ V, np.eye(V.shape[0]), atol=1e-9)
+    np.testing.assert_allclose(ss.A @ V, V * modal.eigenvalues, atol=1e-9 * np.abs(ss.A).max())
+
+
+def test_set_network_takes_a_prepared_simulator_and_gives_the_same_motion() -> None:
+    spec = LadderSpec(200, k=100.0, b=1.0)
+    healthy, damaged = ladder_network(spec), ladder_network(spec.with_damage(["spring:1=0.1"]))
+    rng = np.random.default_rng(4)
+    force = rng.standard_normal(3000)
+    dt = 0.1
+    outputs = []
+    for given in (damaged, NetworkSimulator(damaged, dt),   # the same settings: its model
+                  NetworkSimulator(damaged, 2 * dt)):       # other settings: built anew
+        sim = NetworkSimulator(healthy, dt)
+        before = sim.step_block(force[:1000])
+        sim.set_network(given)
+        assert sim.network is damaged
+        outputs.append(np.concatenate([before, sim.step_block(force[1000:])]))
+    scale = np.abs(outputs[0]).max()
+    for other in outputs[1:]:
+        np.testing.assert_allclose(other, outputs[0], rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize("method", ["modal", "expm"])
+@pytest.mark.parametrize("factor", [0.1, 1e16])
+def test_spectral_radius_is_that_of_the_discrete_model(method: str, factor: float) -> None:
+    net = tree_network(TreeSpec(5, k=2.0, b=1.0, damage=(f"spring:1:1={factor}",)))
+    sim = NetworkSimulator(net, 0.01, method=method)  # type: ignore[arg-type]
+    phi = sim.discrete.Phi
+    assert sim.spectral_radius == pytest.approx(np.max(np.abs(np.linalg.eigvals(phi))),
+                                                rel=1e-9)
+    assert (sim.spectral_radius <= 1.0) == (factor < 1e6)
