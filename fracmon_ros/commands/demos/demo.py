@@ -132,8 +132,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "through them), one recorder for all; a summary per formation")
     parser.add_argument("--hosts", default="auto", metavar="K",
                         help="with --formations: run the formations' nodes in K formation "
-                             "host processes (formation_host; formation i on host "
-                             "1 + (i-1) mod K); auto (default) = the number of CPU cores this "
+                             "host processes (formation_host; dealt round-robin, largest "
+                             "networks first); auto (default) = the number of CPU cores this "
                              "process may use, at most N; 0 = every node its own process")
     parser.add_argument("--discovery", choices=DISCOVERY_MODES, default=None,
                         help="how the processes find each other: localhost (the default "
@@ -192,10 +192,18 @@ def host_count(text: str, formations: int) -> int:
     return min(value, formations)
 
 
-def host_formations(plans: list, hosts: int) -> list[list]:
-    """The formations of each of ``hosts`` hosts: round-robin, formation i (from 1) on host
-    1 + (i - 1) mod ``hosts``."""
-    return [plans[k::hosts] for k in range(hosts)]
+def host_formations(runs: list, hosts: int) -> list[list]:
+    """The formations (:class:`FormationRun`, or anything with a ``.plan``) of each of ``hosts``
+    hosts: dealt round-robin in order of network size, largest first (the formation order
+    among equals), so that every host gets as many formations as another ±1 and the large
+    networks are spread over the hosts; each host's in formation order.
+
+    Round-robin by number would put a params file's cycled copies of one formation on one host
+    (``config/fleet.yaml``'s four listed formations and two hosts: every 1000-vehicle ladder on
+    host 2), and a ladder's damage costs its host a re-discretisation while every formation's
+    estimates wait on that host."""
+    order = sorted(range(len(runs)), key=lambda i: -getattr(runs[i], "plan", runs[i]).model.n_nodes)
+    return [[runs[i] for i in sorted(order[k::hosts])] for k in range(hosts)]
 
 
 def discovery_warning(processes: int, discovery_range: str) -> str | None:
@@ -301,8 +309,8 @@ def run(args: argparse.Namespace) -> int:
         f"{run_dir}")
     found = f"server {server.locator}" if server else env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
     say(f"  discovery: {found}"
-        + (f"; {hosts} formation host{'s' * (hosts > 1)} (formation i on host "
-           f"1 + (i-1) mod {hosts})" if hosts else ""))
+        + (f"; {hosts} formation host{'s' * (hosts > 1)} (dealt largest network first)"
+           if hosts else ""))
     if fleet:
         for plan in plans:
             copy = f" (settings of {plan.source})" if plan.source != plan.namespace else ""

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from fracmon_ros.cli import main
+from fracmon_ros.commands.demos.demo import host_formations
 from fracmon_ros.commands.demos.formations import plan_formations, resolved_entries
 from fracmon_ros.commands.demos.processes import config_dir, params_for
 from fracmon_ros.core.errors import ConfigurationError
@@ -62,6 +63,20 @@ def test_formations_beyond_the_listed_cycle_through_them():
     assert plans[4].params["network_sim"]["seed"] == plans[0].params["network_sim"]["seed"] + 4
     assert plans[8].params["network_sim"]["seed"] == plans[0].params["network_sim"]["seed"] + 8
     assert [p.namespace for p in plan_formations(FLEET, 2)] == ["/f1", "/f2"]
+
+
+@pytest.mark.parametrize("hosts", [1, 2, 3, 5])
+def test_hosts_get_equal_shares_and_the_ladders_are_spread(hosts):
+    plans = plan_formations(FLEET, 16)  # every fourth a 1000-vehicle ladder
+    dealt = host_formations(plans, hosts)
+    spaces = [[p.namespace for p in host] for host in dealt]
+    assert sorted(sum(spaces, [])) == sorted(p.namespace for p in plans)  # each once
+    for names in spaces:  # formation order on each host
+        assert names == sorted(names, key=lambda ns: int(ns[2:]))
+    sizes = [len(host) for host in dealt]
+    ladders = [sum(p.model.kind == "ladder" for p in host) for host in dealt]
+    assert max(sizes) - min(sizes) <= 1 and max(ladders) - min(ladders) <= 1
+    assert sum(ladders) == 4
 
 
 def test_file_without_formations_gives_each_the_wildcards(tmp_path):
