@@ -8,7 +8,8 @@ Data between processes goes by shared memory (Fast DDS's default transports), so
 datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
-hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor); N
+hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor, ``hKs``
+with the windows spread, :data:`SPREAD`); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -69,13 +70,52 @@ P99_GOAL, STARTUP_GOAL = 2.0, 60.0
 RESULTS = HERE / "results" / "capacity.json"
 
 
-def _overrides(out: Path) -> Path:
+SPREAD = 0.5
+"""With ``s`` in the layout: the windows of a host's n formations are spread over this fraction
+of a period (formation j of n, from 0, discards ``1 + SPREAD·j/n`` periods instead of 1).
+Formations that start together end their windows together, and a host (one GIL) then fits
+them one after another: at N = 100 in two hosts, 50 estimates of ~0.075 s CPU are due at
+once, several seconds for the last.  Spread over half a period (9 s), a host's estimates are
+0.18 s apart, and the first estimate comes at most half a period later."""
+
+
+def _layout(layout: str) -> tuple[int, str, bool]:
+    """``node`` or ``hK[e][s]`` → host processes (0: a process per node), executor, spread."""
+    if layout == "node":
+        return 0, "single", False
+    flags = layout.lstrip("h0123456789")
+    return (int(layout[1:len(layout) - len(flags)]), "events" if "e" in flags else "single",
+            "s" in flags)
+
+
+def _label(r: dict) -> str:
+    """``2 hosts (EventsExecutor, windows spread)``, ``process per node``."""
+    if r["layout"] == "node":
+        return "process per node"
+    _, executor, spread = _layout(r["layout"])
+    notes = ["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
+    return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
+
+
+def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
+    """The benchmark's settings over ``config/demo.yaml``'s; with ``spread`` (the formations of
+    each host), each formation's window offset (:data:`SPREAD`)."""
+    import yaml
+
     out.mkdir(parents=True, exist_ok=True)
-    return write_overrides(out / "overrides.yaml", {
+    path = write_overrides(out / "overrides.yaml", {
         "sweep_excitation": {"real_time_factor": 1.0, "min_subscribers": 2,
                              "min_response_subscribers": 2, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16},
         "identifier": {"hops": 1}})
+    if spread:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        for mine in spread:
+            for j, ns in enumerate(mine):
+                data[f"{ns}/identifier"] = {"ros__parameters": {
+                    "discard_periods": round(1.0 + SPREAD * j / len(mine), 4)}}
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
 
 
 class FleetGraph(Graph):
@@ -85,11 +125,16 @@ class FleetGraph(Graph):
                   executor: str = "single") -> None:
         self.formations += formations
         for k in range(1, hosts + 1):
-            mine = ",".join(formations[k - 1::hosts])
+            mine = ",".join(hosted(formations, hosts)[k - 1])
             self._start(f"host{k}", where, [
                 *node_command("formation_host"), "--ros-args", "--params-file", str(CONFIG),
                 "--params-file", str(self.overrides), "-r", f"__node:=host{k}",
                 "-p", f"formations:=[{mine}]", "-p", f"executor:={executor}"])
+
+
+def hosted(formations: list[str], hosts: int) -> list[list[str]]:
+    """The formations of each host: formation i on host 1 + (i-1) mod ``hosts``."""
+    return [formations[k::hosts] for k in range(hosts)]
 
 
 def _udp(hosts: Hosts, host: str) -> dict[str, int]:
@@ -133,8 +178,7 @@ def _redetect(row: dict, kept: Path) -> None:
 def point(spec: str, out: Path) -> dict:
     layout, count_text, discovery = spec.split(":")
     count = int(count_text)
-    hosts_n = 0 if layout == "node" else int(layout.removeprefix("h").removesuffix("e"))
-    executor = "events" if layout.endswith("e") else "single"
+    hosts_n, executor, spread = _layout(layout)
     names = [f"/f{i}" for i in range(1, count + 1)]
     out.mkdir(parents=True, exist_ok=True)
     env = graph_env(150 + os.getpid() % 40)
@@ -154,7 +198,8 @@ def point(spec: str, out: Path) -> dict:
         t0 = time.monotonic()
         # the observer and the recorder see the whole graph: super clients of the server
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
-        graph = FleetGraph(place, out, "h", _overrides(out))
+        graph = FleetGraph(place, out, "h", _overrides(
+            out, hosted(names, hosts_n) if spread else None))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
@@ -261,8 +306,7 @@ def print_section(rows: list[dict]) -> None:
     key = {"node": 0}
     for r in sorted(rows, key=lambda r: (key.get(r["layout"], r["hosts"]), r["N"],
                                          r["discovery"])):
-        layout = "process per node" if r["layout"] == "node" else f"{r['hosts']} hosts" + (
-            " (EventsExecutor)" if r["layout"].endswith("e") else "")
+        layout = _label(r)
         det = ", ".join(_f(v, ".2f") for v in r["detection_delay_periods"].values())
         first = _f(r["startup_first_estimate_s"], ".0f") + (
             "" if r["all_estimated"] else f" ({r['formations_estimated']}/{r['N']} only)")
@@ -284,15 +328,10 @@ def print_section(rows: list[dict]) -> None:
           f"time ({PERIOD} s: every estimate is of the current period), every formation "
           f"estimating; the goal (p99 ≤ {P99_GOAL:g} s, start-up ≤ {STARTUP_GOAL:g} s) is the "
           f"ok column.\n")
-    for name, rs in sorted(layouts.items()):
+    for _name, rs in sorted(layouts.items()):
         good = [r["N"] for r in rs if _bounded(r)]
         goal = [r["N"] for r in rs if r["ok"]]
-        label = name.replace("node", "process per node").replace("h", "", 1) if \
-            name.startswith("h") else name.replace("node", "process per node")
-        if name.startswith("h"):
-            label = f"{rs[0]['hosts']} hosts" + (" (EventsExecutor" if rs[0]["layout"]
-                                                  .endswith("e") else " (") + \
-                f"{', ' if rs[0]['layout'].endswith('e') else ''}{rs[0]['discovery']})"
+        label = f"{_label(rs[0])} ({rs[0]['discovery']})"
         tried = ", ".join(str(r["N"]) for r in sorted(rs, key=lambda r: r["N"]))
         print(f"- {label} (N tried: {tried}): Largest N measured with 0 loss and bounded lag: "
               f"**{max(good) if good else 0}**; the goal met at "
