@@ -9,7 +9,7 @@ datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
 hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor, ``hKs``
-with the windows spread, :data:`SPREAD`); N
+with each host's windows spread over half a period as ``fracmon demo`` spreads them); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -59,6 +59,7 @@ from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
 
 from fracmon_ros.commands.demos.discovery import DiscoveryServer  # noqa: E402
+from fracmon_ros.commands.demos.formations import window_offsets  # noqa: E402
 from fracmon_ros.commands.demos.processes import node_command, write_overrides  # noqa: E402
 from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
@@ -67,16 +68,9 @@ PERIOD = 18.3
 DAMAGED = 3
 """Formations that get a spring at 10 % after their first estimates."""
 P99_GOAL, STARTUP_GOAL = 2.0, 60.0
+HOPS = 1
+"""Estimates per period."""
 RESULTS = HERE / "results" / "capacity.json"
-
-
-SPREAD = 0.5
-"""With ``s`` in the layout: the windows of a host's n formations are spread over this fraction
-of a period (formation j of n, from 0, discards ``1 + SPREAD·j/n`` periods instead of 1).
-Formations that start together end their windows together, and a host (one GIL) then fits
-them one after another: at N = 100 in two hosts, 50 estimates of ~0.075 s CPU are due at
-once, several seconds for the last.  Spread over half a period (9 s), a host's estimates are
-0.18 s apart, and the first estimate comes at most half a period later."""
 
 
 def _layout(layout: str) -> tuple[int, str, bool]:
@@ -99,7 +93,8 @@ def _label(r: dict) -> str:
 
 def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
     """The benchmark's settings over ``config/demo.yaml``'s; with ``spread`` (the formations of
-    each host), each formation's window offset (:data:`SPREAD`)."""
+    each host), each host's windows spread as the demo spreads them (``window_offsets``: at
+    one estimate per period, over half a period)."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -107,13 +102,14 @@ def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
         "sweep_excitation": {"real_time_factor": 1.0, "min_subscribers": 2,
                              "min_response_subscribers": 2, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16},
-        "identifier": {"hops": 1}})
+        "identifier": {"hops": HOPS}})
     if spread:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        for mine in spread:
-            for j, ns in enumerate(mine):
-                data[f"{ns}/identifier"] = {"ros__parameters": {
-                    "discard_periods": round(1.0 + SPREAD * j / len(mine), 4)}}
+        discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
+            "ros__parameters"]["discard_periods"]
+        for ns, extra in window_offsets(spread, hops=HOPS).items():
+            data[f"{ns}/identifier"] = {"ros__parameters": {
+                "discard_periods": round(discard + extra, 6)}}
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 

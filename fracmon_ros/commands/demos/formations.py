@@ -41,18 +41,25 @@ from pathlib import Path
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.errors import ConfigurationError
 from fracmon_ros.core.networks.model import NetworkModel, parse_network
+from fracmon_ros.core.online.config import WindowSettings
 from fracmon_ros.limits import load_yaml
 
 from .processes import params_for
 
-__all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "listed_formations",
-           "plan_formations", "plan_formation", "read_params_file", "resolved_entries"]
+__all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "WINDOWS", "listed_formations",
+           "plan_formations", "plan_formation", "read_params_file", "resolved_entries",
+           "window_offsets"]
 
 DEMO_NODE = "fracmon_demo"
 """Name of the demo's node in each formation namespace; its entry holds the schedule."""
 
 FORMATION_NODES = ("identifier", "network_sim", "sweep_excitation")
 """The nodes of one formation."""
+
+WINDOWS = WindowSettings()
+"""The identifier's window defaults (``hops``, ``discard_periods``)."""
+MAX_SPREAD = 0.5
+"""At most this fraction of a period between a host's first and last formation's windows."""
 
 _SCHEDULE_KEYS = ("damage", "inject_after_periods", "expect", "watch_periods")
 _EXPECT = ("alert", "none", *KIND_NAMES.values())
@@ -216,4 +223,39 @@ def resolved_entries(plans: list[FormationPlan],
         out[f"{plan.namespace}/{DEMO_NODE}"] = {"ros__parameters": {
             "damage": list(plan.damage), "inject_after_periods": plan.inject_after_periods,
             "expect": plan.expect, "watch_periods": plan.watch_periods}}
+    return out
+
+
+def window_offsets(hosted: list[list[str]], entries: dict[str, dict] | None = None,
+                   hops: int | None = None) -> dict[str, float]:
+    """Periods each formation's identifier discards beyond its plan, so that each host's windows
+    are spread: formation j (from 0) of a host's n gets ``j·s/n``, ``s`` = one hop
+    (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
+
+    Formations that start together end their windows together, and a host (one GIL) then fits
+    them one after another, the last a whole burst late (16 formations in 2 hosts at 4 hops:
+    8 estimates due at once, every hop; 100 in 2 hosts at 1 hop: 50).  Spread, they come one
+    at a time; the last formation's first estimate comes ``s`` later.
+
+    Parameters
+    ----------
+    hosted
+        The namespaces of each host's formations.
+    entries
+        The params file's entries (``<namespace>/identifier`` gives a formation's ``hops``);
+        None: every formation has ``hops``.
+    hops
+        Estimates per period where ``entries`` says nothing (default the identifier's).
+
+    Returns
+    -------
+    dict
+        Namespace → extra discard (periods).
+    """
+    out: dict[str, float] = {}
+    for host in hosted:
+        for j, ns in enumerate(host):
+            params = ((entries or {}).get(f"{ns}/identifier") or {}).get("ros__parameters", {})
+            h = int(params.get("hops", hops or WINDOWS.hops))
+            out[ns] = j * min(1.0 / h, MAX_SPREAD) / len(host)
     return out

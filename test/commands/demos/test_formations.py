@@ -11,7 +11,12 @@ import yaml
 
 from fracmon_ros.cli import main
 from fracmon_ros.commands.demos.demo import host_formations
-from fracmon_ros.commands.demos.formations import plan_formations, resolved_entries
+from fracmon_ros.commands.demos.formations import (
+    MAX_SPREAD,
+    plan_formations,
+    resolved_entries,
+    window_offsets,
+)
 from fracmon_ros.commands.demos.processes import config_dir, params_for
 from fracmon_ros.core.errors import ConfigurationError
 
@@ -77,6 +82,14 @@ def test_hosts_get_equal_shares_and_the_ladders_are_spread(hosts):
     ladders = [sum(p.model.kind == "ladder" for p in host) for host in dealt]
     assert max(sizes) - min(sizes) <= 1 and max(ladders) - min(ladders) <= 1
     assert sum(ladders) == 4
+
+
+def test_each_hosts_windows_are_spread_over_one_hop_at_most_half_a_period():
+    hosted = [["/f1", "/f3", "/f5", "/f7"], ["/f2", "/f4"]]
+    entries = {"/f4/identifier": {"ros__parameters": {"hops": 1}}}
+    extra = window_offsets(hosted, entries, hops=4)
+    assert extra == pytest.approx({"/f1": 0.0, "/f3": 1 / 16, "/f5": 2 / 16, "/f7": 3 / 16,
+                                   "/f2": 0.0, "/f4": MAX_SPREAD / 2})
 
 
 def test_file_without_formations_gives_each_the_wildcards(tmp_path):
