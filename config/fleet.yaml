@@ -96,10 +96,11 @@
     expect: damping_loss
 
 # /f4: the driving ladder of config/ladder.yaml (1000 vehicles, k = 100 N/m, its own band),
-# first spring at 10 % (order 1/2 -> 1/3: a stiffness loss).  At 250x real time, not the 1000x
-# of ladder.yaml: a period then takes 6.3 s of wall time, the tree's 3.6 s, so the ladder's
-# identifier does not need more CPU than a tree's beside them (at 1000x, with six formations
-# on two cores, it fell hundreds of windows behind)
+# first spring at 10 % (order 1/2 -> 1/3: a stiffness loss).  At 150x real time, not the 1000x
+# of ladder.yaml: an estimate of the ladder costs ~0.24 s CPU against a tree's ~0.085 s
+# (median, one core), so at 150x (a 10.5 s period of wall time against the tree's 3.6 s) its
+# identifier needs about the CPU of a tree's beside it; at 250x, with 16 formations on two
+# cores, the ladders' identifiers fell 30-40 windows behind and detected in 2.1-3.4 periods
 /f4/**:
   ros__parameters:
     network: ladder
@@ -112,7 +113,7 @@
     n_lines: 16
     sample_period: 0.1
     block_size: 2000
-    real_time_factor: 250.0
+    real_time_factor: 150.0
 /f4/identifier:
   ros__parameters:
     discard_periods: 3.0

@@ -51,7 +51,7 @@ def test_shipped_fleet_lists_four_different_formations():
     # /f4/** gives every node of /f4 the ladder; its own entries its band, rate and discard
     for node in ("network_sim", "sweep_excitation", "identifier"):
         assert plans[3].params[node]["network"] == "ladder", node
-    assert plans[3].params["sweep_excitation"]["real_time_factor"] == 250.0
+    assert plans[3].params["sweep_excitation"]["real_time_factor"] == 150.0
     assert plans[3].params["identifier"]["discard_periods"] == 3.0
     assert plans[0].params["sweep_excitation"]["real_time_factor"] == 25.0
     assert len({p.params["network_sim"]["seed"] for p in plans[:3]}) == 3
