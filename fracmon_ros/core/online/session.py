@@ -31,14 +31,15 @@ times, every completed window is estimated.
 from __future__ import annotations
 
 import math
-from collections import deque
+import threading
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 
 from fracmon_ros.core.diagnosis.baseline import Baseline
-from fracmon_ros.core.diagnosis.detection import model_signatures
+from fracmon_ros.core.diagnosis.detection import Signature, model_signatures
 from fracmon_ros.core.diagnosis.kinds import KIND_NAMES
 from fracmon_ros.core.errors import FracmonError
 from fracmon_ros.core.measurement.excitation import Multisine
@@ -50,10 +51,62 @@ from fracmon_ros.core.online.results import EstimateResult, PushResult
 from fracmon_ros.core.online.status import MonitorSnapshot
 from fracmon_ros.core.online.windows import Window
 
-__all__ = ["IdentifierSession", "SessionLog"]
+__all__ = ["IdentifierSession", "SessionLog", "shared_signatures"]
 
 LATENCY_HISTORY = 256
 """Latencies kept for the ``/diagnostics`` percentiles."""
+
+
+SIGNATURE_CACHE = 16
+"""Damage signatures kept per process (:func:`shared_signatures`)."""
+
+_signatures: OrderedDict[tuple, tuple[Signature, ...]] = OrderedDict()
+_signatures_lock = threading.Lock()
+
+
+def shared_signatures(model: NetworkModel, lines: np.ndarray,
+                      options: dict) -> list[Signature]:
+    """:func:`~fracmon_ros.core.diagnosis.detection.model_signatures` of ``model`` on
+    ``lines`` with fit ``options``, computed once per process for equal arguments.
+
+    A formation host runs many identifiers of identical formations, whose plans (delivered to
+    all at once, at start-up) have the same lines: five fits each, 0.1–0.5 s of CPU, were
+    repeated by every one of them, one GIL, while their sweeps were starting.  The result
+    depends on nothing else (the fits are deterministic), so equal arguments share it; one
+    computation at a time (the others wait for it instead of repeating it concurrently), at
+    most :data:`SIGNATURE_CACHE` kept.
+
+    Parameters
+    ----------
+    model
+        The network model (its spec, healthy or not, is part of the key).
+    lines
+        The lines the monitor measures on (rad/s).
+    options
+        The fit's options (:meth:`~fracmon_ros.core.online.config.FitSettings.options`).
+
+    Returns
+    -------
+    list of Signature
+        A new list (the signatures themselves are frozen).
+    """
+    w = np.asarray(lines, float)
+    try:
+        key = (model, w.tobytes(), tuple(sorted(options.items())))
+        hash(key)
+    except TypeError:  # e.g. masses given as a list: not hashable, computed every time
+        return model_signatures(model.compliance, w, model.input_address, **options)
+    with _signatures_lock:
+        found = _signatures.get(key)
+        if found is None:
+            found = tuple(model_signatures(model.compliance, w, model.input_address,
+                                           **options))
+            _signatures[key] = found
+            while len(_signatures) > SIGNATURE_CACHE:
+                _signatures.popitem(last=False)
+        else:
+            _signatures.move_to_end(key)
+    return list(found)
 
 
 class SessionLog(Protocol):
@@ -205,8 +258,7 @@ class IdentifierSession:
 
     def _signatures(self, lines: np.ndarray) -> None:
         model, cfg = self.model, self.monitor.config
-        sigs = model_signatures(model.compliance, lines, model.input_address,
-                                **cfg.fit.options())
+        sigs = shared_signatures(model, lines, cfg.fit.options())
         self.monitor.set_signatures(sigs)
         self.log.info(
             f"damage signatures of {model.name} on these lines: " + "; ".join(

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 from conftest import TREE, blocks_of, tree_plan, tree_response
 
+import fracmon_ros.core.online.session as session_module
 from fracmon_ros.core.diagnosis.detection import model_signatures
 from fracmon_ros.core.measurement.excitation import LogChirp
 from fracmon_ros.core.networks.model import network_model
+from fracmon_ros.core.networks.tree import TreeSpec
 from fracmon_ros.core.online.monitor import Block, MonitorConfig
 from fracmon_ros.core.online.session import IdentifierSession
 from fracmon_ros.core.online.windows import plan_lines
@@ -83,6 +85,32 @@ def test_chirp_signatures_are_on_the_measured_bands():
     expected = model_signatures(model.compliance, bands, model.input_address,
                                 resolution="1/6", max_order="13/6", tie_ratio=0.8)
     assert session.monitor.signatures == expected
+
+
+def test_identical_formations_share_one_signature_computation(plan, monkeypatch):
+    """Sessions of equal models on equal lines (a formation host's identifiers) compute the
+    signatures once: the same values as alone, each its own list; another model computes its
+    own."""
+    calls = []
+    real = session_module.model_signatures
+
+    def counting(*args, **kw):
+        calls.append(args[1].size)
+        return real(*args, **kw)
+    monkeypatch.setattr(session_module, "model_signatures", counting)
+    monkeypatch.setattr(session_module, "_signatures", type(session_module._signatures)())
+    model = network_model(TREE)
+    first, second = (IdentifierSession(fast(), model=network_model(TREE)) for _ in range(2))
+    first.plan(plan, 1)
+    second.plan(plan, 2)
+    assert len(calls) == 1
+    expected = real(model.compliance, first.monitor.lines, model.input_address,
+                    resolution="1/6", max_order="13/6", tie_ratio=0.8)
+    assert first.monitor.signatures == second.monitor.signatures == expected
+    assert first.monitor.signatures is not second.monitor.signatures
+    other = IdentifierSession(fast(), model=network_model(TreeSpec(7, 3.0, 1.0)))
+    other.plan(plan, 3)
+    assert len(calls) == 2 and other.monitor.signatures != expected
 
 
 def test_skip_rule_and_latency(plan, blocks):
