@@ -32,6 +32,16 @@ nothing lost, p99 ≤ 2 s, start-up ≤ 60 s.
 
 Results accumulate in ``benchmarks/results/capacity.json`` (a point measured again replaces its
 row); the Markdown section is printed from all of them.
+
+**Start-up only** (``--startup``): each point is measured until every formation's first
+estimate, then stopped; the phases (launch → every node on ``/diagnostics`` → every sweep
+exciting → the first and the last formation's first estimate) go to
+``benchmarks/results/fleet_startup.json``, with ``--base COMMIT`` running the whole graph with
+that commit's ``fracmon_ros`` (``git archive`` first on ``PYTHONPATH``, as
+``bench_startup.py``) and ``--rounds R`` alternating base and this code R times, so that both
+see the same machine load:
+
+    .venv/bin/python benchmarks/bench_capacity.py --startup --base 496db0a --rounds 2 h2:100:server
 """
 
 from __future__ import annotations
@@ -53,7 +63,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from _common import write_results  # noqa: E402
+from _common import check_code, code_at, write_results  # noqa: E402
 from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
 
@@ -67,6 +77,7 @@ DAMAGED = 3
 """Formations that get a spring at 10 % after their first estimates."""
 P99_GOAL, STARTUP_GOAL = 2.0, 60.0
 RESULTS = HERE / "results" / "capacity.json"
+STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
 
 
 def _overrides(out: Path) -> Path:
@@ -130,7 +141,22 @@ def _redetect(row: dict, kept: Path) -> None:
                                       for k, v in delays.items()}
 
 
-def point(spec: str, out: Path) -> dict:
+def _first_times(graph: FleetGraph, names: list[str], seen: dict[str, float],
+                 t0: float) -> bool:
+    """Note when each formation's first estimate was first seen; whether all have one."""
+    for ns in names:
+        if ns not in seen and graph.estimates(ns) >= 1:
+            seen[ns] = time.monotonic() - t0
+    return len(seen) == len(names)
+
+
+def _exciting(graph: FleetGraph, names: list[str]) -> bool:
+    return all(graph.diag.latest.get(graph.status(ns, "sweep_excitation"), {}).get("message")
+               in ("exciting", "excitation finished") for ns in names)
+
+
+def point(spec: str, out: Path, startup_only: bool = False,
+          pythonpath: Path | None = None) -> dict:
     layout, count_text, discovery = spec.split(":")
     count = int(count_text)
     hosts_n = 0 if layout == "node" else int(layout.removeprefix("h").removesuffix("e"))
@@ -139,6 +165,8 @@ def point(spec: str, out: Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     env = graph_env(150 + os.getpid() % 40)
     env.pop("ROS_DISCOVERY_SERVER", None)
+    if pythonpath is not None:
+        env["PYTHONPATH"] = str(pythonpath)
     with Hosts(["h"]) as hosts:
         place = Place(env, hosts)
         place.env.pop("FASTDDS_BUILTIN_TRANSPORTS", None)  # data by shared memory
@@ -165,9 +193,24 @@ def point(spec: str, out: Path) -> dict:
             diag: DiagnosticsLog = graph.diag
             up = diag.wait(lambda: graph.nodes_up(names), 240, graph.procs)
             t_up = time.monotonic() - t0
-            first = diag.wait(lambda: all(graph.estimates(ns) >= 1 for ns in names),
+            seen: dict[str, float] = {}
+            exciting = diag.wait(lambda: _first_times(graph, names, seen, t0) or
+                                 _exciting(graph, names), 240, graph.procs)
+            t_exciting = time.monotonic() - t0
+            first = diag.wait(lambda: _first_times(graph, names, seen, t0),
                               240 + 2 * PERIOD, graph.procs)
             t_first = time.monotonic() - t0
+            if startup_only:
+                load = os.getloadavg()
+                graph.stop()
+                times = sorted(seen.values())
+                return {"point": spec, "nodes_up": up, "startup_nodes_s": t_up,
+                        "all_exciting": exciting, "startup_exciting_s": t_exciting,
+                        "all_estimated": first, "startup_first_estimate_s": t_first,
+                        "first_estimate_earliest_s": times[0] if times else None,
+                        "first_estimate_median_s": times[len(times) // 2] if times else None,
+                        "formations_estimated": len(seen),
+                        "load_average": load, "finished": time.strftime("%Y-%m-%d %H:%M")}
             udp1 = _udp(hosts, "h")
             cpu0, m0 = graph.cpu(), time.monotonic()
             diag.wait(lambda: False, 2 * PERIOD)
@@ -334,12 +377,55 @@ def _ratios(rows: list[dict]) -> None:
                   f"{multi['udp_startup_datagrams']} at start-up.\n")
 
 
+def startup(points: list[str], base: str | None, rounds: int, out: Path | None) -> int:
+    """``--startup``: each point's start-up phases, base and this code alternating."""
+    import tempfile
+
+    rows = json.loads(STARTUP_RESULTS.read_text())["rows"] if STARTUP_RESULTS.exists() else []
+    with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
+        codes: dict[str, Path | None] = {"this code": None}
+        if base is not None:
+            tree = code_at(base, Path(tmp) / "base")
+            check_code(tree, {**os.environ, "PYTHONPATH": str(tree)}, Path(tmp))
+            codes = {base: tree, **codes}
+        for r in range(rounds):
+            for spec in points:
+                for code, tree in codes.items():
+                    name = f"{spec}_{code}_{r}".replace(":", "_").replace(" ", "_")
+                    where = (out or Path(tmp)) / name
+                    row = {**point(spec, where, True, tree), "code": code, "round": r}
+                    print(json.dumps(row), file=sys.stderr, flush=True)
+                    rows.append(row)
+                    write_results("fleet_startup", {"rows": rows})
+    print_startup(rows)
+    return 0
+
+
+def print_startup(rows: list[dict]) -> None:
+    print("| point | code | nodes up (s) | every sweep exciting (s) | first estimates: first / "
+          "median / every formation (s) | load | measured |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        last = _f(r["startup_first_estimate_s"], ".0f") + (
+            "" if r["all_estimated"] else f" ({r['formations_estimated']} only)")
+        print(f"| {r['point']} | {r['code']} | {_f(r['startup_nodes_s'], '.0f')} | "
+              f"{_f(r['startup_exciting_s'], '.0f')} | "
+              f"{_f(r['first_estimate_earliest_s'], '.0f')} / "
+              f"{_f(r['first_estimate_median_s'], '.0f')} / {last} | "
+              f"{_f(r['load_average'][0])} | {r['finished']} |")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("points", nargs="*", help="LAYOUT:N:DISCOVERY, e.g. h2:25:server")
     parser.add_argument("--render", action="store_true", help="print the section only")
     parser.add_argument("--out", type=Path, default=None, help="keep each point's logs and "
                         "bag under OUT/<point> (default: a temporary directory)")
+    parser.add_argument("--startup", action="store_true", help="measure start-up only "
+                        "(to every formation's first estimate), into fleet_startup.json")
+    parser.add_argument("--base", default=None, help="with --startup: also run the graph with "
+                        "this commit's fracmon_ros, alternating with this code")
+    parser.add_argument("--rounds", type=int, default=1, help="with --startup: runs per code")
     parser.add_argument("--redetect", type=Path, default=None, metavar="OUT",
                         help="recompute the detection delays of the points kept under OUT "
                              "(their bags and /diagnostics logs), measuring nothing")
@@ -357,6 +443,8 @@ def main() -> int:
             if kept.is_dir():
                 _redetect(row, kept)
         write_results("capacity", {"rows": rows})
+    if args.startup:
+        return startup(args.points, args.base, args.rounds, args.out)
     for spec in args.points:
         import tempfile
 
