@@ -109,3 +109,48 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
         spinner.shutdown()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.graph
+def test_formations_run_while_the_others_are_created(monkeypatch, ros_env):
+    """start_spinning: each formation is spun as soon as it is created, so the first ticks
+    before the last exists (and a tick that raises while the others are created is still its
+    node's failure)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    for name in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(name, ros_env[name])
+    ticker = _ticker_class()
+
+    class SlowTicker(ticker):  # each formation takes 0.1 s to create
+        def __init__(self, **options) -> None:
+            time.sleep(0.1)
+            super().__init__(**options)
+            created.append((self.get_namespace(), {n.get_namespace(): n.count
+                                                   for n in host.hosted}))
+
+    created: list[tuple[str, dict[str, int]]] = []
+    monkeypatch.setitem(formation_host.NODE_CLASSES, "ticker", "")
+    monkeypatch.setattr(formation_host, "node_class", lambda kind: SlowTicker)
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    try:
+        host = FormationHost(context=context, start=False, parameter_overrides=[
+            Parameter("formations", value=[f"/f{i}" for i in range(1, 7)]),
+            Parameter("nodes", value=["ticker"])])
+        assert host.hosted == []
+        spinner = SingleThreadedExecutor(context=context)
+        spinner.add_node(host)
+        formation_host.start_spinning(host, spinner, lambda: False)
+        assert [ns for ns, _ in created] == [f"/f{i}" for i in range(1, 7)]
+        ns, ticks_then = created[-1]
+        # when /f6 was created, /f1 had been spun: 20 ms timers, 5 × 0.05 s of spinning
+        assert ticks_then["/f1"] >= 1, created
+        assert "/f2/ticker" in host.failures and host.failures["/f2/ticker"].started
+        assert len(host.hosted) == 6
+        host.close()
+        spinner.shutdown()
+    finally:
+        rclpy.try_shutdown(context=context)
