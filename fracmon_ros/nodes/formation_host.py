@@ -20,10 +20,6 @@ global arguments (like the components of ``component_container``, which load wit
 host's ``--params-file`` and ``-p`` arguments as their own, so a params file's
 ``/f37/network_sim:`` entry reaches exactly that node, as it would a node process.
 
-Start-up: the formations are created one after another and each is spun as soon as it is
-created (:func:`start_spinning`), so the first ones are exciting and estimating while the last
-are still being created, and their estimate windows do not all end at once.
-
 Failure isolation: a hosted node whose constructor fails (e.g. an invalid parameter) is left out
 and a callback that raises is caught; either is reported as that node's ERROR on ``/diagnostics``
 (status ``"<namespace>/<node>: formation host"``, the reason in its message), logged once (then
@@ -125,8 +121,7 @@ class _Failure:
 class FormationHost(Node):
     """The container node: creates the hosted nodes, spins them all, isolates their failures."""
 
-    def __init__(self, argv: Sequence[str] = (), start: bool = True, **options) -> None:
-        """``start``: create the hosted nodes now (False: at :meth:`start`)."""
+    def __init__(self, argv: Sequence[str] = (), **options) -> None:
         super().__init__("formation_host", **options)
         guard_fixed(self, lambda name: name in HOST_PARAMS)
         formations = declare_string_array(self, "formations", ParameterDescriptor(
@@ -149,38 +144,28 @@ class FormationHost(Node):
         if bad:
             raise ValueError(f"formations: {bad[0]!r} is not a namespace")
         self.node_args = forwarded_args(argv)
-        self.formations = ["/" + ns.strip("/") for ns in formations]
-        self.kinds = list(kinds)
         self.hosted: list[Node] = []
         self.failures: dict[str, _Failure] = {}
         self.diag = DiagnosticsReporter(self, hardware_id="formation_host")
         self.diag.add(STATUS, self._status)
-        if start:
-            self.start()
-
-    def start(self, started: Callable[[list[Node]], None] | None = None) -> None:
-        """Create every formation's nodes, one formation after another, calling
-        ``started(nodes)`` after each (:func:`main` adds them to the executor there and runs
-        what is ready: the formations created first run while the others are created)."""
-        for ns in self.formations:
-            nodes = [node for kind in self.kinds if (node := self._start(kind, ns)) is not None]
-            if started is not None:
-                started(nodes)
+        for ns in formations:
+            ns = "/" + ns.strip("/")
+            for kind in kinds:
+                self._start(kind, ns)
         self.get_logger().info(
-            f"hosting {len(self.hosted)} nodes of {len(self.formations)} formations "
-            f"({', '.join(self.kinds)}) in one process" +
+            f"hosting {len(self.hosted)} nodes of {len(formations)} formations "
+            f"({', '.join(kinds)}) in one process" +
             (f"; {len(self.failures)} failed to start" if self.failures else ""))
 
-    def _start(self, kind: str, ns: str) -> Node | None:
+    def _start(self, kind: str, ns: str) -> None:
         fqn = f"{ns}/{kind}"
         try:
             node = node_class(kind)(namespace=ns, context=self.context,
                                     cli_args=self.node_args, use_global_arguments=False)
         except Exception as exc:  # one formation's mistake: its ERROR, not the host's end
             self._failed(fqn, exc, started=False)
-            return None
+            return
         self.hosted.append(node)
-        return node
 
     def _failed(self, fqn: str, exc: BaseException, started: bool = True) -> None:
         failure = self.failures.get(fqn)
@@ -240,45 +225,12 @@ def spin_host(host: FormationHost, executor, done: Callable[[], bool]) -> None:
     exception is its node's failure (:meth:`FormationHost.on_callback_error`), never the end
     of the loop."""
     while not done() and host.context.ok():
-        if not _spin_once(host, executor, SIGNAL_POLL):
+        try:
+            executor.spin_once(timeout_sec=SIGNAL_POLL)
+        except ExternalShutdownException:
             return
-
-
-def _spin_once(host: FormationHost, executor, timeout: float) -> bool:
-    """One ``spin_once``, a callback's exception its node's failure; False once shut down."""
-    try:
-        executor.spin_once(timeout_sec=timeout)
-    except ExternalShutdownException:
-        return False
-    except Exception as exc:  # noqa: BLE001 - isolated per node
-        host.on_callback_error(exc)
-    return True
-
-
-START_SPIN_SHARE = 0.5
-"""While a host creates its formations, after each one it runs the callbacks that are ready
-for at most this share of the time that formation took to create (so the formations created
-first start exciting, and their windows end, while the others are created, instead of all
-together once the last is up; creating them takes at most 1.5 times as long)."""
-
-
-def start_spinning(host: FormationHost, executor, done: Callable[[], bool]) -> None:
-    """Create ``host``'s formations (:meth:`FormationHost.start`), each added to ``executor``
-    and spun for a while (:data:`START_SPIN_SHARE`) before the next is created."""
-    last = time.monotonic()
-
-    def started(nodes: list[Node]) -> None:
-        nonlocal last
-        for node in nodes:
-            executor.add_node(node)
-        now = time.monotonic()
-        end = now + START_SPIN_SHARE * (now - last)
-        while not done() and time.monotonic() < end:
-            if not _spin_once(host, executor, 0.0):
-                break
-        last = time.monotonic()
-
-    host.start(started)
+        except Exception as exc:  # noqa: BLE001 - isolated per node
+            host.on_callback_error(exc)
 
 
 def main(args: Sequence[str] | None = None) -> int:
@@ -292,14 +244,15 @@ def main(args: Sequence[str] | None = None) -> int:
     try:
         t0 = time.monotonic()
         try:
-            host = FormationHost(argv, start=False)
+            host = FormationHost(argv)
         except Exception as exc:  # the host's own parameters: one line, status 2
             print(f"error: {exc}", file=sys.stderr)
             status = 2
         if host is not None:
             executor = make_executor(host.executor_kind)
             executor.add_node(host)
-            start_spinning(host, executor, lambda: stop.requested is not None)
+            for node in host.hosted:
+                executor.add_node(node)
             host.get_logger().info(f"{len(host.hosted)} nodes up in "
                                    f"{time.monotonic() - t0:.1f} s")
             spin_host(host, executor, lambda: stop.requested is not None)
