@@ -53,6 +53,7 @@ import fracmon_ros.blas  # noqa: F401  (first: single-threaded BLAS before numpy
 import argparse
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -383,7 +384,9 @@ def startup(points: list[str], base: str | None, rounds: int, out: Path | None) 
 
     rows = json.loads(STARTUP_RESULTS.read_text())["rows"] if STARTUP_RESULTS.exists() else []
     with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
-        codes: dict[str, Path | None] = {"this code": None}
+        head = subprocess.run(["git", "-C", str(HERE.parent), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=False).stdout.strip()
+        codes: dict[str, Path | None] = {f"this code ({head or '?'})": None}
         if base is not None:
             tree = code_at(base, Path(tmp) / "base")
             check_code(tree, {**os.environ, "PYTHONPATH": str(tree)}, Path(tmp))
@@ -391,7 +394,7 @@ def startup(points: list[str], base: str | None, rounds: int, out: Path | None) 
         for r in range(rounds):
             for spec in points:
                 for code, tree in codes.items():
-                    name = f"{spec}_{code}_{r}".replace(":", "_").replace(" ", "_")
+                    name = re.sub(r"[^\w.-]+", "_", f"{spec}_{code}_{r}")
                     where = (out or Path(tmp)) / name
                     row = {**point(spec, where, True, tree), "code": code, "round": r}
                     print(json.dumps(row), file=sys.stderr, flush=True)
