@@ -109,3 +109,43 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
         spinner.shutdown()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.graph
+def test_identifiers_in_one_process_fit_one_at_a_time(monkeypatch, ros_env):
+    """Two identifiers of one process whose windows end together (a host's formations): their
+    estimates run one after the other (identifier.ESTIMATE_LOCK), not interleaved in one GIL."""
+    import threading
+
+    import rclpy
+
+    from fracmon_ros.nodes.identifier import IdentifierNode
+
+    for name in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(name, ros_env[name])
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    spans: list[tuple[str, float, float]] = []
+    try:
+        nodes = [IdentifierNode(namespace=ns, context=context) for ns in ("/f1", "/f2")]
+        def fitting(ns: str):
+            def fit(now, max_lag):
+                start = time.monotonic()
+                time.sleep(0.2)  # a fit (sleeping: the GIL is free, only the lock orders them)
+                spans.append((ns, start, time.monotonic()))
+            return fit
+        for node in nodes:
+            monkeypatch.setattr(node.session, "estimate", fitting(node.get_namespace()))
+        threads = [threading.Thread(target=node._estimate) for node in nodes]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(5.0)
+        assert sorted(ns for ns, _, _ in spans) == ["/f1", "/f2"]
+        (_, _, first_end), (_, second_start, _) = sorted(spans, key=lambda s: s[1])
+        assert second_start >= first_end, spans
+        for node in nodes:
+            node.close()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
