@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import math
 import os
-import threading
 import time
 from collections import Counter
 from dataclasses import dataclass
@@ -190,13 +189,6 @@ PARAMS = (
     *NETWORK_PARAMS,
 )
 
-ESTIMATE_LOCK = threading.Lock()
-"""One fit at a time in a process.  A formation host's identifiers share one GIL and their
-windows end together (equal plans started together): run at once, their 50 first fits all
-finished late (each one's wall time 13–30 s at load 32, ``bench_capacity --startup``); one after
-another, the first is done after one fit and each waits only for those before it.  Alone in its
-process an identifier never waits for it."""
-
 DETECTOR_PARAMS = ("dominant_threshold", "mean_threshold", "n_sigma", "debounce", "clear_ratio",
                    "magnitude_deadband_db")
 
@@ -306,8 +298,7 @@ class IdentifierNode(Node):
 
     def _estimate(self) -> None:
         """After each batch: fit the newest completed window (skip the stale ones)."""
-        with ESTIMATE_LOCK:
-            out = self.session.estimate(time.monotonic(), float(self.p.max_lag))
+        out = self.session.estimate(time.monotonic(), float(self.p.max_lag))
         if out is not None:
             self._publish(out)
         self._take_snapshot()
