@@ -3,12 +3,23 @@ then its formation host killed and started again (what ``respawn`` does in fleet
 
 Hosts (``fracmon_ros/testing/netns.py``, UDPv4 only): ``a`` runs the discovery server, the recorder,
 the test's eyes (``fracmon topic echo /diagnostics``) and a formation host; ``b``, ``c`` and
-``d`` a formation host each; two formations per host, every process a client of the server
-(``ROS_DISCOVERY_SERVER``).  Expected: the formations of a, b and c never notice (no gap, no
-lost sample, never STALE); d's identifiers run on (their simulator is in
-their process), the recorder on a loses d's blocks of the outage and counts them exactly (as
-every block it misses); no
-false alarm anywhere; after the kill, d's formations estimate again.  The numbers for 100
+``d`` a formation host each; :data:`PER_HOST` formations per host, every process a client of
+the server (``ROS_DISCOVERY_SERVER``).  Expected: the formations of a, b and c never notice (no
+gap, no lost sample, never STALE); d's identifiers run on (their simulator is in their
+process), the recorder on a loses d's blocks of the outage that outlast the writers' history
+and counts them exactly (as every block it misses); no false alarm anywhere; after the kill,
+d's formations estimate again.
+
+The formations' settings are the test's, chosen to make a formation cheap (the product's
+defaults are in config/): 1x real time, a 3.95 s multisine (8 lines, 1.6-40 rad/s), blocks of 1
+s (one block per formation per wall second), one estimate per period without bootstrap, a
+baseline of 2 estimates, and a recorder of the response and alert topics only. One formation of
+d (:data:`FAST`) sends small blocks, 25 per wall second, so that the 10 s outage outlasts its
+writer's history (100 blocks) and really loses blocks; the others' history covers the outage (10
+blocks), which the recorder receives again when the cable is back. With these settings 5
+formations per host (20) passed in 136 s at load average 19-26 (other sessions on the 2 cores);
+25 per host (100) did not reach every baseline within 500 s at load 26-30 (host start-up, 23 s
+for 15 nodes at that load, and the first estimates are what grow). The capacity figures for 100
 formations are in BENCHMARKS.md ("Fleet capacity")."""
 
 from __future__ import annotations
@@ -32,12 +43,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
 from diagnostics_echo import Diagnostics  # noqa: E402
 
 HOSTS = ("a", "b", "c", "d")
-PER_HOST = 2
-BLOCK = 20
-"""Samples per block: 50 blocks per wall second at 10× real time, more in 10 s than a writer's
-history (100 blocks) holds, so the outage really loses blocks (on a loaded machine too)."""
+PER_HOST = 5
+BLOCK = 100
+"""Samples per block (0.01 s each): one block per formation per wall second at 1x real time."""
+FAST = f"/f{3 * PER_HOST + 1}"
+"""d's first formation, whose blocks are :data:`FAST_BLOCK` samples: 25 per wall second, 250 in
+the outage, more than its writer's history (100 blocks) holds, so the outage really loses blocks
+(on a loaded machine too: the sweep would have to fall 2.5x behind real time)."""
+FAST_BLOCK = 4
 OUTAGE = 10.0
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
+RECORDED = r"^(?!/f\d+/(response|damage_alert)$)"
+"""The recorder's ``exclude``: every topic but the formations' responses and alerts."""
 
 
 @pytest.fixture
@@ -50,22 +67,20 @@ def _formations(host: str) -> list[str]:
     return [f"/f{k * PER_HOST + i}" for i in range(1, PER_HOST + 1)]
 
 
-def _segments(indexes: list[int]) -> list[list[int]]:
-    """Sample indexes (in arrival order) split where a restarted simulator counts from 0
-    again: a jump back by more than a writer's history (the history retransmitted after an
-    outage arrives behind live blocks, at most 100 blocks back)."""
-    out: list[list[int]] = [[]]
-    for a, b in pairwise([None, *indexes]):
-        if a is not None and b < a - 150 * BLOCK:
-            out.append([])
-        out[-1].append(b)
-    return out
+def _block(ns: str) -> int:
+    return FAST_BLOCK if ns == FAST else BLOCK
 
 
-def _missing(indexes: list[int]) -> int:
-    """Blocks missing in the sample-index sequence (each segment on its own)."""
-    return sum((b - a) // BLOCK - 1 for seg in _segments(indexes)
-               for a, b in pairwise(sorted(set(seg))) if b != a + BLOCK)
+def _missing(blocks: list[tuple[int, int]], block: int, restart_ns: int | None = None) -> int:
+    """Blocks missing in the sample indexes of ``blocks`` ((reception time, index) pairs): the
+    blocks received before ``restart_ns`` (the killed simulator's) and those after (the
+    restarted one's, counting from 0 again) each on their own.  Reception times are the
+    middleware's, so none of a dead process's blocks is stamped after its death; the retransmitted
+    history arrives behind live blocks, hence the sort."""
+    segments = [[i for t, i in blocks if restart_ns is None or t < restart_ns],
+                [i for t, i in blocks if restart_ns is not None and t >= restart_ns]]
+    return sum((b - a) // block - 1 for seg in segments
+               for a, b in pairwise(sorted(set(seg))) if b != a + block)
 
 
 def test_four_hosts_one_unplugged_and_killed(hosts, spawn, ros_env, tmp_path):
@@ -85,15 +100,18 @@ def _host_cmd(host: str, params: list[Path]) -> list[str]:
 
 
 def _run(hosts, spawn, env, tmp_path) -> None:
-    # a short excitation (18.3 s, 1.8 s of wall time at 10x) and one estimate per period
+    # a short excitation (3.95 s at 1x) and one estimate per period, a baseline of two
     overrides = write_overrides(tmp_path / "fleet.yaml", {
         "identifier": {"stale_timeout": 10.0, "auto_band": False, "bootstrap_samples": 0,
-                       "hops": 1},
-        "sweep_excitation": {"block_size": BLOCK, "real_time_factor": 10.0, "band_low": -0.3,
-                             "band_high": 1.6, "n_lines": 16,
+                       "hops": 1, "baseline_estimates": 2},
+        "sweep_excitation": {"block_size": BLOCK, "real_time_factor": 1.0, "band_low": 0.2,
+                             "band_high": 1.6, "n_lines": 8,
                              # their own simulator and identifier; the recorder joins
                              "min_subscribers": 1, "min_response_subscribers": 1}})
-    params = [config_dir() / "demo.yaml", overrides]
+    fast = tmp_path / "fast.yaml"
+    fast.write_text(f"{FAST}/sweep_excitation:\n  ros__parameters:\n"
+                    f"    block_size: {FAST_BLOCK}\n", encoding="utf-8")
+    params = [config_dir() / "demo.yaml", overrides, fast]
     fracmon = node_command("fracmon")
     # the eyes and the recorder see the whole graph: super clients of the server
     seeing = {**env, "ROS_SUPER_CLIENT": "TRUE"}
@@ -102,7 +120,7 @@ def _run(hosts, spawn, env, tmp_path) -> None:
                              name="diagnostics"))
     bag = tmp_path / "bag"
     recorder = spawn(hosts.command("a", [*node_command("recorder"), "--ros-args", "-p",
-                                         f"output:={bag}", "-p", "exclude:=^/rosout$"]),
+                                         f"output:={bag}", "-p", f"exclude:={RECORDED}"]),
                      env=seeing, name="recorder")
     procs = {h: spawn(hosts.command(h, _host_cmd(h, params)), env=env, name=f"host_{h}")
              for h in HOSTS}
@@ -113,7 +131,7 @@ def _run(hosts, spawn, env, tmp_path) -> None:
 
     for ns in every:
         diag.wait(ident(ns), lambda s: "baseline_order" in s and s["level"] == OK,
-                  f"{ns}'s baseline", 120)
+                  f"{ns}'s baseline", 240)  # start-up and three periods, on a loaded machine
     diag.wait("/recorder: recording", lambda s: all(
         int(s.get(f"{ns}/response: received", 0)) > 0 for ns in every),
         "the recorder recording every formation", 180)
@@ -123,10 +141,13 @@ def _run(hosts, spawn, env, tmp_path) -> None:
         time.sleep(OUTAGE)
     finally:
         hosts.plug("d")
-    diag.wait("/recorder: recording", lambda s: s["level"] == WARN, "the recorder's loss", 30)
+    diag.wait("/recorder: recording", lambda s: int(s.get(f"{FAST}/response: lost", 0)) > 0,
+              f"the recorder's loss of {FAST}'s outage", 30)
     sent = hosts.counters("d")["tx_bytes"] - sent
     procs["d"].popen.kill()  # the host dies; started again as launch's respawn does
     procs["d"].wait(10)
+    restart_ns = time.time_ns()  # the dead host's blocks were received before; the new one's
+    # come after its start-up (an import alone takes over a second)
     killed = len(diag.proc.lines())
     before = {ns: int(diag.statuses(ident(ns))[-1]["blocks"]) for ns in _formations("d")}
     procs["d"] = spawn(hosts.command("d", _host_cmd("d", params)), env=env, name="host_d again")
@@ -149,9 +170,9 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     from fracmon_ros.bagio.reader import BagReader
 
     with BagReader(bag) as reader:
-        blocks: dict[str, list[int]] = {}
-        for topic, _, data in reader.messages({f"{ns}/response" for ns in every}):
-            blocks.setdefault(topic.name, []).append(block_header(data)[1])
+        blocks: dict[str, list[tuple[int, int]]] = {}
+        for topic, stamp, data in reader.messages({f"{ns}/response" for ns in every}):
+            blocks.setdefault(topic.name, []).append((stamp, block_header(data)[1]))
         loss = json.loads(reader.summary.custom_data["fracmon.loss"])
         alerts = sum(t.count for t in reader.topics if t.name.endswith("/damage_alert"))
     # no false alarm anywhere, no identifier ever WARN or ERROR
@@ -167,15 +188,16 @@ def _run(hosts, spawn, env, tmp_path) -> None:
                                  if "baseline_order" in s}, ns
             # the bag: whatever the recorder missed (a recorder starved of CPU on a loaded
             # machine can fall 100 blocks behind), its record says exactly
-            missing = _missing(blocks[f"{ns}/response"])
+            missing = _missing(blocks[f"{ns}/response"], BLOCK)
             assert loss[f"{ns}/response"]["lost"] == missing, (ns, missing, loss)
     for ns in _formations("d"):  # the recorder lost d's outage, and says exactly how much
-        missing, entry = _missing(blocks[f"{ns}/response"]), loss[f"{ns}/response"]
+        missing = _missing(blocks[f"{ns}/response"], _block(ns), restart_ns)
+        entry = loss[f"{ns}/response"]
         # its sequence gaps are exactly the bag's gaps; the middleware's own count may be higher
         # (``lost`` takes the larger): blocks lost as the host was killed end a segment, where
         # no later index shows the gap
         assert entry["lost_messages"] == missing and entry["lost"] >= missing, (ns, missing, entry)
-    # whether 10 s unplugged outlast the writers' history (then blocks are lost) depends on how
-    # far the sweeps got on a loaded machine; either way the count above is exact
+        if ns == FAST:  # the loss is real: 250 blocks sent unplugged, 100 kept
+            assert missing > 0, (ns, entry)
     # d's data left through its veth (UDPv4 only: no shared memory past the bridge)
     assert sent > 0
