@@ -133,11 +133,10 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     for ns in every:
         diag.wait(ident(ns), lambda s: "baseline_order" in s and s["level"] == OK,
                   f"{ns}'s baseline", 240)  # start-up and three periods, on a loaded machine
-    diag.wait("/recorder: recording", lambda s: all(
+    at_unplug = diag.wait("/recorder: recording", lambda s: all(
         int(s.get(f"{ns}/response: received", 0)) > 0 for ns in every),
         "the recorder recording every formation", 180)
     sent = hosts.counters("d")["tx_bytes"]
-    at_unplug = diag.statuses("/recorder: recording")[-1]
     hosts.unplug("d")
     try:
         time.sleep(OUTAGE)
@@ -145,7 +144,7 @@ def _run(hosts, spawn, env, tmp_path) -> None:
         hosts.plug("d")
     # d's blocks reach the recorder again (the history kept first, then live ones)
     diag.wait("/recorder: recording", lambda s: all(
-        int(s[k]) > int(at_unplug[k]) for k in (f"{ns}/response: received"
+        int(s.get(k, 0)) > int(at_unplug[k]) for k in (f"{ns}/response: received"
                                                for ns in _formations("d"))),
         "the recorder receiving d's formations again", 60)
     sent = hosts.counters("d")["tx_bytes"] - sent
