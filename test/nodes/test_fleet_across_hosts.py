@@ -16,9 +16,10 @@ defaults are in config/): 1x real time, a 3.95 s multisine (8 lines, 1.6-40 rad/
 of 2 estimates, and a recorder of the response and alert topics only.  One formation of d
 (:data:`FAST`) sends small blocks, so that the outage may outlast its writer's history (100
 blocks); the others' history covers the outage (10 blocks), which the recorder receives again
-when the cable is back.  With these settings 5 formations per host (20) passed in 136 s at load
-average 19-26 (other sessions on the 2 cores); 25 per host (100) did not reach every baseline
-within 500 s at load 26-30 (host start-up: 23 s for 15 nodes at that load).  The capacity
+when the cable is back.  With these settings 5 formations per host (20) passed in 46-50 s at load
+average 4-10 and in 136-218 s at 14-30 (other sessions on the 2 cores; once at 30 a formation
+host overran its close budget, exit 3); 25 per host (100) did not reach every baseline within
+300-500 s at load 11-30 (host start-up: 23 s for 15 nodes at load 25).  The capacity
 figures for 100 formations are in BENCHMARKS.md ("Fleet capacity")."""
 
 from __future__ import annotations
