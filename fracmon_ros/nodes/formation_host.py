@@ -8,8 +8,8 @@ host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives
 * ``nodes`` (string array): the executables each formation gets (default ``network_sim``,
   ``identifier``, ``sweep_excitation``; also ``recorder``, ``fleet_monitor``),
 * ``executor``: ``events`` (``rclpy.experimental.EventsExecutor``) or ``single``; the default
-  is ``$FRACMON_EXECUTOR``, else ``events`` (:mod:`fracmon_ros.ros.executors`, every node
-  process's choice),
+  is ``$FRACMON_EXECUTOR``, else ``single`` (:mod:`fracmon_ros.ros.executors`, every node
+  process's choice), and ``executor_pace`` (:data:`EXECUTOR_PACE`),
 
 and creates every hosted node in its own rclpy context (one DDS participant for the process) with
 ``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
@@ -43,7 +43,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.executors import EXECUTOR_ENV, EXECUTORS, executor_kind, make_executor
+from ..ros.executors import DEFAULT, EXECUTOR_ENV, EXECUTORS, executor_kind, make_executor
 from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
@@ -64,10 +64,18 @@ NODE_CLASSES = {
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
 
-HOST_PARAMS = ("formations", "nodes", "executor")
+HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace")
 """The host's own parameters (not forwarded to the hosted nodes)."""
 
 """rclpy's ``SingleThreadedExecutor`` or ``rclpy.experimental.EventsExecutor``."""
+
+EXECUTOR_PACE = 0.05
+"""Default ``executor_pace`` (s).  rclpy's ``SingleThreadedExecutor`` rebuilds its wait set
+from Python at every wait, in proportion to the entities of every node it spins (~20 per hosted
+node: 3000 for 50 formations), and waits again at every arrival: with a host's 150 nodes each
+publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, those rebuilds were 30 % of
+a host's samples (py-spy, 50 formations per host).  Waiting at most 20 times a second takes
+the arrivals of 50 ms in one round; a callback starts at most that much later."""
 
 STATUS = "formation host"
 """The ``what`` of the statuses a host publishes."""
@@ -132,8 +140,15 @@ class FormationHost(Node):
         self.executor_kind = self.declare_parameter(
             "executor", executor_kind(), ParameterDescriptor(
                 description="The executor spinning every hosted node: " + " or ".join(EXECUTORS)
-                            + f" (default ${EXECUTOR_ENV}, else events; {FIXED}).")).value
+                            + f" (default ${EXECUTOR_ENV}, else {DEFAULT}; {FIXED}).")).value
         executor_kind(self.executor_kind)  # ValueError naming the choices
+        self.executor_pace = float(self.declare_parameter(
+            "executor_pace", EXECUTOR_PACE, ParameterDescriptor(
+                description="single: seconds between the starts of two executor waits, 0 = "
+                            "rclpy's own pace (each wait rebuilds the wait set of every "
+                            f"hosted node in Python; {FIXED}).")).value)
+        if not 0.0 <= self.executor_pace <= 1.0:
+            raise ValueError(f"executor_pace = {self.executor_pace}: expected 0 … 1 s")
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -249,7 +264,7 @@ def main(args: Sequence[str] | None = None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             status = 2
         if host is not None:
-            executor = make_executor(host.executor_kind)
+            executor = make_executor(host.executor_kind, pace=host.executor_pace)
             executor.add_node(host)
             for node in host.hosted:
                 executor.add_node(node)

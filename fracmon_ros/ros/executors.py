@@ -40,13 +40,15 @@ def executor_kind(kind: str | None = None) -> str:
     return value
 
 
-def make_executor(kind: str | None = None, context=None) -> Executor:
+def make_executor(kind: str | None = None, context=None, pace: float = 0.0) -> Executor:
     """A new executor of ``kind`` (see :func:`executor_kind`) on ``context`` (default: the
-    global one)."""
+    global one); ``single`` with ``pace`` > 0 is a :class:`PacedExecutor` of that interval."""
     if executor_kind(kind) == "events":
         from rclpy.experimental import EventsExecutor
 
         return EventsExecutor(context=context)
+    if pace > 0:
+        return PacedExecutor(pace, context=context)
     return SingleThreadedExecutor(context=context)
 
 

@@ -107,3 +107,22 @@ def test_paced_executor_waits_between_rounds_unless_hurried():
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_make_executor_paces_the_single_threaded_one_only():
+    from rclpy.executors import SingleThreadedExecutor
+
+    from fracmon_ros.ros.executors import PacedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        paced = make_executor("single", context=context, pace=0.05)
+        assert isinstance(paced, PacedExecutor) and paced.interval == 0.05
+        plain = make_executor("single", context=context)
+        assert type(plain) is SingleThreadedExecutor
+        events = make_executor("events", context=context, pace=0.05)
+        assert not isinstance(events, SingleThreadedExecutor)
+        assert type(events).__name__ == "EventsExecutor"
+    finally:
+        rclpy.try_shutdown(context=context)
