@@ -128,12 +128,17 @@ def test_a_host_dropping_off_the_network(hosts, spawn, ros_env, tmp_path):
     # the outage's sample time)
     lo, hi = missing[0][0], missing[-1][1]
     assert hi - lo <= (OUTAGE + 5) * 25 * BLOCK, missing
-    # the identifier saw the gap too (its reader resumed on its own) and never fitted a window
-    # across it: the windows are contiguous samples
-    assert int(resumed["gaps"]) >= 1 and int(resumed["lost_samples"]) > 0, resumed
+    # the identifier saw the gap too and never fitted a window across it: the windows are
+    # contiguous samples.  Its hole begins where the recorder's does (both stopped receiving
+    # at the unplug; a block of slack) but ends where its own reader reconnected: each reader
+    # gets the writer's history from its own reconnection (seen: the identifier's hole 2000
+    # samples longer than the recorder's, and once 500 shorter)
+    lost_by_identifier = int(resumed["lost_samples"])
+    assert int(resumed["gaps"]) >= 1 and lost_by_identifier > 0, resumed
+    end = lo + lost_by_identifier - BLOCK
     across = [(e.window_start_index, e.window_end_index) for e in estimates
-              if e.window_start_index < hi and e.window_end_index >= lo]
-    assert not across, f"windows across the gap {lo}…{hi}: {across}"
+              if e.window_start_index < end and e.window_end_index >= lo + BLOCK]
+    assert not across, f"windows across the identifier's gap {lo}…{end}: {across}"
     # no false alarm: after the baseline only OK and STALE, no alert at all
     levels = {s["level"] for s in diag.statuses(IDENT) if "baseline_order" in s}
     assert levels == {OK, STALE}, levels
