@@ -8,8 +8,11 @@
 # what its entries give /fK/<node> (rcl's rules: /** is every node, /**/identifier every
 # identifier, /f4/** every node of /f4; entries further down win).  The common settings come
 # first - those of config/demo.yaml: the 7-layer coverage tree, k = 2 N/m, b = 1 N*s/m, the
-# Schroeder multisine 10^-0.8 ... 10^1.6 rad/s at 25x real time, 40 dB noise - then what each
-# formation changes.
+# Schroeder multisine 10^-0.8 ... 10^1.6 rad/s, 40 dB noise - but at 15x real time, not the
+# single demo's 25x - then what each formation changes.  Why 15x: an estimate of the tree costs
+# ~0.085 s CPU, four per period, so at 25x twelve trees' identifiers need 1.1 cores; with 16
+# formations on two cores they fell 30-60 windows behind and detected in up to 2.2 periods
+# (load 1-8); at 15x 0.64-1.77 periods, the ladders 0.72-0.94, 107 s of wall time.
 #
 # Damage schedule: the /fK/fracmon_demo entry (the demo's node in that namespace, which applies
 # it through /fK/network_sim's parameter service):
@@ -51,7 +54,7 @@
     amplitudes: inverse_gain
     rms: 1.0
     block_size: 500
-    real_time_factor: 25.0
+    real_time_factor: 15.0
 
 /**/identifier:
   ros__parameters:
@@ -98,7 +101,7 @@
 # /f4: the driving ladder of config/ladder.yaml (1000 vehicles, k = 100 N/m, its own band),
 # first spring at 10 % (order 1/2 -> 1/3: a stiffness loss).  At 150x real time, not the 1000x
 # of ladder.yaml: an estimate of the ladder costs ~0.24 s CPU against a tree's ~0.085 s
-# (median, one core), so at 150x (a 10.5 s period of wall time against the tree's 3.6 s) its
+# (median, one core), so at 150x (a 10.5 s period of wall time against the tree's 6.0 s) its
 # identifier needs about the CPU of a tree's beside it; at 250x, with 16 formations on two
 # cores, the ladders' identifiers fell 30-40 windows behind and detected in 2.1-3.4 periods
 /f4/**:

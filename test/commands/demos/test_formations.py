@@ -53,7 +53,7 @@ def test_shipped_fleet_lists_four_different_formations():
         assert plans[3].params[node]["network"] == "ladder", node
     assert plans[3].params["sweep_excitation"]["real_time_factor"] == 150.0
     assert plans[3].params["identifier"]["discard_periods"] == 3.0
-    assert plans[0].params["sweep_excitation"]["real_time_factor"] == 25.0
+    assert plans[0].params["sweep_excitation"]["real_time_factor"] == 15.0
     assert len({p.params["network_sim"]["seed"] for p in plans[:3]}) == 3
 
 
