@@ -141,12 +141,16 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     hosts.unplug("d")
     try:
         time.sleep(OUTAGE)
+        # what the recorder had of d by the end of the outage (its latest status, published
+        # during it: at_unplug may be a second older than the unplug, and blocks that arrived
+        # in that second are no sign of d being back)
+        frozen = diag.statuses("/recorder: recording")[-1]
     finally:
         hosts.plug("d")
     # d's blocks reach the recorder again (the history kept first, then live ones)
     diag.wait("/recorder: recording", lambda s: all(
-        int(s.get(k, 0)) > int(at_unplug[k]) for k in (f"{ns}/response: received"
-                                               for ns in _formations("d"))),
+        int(s.get(k, 0)) > int(frozen.get(k, at_unplug[k])) for k in (
+            f"{ns}/response: received" for ns in _formations("d"))),
         "the recorder receiving d's formations again", 60)
     sent = hosts.counters("d")["tx_bytes"] - sent
     procs["d"].popen.kill()  # the host dies; started again as launch's respawn does
