@@ -531,8 +531,7 @@ def network_state_space(
         E[row, row] = 1.0
         F[row] = 0.0
         G[row] = 1.0
-    if n_st and not np.any(E - np.diag(np.diag(E))):  # e.g. every damper to the ground
-        e = np.diag(E)
+    if n_st and (e := _diagonal(E)) is not None:  # e.g. every damper to the ground
         A = F / e[:, None]
         B = G / e
     elif n_st:
@@ -658,17 +657,23 @@ class ModalForm:
     condition: float
 
 
-def _pencil_eigh(Kq: np.ndarray, Cq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _diagonal(M: np.ndarray) -> np.ndarray | None:
+    """The diagonal of ``M`` if every entry off it is zero, else None."""
+    d = np.diag(M)
+    return None if np.any(M - np.diag(d)) else d
+
+
+def _pencil_eigh(Kq: np.ndarray, Cq: np.ndarray, d: np.ndarray | None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``w, V`` of ``Kq v = w Cq v`` with ``Vᵀ Cq V = I`` (ascending ``w``), and the sorted
-    eigenvalues of ``Cq``.
+    eigenvalues of ``Cq``; ``d`` is ``Cq``'s diagonal if it is diagonal (:func:`_diagonal`).
 
     A diagonal ``Cq`` (every damper to the ground, as in a ladder) makes it the standard problem
     of ``S = Cq^(−1/2) Kq Cq^(−1/2)``, ``V = Cq^(−1/2) Q``; a tridiagonal ``S`` (a chain) is then
     solved by LAPACK's tridiagonal solver (``stemr``, O(n²)) instead of the dense generalised one
     (O(n³): 0.5 s for 1000 nodes, against some 0.05 s).
     """
-    d = np.diag(Cq)
-    if np.any(Cq - np.diag(d)) or not np.all(d > 0):
+    if d is None or not np.all(d > 0):
         return (*sla.eigh(Kq, Cq), np.linalg.eigvalsh(Cq))
     r = 1.0 / np.sqrt(d)
     S = (r[:, None] * Kq) * r[None, :]
@@ -698,13 +703,12 @@ def modal_form(ss: StateSpace) -> ModalForm:
         return ModalForm(np.zeros(0), empty, empty, 1.0)
     if ss.symmetric_pencil is not None:
         Kq, Cq = ss.symmetric_pencil
-        w, V, c_eig = _pencil_eigh(Kq, Cq)  # Kq v = w Cq v, Vᵀ Cq V = I
+        d = _diagonal(Cq)
+        w, V, c_eig = _pencil_eigh(Kq, Cq, d)  # Kq v = w Cq v, Vᵀ Cq V = I
         # Scale columns to unit norm for a meaningful condition number; keep V⁻¹ = D⁻¹ Vᵀ Cq.
         scale = np.linalg.norm(V, axis=0)
         Vn = V / scale
-        d = np.diag(Cq)
-        VtC = V.T * d if not np.any(Cq - np.diag(d)) else V.T @ Cq
-        Vinv = VtC * scale[:, None]
+        Vinv = (V.T * d if d is not None else V.T @ Cq) * scale[:, None]
         # V = Cq^(−1/2) Q with Q orthogonal, so cond(V) ≈ cond(Cq)^(1/2) (no SVD needed).
         cond = float(np.sqrt(c_eig[-1] / c_eig[0])) if c_eig[0] > 0 else np.inf
         return ModalForm(-w, Vn, Vinv, cond)
