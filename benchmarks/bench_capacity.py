@@ -70,7 +70,7 @@ from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
 
 from fracmon_ros.commands.demos.discovery import DiscoveryServer  # noqa: E402
-from fracmon_ros.commands.demos.formations import window_offsets  # noqa: E402
+from fracmon_ros.commands.demos.formations import spread_discards  # noqa: E402
 from fracmon_ros.commands.demos.processes import node_command, write_overrides  # noqa: E402
 from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
@@ -105,7 +105,7 @@ def _label(r: dict) -> str:
 
 def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
     """The benchmark's settings over ``config/demo.yaml``'s; with ``spread`` (the formations of
-    each host), each host's windows spread as the demo spreads them (``window_offsets``: at
+    each host), each host's windows spread as the demo spreads them (``spread_discards``: at
     one estimate per period, over half a period)."""
     import yaml
 
@@ -119,9 +119,8 @@ def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
         discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
             "ros__parameters"]["discard_periods"]
-        for ns, extra in window_offsets(spread, hops=HOPS).items():
-            data[f"{ns}/identifier"] = {"ros__parameters": {
-                "discard_periods": round(discard + extra, 6)}}
+        for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
+            data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 

@@ -64,13 +64,12 @@ from .demo_formation import FormationRun, draw_order_spectrum, suspects
 from .discovery import DISCOVERY_MODES, DiscoveryServer, discovery_env
 from .formations import (
     FORMATION_NODES,
-    WINDOWS,
     FormationPlan,
     plan_formation,
     plan_formations,
     read_params_file,
     resolved_entries,
-    window_offsets,
+    spread_discards,
 )
 from .processes import (
     NodeProcess,
@@ -292,12 +291,10 @@ def run(args: argparse.Namespace) -> int:
     node_file = None if attach else run_dir / "params.yaml"
     if node_file is not None:
         entries = resolved_entries(plans, {"sweep_excitation": sweep})
-        if hosts:  # each host's windows spread (formations.window_offsets)
+        if hosts:  # each host's windows spread (formations.spread_discards)
             hosted = [[p.namespace for p in h] for h in host_formations(plans, hosts)]
-            for ns, extra in window_offsets(hosted, entries).items():
-                params = entries[f"{ns}/identifier"]["ros__parameters"]
-                params["discard_periods"] = round(
-                    float(params.get("discard_periods", WINDOWS.discard_periods)) + extra, 6)
+            for ns, discard in spread_discards(hosted, entries).items():
+                entries[f"{ns}/identifier"]["ros__parameters"]["discard_periods"] = discard
         node_file.write_text(yaml.safe_dump(entries, sort_keys=False), encoding="utf-8")
 
     import rclpy

@@ -46,9 +46,9 @@ from fracmon_ros.limits import load_yaml
 
 from .processes import params_for
 
-__all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "WINDOWS", "listed_formations",
+__all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "listed_formations",
            "plan_formations", "plan_formation", "read_params_file", "resolved_entries",
-           "window_offsets"]
+           "spread_discards"]
 
 DEMO_NODE = "fracmon_demo"
 """Name of the demo's node in each formation namespace; its entry holds the schedule."""
@@ -56,7 +56,7 @@ DEMO_NODE = "fracmon_demo"
 FORMATION_NODES = ("identifier", "network_sim", "sweep_excitation")
 """The nodes of one formation."""
 
-WINDOWS = WindowSettings()
+_WINDOWS = WindowSettings()
 """The identifier's window defaults (``hops``, ``discard_periods``)."""
 MAX_SPREAD = 0.5
 """At most this fraction of a period between a host's first and last formation's windows."""
@@ -226,11 +226,11 @@ def resolved_entries(plans: list[FormationPlan],
     return out
 
 
-def window_offsets(hosted: list[list[str]], entries: dict[str, dict] | None = None,
-                   hops: int | None = None) -> dict[str, float]:
-    """Periods each formation's identifier discards beyond its plan, so that each host's windows
-    are spread: formation j (from 0) of a host's n gets ``j·s/n``, ``s`` = one hop
-    (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
+def spread_discards(hosted: list[list[str]], entries: dict[str, dict] | None = None,
+                    hops: int | None = None, discard: float | None = None) -> dict[str, float]:
+    """The ``discard_periods`` of each formation's identifier that spread each host's windows:
+    formation j (from 0) of a host's n discards ``j·s/n`` periods more than its plan says,
+    ``s`` = one hop (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
 
     Formations that start together end their windows together, and a host (one GIL) then fits
     them one after another, the last a whole burst late (16 formations in 2 hosts at 4 hops:
@@ -242,20 +242,23 @@ def window_offsets(hosted: list[list[str]], entries: dict[str, dict] | None = No
     hosted
         The namespaces of each host's formations.
     entries
-        The params file's entries (``<namespace>/identifier`` gives a formation's ``hops``);
-        None: every formation has ``hops``.
-    hops
-        Estimates per period where ``entries`` says nothing (default the identifier's).
+        The params file's entries (``<namespace>/identifier`` gives a formation's ``hops`` and
+        ``discard_periods``); None: every formation has ``hops`` and ``discard``.
+    hops, discard
+        Estimates per period and periods discarded where ``entries`` says nothing (default
+        the identifier's).
 
     Returns
     -------
     dict
-        Namespace → extra discard (periods).
+        Namespace → ``discard_periods`` (rounded to 1e-6).
     """
     out: dict[str, float] = {}
     for host in hosted:
         for j, ns in enumerate(host):
             params = ((entries or {}).get(f"{ns}/identifier") or {}).get("ros__parameters", {})
-            h = int(params.get("hops", hops or WINDOWS.hops))
-            out[ns] = j * min(1.0 / h, MAX_SPREAD) / len(host)
+            h = int(params.get("hops", hops or _WINDOWS.hops))
+            base = float(params.get("discard_periods", _WINDOWS.discard_periods
+                                    if discard is None else discard))
+            out[ns] = round(base + j * min(1.0 / h, MAX_SPREAD) / len(host), 6)
     return out

@@ -15,7 +15,7 @@ from fracmon_ros.commands.demos.formations import (
     MAX_SPREAD,
     plan_formations,
     resolved_entries,
-    window_offsets,
+    spread_discards,
 )
 from fracmon_ros.commands.demos.processes import config_dir, params_for
 from fracmon_ros.core.errors import ConfigurationError
@@ -86,10 +86,11 @@ def test_hosts_get_equal_shares_and_the_ladders_are_spread(hosts):
 
 def test_each_hosts_windows_are_spread_over_one_hop_at_most_half_a_period():
     hosted = [["/f1", "/f3", "/f5", "/f7"], ["/f2", "/f4"]]
-    entries = {"/f4/identifier": {"ros__parameters": {"hops": 1}}}
-    extra = window_offsets(hosted, entries, hops=4)
-    assert extra == pytest.approx({"/f1": 0.0, "/f3": 1 / 16, "/f5": 2 / 16, "/f7": 3 / 16,
-                                   "/f2": 0.0, "/f4": MAX_SPREAD / 2})
+    entries = {"/f4/identifier": {"ros__parameters": {"hops": 1, "discard_periods": 3.0}}}
+    discards = spread_discards(hosted, entries, hops=4)
+    assert discards == pytest.approx({"/f1": 1.0, "/f3": 1 + 1 / 16, "/f5": 1 + 2 / 16,
+                                      "/f7": 1 + 3 / 16, "/f2": 1.0, "/f4": 3 + MAX_SPREAD / 2})
+    assert spread_discards(hosted, hops=4, discard=2.0)["/f3"] == pytest.approx(2 + 1 / 16)
 
 
 def test_file_without_formations_gives_each_the_wildcards(tmp_path):
