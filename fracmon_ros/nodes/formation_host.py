@@ -73,9 +73,12 @@ EXECUTOR_PACE = 0.05
 """Default ``executor_pace`` (s).  rclpy's ``SingleThreadedExecutor`` rebuilds its wait set
 from Python at every wait, in proportion to the entities of every node it spins (~20 per hosted
 node: 3000 for 50 formations), and waits again at every arrival: with a host's 150 nodes each
-publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, those rebuilds were 30 % of
-a host's samples (py-spy, 50 formations per host).  Waiting at most 20 times a second takes
-the arrivals of 50 ms in one round; a callback starts at most that much later."""
+publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, the executor's waits were
+30 % of a host's py-spy samples at 50 formations per host (rebuilds and the blocking wait
+itself: that profile does not tell them apart).  Waiting at most 20 times a second takes the
+arrivals of 50 ms in one round; a callback starts at most that much later.  Measured
+(BENCHMARKS, "Fleet capacity"): at 25 formations per host, 67 % against 77 % of a core per host,
+the same latency."""
 
 STATUS = "formation host"
 """The ``what`` of the statuses a host publishes."""
