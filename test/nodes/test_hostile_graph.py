@@ -39,6 +39,17 @@ def _source(spawn, ns: str, name: str, *extra: str):
     return src
 
 
+def _wait_following(obs, ns: str, real, procs) -> None:
+    """Until the identifier follows ``real`` on both inputs: "first heard" is first at the
+    identifier, and on a loaded machine the identifier can discover a publisher more than a
+    second after the publisher matched it (CI once had the intruder's plan and blocks arrive
+    first)."""
+    want = f"{ns}/{real.name}"
+    obs.spin_until(lambda: all(obs.values(NAME).get(f"{ns}/{topic}: source") == want
+                               for topic in ("response", "excitation/plan")),
+                   60, f"the identifier following {want}", procs)
+
+
 def _check_followed(obs, ns: str, real, intruder, procs) -> dict[str, str]:
     """Every block of ``real`` used, every block of ``intruder`` counted and ignored."""
     sent = json.loads(real.wait_for(r'"done"', 120))["done"]
@@ -78,6 +89,7 @@ def test_identifier_follows_the_first_source_and_recorder_counts_both(
     both = ("--subscribers", "2")  # the identifier and the recorder
     real = _source(spawn, ns, "garbage_source", "--periods", "4", "--rtf", "50", *both)
     recorder.wait_for(f"recording {ns}/response", 60, stream="stderr")
+    _wait_following(obs, ns, real, [ident, real])
     intruder = _source(spawn, ns, "intruder", "--periods", "3", "--offset", str(AHEAD), *both)
     _check_followed(obs, ns, real, intruder, [ident, real, intruder])
     recorder.wait_for(r"2 publishers of sample blocks", 30, stream="stderr")
