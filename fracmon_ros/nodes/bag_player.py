@@ -49,7 +49,6 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import ReliabilityPolicy
@@ -57,6 +56,7 @@ from rclpy.qos import ReliabilityPolicy
 from ..bagio import BagError, BagReader, PlaybackClock, TopicSummary
 from ..bagio.select import TopicFilter
 from ..core.errors import ConfigurationError
+from ..ros.node import FracmonNode
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import (
     StopSignals,
@@ -79,7 +79,7 @@ class _Output:
     unacked: int = 0
 
 
-class BagPlayer(Node):
+class BagPlayer(FracmonNode):
     """Publishes the messages of one bag; :meth:`run` plays it."""
 
     FIXED_PARAMETERS = frozenset({"bag", "loop", "topics", "exclude", "start_delay",

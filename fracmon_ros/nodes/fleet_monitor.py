@@ -20,7 +20,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fracmon_msgs.msg import DamageAlert
-from rclpy.node import Node
 
 from fracmon_ros.core.fleet.summary import (
     StatusRecord,
@@ -40,6 +39,7 @@ from ..ros.fleet import (
     records_of,
     toplevel_status,
 )
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.topics import ALERT_TOPIC, DIAGNOSTICS_TOPIC, RESULT_QOS
 from ._common import run_node
@@ -54,7 +54,7 @@ PARAMS = (
 )
 
 
-class FleetMonitorNode(Node):
+class FleetMonitorNode(FracmonNode):
     def __init__(self, **options: Any) -> None:
         """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
         ``cli_args``, …), e.g. from a formation host."""

@@ -45,6 +45,7 @@ from rclpy.node import Node
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
 from ..ros.executors import DEFAULT, EXECUTOR_ENV, EXECUTORS, executor_kind, make_executor
 from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
+from ..ros.node import FracmonNode
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy
@@ -129,7 +130,7 @@ class _Failure:
                       f"last: {self.last}", values)
 
 
-class FormationHost(Node):
+class FormationHost(FracmonNode):
     """The container node: creates the hosted nodes, spins them all, isolates their failures."""
 
     def __init__(self, argv: Sequence[str] = (), **options) -> None:

@@ -41,7 +41,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from fracmon_msgs.msg import DamageAlert, ExcitationPlan, OrderEstimate, SampleBlock
-from rclpy.node import Node
 
 from fracmon_ros.core.diagnosis.baseline import Baseline
 from fracmon_ros.core.errors import ConfigurationError
@@ -51,6 +50,7 @@ from fracmon_ros.core.online.session import IdentifierSession
 from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifier_status
 
 from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.sources import InputSources
 from ..ros.topics import (
@@ -207,7 +207,7 @@ def monitor_config(p) -> MonitorConfig:
                             unplanned_band=band)
 
 
-class IdentifierNode(Node):
+class IdentifierNode(FracmonNode):
     """The ROS shell of an :class:`~fracmon_ros.core.online.session.IdentifierSession`:
     parameters in, messages in and out, ``/diagnostics``; the session does the rest."""
 

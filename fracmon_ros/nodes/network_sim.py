@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 from fracmon_msgs.msg import ExcitationPlan, SampleBlock
 from rcl_interfaces.msg import ParameterType
-from rclpy.node import Node
 
 from fracmon_ros.core.errors import ConfigurationError, FracmonError
 from fracmon_ros.core.measurement.excitation import add_measurement_noise
@@ -46,6 +45,7 @@ from fracmon_ros.core.simulation.sensors import SensorReadout
 from fracmon_ros.core.simulation.simulator import NetworkSimulator
 
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.topics import (
     BLOCK_QOS,
@@ -94,7 +94,7 @@ PARAMS = (
 )
 
 
-class NetworkSimNode(Node):
+class NetworkSimNode(FracmonNode):
     def __init__(self, **options: Any) -> None:
         """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
         ``cli_args``, …), e.g. from a formation host."""

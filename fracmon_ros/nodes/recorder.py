@@ -74,7 +74,6 @@ from rclpy.event_handler import (
 )
 from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rclpy.subscription import MessageInfo
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -92,6 +91,7 @@ from ..ros.lifetime import (
     close_timeout,
     die_with_parent,
 )
+from ..ros.node import FracmonNode
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import (
     StopSignals,
@@ -173,7 +173,7 @@ class _Pending:
                    for p in self.publishers)
 
 
-class Recorder(Node):
+class Recorder(FracmonNode):
     """Subscribes to every (selected) topic it discovers and writes it to :attr:`bag`."""
 
     FIXED_PARAMETERS = frozenset({"topics", "exclude", "output", "discovery_period",

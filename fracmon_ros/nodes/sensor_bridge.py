@@ -34,13 +34,13 @@ from collections import deque
 import numpy as np
 from fracmon_msgs.msg import SampleBlock
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fracmon_ros.core.errors import ConfigurationError, InputDataError
 from fracmon_ros.core.measurement.resampling import ResampledBlock, StreamResampler
 
 from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.sensors import (
     AXES,
@@ -117,7 +117,7 @@ _PROBLEMS = ("late", "duplicates", "non_finite", "gaps", "restarts", "wrong_fram
              "unreadable", "unstamped")
 
 
-class SensorBridgeNode(Node):
+class SensorBridgeNode(FracmonNode):
     def __init__(self) -> None:
         super().__init__("sensor_bridge")
         self.p = declare(self, PARAMS)

@@ -27,13 +27,13 @@ from typing import Any
 
 import numpy as np
 from fracmon_msgs.msg import SampleBlock
-from rclpy.node import Node
 
 from fracmon_ros.core.measurement.excitation import LogChirp, SteppedSine, design_multisine
 from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 
 from ..core.errors import ConfigurationError
 from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.topics import (
     BLOCK_QOS,
@@ -118,7 +118,7 @@ def design_plan(p, model=None):
     return LogChirp(targets[0], targets[-1], duration, float(p.rms) * math.sqrt(2.0), dt)
 
 
-class SweepExcitationNode(Node):
+class SweepExcitationNode(FracmonNode):
     def __init__(self, **options: Any) -> None:
         """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
         ``cli_args``, …), e.g. from a formation host."""

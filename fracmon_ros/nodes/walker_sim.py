@@ -90,7 +90,6 @@ import math
 import time
 
 from fracmon_msgs.msg import ExcitationPlan, GaitMetrics, SampleBlock
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from ..core.simulation.sensors import SensorPair
@@ -107,6 +106,7 @@ from ..core.walker.sim import (
 )
 from ..core.walker.stream import INITIAL_STATES, StreamBlock
 from ..ros.diagnostics import DiagnosticsReporter, Status
+from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.topics import BLOCK_QOS, PLAN_QOS, PLAN_TOPIC, RESPONSE_TOPIC, plan_msg
 from ..ros.walker_topics import (
@@ -220,7 +220,7 @@ PARAMS = (
 
 
 
-class WalkerSimNode(Node):
+class WalkerSimNode(FracmonNode):
     """The ``walker_sim`` node (module docstring): parameters, publishers, the timer."""
 
     def __init__(self) -> None:
