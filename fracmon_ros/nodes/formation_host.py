@@ -43,7 +43,17 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.executors import DEFAULT, EXECUTOR_ENV, EXECUTORS, executor_kind, make_executor
+from ..ros.executors import (
+    DEFAULT,
+    ENTITY_PACE,
+    EXECUTOR_ENV,
+    EXECUTORS,
+    MAX_AUTO_PACE,
+    auto_pace,
+    entity_count,
+    executor_kind,
+    make_executor,
+)
 from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
 from ..ros.node import FracmonNode
 from ..ros.params import FIXED, declare_string_array, guard_fixed
@@ -68,18 +78,15 @@ FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace")
 """The host's own parameters (not forwarded to the hosted nodes)."""
 
-"""rclpy's ``SingleThreadedExecutor`` or ``rclpy.experimental.EventsExecutor``."""
-
-EXECUTOR_PACE = 0.05
-"""Default ``executor_pace`` (s).  rclpy's ``SingleThreadedExecutor`` rebuilds its wait set
-from Python at every wait, in proportion to the entities of every node it spins (~20 per hosted
-node: 3000 for 50 formations), and waits again at every arrival: with a host's 150 nodes each
-publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, the executor's waits were
-30 % of a host's py-spy samples at 50 formations per host (rebuilds and the blocking wait
-itself: that profile does not tell them apart).  Waiting at most 20 times a second takes the
-arrivals of 50 ms in one round; a callback starts at most that much later.  Measured
-(BENCHMARKS, "Fleet capacity"): at 25 formations per host, 67 % against 77 % of a core per host,
-the same latency."""
+EXECUTOR_PACE = -1.0
+"""Default ``executor_pace`` (s): negative, chosen from the host's size
+(:func:`~fracmon_ros.ros.executors.auto_pace`).  rclpy's ``SingleThreadedExecutor`` rebuilds
+its wait set from Python at every wait, in proportion to the entities of every node it spins
+(~31 per formation: 1550 for 50), and waits again at every arrival; with each hosted node
+publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, a host of 50 formations
+waits 20 times a second even at a 50 ms pace.  Measured (``benchmarks/bench_host_wait.py``, 50
+formations at 1×): 57, 37 and 28 % of a core at a pace of 0.05, 0.1 and 0.2 s — each wait ~20
+ms of CPU.  A callback starts at most the pace later than it is due."""
 
 STATUS = "formation host"
 """The ``what`` of the statuses a host publishes."""
@@ -149,10 +156,13 @@ class FormationHost(FracmonNode):
         self.executor_pace = float(self.declare_parameter(
             "executor_pace", EXECUTOR_PACE, ParameterDescriptor(
                 description="single: seconds between the starts of two executor waits, 0 = "
-                            "rclpy's own pace (each wait rebuilds the wait set of every "
-                            f"hosted node in Python; {FIXED}).")).value)
-        if not 0.0 <= self.executor_pace <= 1.0:
-            raise ValueError(f"executor_pace = {self.executor_pace}: expected 0 … 1 s")
+                            "rclpy's own pace, negative = chosen from the hosted nodes' "
+                            f"entities, {ENTITY_PACE:g} s each, at most {MAX_AUTO_PACE:g} s "
+                            "(each wait rebuilds the wait set of every hosted node in Python; "
+                            f"{FIXED}).")).value)
+        if not self.executor_pace <= 1.0:
+            raise ValueError(f"executor_pace = {self.executor_pace}: expected at most 1 s "
+                             "(negative: chosen from the host's size)")
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -268,12 +278,15 @@ def main(args: Sequence[str] | None = None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             status = 2
         if host is not None:
-            executor = make_executor(host.executor_kind, pace=host.executor_pace)
-            executor.add_node(host)
-            for node in host.hosted:
+            nodes = [host, *host.hosted]
+            pace = host.executor_pace
+            if pace < 0:
+                pace = auto_pace(entity_count(nodes))
+            executor = make_executor(host.executor_kind, pace=pace)
+            for node in nodes:
                 executor.add_node(node)
             host.get_logger().info(f"{len(host.hosted)} nodes up in "
-                                   f"{time.monotonic() - t0:.1f} s")
+                                   f"{time.monotonic() - t0:.1f} s; executor pace {pace:.3f} s")
             spin_host(host, executor, lambda: stop.requested is not None)
     except BaseException:  # a bug: close as well, then let Python report it (status 1)
         with bounded_close("formation_host"):

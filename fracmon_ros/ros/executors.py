@@ -23,8 +23,8 @@ import time
 
 from rclpy.executors import Executor, SingleThreadedExecutor
 
-__all__ = ["DEFAULT", "EXECUTOR_ENV", "EXECUTORS", "PacedExecutor", "executor_kind",
-           "make_executor"]
+__all__ = ["DEFAULT", "ENTITY_PACE", "EXECUTOR_ENV", "EXECUTORS", "MAX_AUTO_PACE", "PacedExecutor",
+           "auto_pace", "entity_count", "executor_kind", "make_executor"]
 
 EXECUTOR_ENV = "FRACMON_EXECUTOR"
 EXECUTORS = ("events", "single")
@@ -38,6 +38,31 @@ def executor_kind(kind: str | None = None) -> str:
     if value not in EXECUTORS:
         raise ValueError(f"{EXECUTOR_ENV}={value!r}: choose one of {', '.join(EXECUTORS)}")
     return value
+
+
+ENTITY_PACE = 1.3e-4
+"""Seconds of pace per entity for :func:`auto_pace`: ten times the CPU a wait costs per entity
+(13 µs, ``benchmarks/bench_host_wait.py``: 13.5 ms per wait of a host of 25 formations, 775
+entities), so that waits take at most ~10 % of a core."""
+
+MAX_AUTO_PACE = 0.2
+"""The longest pace :func:`auto_pace` chooses (s): what a callback may wait beyond its due time."""
+
+
+def entity_count(nodes) -> int:  # noqa: ANN001 - rclpy nodes
+    """What the wait set of an executor spinning ``nodes`` holds: their subscriptions, timers,
+    services, clients, guard conditions and waitables."""
+    return sum(len(list(group)) for node in nodes for group in (
+        node.subscriptions, node.timers, node.services, node.clients, node.guards,
+        node.waitables))
+
+
+def auto_pace(entities: int) -> float:
+    """The :class:`PacedExecutor` interval for a wait set of ``entities``:
+    ``min(ENTITY_PACE · entities, MAX_AUTO_PACE)`` — a wait costs CPU in proportion to the
+    entities, so a larger host waits less often (25 formations: 0.1 s, 50: 0.2 s; one node
+    process's few dozen: a few ms)."""
+    return min(ENTITY_PACE * max(entities, 0), MAX_AUTO_PACE)
 
 
 def make_executor(kind: str | None = None, context=None, pace: float = 0.0) -> Executor:

@@ -126,3 +126,54 @@ def test_make_executor_paces_the_single_threaded_one_only():
         assert type(events).__name__ == "EventsExecutor"
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_auto_pace_grows_with_the_wait_set_up_to_its_cap():
+    """A node's entities are counted (timers, subscriptions, services and the rest); the pace is
+    ENTITY_PACE per entity, at most MAX_AUTO_PACE."""
+    from std_msgs.msg import Empty
+
+    from fracmon_ros.ros.executors import ENTITY_PACE, MAX_AUTO_PACE, auto_pace, entity_count
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = rclpy.create_node("executor_counted", context=context)
+        before = entity_count([node])
+        assert before >= 6  # rclpy's parameter services at least
+        node.create_timer(1.0, lambda: None)
+        node.create_subscription(Empty, "counted", lambda _msg: None, 1)
+        assert entity_count([node]) == before + 2 + 2  # + the subscription's two event handlers
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert auto_pace(0) == 0.0
+    assert auto_pace(100) == pytest.approx(100 * ENTITY_PACE)
+    assert auto_pace(1550) == MAX_AUTO_PACE  # 50 formations in one host
+    assert 0.05 < auto_pace(775) < MAX_AUTO_PACE  # 25
+
+
+def test_fracmon_nodes_have_no_default_event_handlers():
+    """FracmonNode: no rclpy QoS-event handler on its publishers and subscriptions (those of
+    /parameter_events included); handlers a node asks for are kept."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from std_msgs.msg import Empty
+
+    from fracmon_ros.ros.node import FracmonNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = FracmonNode("no_handlers", context=context)
+        node.create_publisher(Empty, "out", 1)
+        node.create_subscription(Empty, "in", lambda _msg: None, 1)
+        assert list(node.waitables) == []
+        node.create_subscription(Empty, "in2", lambda _msg: None, 1, event_callbacks=(
+            SubscriptionEventCallbacks(matched=lambda _info: None)))
+        assert len(list(node.waitables)) == 3  # matched + the two defaults it asked for
+        plain = rclpy.create_node("with_handlers", context=context)
+        assert len(list(plain.waitables)) == 2  # rclpy's own /parameter_events publisher's
+        node.destroy_node()
+        plain.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
