@@ -52,7 +52,7 @@ from fracmon_ros.core.online.status import MonitorSnapshot, NodeState, identifie
 from ..ros.diagnostics import ERROR, DiagnosticsReporter, Status
 from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
-from ..ros.sources import InputSources
+from ..ros.sources import GraphQuery, InputSources
 from ..ros.topics import (
     ALERT_TOPIC,
     BLOCK_SUB_QOS,
@@ -237,6 +237,8 @@ class IdentifierNode(FracmonNode):
                              capacity=int(self.p.max_queued_blocks), on_drop=self._on_drop,
                              after_batch=self._estimate)
         self.estimate_pub = self.create_publisher(OrderEstimate, ESTIMATE_TOPIC, RESULT_QOS)
+        self._estimate_publishers = GraphQuery(  # a second identifier here: this one included
+            lambda: self.count_publishers(self.estimate_pub.topic_name))
         self.alert_pub = self.create_publisher(DamageAlert, ALERT_TOPIC, RESULT_QOS)
         self.sources = InputSources(self, {RESPONSE_TOPIC: str(self.p.response_source),
                                            PLAN_TOPIC: str(self.p.plan_source)})  # followed sources
@@ -350,7 +352,7 @@ class IdentifierNode(FracmonNode):
         node = NodeState(self.last_arrival_wall, self.last_valid_wall, self.worker.pending,
                          float(self.p.stale_timeout), self.dropped_blocks,
                          self.session.fit_seconds,
-                         self.count_publishers(self.estimate_pub.topic_name) - 1,
+                         self._estimate_publishers() - 1,
                          self.estimate_pub.topic_name, self.session.last_error, self.reported)
         report = identifier_status(self.snapshot, node, time.monotonic())
         self.reported = report.reported

@@ -2,18 +2,17 @@
 
 :class:`InputSources` holds a :class:`~fracmon_ros.core.online.sources.SourceSelector` per
 input topic of a node, feeds it the publishers of the graph (``get_publishers_info_by_topic``:
-at start, when a message arrives from a GID the graph did not list, and with every
-``/diagnostics`` report when the number of publishers changed, at least every
-:data:`FULL_REFRESH_SECONDS`) and the GID of each message (``MessageInfo["publisher_gid"]``, given
-to subscription callbacks that take two arguments).  :meth:`InputSources.merge` adds the
-publisher counts to a node's status: WARN when an input has more than one publisher, naming
-their nodes.
+at start, when a message arrives from a GID the graph did not list, and with a ``/diagnostics``
+report at most every :data:`REFRESH_SECONDS`) and the GID of each message
+(``MessageInfo["publisher_gid"]``, given to subscription callbacks that take two arguments).
+:meth:`InputSources.merge` adds the publisher counts to a node's status: WARN when an input has
+more than one publisher, naming their nodes.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from rclpy.node import Node
@@ -22,17 +21,39 @@ from fracmon_ros.core.online.sources import SourceSelector, sources_report
 
 from .diagnostics import WARN, Status
 
-__all__ = ["FULL_REFRESH_SECONDS", "RESOLVE_SECONDS", "InputSources", "message_gid", "node_of"]
+__all__ = ["REFRESH_SECONDS", "RESOLVE_SECONDS", "GraphQuery", "InputSources", "message_gid",
+           "node_of"]
 
 RESOLVE_SECONDS = 1.0
 """How long a message of a new publisher waits for the graph to name its node."""
 
-FULL_REFRESH_SECONDS = 10.0
-"""How often a report reads the publishers' identities even though their number is the same
-(a publisher replaced between two reports; one that sends is resolved by its first message).
-Between, a report only counts them: ``get_publishers_info_by_topic`` builds an endpoint object
-with its QoS for each publisher, and a formation host's identifiers reporting at 1 Hz spent 8 %
-of the host's samples in it at 50 formations."""
+REFRESH_SECONDS = 10.0
+"""How often a ``/diagnostics`` report reads the inputs' publishers from the graph (a publisher
+that sends is read at its first message, :meth:`InputSources.accept`; one that only joins
+shows in the publisher count within this time).  Not at every report: each graph query
+(``get_publishers_info_by_topic``, and even ``count_publishers``) walks the participant's graph,
+and a formation host's 50 identifiers reporting at 1 Hz spent 8 % of the host's samples in
+them at 100 formations on two hosts."""
+
+
+class GraphQuery:
+    """``query()``'s last answer, asked again at most every ``seconds`` (:data:`REFRESH_SECONDS`:
+    graph queries walk the participant's whole graph)."""
+
+    def __init__(self, query: Callable[[], Any], seconds: float = REFRESH_SECONDS) -> None:
+        self.query, self.seconds = query, seconds
+        self.asked = -float("inf")
+        self.value: Any = None
+
+    def __call__(self) -> Any:
+        """The answer, asked again if ``seconds`` have passed."""
+        if time.monotonic() - self.asked >= self.seconds:
+            self.value, self.asked = self.query(), time.monotonic()
+        return self.value
+
+    def expire(self) -> None:
+        """Ask again at the next call."""
+        self.asked = -float("inf")
 
 
 def message_gid(info: Mapping[str, Any] | None) -> bytes:
@@ -65,23 +86,18 @@ class InputSources:
                          for topic in sources}
         self._tried: set[bytes] = set()
         """Publishers whose node name was waited for already."""
-        self._refreshed = -float("inf")
+        self._due = GraphQuery(self._read)
 
     def refresh(self) -> None:
         """Read every input's publishers from the graph."""
-        self._refreshed = time.monotonic()
+        self._due.expire()
+        self._due()
+
+    def _read(self) -> None:
         for topic, selector in self.selectors.items():
             selector.publishers_seen(
                 (bytes(p.endpoint_gid), node_of(p))
                 for p in self.node.get_publishers_info_by_topic(topic))
-
-    def _refresh_if_changed(self) -> None:
-        """:meth:`refresh` when an input's number of publishers changed or
-        :data:`FULL_REFRESH_SECONDS` passed."""
-        if time.monotonic() - self._refreshed >= FULL_REFRESH_SECONDS or any(
-                self.node.count_publishers(topic) != selector.publisher_count
-                for topic, selector in self.selectors.items()):
-            self.refresh()
 
     def accept(self, topic: str, info: Mapping[str, Any] | None) -> bool:
         """Whether the message on ``topic`` (as given to the constructor) with ``info`` is from
@@ -112,7 +128,7 @@ class InputSources:
 
     def merge(self, status: Status) -> Status:
         """``status`` with the publisher counts of every input (WARN when one has several)."""
-        self._refresh_if_changed()
+        self._due()
         warn, text, values = sources_report(self.selectors.values())
         level, message = status.level, status.message
         if warn:
