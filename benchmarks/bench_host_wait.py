@@ -11,9 +11,11 @@ the 1 Hz ``/diagnostics`` of every node, the timers and the waits themselves), s
 host's default pace for ``--seconds`` after ``--warm``; it reports its CPU time (all threads),
 the number of waits, and the waitables of the hosted nodes.  The base is ``--base``'s
 ``fracmon_ros`` (``git archive``, first on the child's ``PYTHONPATH``); the two codes alternate
-``--rounds`` times, so both see the same machine load.
+``--rounds`` times, so both see the same machine load.  ``--paces`` adds rows of this code
+at fixed paces (s) instead of the host's default (chosen from its size, ``auto_pace``).
 
-    .venv/bin/python benchmarks/bench_host_wait.py --base 5d58f19 --formations 25 50
+    .venv/bin/python benchmarks/bench_host_wait.py --base 5d58f19 --formations 25 50 \
+        --paces 0.05 0.1 0.2
 
 Writes ``benchmarks/results/host_wait.json`` and prints a Markdown table.
 """
@@ -53,6 +55,9 @@ args = ["host", "--ros-args", "--params-file", params, "--params-file", "one_x.y
 rclpy.init(args=args)
 names = [f"/w{i}" for i in range(1, n + 1)]
 host = FormationHost(args, parameter_overrides=[Parameter("formations", value=names)])
+if pace < 0:  # the host's default: chosen from its size, as formation_host's main does
+    from fracmon_ros.ros.executors import auto_pace, entity_count
+    pace = auto_pace(entity_count([host, *host.hosted]))
 executor = PacedExecutor(pace, context=host.context)
 for node in [host, *host.hosted]:
     executor.add_node(node)
@@ -74,7 +79,7 @@ spin(warm)
 waits[0], cpu0, wall0 = 0, time.process_time(), time.monotonic()
 spin(seconds)
 cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
-print(json.dumps({"cpu_s": cpu, "wall_s": wall, "waits": waits[0],
+print(json.dumps({"cpu_s": cpu, "wall_s": wall, "waits": waits[0], "pace_s": pace,
                   "waitables": sum(len(list(nd.waitables)) for nd in host.hosted),
                   "entities": sum(len(list(nd.subscriptions)) + len(list(nd.services))
                                   + len(list(nd.timers)) for nd in host.hosted)}))
@@ -109,15 +114,19 @@ def main() -> None:
     parser.add_argument("--warm", type=float, default=20.0)
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--paces", type=float, nargs="*", default=[],
+                        help="also this code at these executor paces (s)")
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = code_at(args.base, Path(tmp) / "base")
         for n in args.formations:
-            runs: dict[str, list[dict]] = {"base": [], "this": []}
+            codes = [("base", base, None), ("this", None, None),
+                     *((f"this at {p:g} s", None, p) for p in args.paces)]
+            runs: dict[str, list[dict]] = {label: [] for label, _, _ in codes}
             for _ in range(args.rounds):
-                for label, tree in (("base", base), ("this", None)):
-                    runs[label].append(run(tree, n, args.warm, args.seconds, Path(tmp)))
+                for label, tree, pace in codes:
+                    runs[label].append(run(tree, n, args.warm, args.seconds, Path(tmp), pace))
             row = {"formations": n, "load_average": os.getloadavg()[0]}
             for label, results in runs.items():
                 cpu = sum(r["cpu_s"] for r in results)
@@ -126,20 +135,22 @@ def main() -> None:
                                                               1),
                               "waits_per_s": sum(r["waits"] for r in results)
                               / sum(r["wall_s"] for r in results),
+                              "pace_s": results[0].get("pace_s"),
                               "waitables": results[0]["waitables"],
                               "entities": results[0]["entities"]}
             rows.append(row)
     write_results("host_wait", {"base": args.base, "rounds": args.rounds,
                                 "seconds": args.seconds, "rows": rows})
-    print("| formations | code | waitables | other entities | CPU % of a core | waits/s | "
-          "CPU ms per wait | load |\n|---|---|---|---|---|---|---|---|")
+    print("| formations | code | pace (s) | waitables | other entities | CPU % of a core | "
+          "waits/s | CPU ms per wait | load |\n|---|---|---|---|---|---|---|---|---|")
     for row in rows:
-        for label in ("base", "this"):
+        for label in (k for k in row if k not in ("formations", "load_average")):
             r = row[label]
-            code = args.base if label == "base" else "this code"
-            print(f"| {row['formations']} | {code} | {r['waitables']} | {r['entities']} | "
-                  f"{r['cpu_percent']:.1f} | {r['waits_per_s']:.1f} | {r['ms_per_wait']:.2f} | "
-                  f"{row['load_average']:.1f} |")
+            code = args.base if label == "base" else label.replace("this", "this code")
+            pace = "" if r["pace_s"] is None else f"{r['pace_s']:.3f}"
+            print(f"| {row['formations']} | {code} | {pace} | {r['waitables']} | "
+                  f"{r['entities']} | {r['cpu_percent']:.1f} | {r['waits_per_s']:.1f} | "
+                  f"{r['ms_per_wait']:.2f} | {row['load_average']:.1f} |")
     print(f"machine: {machine()}")
 
 

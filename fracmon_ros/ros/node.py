@@ -5,9 +5,10 @@ log line when an endpoint of incompatible QoS or type is discovered).  Each is a
 and rclpy 9's ``SingleThreadedExecutor`` rebuilds its wait set in Python at every wait: it
 enters every waitable's context, adds it, and then looks each waitable of every node up in the
 list of all of them (``wt in waitables``), so the cost of a wait grows with the square of their
-number.  A formation host of 25 formations has 800 such handlers (about 8 publishers and
+number.  A formation host of 25 formations has 800 such handlers (about 5 publishers and
 subscriptions per node, with ``/parameter_events`` and ``/diagnostics``); without them a wait
-costs a third (``benchmarks/bench_host_wait.py``; BENCHMARKS.md, "Host executor waits").
+costs less than half (``benchmarks/bench_host_wait.py``; BENCHMARKS.md, "Formation host:
+executor waits").
 
 What is given up is one warning line on *our* side of an incompatible connection.  The other
 side keeps its own (rclcpp and rclpy nodes, ``ros2 topic echo`` among them, log "offering /
