@@ -353,7 +353,8 @@ class IdentifierNode(FracmonNode):
                          float(self.p.stale_timeout), self.dropped_blocks,
                          self.session.fit_seconds,
                          self._estimate_publishers() - 1,
-                         self.estimate_pub.topic_name, self.session.last_error, self.reported)
+                         self.estimate_pub.topic_name, self.session.last_error, self.reported,
+                         self.session.fit_cpu_seconds)
         report = identifier_status(self.snapshot, node, time.monotonic())
         self.reported = report.reported
         return self.sources.merge(Status(report.level, report.message, report.values))

@@ -450,7 +450,7 @@ class OrderMonitor:
         frf, start, end = window.response, window.start, window.end
         w = np.asarray(frf.frequencies, float)
         g = np.asarray(frf.response, complex)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         try:
             with np.errstate(all="ignore"):
                 fit = fit_fractional_model(w, g, **c.fit.options())
@@ -486,6 +486,7 @@ class OrderMonitor:
                 update, self.detector.baseline, result.shift, start, clock,
                 lambda: self._localize(w, g, sm, sp), c.network)
         result.fit_seconds = time.perf_counter() - t0
+        result.fit_cpu_seconds = time.thread_time() - c0
         self.last_estimate = result
         return result
 

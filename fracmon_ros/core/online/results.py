@@ -59,8 +59,10 @@ class EstimateResult:
         This estimate completed the baseline.
     skipped_before
         Completed windows skipped just before this one (the consumer fell behind).
-    fit_seconds
-        Wall time of the fit and of the uncertainty, spectrum, band and localisation work.
+    fit_seconds, fit_cpu_seconds
+        Wall time, and CPU time of the thread that did it, of the fit and of the uncertainty,
+        spectrum, band and localisation work (in a process of many threads, as a formation
+        host, the wall time also holds the waits for the GIL and for a core).
     confidence, spectrum, shift, band, localization
         Confidence of the orders, order spectrum, shift test, automatic band and localisation,
         each None when not made.
@@ -87,6 +89,8 @@ class EstimateResult:
     """Completed windows skipped just before this one (the consumer fell behind)."""
     fit_seconds: float = 0.0
     """Wall time of the fit and of the uncertainty, spectrum, band and localisation work."""
+    fit_cpu_seconds: float = 0.0
+    """The same work's CPU time (``time.thread_time``: this thread's)."""
     confidence: OrderConfidence | None = None
     """Confidence of the orders (None without bootstrap)."""
     spectrum: OrderSpectrum | None = None

@@ -189,6 +189,9 @@ class IdentifierSession:
         self.latencies: deque[float] = deque(maxlen=LATENCY_HISTORY)
         self.max_latency = 0.0
         self.fit_seconds = 0.0
+        """Wall seconds of every estimate's work so far."""
+        self.fit_cpu_seconds = 0.0
+        """CPU seconds of the same work."""
         self.newest_sample_time = float("nan")
 
     @property
@@ -417,6 +420,7 @@ class IdentifierSession:
             NaN when that arrival is not known.
         """
         self.fit_seconds += result.fit_seconds
+        self.fit_cpu_seconds += result.fit_cpu_seconds
         arrival = self.arrivals.pop(result.window_end_index + 1, None)
         if arrival is None:
             return math.nan

@@ -143,7 +143,7 @@ class NodeState:
     dropped
         Blocks dropped so far because the queue was full.
     fit_seconds
-        Seconds of fit work of the last estimate (reported as ``fit_cpu_s``).
+        Wall seconds of every estimate's work so far (reported as ``fit_wall_s``).
     other_publishers
         Other publishers on the estimate topic.
     estimate_topic
@@ -152,6 +152,8 @@ class NodeState:
         The last processing error, if any.
     reported
         The counters (and ``dropped``) at the previous report.
+    fit_cpu_seconds
+        CPU seconds of the same work as ``fit_seconds`` (reported as ``fit_cpu_s``).
     """
 
     last_arrival: float | None
@@ -170,6 +172,8 @@ class NodeState:
     last_error: str = ""
     reported: Counter[str] = field(default_factory=Counter)
     """The counters (and ``dropped``) at the previous report."""
+    fit_cpu_seconds: float = float("nan")
+    """CPU seconds of the same work (reported as ``fit_cpu_s``; NaN: not measured)."""
 
 
 @dataclass(frozen=True)
@@ -242,7 +246,8 @@ def _stream_values(snap: MonitorSnapshot, node: NodeState) -> dict[str, object]:
         dropped_blocks=node.dropped, queued_blocks=node.queued,
         latency_s=snap.latency, latency_p50_s=snap.latency_p50,
         latency_p99_s=snap.latency_p99, latency_max_s=snap.latency_max,
-        lag_sample_s=snap.lag_sample, fit_cpu_s=node.fit_seconds)
+        lag_sample_s=snap.lag_sample, fit_wall_s=node.fit_seconds,
+        fit_cpu_s=node.fit_cpu_seconds)
     if node.last_error:
         values["last_error"] = node.last_error
     return values

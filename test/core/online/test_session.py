@@ -147,6 +147,8 @@ def test_skip_rule_and_latency(plan, blocks):
     assert math.isnan(session.latency(out.estimates[-1], published))  # counted once
     assert session.estimate(now, 1.6) is None
     assert session.fit_seconds > 0.0
+    # the CPU of that work: this thread's, never more than its wall time (1 ms of clock slack)
+    assert 0.0 < session.fit_cpu_seconds <= session.fit_seconds + 1e-3
 
 
 def test_offline_push_estimates_every_window(plan, blocks):

@@ -105,3 +105,9 @@ def test_another_estimate_publisher_warns():
     assert report.level == 1 and report.values["other_estimate_publishers"] == 1
     assert report.message.endswith("1 other publisher(s) on /f/order_estimate (two identifiers "
                                    "in one namespace?)")
+
+
+def test_fit_time_reported_as_wall_and_cpu_seconds():
+    values = identifier_status(_snap(), _node(fit_seconds=3.0, fit_cpu_seconds=0.25),
+                               NOW).values
+    assert (values["fit_wall_s"], values["fit_cpu_s"]) == (3.0, 0.25)
