@@ -9,7 +9,8 @@ datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
 hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor, ``hKs``
-with each host's windows spread over half a period as ``fracmon demo`` spreads them); N
+with each host's windows spread over half a period as ``fracmon demo`` spreads them, ``hKsb``
+that with blocks of 1 s instead of 5 s, :data:`SHORT_BLOCK`); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -81,6 +82,12 @@ DAMAGED = 3
 P99_GOAL, STARTUP_GOAL = 2.0, 60.0
 HOPS = 1
 """Estimates per period."""
+DEMO_BLOCK, SHORT_BLOCK = 500, 100
+"""Samples per block (0.01 s each): ``config/demo.yaml``'s (5 s at 1×), and the ``b`` layouts'
+(1 s).  Every sweep starts when its subscribers are there, so the fleet's blocks arrive together,
+and a window completes only with a block: 5 s blocks may gather the spread windows of a host
+into groups fitted one after another (at N = 50 on 2 hosts an estimate's 0.16 s of CPU took
+1.8 s of wall time, the latency), which the ``b`` layouts test."""
 RESULTS = HERE / "results" / "capacity.json"
 STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
 
@@ -94,24 +101,31 @@ def _layout(layout: str) -> tuple[int, str, bool]:
             "s" in flags)
 
 
+def _block(layout: str) -> int:
+    """Samples per block of ``layout``: :data:`SHORT_BLOCK` with the ``b`` flag."""
+    return SHORT_BLOCK if layout != "node" and "b" in layout.lstrip("h0123456789") else DEMO_BLOCK
+
+
 def _label(r: dict) -> str:
     """``2 hosts (EventsExecutor, windows spread)``, ``process per node``."""
     if r["layout"] == "node":
         return "process per node"
     _, executor, spread = _layout(r["layout"])
-    notes = ["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
+    notes = (["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
+             + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
 
 
-def _overrides(out: Path, spread: list[list[str]] | None = None) -> Path:
-    """The benchmark's settings over ``config/demo.yaml``'s; with ``spread`` (the formations of
-    each host), each host's windows spread as the demo spreads them (``spread_discards``: at
-    one estimate per period, over half a period)."""
+def _overrides(out: Path, spread: list[list[str]] | None = None,
+               block: int = DEMO_BLOCK) -> Path:
+    """The benchmark's settings over ``config/demo.yaml``'s, blocks of ``block`` samples; with
+    ``spread`` (the formations of each host), each host's windows spread as the demo spreads
+    them (``spread_discards``: at one estimate per period, over half a period)."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
     path = write_overrides(out / "overrides.yaml", {
-        "sweep_excitation": {"real_time_factor": 1.0, "min_subscribers": 2,
+        "sweep_excitation": {"real_time_factor": 1.0, "block_size": block, "min_subscribers": 2,
                              "min_response_subscribers": 2, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16},
         "identifier": {"hops": HOPS}})
@@ -223,7 +237,7 @@ def point(spec: str, out: Path, startup_only: bool = False,
         # the observer and the recorder see the whole graph: super clients of the server
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(
-            out, hosted(names, hosts_n) if spread else None))
+            out, hosted(names, hosts_n) if spread else None, _block(layout)))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
