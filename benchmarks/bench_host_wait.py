@@ -55,9 +55,8 @@ args = ["host", "--ros-args", "--params-file", params, "--params-file", "one_x.y
 rclpy.init(args=args)
 names = [f"/w{i}" for i in range(1, n + 1)]
 host = FormationHost(args, parameter_overrides=[Parameter("formations", value=names)])
-if pace < 0:  # the host's default: chosen from its size, as formation_host's main does
-    from fracmon_ros.ros.executors import auto_pace, entity_count
-    pace = auto_pace(entity_count([host, *host.hosted]))
+if pace < 0:  # the host's default: chosen from its size (a base before it never gets here)
+    pace = host.pace()
 executor = PacedExecutor(pace, context=host.context)
 for node in [host, *host.hosted]:
     executor.add_node(node)

@@ -186,6 +186,13 @@ class FormationHost(FracmonNode):
             f"({', '.join(kinds)}) in one process" +
             (f"; {len(self.failures)} failed to start" if self.failures else ""))
 
+    def pace(self) -> float:
+        """The executor pace (s): ``executor_pace``, or when negative the one
+        :func:`~fracmon_ros.ros.executors.auto_pace` chooses for this host's nodes."""
+        if self.executor_pace >= 0:
+            return self.executor_pace
+        return auto_pace(entity_count([self, *self.hosted]))
+
     def _start(self, kind: str, ns: str) -> None:
         fqn = f"{ns}/{kind}"
         try:
@@ -278,12 +285,9 @@ def main(args: Sequence[str] | None = None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             status = 2
         if host is not None:
-            nodes = [host, *host.hosted]
-            pace = host.executor_pace
-            if pace < 0:
-                pace = auto_pace(entity_count(nodes))
+            pace = host.pace()
             executor = make_executor(host.executor_kind, pace=pace)
-            for node in nodes:
+            for node in (host, *host.hosted):
                 executor.add_node(node)
             host.get_logger().info(f"{len(host.hosted)} nodes up in "
                                    f"{time.monotonic() - t0:.1f} s; executor pace {pace:.3f} s")

@@ -304,8 +304,8 @@ class Recorder(FracmonNode):
         recording = _Recording(item.name, item.typename, None, qos.reliability, qos.durability,
                                len(item.publishers))
         self.loss.add_topic(item.name, item.typename)
-        # no rclpy default handlers (incompatible QoS or type: two more waitables per topic,
-        # which every executor wait walks in Python; _check_publishers warns about QoS itself)
+        # given callbacks come with rclpy's default handlers unless told otherwise (FracmonNode
+        # drops them only when none are given); _check_publishers warns about QoS itself
         events = SubscriptionEventCallbacks(message_lost=self._lost_handler(item.name),
                                             use_default_callbacks=False)
         try:
@@ -317,8 +317,7 @@ class Recorder(FracmonNode):
             self._warn_once(("lost-events",), f"DDS sample-lost events are {self.lost_events}; "
                             "loss is detected from sequence gaps only")
             recording.subscription = self.create_subscription(
-                item.cls, item.name, self._writer_for(recording), qos, raw=True,
-                event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+                item.cls, item.name, self._writer_for(recording), qos, raw=True)
         self._recording[item.name] = recording
         return recording
 

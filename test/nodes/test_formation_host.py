@@ -71,6 +71,12 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
         assert sorted(n.get_fully_qualified_name() for n in host.hosted) == [
             "/f1/ticker", "/f2/ticker", "/f3/ticker"]
         assert all(n.context is context for n in host.hosted)
+        # the default executor pace is chosen from the host's size; a given one is kept
+        from fracmon_ros.ros.executors import auto_pace, entity_count
+
+        assert host.pace() == auto_pace(entity_count([host, *host.hosted])) > 0
+        host.executor_pace = 0.05
+        assert host.pace() == 0.05
         statuses: dict[str, tuple[int, str]] = {}
         listener = rclpy.create_node("listener", context=context)
         listener.create_subscription(
