@@ -111,9 +111,12 @@ def run(data: list, plan) -> list[tuple[float, object]]:
     monitor.set_plan(plan, 1, 0.0)
     model = network_model(p)
     cfg = monitor.config
+    # the fit's options: grouped (cfg.fit) since a78d0c6, flat fields in the baselines
+    options = (cfg.fit.options() if hasattr(cfg, "fit") else
+               {"resolution": cfg.resolution, "max_order": cfg.max_order,
+                "tie_ratio": cfg.tie_ratio})
     monitor.set_signatures(model_signatures(model.compliance, plan.frequencies,
-                                            model.input_address, resolution=cfg.resolution,
-                                            max_order=cfg.max_order, tie_ratio=cfg.tie_ratio))
+                                            model.input_address, **options))
     out = []
     for b in data:
         t0 = time.process_time()
