@@ -8,6 +8,12 @@ as fast as the simulator answers.  Flow control (any speed, once a simulator has
 most ``max_lead_blocks`` blocks ahead of the last ``response`` block seen; after a second without
 an answer one block is sent anyway (a restarted simulator then picks up the stream).
 
+Start: once ``min_subscribers`` listen to the force (and ``min_response_subscribers`` to the
+response), and ``start_delay`` wall seconds after that: a fleet staggers its sweeps so that the
+formations of one host do not publish their blocks, and complete their windows, all at once
+(``fracmon demo`` does it: :func:`~fracmon_ros.commands.demos.formations.spread_starts`).  Sample
+time is unaffected: the first block is sample 0 whenever it comes.
+
 Kinds: ``multisine`` (lines on the harmonics nearest ``n_lines`` log-spaced targets between
 ``10^band_low`` and ``10^band_high`` rad/s, or every ``step`` decades; ``period: 0`` picks the
 shortest period whose nearest harmonics are distinct; Schroeder phases; amplitudes ``flat`` or
@@ -23,6 +29,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -46,7 +53,7 @@ from ..ros.topics import (
 )
 from ._common import NETWORK_PARAMS, network_model, run_node
 
-__all__ = ["SweepExcitationNode", "main", "PARAMS", "design_plan"]
+__all__ = ["SweepExcitationNode", "main", "PARAMS", "design_plan", "wall_period"]
 
 PARAMS = (
     *NETWORK_PARAMS,
@@ -82,6 +89,9 @@ PARAMS = (
           "simulator and a recorder).", low=1, high=1000),
     Param("min_response_subscribers", 0, "Also wait for this many other subscribers to the "
           "response topic (e.g. the identifier and a recorder).", low=0, high=1000),
+    Param("start_delay", 0.0, "Wall seconds between the subscribers being there and the first "
+          "block (a fleet staggers its sweeps so that their blocks, and so the windows of its "
+          "identifiers, do not all arrive at once).", low=0.0, high=86400.0),
 )
 
 
@@ -118,6 +128,17 @@ def design_plan(p, model=None):
     return LogChirp(targets[0], targets[-1], duration, float(p.rms) * math.sqrt(2.0), dt)
 
 
+def wall_period(params: dict[str, Any]) -> float:
+    """Wall seconds of one excitation period of a sweep given ``params`` (the others at their
+    defaults): the multisine's period over ``real_time_factor``; NaN for kinds without a period
+    or for ``real_time_factor`` 0 (as fast as the simulator answers)."""
+    values = {spec.name: params.get(spec.name, spec.default) for spec in PARAMS}
+    rtf = float(values["real_time_factor"])
+    if values["kind"] != "multisine" or rtf <= 0:
+        return math.nan
+    return float(design_plan(SimpleNamespace(**values)).period) / rtf
+
+
 class SweepExcitationNode(FracmonNode):
     def __init__(self, **options: Any) -> None:
         """``options``: rclpy ``Node`` keyword arguments (``namespace``, ``context``,
@@ -143,6 +164,7 @@ class SweepExcitationNode(FracmonNode):
         self.seq = 0
         self.acked = -1  # highest first index of a response block seen
         self.started = False
+        self.ready_wall: float | None = None  # when the subscribers were first all there
         self.finished = False
         self.lagged = 0
         self.probes = 0
@@ -209,6 +231,10 @@ class SweepExcitationNode(FracmonNode):
                     or self.count_subscribers(self.response_topic) - 1
                     < int(self.p.min_response_subscribers)):
                 return
+            if self.ready_wall is None:
+                self.ready_wall = time.monotonic()
+            if time.monotonic() - self.ready_wall < float(self.p.start_delay):
+                return
             self.started = True
             self.wall0, self.sample0 = time.monotonic(), self.next_index
             self._retime()
@@ -272,6 +298,9 @@ class SweepExcitationNode(FracmonNode):
                   "period": float(getattr(self.signal, "period", float("nan"))),
                   "subscribers": self.force_pub.get_subscription_count()}
         if not self.started:
+            if self.ready_wall is not None:
+                return Status(OK, f"starting after a delay of {float(self.p.start_delay):g} s",
+                              values)
             return Status(WARN, "waiting for a subscriber to the force topic", values)
         if self.finished:
             return Status(STALE, "excitation finished", values)

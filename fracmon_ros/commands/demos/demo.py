@@ -69,7 +69,7 @@ from .formations import (
     plan_formations,
     read_params_file,
     resolved_entries,
-    spread_discards,
+    spread_starts,
 )
 from .processes import (
     NodeProcess,
@@ -291,10 +291,10 @@ def run(args: argparse.Namespace) -> int:
     node_file = None if attach else run_dir / "params.yaml"
     if node_file is not None:
         entries = resolved_entries(plans, {"sweep_excitation": sweep})
-        if hosts:  # each host's windows spread (formations.spread_discards)
+        if hosts:  # each host's sweeps staggered (formations.spread_starts)
             hosted = [[p.namespace for p in h] for h in host_formations(plans, hosts)]
-            for ns, discard in spread_discards(hosted, entries).items():
-                entries[f"{ns}/identifier"]["ros__parameters"]["discard_periods"] = discard
+            for ns, delay in spread_starts(hosted, entries).items():
+                entries[f"{ns}/sweep_excitation"]["ros__parameters"]["start_delay"] = delay
         node_file.write_text(yaml.safe_dump(entries, sort_keys=False), encoding="utf-8")
 
     import rclpy

@@ -48,7 +48,7 @@ from .processes import params_for
 
 __all__ = ["DEMO_NODE", "FORMATION_NODES", "FormationPlan", "listed_formations",
            "plan_formations", "plan_formation", "read_params_file", "resolved_entries",
-           "spread_discards"]
+           "spread_starts"]
 
 DEMO_NODE = "fracmon_demo"
 """Name of the demo's node in each formation namespace; its entry holds the schedule."""
@@ -226,39 +226,52 @@ def resolved_entries(plans: list[FormationPlan],
     return out
 
 
-def spread_discards(hosted: list[list[str]], entries: dict[str, dict] | None = None,
-                    hops: int | None = None, discard: float | None = None) -> dict[str, float]:
-    """The ``discard_periods`` of each formation's identifier that spread each host's windows:
-    formation j (from 0) of a host's n discards ``j·s/n`` periods more than its plan says,
-    ``s`` = one hop (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
+def spread_starts(hosted: list[list[str]], entries: dict[str, dict] | None = None,
+                  hops: int | None = None, period: float | None = None) -> dict[str, float]:
+    """The ``start_delay`` of each formation's sweep that spreads each host's windows in wall
+    time: formation j (from 0) of a host's n starts ``j·s/n`` periods later, ``s`` = one hop
+    (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
 
-    Formations that start together end their windows together, and a host (one GIL) then fits
-    them one after another, the last a whole burst late (16 formations in 2 hosts at 4 hops:
-    8 estimates due at once, every hop; 100 in 2 hosts at 1 hop: 50).  Spread, they come one
-    at a time; the last formation's first estimate comes ``s`` later.
+    Delaying the sweep shifts everything of its formation — the blocks as well as the windows
+    they complete — whereas a longer discard of each identifier would shift the windows' ends
+    but not the blocks: every sweep that starts together publishes its blocks together,
+    and a window is ready only when the block holding its end arrives, so the spread windows
+    of a host still fall into a few block arrivals (5 s blocks at 1×) and are fitted together.
 
     Parameters
     ----------
     hosted
         The namespaces of each host's formations.
     entries
-        The params file's entries (``<namespace>/identifier`` gives a formation's ``hops`` and
-        ``discard_periods``); None: every formation has ``hops`` and ``discard``.
-    hops, discard
-        Estimates per period and periods discarded where ``entries`` says nothing (default
-        the identifier's).
+        The params file's entries (``<namespace>/identifier`` gives a formation's ``hops``,
+        ``<namespace>/sweep_excitation`` its excitation: :func:`~fracmon_ros.nodes.
+        sweep_excitation.wall_period`); None: every formation has ``hops`` and ``period``.
+    hops, period
+        Estimates per period and the wall seconds of a period where ``entries`` say nothing
+        (default the identifier's hops and the period the sweep's parameters give).
 
     Returns
     -------
     dict
-        Namespace → ``discard_periods`` (rounded to 1e-6).
+        Namespace → ``start_delay`` (wall s, rounded to 1 ms; 0 for a sweep without a period
+        or running as fast as its simulator answers).
     """
+    from fracmon_ros.nodes.sweep_excitation import wall_period
+
+    periods: dict[str, float] = {}  # the sweeps' parameters → wall period, designed once each
     out: dict[str, float] = {}
     for host in hosted:
         for j, ns in enumerate(host):
-            params = ((entries or {}).get(f"{ns}/identifier") or {}).get("ros__parameters", {})
-            h = int(params.get("hops", hops or _WINDOWS.hops))
-            base = float(params.get("discard_periods", _WINDOWS.discard_periods
-                                    if discard is None else discard))
-            out[ns] = round(base + j * min(1.0 / h, MAX_SPREAD) / len(host), 6)
+            ident = ((entries or {}).get(f"{ns}/identifier") or {}).get("ros__parameters", {})
+            h = int(ident.get("hops", hops or _WINDOWS.hops))
+            sweep = ((entries or {}).get(f"{ns}/sweep_excitation") or {}).get(
+                "ros__parameters", {})
+            wall = period
+            if wall is None or sweep:
+                key = repr(sorted(sweep.items()))
+                if key not in periods:
+                    periods[key] = wall_period(sweep)
+                wall = periods[key]
+            delay = j * min(1.0 / h, MAX_SPREAD) / len(host) * wall
+            out[ns] = round(delay, 3) if math.isfinite(delay) else 0.0
     return out

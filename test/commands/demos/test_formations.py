@@ -15,7 +15,7 @@ from fracmon_ros.commands.demos.formations import (
     MAX_SPREAD,
     plan_formations,
     resolved_entries,
-    spread_discards,
+    spread_starts,
 )
 from fracmon_ros.commands.demos.processes import config_dir, params_for
 from fracmon_ros.core.errors import ConfigurationError
@@ -84,13 +84,19 @@ def test_hosts_get_equal_shares_and_the_ladders_are_spread(hosts):
     assert sum(ladders) == 4
 
 
-def test_each_hosts_windows_are_spread_over_one_hop_at_most_half_a_period():
+def test_each_hosts_sweeps_start_spread_over_one_hop_at_most_half_a_period():
     hosted = [["/f1", "/f3", "/f5", "/f7"], ["/f2", "/f4"]]
-    entries = {"/f4/identifier": {"ros__parameters": {"hops": 1, "discard_periods": 3.0}}}
-    discards = spread_discards(hosted, entries, hops=4)
-    assert discards == pytest.approx({"/f1": 1.0, "/f3": 1 + 1 / 16, "/f5": 1 + 2 / 16,
-                                      "/f7": 1 + 3 / 16, "/f2": 1.0, "/f4": 3 + MAX_SPREAD / 2})
-    assert spread_discards(hosted, hops=4, discard=2.0)["/f3"] == pytest.approx(2 + 1 / 16)
+    entries = {"/f4/identifier": {"ros__parameters": {"hops": 1}},
+               "/f4/sweep_excitation": {"ros__parameters": {
+                   "real_time_factor": 1.0, "band_low": -0.3, "band_high": 1.6, "n_lines": 16}}}
+    delays = spread_starts(hosted, entries, hops=4, period=2.0)
+    # /f4: its own sweep's period, 18.3 s at 1x (the capacity benchmark's multisine)
+    assert delays == pytest.approx({"/f1": 0.0, "/f3": 2 / 16, "/f5": 2 * 2 / 16,
+                                    "/f7": 3 * 2 / 16, "/f2": 0.0, "/f4": 18.3 * MAX_SPREAD / 2})
+    # the defaults: config's 89.42 s multisine at 100x, four hops
+    assert spread_starts([["/a", "/b"]])["/b"] == pytest.approx(0.8942 / 4 / 2, abs=1e-3)
+    random = {"/b/sweep_excitation": {"ros__parameters": {"kind": "random"}}}
+    assert spread_starts([["/a", "/b"]], random)["/b"] == 0.0  # no period: no delay
 
 
 def test_file_without_formations_gives_each_the_wildcards(tmp_path):
