@@ -114,6 +114,9 @@ PARAMS = (
                   "dominant too.", low=0.0, high=1.0),
     _config_param("baseline_estimates", "Estimates averaged into the healthy baseline.", low=1,
                   high=10000),
+    _config_param("baseline_settle", "Estimates at most dropped from the start of the "
+                  "baseline while the response settles (one the shift test finds shifted from "
+                  "the newest is the start's transient); 0 = none.", low=0, high=1000),
     Param("baseline_file", "", "JSON baseline: loaded if it exists, else the learned one is "
           "saved there; empty = learn, keep in memory."),
     _config_param("dominant_threshold", "Detection: shift of the dominant order.", low=1e-6,

@@ -7,8 +7,8 @@ processes (as ``fracmon demo`` does) with ``test/data/coverage_small.yaml`` unde
 ``/coverage`` — the demo's 7-layer coverage tree under a reduced excitation (13 lines, sample
 period 0.05 s, 250-sample blocks), so an excitation period is 790 samples — then:
 
-1. waits for the identifier's healthy baseline (its first ``baseline_estimates`` order
-   estimates, dominant order 1/2);
+1. waits for the identifier's healthy baseline (``baseline_estimates`` order estimates,
+   dominant order 1/2, once its ``/diagnostics`` gives ``baseline_order``);
 2. sets ``network_sim``'s ``damage`` to ``spring:1:1=0.1`` through the parameter service;
 3. waits for the damage alert (stiffness loss) and ``--after`` (3) more estimates;
 4. stops ``sweep_excitation`` and ``network_sim`` (SIGINT), waits until the identifier has
@@ -162,7 +162,7 @@ def record(work: Path, bag: Path, after: int, timeout: float) -> dict:
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("make_coverage_small", namespace=NAMESPACE)
     seen = {"estimates": 0, "alerts": [], "responses": 0, "ident_blocks": -1,
-            "ident_queued": -1}
+            "ident_queued": -1, "baseline": False}
 
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -170,6 +170,7 @@ def record(work: Path, bag: Path, after: int, timeout: float) -> dict:
                 values = {kv.key: kv.value for kv in st.values}
                 seen["ident_blocks"] = int(values.get("blocks", -1))
                 seen["ident_queued"] = int(values.get("queued_blocks", -1))
+                seen["baseline"] = "baseline_order" in values
 
     node.create_subscription(OrderEstimate, "order_estimate",
                              lambda m: seen.__setitem__("estimates", seen["estimates"] + 1),
@@ -207,7 +208,9 @@ def record(work: Path, bag: Path, after: int, timeout: float) -> dict:
             children[name] = NodeProcess(name, node_command(name) + [
                 "--ros-args", "--params-file", str(PARAMS_FILE), "--params-file",
                 str(overrides), "-r", f"__ns:={NAMESPACE}"], env, logs / f"{name}.log")
-        spin_until(lambda: seen["estimates"] >= n_baseline, "the baseline")
+        # the baseline is complete once its status says so: at least n_baseline estimates,
+        # more when its first ones were dropped while the response settled (baseline_settle)
+        spin_until(lambda: seen["estimates"] >= n_baseline and seen["baseline"], "the baseline")
         print(f"baseline learned ({seen['estimates']} estimates); injecting {', '.join(DAMAGE)}",
               flush=True)
         client = AsyncParameterClient(node, f"{NAMESPACE}/network_sim")

@@ -271,7 +271,11 @@ class FormationRun:
                 self.say(f"no estimate after {SILENT_WARNING:.0f} s: {lacks}")
             if len(seen.estimates) < plan.baseline_estimates:
                 return
-            self.baseline_time = from_time(seen.estimates[plan.baseline_estimates - 1]
+            settling = self._settling()
+            if settling > 0 and number(seen.identifier.get("baseline_order")) is None:
+                return  # first estimates may be dropped: complete when its status says so
+            self.baseline_time = from_time(seen.estimates[-1 if settling > 0 else
+                                                          plan.baseline_estimates - 1]
                                            .header.stamp)
             self.say(f"baseline: dominant order {format_order(self.baseline_order, digits=3)} "
                      f"at t = {self.baseline_time:.1f} s (excitation period "
@@ -349,9 +353,15 @@ class FormationRun:
             "damage", Parameter.Type.STRING_ARRAY, list(self.plan.damage))])
         self.phase = "injecting"
 
+    def _settling(self) -> float:
+        """The identifier's ``baseline_settle`` (estimates it may drop from its baseline)."""
+        return number(self.plan.params.get("identifier", {}).get("baseline_settle")) or 0.0
+
     # -- the result ------------------------------------------------------------------------
     @property
     def baseline_order(self) -> float | None:
+        if self._settling() > 0:  # its first estimates may have been dropped: the status's
+            return number(self.seen.identifier.get("baseline_order"))
         n = self.plan.baseline_estimates
         if len(self.seen.estimates) < n:
             return None

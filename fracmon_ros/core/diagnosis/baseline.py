@@ -382,6 +382,8 @@ class BaselineLearner:
         self.count = int(count)
         self.network = network
         self.estimates: list[Estimate] = []
+        self.dropped = 0
+        """Estimates forgotten by :meth:`drop_first`."""
 
     def add(self, estimate: Estimate) -> Baseline | None:
         """Add one estimate.
@@ -400,6 +402,11 @@ class BaselineLearner:
         if len(self.estimates) >= self.count:
             return Baseline.from_estimates(self.estimates[: self.count], self.network)
         return None
+
+    def drop_first(self) -> Estimate:
+        """Forget the oldest estimate (it was not of the settled network); returns it."""
+        self.dropped += 1
+        return self.estimates.pop(0)
 
     @property
     def remaining(self) -> int:

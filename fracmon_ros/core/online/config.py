@@ -178,6 +178,8 @@ class DetectionSettings:
     ----------
     baseline_estimates
         Estimates averaged into the learned baseline.
+    baseline_settle
+        Estimates at most dropped from the start of the baseline while the response settles.
     dominant_threshold, mean_threshold, n_sigma, debounce, clear_ratio, magnitude_deadband_db
         The detector's parameters of the same names
         (:class:`~fracmon_ros.core.diagnosis.detection.DamageDetector`): shift of the dominant
@@ -192,6 +194,12 @@ class DetectionSettings:
 
     baseline_estimates: int = 3
     """Estimates averaged into the learned baseline."""
+    baseline_settle: int = 0
+    """Estimates at most dropped from the start of the baseline while the response settles: a
+    learning estimate that the shift test finds shifted from the newest one is dropped (the
+    transient of the start, not yet decayed, is not the healthy network); 0: none.  For
+    excitation periods not much longer than the network's slowest time constant, where the
+    discarded periods leave part of the transient in the first windows."""
     dominant_threshold: float = 0.1
     mean_threshold: float = 0.05
     n_sigma: float = 4.0

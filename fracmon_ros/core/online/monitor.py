@@ -492,7 +492,10 @@ class OrderMonitor:
 
     def _learn(self, result: EstimateResult, conf: OrderConfidence | None,
                frf: FrequencyResponse) -> None:
-        """One more estimate for the baseline; the detector starts once it is complete."""
+        """One more estimate for the baseline (after :meth:`_settle`); the detector starts once
+        it is complete."""
+        if conf is not None:
+            self._settle(conf)
         base = self.learner.add(result.estimate)
         if conf is not None:
             self.learning_confidence.append((conf, result.window_start_index,
@@ -503,6 +506,27 @@ class OrderMonitor:
             self.baseline = base
             self.detector = self._detector(base)
             result.baseline_completed = True
+
+    def _settle(self, conf: OrderConfidence) -> None:
+        """Drop the oldest learning estimates that the shift test finds shifted from ``conf``,
+        the newest, at most ``baseline_settle`` in all.
+
+        The first windows after a start still hold the network's transient (the coverage
+        tree's slowest mode decays with a 16 s time constant: one discarded period of a 18 s
+        multisine leaves a third of it), which biases the first estimates towards the
+        transient's direction; a baseline averaged over them is shifted from the settled
+        network, and the detector then alarms on every healthy formation once the transient
+        has gone (a WARN ``unknown`` on every one of 100 healthy formations at 1×, mean order
+        0.484 → 0.499).  Each dropped estimate is counted (``baseline_settling_drops``)."""
+        d = self.config.detection
+        while (self.learning_confidence and self.learner.dropped < d.baseline_settle
+               and len(self.learning_confidence) == len(self.learner.estimates)):
+            first = self.learning_confidence[0][0]
+            if not shift_test(first, conf, d.false_alarm, d.baseline_miss).shifted:
+                return
+            self.learning_confidence.pop(0)
+            self.learner.drop_first()
+            self.counters["baseline_settling_drops"] += 1
 
     # -- uncertainty and localisation ------------------------------------------------------------
     def _line_noise(self, frf: FrequencyResponse, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -75,8 +75,9 @@ class Formation:
     """A FormationRun on a fake node, fed and stepped by the test."""
 
     def __init__(self, damage=("spring:1:1=0.1",), expect="stiffness_loss", reason=None,
-                 **schedule) -> None:
-        data = {**NETWORK, "/f1/fracmon_demo": {"ros__parameters": schedule}}
+                 identifier=None, **schedule) -> None:
+        data = {**NETWORK, "/f1/fracmon_demo": {"ros__parameters": schedule},
+                "/f1/identifier": {"ros__parameters": identifier or {}}}
         plan = plan_formation(data, "/f1", damage=damage, expect=expect if damage else "none")
         self.node, self.client, self.lines = FakeNode(), FakeClient(reason), []
         self.run = FormationRun(self.node, plan, self.lines.append, verbose=False,
@@ -127,6 +128,19 @@ def test_detection_with_its_update_is_ok_and_timed():
     assert s["injected_at"] == 205.0 and s["baseline_order"] == pytest.approx(0.5)
     assert [a["update"] for a in s["alerts"]] == [False, True]
     assert s["identifier_lag_at_injection_s"] == 10.0
+
+
+def test_with_baseline_settle_the_baseline_is_the_one_its_status_reports():
+    """An identifier that may drop its first estimates (``baseline_settle``) has its baseline
+    when its status gives ``baseline_order``, not after ``baseline_estimates`` estimates."""
+    f = Formation(inject_after_periods=1.0, identifier={"baseline_settle": 3})
+    f.baseline()
+    assert f.run.phase == "baseline" and f.run.baseline_order is None
+    f.feed(estimate(225.0, order=2 / 3))
+    f.status("identifier: fractional order", baseline_order=0.5)
+    f.step()
+    assert f.run.phase == "hold" and f.run.baseline_order == pytest.approx(0.5)
+    assert f.run.baseline_time == pytest.approx(225.0)
 
 
 def test_alert_before_the_injection_is_a_false_alarm():
