@@ -9,8 +9,11 @@ datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
 hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor, ``hKs``
-with each host's windows spread over half a period as ``fracmon demo`` spreads them, ``hKsb``
-that with blocks of 1 s instead of 5 s, :data:`SHORT_BLOCK`); N
+with each host's windows spread over half a period by longer discards, as ``fracmon demo``
+spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s instead of 5 s,
+:data:`SHORT_BLOCK`, ``hKsd`` spread by staggering the sweeps' starts
+(``formations.spread_starts``) over half a period, ``hKsdf`` over a whole one, as the demo
+spreads them now); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -71,7 +74,7 @@ from _graph import graph_env, rss_mb  # noqa: E402
 from bench_hosts import CONFIG, DiagnosticsLog, Graph, Place  # noqa: E402
 
 from fracmon_ros.commands.demos.discovery import DiscoveryServer  # noqa: E402
-from fracmon_ros.commands.demos.formations import spread_discards  # noqa: E402
+from fracmon_ros.commands.demos.formations import spread_starts  # noqa: E402
 from fracmon_ros.commands.demos.processes import node_command, write_overrides  # noqa: E402
 from fracmon_ros.testing.netns import Hosts, unavailable  # noqa: E402
 
@@ -88,6 +91,11 @@ DEMO_BLOCK, SHORT_BLOCK = 500, 100
 and a window completes only with a block: 5 s blocks may gather the spread windows of a host
 into groups fitted one after another (at N = 50 on 2 hosts an estimate's 0.16 s of CPU took
 1.8 s of wall time, the latency), which the ``b`` layouts test."""
+SETTLE = 3
+"""The identifiers' ``baseline_settle``: one discarded 18.3 s period leaves a third of the
+tree's start transient (16 s time constant) in the first window, whose biased estimates made
+a baseline every healthy formation alarmed from (``test/core/online/test_baseline_settle.py``);
+the rows measured before 2026-12-24 03:30 had none."""
 RESULTS = HERE / "results" / "capacity.json"
 STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
 
@@ -101,6 +109,18 @@ def _layout(layout: str) -> tuple[int, str, bool]:
             "s" in flags)
 
 
+def _starts(layout: str) -> bool:
+    """Whether ``layout`` spreads its windows by delaying the sweeps (the ``d`` flag,
+    ``spread_starts``) rather than by the identifiers' discards (``spread_discards``)."""
+    return layout != "node" and "d" in layout.lstrip("h0123456789")
+
+
+def _spread(layout: str) -> float | None:
+    """The ``d`` layouts' spread in periods: a whole one (one hop, as the demo spreads them)
+    with the ``f`` flag, else half a period (as the demo did until 2026-12-24 03:30)."""
+    return 1.0 if "f" in layout.lstrip("h0123456789") else 0.5
+
+
 def _block(layout: str) -> int:
     """Samples per block of ``layout``: :data:`SHORT_BLOCK` with the ``b`` flag."""
     return SHORT_BLOCK if layout != "node" and "b" in layout.lstrip("h0123456789") else DEMO_BLOCK
@@ -112,15 +132,28 @@ def _label(r: dict) -> str:
         return "process per node"
     _, executor, spread = _layout(r["layout"])
     notes = (["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
-             + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK))
+             + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK)
+             + ["sweeps staggered"] * _starts(r["layout"])
+             + ["over a whole period"] * (_spread(r["layout"]) == 1.0))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
 
 
+def spread_discards(hosted: list[list[str]], hops: int, discard: float) -> dict[str, float]:
+    """What ``fracmon demo`` did before it staggered the sweeps (``spread_starts``), kept as
+    the ``s`` layouts' spread to compare with: formation j (from 0) of a host's n discards
+    ``j·s/n`` periods more, ``s`` = one hop but at most half a period; namespace →
+    ``discard_periods``.  Its windows' ends are spread, but not the blocks that complete them."""
+    return {ns: round(discard + j * min(1.0 / hops, 0.5) / len(host), 6)
+            for host in hosted for j, ns in enumerate(host)}
+
+
 def _overrides(out: Path, spread: list[list[str]] | None = None,
-               block: int = DEMO_BLOCK) -> Path:
+               block: int = DEMO_BLOCK, starts: bool = False,
+               most: float = 1.0) -> Path:
     """The benchmark's settings over ``config/demo.yaml``'s, blocks of ``block`` samples; with
     ``spread`` (the formations of each host), each host's windows spread as the demo spreads
-    them (``spread_discards``: at one estimate per period, over half a period)."""
+    them (at one estimate per period, over half a period: :func:`spread_discards`, or with
+    ``starts`` the sweeps' ``spread_starts``)."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -128,13 +161,18 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
         "sweep_excitation": {"real_time_factor": 1.0, "block_size": block, "min_subscribers": 2,
                              "min_response_subscribers": 2, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16},
-        "identifier": {"hops": HOPS}})
+        "identifier": {"hops": HOPS, "baseline_settle": SETTLE}})
     if spread:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
         discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
             "ros__parameters"]["discard_periods"]
-        for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
-            data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
+        if starts:
+            for ns, delay in spread_starts(spread, hops=HOPS, period=PERIOD,
+                                           most=most).items():
+                data[f"{ns}/sweep_excitation"] = {"ros__parameters": {"start_delay": delay}}
+        else:
+            for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
+                data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
@@ -237,7 +275,8 @@ def point(spec: str, out: Path, startup_only: bool = False,
         # the observer and the recorder see the whole graph: super clients of the server
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(
-            out, hosted(names, hosts_n) if spread else None, _block(layout)))
+            out, hosted(names, hosts_n) if spread else None, _block(layout), _starts(layout),
+            _spread(layout)))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
@@ -270,6 +309,9 @@ def point(spec: str, out: Path, startup_only: bool = False,
             cpu0, m0 = graph.cpu(), time.monotonic()
             diag.wait(lambda: False, 2 * PERIOD)
             damaged = names[:: max(1, count // DAMAGED)][:DAMAGED]
+            diag.wait(lambda: all(np.isfinite(diag.value(graph.status(ns, "identifier"),
+                                                         "baseline_order"))
+                                  for ns in damaged), 6 * PERIOD, graph.procs)
             injected = {}
             for ns in damaged:
                 for _attempt in range(3):  # a loaded host may not answer within 5 s

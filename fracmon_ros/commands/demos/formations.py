@@ -58,8 +58,12 @@ FORMATION_NODES = ("identifier", "network_sim", "sweep_excitation")
 
 _WINDOWS = WindowSettings()
 """The identifier's window defaults (``hops``, ``discard_periods``)."""
-MAX_SPREAD = 0.5
-"""At most this fraction of a period between a host's first and last formation's windows."""
+MAX_SPREAD = 1.0
+"""At most this fraction of a period between a host's first and last formation's windows: one
+whole hop, so that a host's estimates come evenly over the time between two of one formation's
+(at one estimate per period, N = 50 on 2 hosts at 1×: latency p99 1.4 s, against 4.5–7.5 s
+over half a period, whose estimates came twice as fast as the hosts fitted them; the last
+formation's first estimate comes ~one period later)."""
 
 _SCHEDULE_KEYS = ("damage", "inject_after_periods", "expect", "watch_periods")
 _EXPECT = ("alert", "none", *KIND_NAMES.values())
@@ -227,10 +231,11 @@ def resolved_entries(plans: list[FormationPlan],
 
 
 def spread_starts(hosted: list[list[str]], entries: dict[str, dict] | None = None,
-                  hops: int | None = None, period: float | None = None) -> dict[str, float]:
+                  hops: int | None = None, period: float | None = None,
+                  most: float = MAX_SPREAD) -> dict[str, float]:
     """The ``start_delay`` of each formation's sweep that spreads each host's windows in wall
     time: formation j (from 0) of a host's n starts ``j·s/n`` periods later, ``s`` = one hop
-    (``1/hops`` of a period) but at most :data:`MAX_SPREAD`.
+    (``1/hops`` of a period) but at most ``most`` periods (default :data:`MAX_SPREAD`).
 
     Delaying the sweep shifts everything of its formation — the blocks as well as the windows
     they complete — whereas a longer discard of each identifier would shift the windows' ends
@@ -272,6 +277,6 @@ def spread_starts(hosted: list[list[str]], entries: dict[str, dict] | None = Non
                 if key not in periods:
                     periods[key] = wall_period(sweep)
                 wall = periods[key]
-            delay = j * min(1.0 / h, MAX_SPREAD) / len(host) * wall
+            delay = j * min(1.0 / h, most) / len(host) * wall
             out[ns] = round(delay, 3) if math.isfinite(delay) else 0.0
     return out
