@@ -404,7 +404,13 @@ class BaselineLearner:
         return None
 
     def drop_first(self) -> Estimate:
-        """Forget the oldest estimate (it was not of the settled network); returns it."""
+        """Forget the oldest estimate (it was not of the settled network).
+
+        Returns
+        -------
+        Estimate
+            The estimate forgotten.
+        """
         self.dropped += 1
         return self.estimates.pop(0)
 
