@@ -115,13 +115,16 @@ def test_sequence_glitches_are_not_restarts(spawn, observer, quick_overrides):
 
 
 def test_second_identifier_in_namespace_is_warned(spawn, observer, quick_overrides):
-    """Two identifiers on one namespace publish every estimate twice: each says so (WARN)."""
+    """Two identifiers on one namespace publish every estimate twice: each says so (WARN),
+    within the 10 s an identifier may take to ask the graph again (``sources.REFRESH_SECONDS``:
+    the one that started first answered its first reports before the other existed)."""
     ns = "/lv_twice"
     obs = observer(ns)
     a = spawn(node_cmd("identifier", ns, quick_overrides), name="identifier_a")
     b = spawn(node_cmd("identifier", ns, quick_overrides, "-r", "__node:=identifier_b"),
               name="identifier_b")
-    _source(spawn, ns, "glitch", "--rtf", "100", "--periods", "4")  # data: not STALE
+    # data for ~18 s of wall time, past a graph refresh: not STALE (which outranks the WARN)
+    _source(spawn, ns, "glitch", "--rtf", "100", "--periods", "20")
 
     def warned() -> bool:
         st = obs.status.get(f"{ns}/{NAME}")
