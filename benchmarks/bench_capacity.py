@@ -100,11 +100,16 @@ RESULTS = HERE / "results" / "capacity.json"
 STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
 
 
+def _flags(layout: str) -> str:
+    """The letters after ``hK`` (``"sdf"`` of ``h2sdf``); none for ``node``."""
+    return "" if layout == "node" else layout.lstrip("h0123456789")
+
+
 def _layout(layout: str) -> tuple[int, str, bool]:
     """``node`` or ``hK[e][s]`` → host processes (0: a process per node), executor, spread."""
     if layout == "node":
         return 0, "single", False
-    flags = layout.lstrip("h0123456789")
+    flags = _flags(layout)
     return (int(layout[1:len(layout) - len(flags)]), "events" if "e" in flags else "single",
             "s" in flags)
 
@@ -112,18 +117,18 @@ def _layout(layout: str) -> tuple[int, str, bool]:
 def _starts(layout: str) -> bool:
     """Whether ``layout`` spreads its windows by delaying the sweeps (the ``d`` flag,
     ``spread_starts``) rather than by the identifiers' discards (``spread_discards``)."""
-    return layout != "node" and "d" in layout.lstrip("h0123456789")
+    return "d" in _flags(layout)
 
 
-def _spread(layout: str) -> float | None:
+def _spread(layout: str) -> float:
     """The ``d`` layouts' spread in periods: a whole one (one hop, as the demo spreads them)
     with the ``f`` flag, else half a period (as the demo did until 2026-12-24 03:30)."""
-    return 1.0 if "f" in layout.lstrip("h0123456789") else 0.5
+    return 1.0 if "f" in _flags(layout) else 0.5
 
 
 def _block(layout: str) -> int:
     """Samples per block of ``layout``: :data:`SHORT_BLOCK` with the ``b`` flag."""
-    return SHORT_BLOCK if layout != "node" and "b" in layout.lstrip("h0123456789") else DEMO_BLOCK
+    return SHORT_BLOCK if "b" in _flags(layout) else DEMO_BLOCK
 
 
 def _label(r: dict) -> str:
@@ -164,13 +169,13 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
         "identifier": {"hops": HOPS, "baseline_settle": SETTLE}})
     if spread:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
-            "ros__parameters"]["discard_periods"]
         if starts:
             for ns, delay in spread_starts(spread, hops=HOPS, period=PERIOD,
                                            most=most).items():
                 data[f"{ns}/sweep_excitation"] = {"ros__parameters": {"start_delay": delay}}
         else:
+            discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
+                "ros__parameters"]["discard_periods"]
             for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
                 data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")

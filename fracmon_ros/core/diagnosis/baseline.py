@@ -403,16 +403,10 @@ class BaselineLearner:
             return Baseline.from_estimates(self.estimates[: self.count], self.network)
         return None
 
-    def drop_first(self) -> Estimate:
-        """Forget the oldest estimate (it was not of the settled network).
-
-        Returns
-        -------
-        Estimate
-            The estimate forgotten.
-        """
+    def drop_first(self) -> None:
+        """Forget the oldest estimate (it was not of the settled network)."""
         self.dropped += 1
-        return self.estimates.pop(0)
+        del self.estimates[0]
 
     @property
     def remaining(self) -> int:

@@ -84,7 +84,7 @@ def test_hosts_get_equal_shares_and_the_ladders_are_spread(hosts):
     assert sum(ladders) == 4
 
 
-def test_each_hosts_sweeps_start_spread_over_one_hop_at_most_half_a_period():
+def test_each_hosts_sweeps_start_spread_over_one_hop_at_most_max_spread():
     hosted = [["/f1", "/f3", "/f5", "/f7"], ["/f2", "/f4"]]
     entries = {"/f4/identifier": {"ros__parameters": {"hops": 1}},
                "/f4/sweep_excitation": {"ros__parameters": {
