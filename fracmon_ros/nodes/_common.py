@@ -7,10 +7,7 @@ model for ``amplitudes: inverse_gain``), so one ``/**:`` section of a params fil
 
 from __future__ import annotations
 
-import ctypes
 import sys
-import threading
-from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -28,7 +25,7 @@ from ..ros.params import Param
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy, report_security_failure
 
-__all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node", "Worker"]
+__all__ = ["NETWORK_PARAMS", "network_model", "damage_list", "run_node"]
 
 
 def damage_list(value) -> list[str]:
@@ -64,134 +61,6 @@ def network_model(p) -> NetworkModel:
     """From a :class:`~fracmon_ros.ros.params.ParamSet` holding :data:`NETWORK_PARAMS`."""
     return parse_network(p.network, p.layers, p.vehicles, p.k, p.b, float(p.masses))
 
-
-class Worker:
-    """One background thread running queued jobs in order, so a slow computation never blocks
-    the executor (DDS readers keep draining, services and timers keep answering).
-
-    The queue is bounded by ``capacity`` *droppable* jobs (e.g. one per received data block):
-    beyond it the oldest droppable job is discarded and ``on_drop`` is called with it (the
-    node counts and reports it: a consumer that cannot even take its input in must say so,
-    not queue without end).  Other jobs (plans, parameter changes) are never dropped.  After
-    each batch of jobs taken from the queue ``after_batch`` runs, e.g. the expensive step of a
-    pipeline whose cheap step the jobs are (the identifier: ingest every block, then estimate
-    the newest window once).  :meth:`stop` drops the queued jobs and cancels a job still running
-    (a fit, a huge block): it is interrupted at its next Python bytecode, unreported, and the
-    thread (a daemon) ends; the process does not wait for it (:func:`run_node`).
-    """
-
-    def __init__(self, name: str, on_error: Callable[[BaseException], None],
-                 capacity: int | None = None,
-                 on_drop: Callable[[Callable[[], None]], None] | None = None,
-                 after_batch: Callable[[], None] | None = None) -> None:
-        self._jobs: deque[tuple[Callable[[], None], bool]] = deque()
-        self._droppable = 0
-        self._capacity = capacity
-        self._on_error = on_error
-        self._on_drop = on_drop
-        self._after_batch = after_batch
-        self._cond = threading.Condition()
-        self._busy = False
-        self.stopping = False
-        self._thread = threading.Thread(target=self._run, name=WORKER_PREFIX + name, daemon=True)
-        self._thread.start()
-
-    def submit(self, job: Callable[[], None], droppable: bool = False) -> None:
-        dropped = None
-        with self._cond:
-            if self.stopping:
-                return
-            self._jobs.append((job, droppable))
-            if droppable:
-                self._droppable += 1
-                if self._capacity is not None and self._droppable > self._capacity:
-                    dropped = self._drop_oldest()
-            self._cond.notify()
-        if dropped is not None and self._on_drop is not None:
-            self._on_drop(dropped)
-
-    def _drop_oldest(self) -> Callable[[], None]:
-        for i, (job, droppable) in enumerate(self._jobs):
-            if droppable:
-                del self._jobs[i]
-                self._droppable -= 1
-                return job
-        raise AssertionError("no droppable job although the count says so")
-
-    @property
-    def pending(self) -> int:
-        """Jobs queued or running."""
-        return len(self._jobs) + int(self._busy)
-
-    def _run(self) -> None:
-        try:
-            self._serve()
-        except _Cancelled:  # raised between two jobs (stop() while it was taking a batch)
-            pass
-
-    def _serve(self) -> None:
-        while True:
-            with self._cond:
-                while not self._jobs and not self.stopping:
-                    self._cond.wait()
-                if self.stopping:
-                    return
-                batch = list(self._jobs)
-                self._jobs.clear()
-                self._droppable = 0
-                self._busy = True
-            try:
-                for job, _ in batch:
-                    if self.stopping:
-                        return
-                    self._call(job)
-                if self._after_batch is not None and not self.stopping:
-                    self._call(self._after_batch)
-            finally:
-                self._busy = False
-
-    def _call(self, job: Callable[[], None]) -> None:
-        try:
-            job()
-        except BaseException as exc:  # noqa: B036 - report and keep serving
-            if not self.stopping:
-                self._on_error(exc)
-
-    def stop(self, timeout: float = 0.0) -> bool:
-        """Stop taking jobs and drop the queued ones; wait up to ``timeout`` s (default: not at
-        all) for the running one.  True if no job is running then, False if one is cancelled
-        (:meth:`_cancel`)."""
-        with self._cond:
-            self.stopping = True
-            self._jobs.clear()
-            self._cond.notify_all()
-            busy = self._busy
-        if busy and timeout > 0:
-            self._thread.join(timeout)
-        if not (self._busy and self._thread.is_alive()):
-            return True
-        self._cancel()
-        return False
-
-    def _cancel(self) -> None:
-        """Raise :class:`_Cancelled` in the worker thread at its next Python bytecode
-        (``PyThreadState_SetAsyncExc``, CPython's way to interrupt another thread): the job
-        ends there, unreported, and so does the thread; it no longer competes for the GIL and
-        the CPU with the closing main thread (at load 40 on 2 cores a fit still running made the
-        identifier's ``destroy_node`` take 1.2 s instead of 0.3 s). A long C call (one large
-        LAPACK solve) finishes first."""
-        ident = self._thread.ident
-        if ident is not None:
-            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(ident),
-                                                       ctypes.py_object(_Cancelled))
-
-
-class _Cancelled(BaseException):
-    """Raised in a :class:`Worker`'s thread to cancel its running job (:meth:`Worker.stop`)."""
-
-
-WORKER_PREFIX = "worker:"
-"""Name prefix of :class:`Worker` threads."""
 
 SIGNAL_POLL = 0.1
 """Seconds between checks for a stop signal while spinning (the longest reaction time)."""

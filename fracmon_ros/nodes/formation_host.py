@@ -10,6 +10,9 @@ host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives
 * ``executor``: ``events`` (``rclpy.experimental.EventsExecutor``) or ``single``; the default
   is ``$FRACMON_EXECUTOR``, else ``single`` (:mod:`fracmon_ros.ros.executors`, every node
   process's choice), and ``executor_pace`` (:data:`EXECUTOR_PACE`),
+* ``worker_threads`` (:data:`WORKER_THREADS`): the threads the hosted nodes' workers of one kind
+  share (the identifiers' fits, the simulators' blocks; :mod:`fracmon_ros.nodes._worker`), 0 for
+  a thread per node,
 
 and creates every hosted node in its own rclpy context (one DDS participant for the process) with
 ``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
@@ -60,6 +63,7 @@ from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy
 from ._common import SIGNAL_POLL, close_node
+from ._worker import share_worker_threads
 
 __all__ = ["NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "forwarded_args", "main"]
 
@@ -75,7 +79,7 @@ NODE_CLASSES = {
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
 
-HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace")
+HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace", "worker_threads")
 """The host's own parameters (not forwarded to the hosted nodes)."""
 
 EXECUTOR_PACE = -1.0
@@ -87,6 +91,14 @@ publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, a host of 5
 waits 20 times a second even at a 50 ms pace.  Measured (``benchmarks/bench_host_wait.py``, 50
 formations at 1×): 57, 37 and 28 % of a core at a pace of 0.05, 0.1 and 0.2 s — each wait ~20
 ms of CPU.  A callback starts at most the pace later than it is due."""
+
+WORKER_THREADS = 1
+"""Default ``worker_threads``: one thread for every hosted identifier's fits, one for every
+simulator's blocks.  The GIL runs one thread's Python at a time, so more threads do not fit
+faster; with a thread per node every fit that is ready runs at once and ends as late as the
+last, and the executor thread waits behind all of them for the GIL."""
+
+MAX_WORKER_THREADS = 64
 
 STATUS = "formation host"
 """The ``what`` of the statuses a host publishes."""
@@ -163,6 +175,14 @@ class FormationHost(FracmonNode):
         if not self.executor_pace <= 1.0:
             raise ValueError(f"executor_pace = {self.executor_pace}: expected at most 1 s "
                              "(negative: chosen from the host's size)")
+        self.worker_threads = int(self.declare_parameter(
+            "worker_threads", WORKER_THREADS, ParameterDescriptor(
+                description="Threads the hosted nodes' workers of one kind share (the "
+                            "identifiers' fits, the simulators' blocks), first come first "
+                            f"served; 0 = a thread per node ({FIXED}).")).value)
+        if not 0 <= self.worker_threads <= MAX_WORKER_THREADS:
+            raise ValueError(f"worker_threads = {self.worker_threads}: expected 0 (a thread per "
+                             f"node) … {MAX_WORKER_THREADS}")
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -177,6 +197,7 @@ class FormationHost(FracmonNode):
         self.failures: dict[str, _Failure] = {}
         self.diag = DiagnosticsReporter(self, hardware_id="formation_host")
         self.diag.add(STATUS, self._status)
+        share_worker_threads(self.worker_threads)
         for ns in formations:
             ns = "/" + ns.strip("/")
             for kind in kinds:
@@ -241,6 +262,7 @@ class FormationHost(FracmonNode):
 
     def _status(self) -> Status:
         values = {"nodes": len(self.hosted), "failed_nodes": len(self.failures),
+                  "worker_threads": self.worker_threads,
                   "node_names": " ".join(n.get_fully_qualified_name() for n in self.hosted)}
         if self.failures:
             return Status(WARN, f"{len(self.hosted)} nodes, {len(self.failures)} failed "

@@ -66,7 +66,8 @@ from ..ros.topics import (
     estimate_msg,
     plan_from_msg,
 )
-from ._common import NETWORK_PARAMS, Worker, network_model, run_node
+from ._common import NETWORK_PARAMS, network_model, run_node
+from ._worker import Worker
 
 __all__ = ["IdentifierNode", "main", "PARAMS", "monitor_config"]
 

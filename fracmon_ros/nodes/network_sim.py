@@ -58,8 +58,9 @@ from ..ros.topics import (
     block_msg,
     plan_from_msg,
 )
-from ._common import NETWORK_PARAMS, Worker, damage_list, network_model, run_node
+from ._common import NETWORK_PARAMS, damage_list, network_model, run_node
 from ._sensor_output import SENSOR_OUTPUT_PARAMS, SensorPublisher
+from ._worker import Worker
 
 __all__ = ["NetworkSimNode", "main", "PARAMS"]
 
