@@ -12,7 +12,8 @@ host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives
   process's choice), and ``executor_pace`` (:data:`EXECUTOR_PACE`),
 * ``worker_threads`` (:data:`WORKER_THREADS`): the threads the hosted nodes' workers of one kind
   share (the identifiers' fits, the simulators' blocks; :mod:`fracmon_ros.nodes._worker`), 0 for
-  a thread per node,
+  a thread per node, and ``shared_diagnostics`` (default true): the hosted nodes' statuses go
+  out in the host's one array a second (:func:`~fracmon_ros.ros.diagnostics.share_diagnostics`),
 
 and creates every hosted node in its own rclpy context (one DDS participant for the process) with
 ``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
@@ -45,7 +46,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
+from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status, share_diagnostics
 from ..ros.executors import (
     DEFAULT,
     ENTITY_PACE,
@@ -79,7 +80,8 @@ NODE_CLASSES = {
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
 
-HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace", "worker_threads")
+HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace", "worker_threads",
+               "shared_diagnostics")
 """The host's own parameters (not forwarded to the hosted nodes)."""
 
 EXECUTOR_PACE = -1.0
@@ -183,6 +185,11 @@ class FormationHost(FracmonNode):
         if not 0 <= self.worker_threads <= MAX_WORKER_THREADS:
             raise ValueError(f"worker_threads = {self.worker_threads}: expected 0 (a thread per "
                              f"node) … {MAX_WORKER_THREADS}")
+        shared_diagnostics = bool(self.declare_parameter(
+            "shared_diagnostics", True, ParameterDescriptor(
+                description="The hosted nodes' /diagnostics statuses (names unchanged) go out in "
+                            "the host's one DiagnosticArray a second, not one per node "
+                            f"({FIXED}).")).value)
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -197,11 +204,19 @@ class FormationHost(FracmonNode):
         self.failures: dict[str, _Failure] = {}
         self.diag = DiagnosticsReporter(self, hardware_id="formation_host")
         self.diag.add(STATUS, self._status)
+        # the nodes created now share the host's workers and /diagnostics (process-wide
+        # settings, for the constructors; undone after them)
         share_worker_threads(self.worker_threads)
-        for ns in formations:
-            ns = "/" + ns.strip("/")
-            for kind in kinds:
-                self._start(kind, ns)
+        share_diagnostics(self.diag if shared_diagnostics else None)
+        try:
+            for ns in formations:
+                ns = "/" + ns.strip("/")
+                for kind in kinds:
+                    self._start(kind, ns)
+        finally:
+            share_worker_threads(0)
+            share_diagnostics(None)
+        self.diag.retain(self.hosted)  # not those of nodes that failed to start
         self.get_logger().info(
             f"hosting {len(self.hosted)} nodes of {len(formations)} formations "
             f"({', '.join(kinds)}) in one process" +
@@ -263,6 +278,7 @@ class FormationHost(FracmonNode):
     def _status(self) -> Status:
         values = {"nodes": len(self.hosted), "failed_nodes": len(self.failures),
                   "worker_threads": self.worker_threads,
+                  "shared_diagnostics": self.diag.members,
                   "node_names": " ".join(n.get_fully_qualified_name() for n in self.hosted)}
         if self.failures:
             return Status(WARN, f"{len(self.hosted)} nodes, {len(self.failures)} failed "
@@ -272,6 +288,7 @@ class FormationHost(FracmonNode):
     def close(self) -> None:
         """Close and destroy every hosted node (their ``close`` first, e.g. the recorder's
         bag, the workers' threads)."""
+        self.diag.retain([])
         for node in reversed(self.hosted):
             # no wait for each of many nodes' statuses: the host's close budget could not hold it
             close_node(node, deliver_wait=0.0)
