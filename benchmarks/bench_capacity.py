@@ -13,7 +13,8 @@ with each host's windows spread over half a period by longer discards, as ``frac
 spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s instead of 5 s,
 :data:`SHORT_BLOCK`, ``hKsd`` spread by staggering the sweeps' starts
 (``formations.spread_starts``) over half a period, ``hKsdf`` over a whole one, as the demo
-spreads them now); N
+spreads them now; a ``t`` flag, e.g. ``h2sdft``, runs the hosts with a worker thread and a
+``/diagnostics`` publisher per node, as before the hosts shared them); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -131,6 +132,20 @@ def _block(layout: str) -> int:
     return SHORT_BLOCK if "b" in _flags(layout) else DEMO_BLOCK
 
 
+def _unshared(layout: str) -> bool:
+    """The ``t`` flag: the hosts as before 2026-12-24 05:10 — a worker thread and a
+    ``/diagnostics`` publisher per hosted node (``worker_threads`` 0, ``shared_diagnostics``
+    false) instead of a lane per kind and the host's one array."""
+    return "t" in _flags(layout)
+
+
+def _host_args(layout: str) -> list[str]:
+    """The host parameters of ``layout`` beyond formations and executor."""
+    if not _unshared(layout):
+        return []
+    return ["-p", "worker_threads:=0", "-p", "shared_diagnostics:=false"]
+
+
 def _label(r: dict) -> str:
     """``2 hosts (EventsExecutor, windows spread)``, ``process per node``."""
     if r["layout"] == "node":
@@ -139,7 +154,8 @@ def _label(r: dict) -> str:
     notes = (["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
              + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK)
              + ["sweeps staggered"] * _starts(r["layout"])
-             + ["over a whole period"] * (_spread(r["layout"]) == 1.0))
+             + ["over a whole period"] * (_spread(r["layout"]) == 1.0)
+             + ["a thread and an array per node"] * _unshared(r["layout"]))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
 
 
@@ -186,14 +202,14 @@ class FleetGraph(Graph):
     """:class:`bench_hosts.Graph` with formations in formation hosts too."""
 
     def add_hosts(self, formations: list[str], hosts: int, where: str,
-                  executor: str = "single") -> None:
+                  executor: str = "single", extra: list[str] | None = None) -> None:
         self.formations += formations
         for k in range(1, hosts + 1):
             mine = ",".join(hosted(formations, hosts)[k - 1])
             self._start(f"host{k}", where, [
                 *node_command("formation_host"), "--ros-args", "--params-file", str(CONFIG),
                 "--params-file", str(self.overrides), "-r", f"__node:=host{k}",
-                "-p", f"formations:=[{mine}]", "-p", f"executor:={executor}"])
+                "-p", f"formations:=[{mine}]", "-p", f"executor:={executor}", *(extra or [])])
 
 
 def hosted(formations: list[str], hosts: int) -> list[list[str]]:
@@ -285,7 +301,7 @@ def point(spec: str, out: Path, startup_only: bool = False,
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
-                graph.add_hosts(names, hosts_n, "h", executor)
+                graph.add_hosts(names, hosts_n, "h", executor, _host_args(layout))
             else:
                 for ns in names:
                     graph.add_formation(ns, "h", "h")

@@ -10,7 +10,8 @@ Parameters (all fixed at start-up):
     bag directory to create; must not exist;
 ``discovery_period`` (s, default 0.5)
     how often the graph is searched for new topics (the publishers of recorded topics are
-    counted again at every :data:`RECOUNT_EVERY`-th search);
+    counted again at every :data:`RECOUNT_EVERY`-th search if the graph's nodes changed, and
+    at every :data:`FULL_RECOUNT_EVERY`-th in any case);
 ``flush_period`` (s, default 1.0)
     how often messages are put into complete MCAP chunks on disk (bounds the loss on SIGKILL);
 ``queue_depth`` (default 1000)
@@ -116,7 +117,14 @@ RECOUNT_EVERY = 4
 """Every how many discoveries the publishers of the topics already recorded are counted (new
 publishers: QoS check, names, several block publishers); a new topic is found at every one.
 Counting is a graph query per topic: a fleet's 500 topics twice a second were a quarter of
-what was left of the recorder's CPU."""
+what was left of the recorder's CPU, and every 2 s still a fifth of it (py-spy, 100 formations
+on 2 hosts), so a recount happens only when the graph's nodes (one query) differ from the last
+recount's, or every :data:`FULL_RECOUNT_EVERY` searches: a publisher that a running node adds to
+a topic already recorded changes no node, and is counted within that many searches."""
+
+FULL_RECOUNT_EVERY = 60
+"""Every how many discoveries the publishers are counted whether or not the nodes changed
+(30 s at the default ``discovery_period``)."""
 
 DRAIN_BATCH = 64
 """Messages a subscription callback takes from its queue at most, besides its own."""
@@ -236,6 +244,7 @@ class Recorder(FracmonNode):
         self._block_publishers: dict[str, list[str]] = {}
         """Block topics with several publishers: their nodes."""
         self._discoveries = 0
+        self._counted_nodes: frozenset[tuple[str, str]] = frozenset()
         self._unnamed: set[str] = set()
         """Topics with a publisher whose node name the graph did not know yet."""
         self.get_logger().info(f"recording to {self.bag.path}")
@@ -251,7 +260,7 @@ class Recorder(FracmonNode):
             return
         pending: list[_Pending] = []
         self._discoveries += 1
-        recount = self._discoveries % RECOUNT_EVERY == 0
+        recount = self._recount_due()
         for name in list(self._unnamed):
             self._note_publishers(name, self.get_publishers_info_by_topic(name))
         for name, types in self.get_topic_names_and_types():
@@ -279,6 +288,15 @@ class Recorder(FracmonNode):
         started = [self._subscribe(item) for item in pending]
         for recording, item in zip(started, pending, strict=True):
             self._register(recording, item.publishers)
+
+    def _recount_due(self) -> bool:
+        """Whether this discovery counts the recorded topics' publishers again (see
+        :data:`RECOUNT_EVERY`)."""
+        if self._discoveries % RECOUNT_EVERY:
+            return False
+        nodes = frozenset(self.get_node_names_and_namespaces())
+        changed, self._counted_nodes = nodes != self._counted_nodes, nodes
+        return changed or self._discoveries % FULL_RECOUNT_EVERY == 0
 
     def _warn_once(self, key: tuple[str, ...], text: str) -> None:
         if key not in self._warned:
