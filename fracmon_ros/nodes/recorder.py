@@ -84,7 +84,7 @@ from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import BagWriteFailed, RecordedTopic
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.executors import PacedExecutor
+from ..ros.executors import PacedExecutor, auto_pace, entity_count
 from ..ros.lifetime import (
     RECORDER_CLOSE_TIMEOUT,
     bounded_close,
@@ -111,7 +111,16 @@ WAIT_INTERVAL = 0.1
 rebuilt its wait set (10-30 ms of CPU) for nearly every message, most of its CPU; now the
 messages of 0.1 s are taken in one round (stamped with their reception time, so the bag does
 not see the delay), and a round right away when a callback left messages queued (a batch of
-:data:`DRAIN_BATCH` taken), so a fast topic is not held to 64 messages per round."""
+:data:`DRAIN_BATCH` taken), so a fast topic is not held to 64 messages per round.  The least
+interval: a recorder of many topics waits as a formation host does,
+:func:`~fracmon_ros.ros.executors.auto_pace` of its entities when that is longer (1000 for a
+fleet of 100 formations' responses and alerts: 0.13 s), since its waits still took two thirds
+of its CPU at 0.1 s (py-spy, 100 formations on 2 hosts)."""
+
+
+def recorder_pace(recorder: Recorder) -> float:
+    """The executor interval for ``recorder``'s current subscriptions (:data:`WAIT_INTERVAL`)."""
+    return max(WAIT_INTERVAL, auto_pace(entity_count([recorder])))
 
 RECOUNT_EVERY = 4
 """Every how many discoveries the publishers of the topics already recorded are counted (new
@@ -654,7 +663,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             executor = PacedExecutor(WAIT_INTERVAL)
             recorder.hurry = executor.hurry
             executor.add_node(recorder)
+            topics = 0
             while stop.requested is None and rclpy.ok() and recorder.failure is None:
+                if len(recorder._recording) != topics:  # new subscriptions: a new pace
+                    topics = len(recorder._recording)
+                    executor.interval = recorder_pace(recorder)
                 executor.spin_once(timeout_sec=0.1)
     except BaseException:  # a bug: still finish the bag, then let Python report it (status 1)
         with bounded_close("recorder", budget):
