@@ -23,7 +23,7 @@ from collections import deque
 from collections.abc import Callable
 
 __all__ = ["Lane", "Worker", "WORKER_PREFIX", "LANE_PREFIX", "share_worker_threads",
-           "shared_lane"]
+           "shared_lane", "stop_shared_lanes"]
 
 WORKER_PREFIX = "worker:"
 """Name prefix of :class:`Worker` threads."""
@@ -205,6 +205,7 @@ class Lane:
         self._ready: deque[Worker] = deque()
         self._running: dict[int, Worker] = {}
         self._cancelled: set[int] = set()
+        self.stopped = False
         self.threads = [threading.Thread(target=self._serve, name=f"{LANE_PREFIX}{name}:{i}",
                                          daemon=True) for i in range(threads)]
         for thread in self.threads:
@@ -212,10 +213,21 @@ class Lane:
 
     def wake(self, worker: Worker) -> None:
         """``worker`` has jobs: queue it unless it is queued or running (lock held)."""
-        if not worker._queued and not worker._busy:
+        if not worker._queued and not worker._busy and not self.stopped:
             worker._queued = True
             self._ready.append(worker)
             self.cond.notify_all()
+
+    def stop(self) -> None:
+        """Take no more batches and cancel the running ones: a host that closes its nodes
+        one after another would otherwise start the fits of those not yet closed."""
+        with self.cond:
+            self.stopped = True
+            for worker in self._ready:
+                worker._queued = False
+            self._ready.clear()
+            for worker in list(self._running.values()):
+                self.cancel(worker)
 
     def cancel(self, worker: Worker) -> None:
         """Interrupt ``worker``'s running batch, if it is still running."""
@@ -270,6 +282,14 @@ class Lane:
 _LANES: dict[str, Lane] = {}
 _SHARED_THREADS = 0
 _LANES_LOCK = threading.Lock()
+
+
+def stop_shared_lanes() -> None:
+    """:meth:`Lane.stop` every lane of :func:`shared_lane`."""
+    with _LANES_LOCK:
+        lanes = list(_LANES.values())
+    for lane in lanes:
+        lane.stop()
 
 
 def share_worker_threads(threads: int) -> None:

@@ -64,7 +64,7 @@ from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
 from ..ros.security import init_rclpy
 from ._common import SIGNAL_POLL, close_node
-from ._worker import share_worker_threads
+from ._worker import share_worker_threads, stop_shared_lanes
 
 __all__ = ["NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "forwarded_args", "main"]
 
@@ -289,6 +289,7 @@ class FormationHost(FracmonNode):
         """Close and destroy every hosted node (their ``close`` first, e.g. the recorder's
         bag, the workers' threads)."""
         self.diag.retain([])
+        stop_shared_lanes()  # no new fits for the nodes not yet closed
         for node in reversed(self.hosted):
             # no wait for each of many nodes' statuses: the host's close budget could not hold it
             close_node(node, deliver_wait=0.0)

@@ -211,3 +211,19 @@ def test_share_worker_threads_gives_the_workers_of_one_name_one_lane():
         share_worker_threads(0)
         _worker._LANES.clear()
     assert Worker("pool test", on_error=lambda exc: None)._thread is not None
+
+
+def test_a_stopped_lane_cancels_its_batch_and_starts_no_other():
+    lane = Lane("test")
+    started, reached, done = threading.Event(), [], []
+    running = Worker("running", on_error=lambda exc: None, lane=lane)
+    queued = Worker("queued", on_error=lambda exc: None, lane=lane)
+    running.submit(_endless(started, reached))
+    assert started.wait(5.0)
+    queued.submit(lambda: done.append("queued"))
+    lane.stop()
+    assert _wait(lambda: running.pending == 0), "the running batch was not cancelled"
+    queued.submit(lambda: done.append("after the stop"))
+    time.sleep(0.1)
+    assert reached == [] and done == [] and lane.threads[0].is_alive()
+    assert queued.stop() and running.stop()
