@@ -94,27 +94,6 @@ def test_stop_waits_for_the_running_job_and_drops_the_rest(make):
     assert done == ["slow"] and worker.pending == 0
 
 
-def test_stop_cancels_a_running_job_unreported():
-    started = threading.Event()
-    errors: list[BaseException] = []
-    reached: list[str] = []
-
-    def endless() -> None:  # a fit that would run a minute: pure Python, like the fit's loops
-        started.set()
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:
-            pass
-        reached.append("end")
-
-    worker = Worker("test", on_error=errors.append)
-    worker.submit(endless)
-    assert started.wait(5.0)
-    assert worker.stop() is False  # it was running: cancelled, not awaited
-    worker._thread.join(30.0)
-    assert not worker._thread.is_alive(), "the cancelled job went on"
-    assert reached == [] and errors == [] and worker.pending == 0
-
-
 def _endless(started: threading.Event, reached: list[str]):
     def run() -> None:  # a fit that would run a minute: pure Python, like the fit's loops
         started.set()
@@ -123,6 +102,19 @@ def _endless(started: threading.Event, reached: list[str]):
             pass
         reached.append("end")
     return run
+
+
+def test_stop_cancels_a_running_job_unreported():
+    started = threading.Event()
+    errors: list[BaseException] = []
+    reached: list[str] = []
+    worker = Worker("test", on_error=errors.append)
+    worker.submit(_endless(started, reached))
+    assert started.wait(5.0)
+    assert worker.stop() is False  # it was running: cancelled, not awaited
+    worker._thread.join(30.0)
+    assert not worker._thread.is_alive(), "the cancelled job went on"
+    assert reached == [] and errors == [] and worker.pending == 0
 
 
 def test_a_cancelled_job_leaves_the_lane_serving_the_other_workers():
