@@ -285,9 +285,11 @@ _LANES_LOCK = threading.Lock()
 
 
 def stop_shared_lanes() -> None:
-    """:meth:`Lane.stop` every lane of :func:`shared_lane`."""
+    """:meth:`Lane.stop` every lane of :func:`shared_lane`, and forget them (workers created
+    afterwards, e.g. by another host in the same process, get new lanes)."""
     with _LANES_LOCK:
         lanes = list(_LANES.values())
+        _LANES.clear()
     for lane in lanes:
         lane.stop()
 

@@ -18,21 +18,36 @@ ERROR = 2
 def _ticker_class():
     from rclpy.node import Node
 
+    from fracmon_ros.nodes._worker import Worker
+    from fracmon_ros.ros.diagnostics import OK, DiagnosticsReporter, Status
+
     class Ticker(Node):
-        """A stand-in node kind: counts its timer ticks; in /f2 every tick raises, in
-        /bad_start the constructor does."""
+        """A stand-in node kind: counts its timer ticks on its worker, reports them on
+        /diagnostics; in /f2 every tick raises, in /bad_start the constructor does (after its
+        reporter and worker exist)."""
 
         def __init__(self, **options) -> None:
             super().__init__("ticker", **options)
+            self.count = 0
+            self.worked = 0
+            self.diag = DiagnosticsReporter(self)
+            self.diag.add("tick", lambda: Status(OK, f"{self.count} ticks"))
+            self.worker = Worker("ticker", on_error=lambda exc: None)
             if self.get_namespace() == "/bad_start":
                 raise ValueError("hops = 0 is below the minimum 1")
-            self.count = 0
             self.create_timer(0.02, self.tick)
 
         def tick(self) -> None:
             self.count += 1
+            self.worker.submit(self.work)
             if self.get_namespace() == "/f2":
                 raise RuntimeError("division by zero in the tick")
+
+        def work(self) -> None:
+            self.worked += 1
+
+        def close(self) -> None:
+            self.worker.stop()
 
     return Ticker
 
@@ -110,6 +125,15 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
         level, message = statuses["/formation_host: formation host"]
         assert "3 nodes, 2 failed" in message, message
         assert "/f1/ticker: formation host" not in statuses
+        # the hosted nodes' statuses came in the host's array (no timer of their own; not the
+        # node that failed to start), their jobs ran on one shared lane
+        assert {name for name in statuses if name.endswith(": tick")} == {
+            "/f1/ticker: tick", "/f2/ticker: tick", "/f3/ticker: tick"}, statuses
+        assert host.diag.members == 3
+        assert all(len(list(n.timers)) == 1 for n in host.hosted)
+        lanes = {id(n.worker._lane) for n in host.hosted}
+        assert len(lanes) == 1 and host.hosted[0].worker._lane is not None
+        assert all(n.worked >= 5 for n in host.hosted), [n.worked for n in host.hosted]
         host.close()
         assert host.hosted == []
         spinner.shutdown()

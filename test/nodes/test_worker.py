@@ -9,7 +9,13 @@ import time
 import pytest
 
 from fracmon_ros.nodes import _worker
-from fracmon_ros.nodes._worker import Lane, Worker, share_worker_threads, shared_lane
+from fracmon_ros.nodes._worker import (
+    Lane,
+    Worker,
+    share_worker_threads,
+    shared_lane,
+    stop_shared_lanes,
+)
 
 MODES = ("own thread", "lane")
 
@@ -199,6 +205,11 @@ def test_share_worker_threads_gives_the_workers_of_one_name_one_lane():
         assert _wait(lambda: len(done) == 20) and done == list(range(20))
         with pytest.raises(ValueError, match="expected 0"):
             share_worker_threads(-1)
+        stop_shared_lanes()  # a host closing: its lanes stop, the next host gets new ones
+        assert lane.stopped and shared_lane("pool test") is not lane
+        again: list[str] = []
+        Worker("pool test", on_error=lambda exc: None).submit(lambda: again.append("ran"))
+        assert _wait(lambda: again == ["ran"])
     finally:
         share_worker_threads(0)
         _worker._LANES.clear()
