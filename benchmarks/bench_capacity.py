@@ -14,7 +14,8 @@ spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s i
 :data:`SHORT_BLOCK`, ``hKsd`` spread by staggering the sweeps' starts
 (``formations.spread_starts``) over half a period, ``hKsdf`` over a whole one, as the demo
 spreads them now; a ``t`` flag, e.g. ``h2sdft``, runs the hosts with a worker thread and a
-``/diagnostics`` publisher per node, as before the hosts shared them); N
+``/diagnostics`` publisher per node, as before the hosts shared them, an ``n`` flag gives
+formation K the noise seed K); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -139,6 +140,13 @@ def _unshared(layout: str) -> bool:
     return "t" in _flags(layout)
 
 
+def _seeded(layout: str) -> bool:
+    """The ``n`` flag: formation K's simulator has noise seed K (as ``config/fleet.yaml``'s
+    copies do), not ``config/demo.yaml``'s seed 1 for all: independent windows, whose estimate
+    costs are not in step."""
+    return "n" in _flags(layout)
+
+
 def _host_args(layout: str) -> list[str]:
     """The host parameters of ``layout`` beyond formations and executor."""
     if not _unshared(layout):
@@ -155,7 +163,8 @@ def _label(r: dict) -> str:
              + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK)
              + ["sweeps staggered"] * _starts(r["layout"])
              + ["over a whole period"] * (_spread(r["layout"]) == 1.0)
-             + ["a thread and an array per node"] * _unshared(r["layout"]))
+             + ["a thread and an array per node"] * _unshared(r["layout"])
+             + ["a noise seed per formation"] * _seeded(r["layout"]))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
 
 
@@ -170,7 +179,7 @@ def spread_discards(hosted: list[list[str]], hops: int, discard: float) -> dict[
 
 def _overrides(out: Path, spread: list[list[str]] | None = None,
                block: int = DEMO_BLOCK, starts: bool = False,
-               most: float = 1.0) -> Path:
+               most: float = 1.0, seeds: list[str] | None = None) -> Path:
     """The benchmark's settings over ``config/demo.yaml``'s, blocks of ``block`` samples; with
     ``spread`` (the formations of each host), each host's windows spread as the demo spreads
     them (at one estimate per period, over half a period: :func:`spread_discards`, or with
@@ -194,6 +203,11 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
                 "ros__parameters"]["discard_periods"]
             for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
                 data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    if seeds:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        for ns in seeds:
+            data[f"{ns}/network_sim"] = {"ros__parameters": {"seed": int(ns.lstrip("/f"))}}
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
@@ -297,7 +311,7 @@ def point(spec: str, out: Path, startup_only: bool = False,
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(
             out, hosted(names, hosts_n) if spread else None, _block(layout), _starts(layout),
-            _spread(layout)))
+            _spread(layout), names if _seeded(layout) else None))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:
