@@ -183,7 +183,8 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
     """The benchmark's settings over ``config/demo.yaml``'s, blocks of ``block`` samples; with
     ``spread`` (the formations of each host), each host's windows spread as the demo spreads
     them (at one estimate per period, over half a period: :func:`spread_discards`, or with
-    ``starts`` the sweeps' ``spread_starts``)."""
+    ``starts`` the sweeps' ``spread_starts``); with ``seeds`` (namespaces ``/fK``), formation K's
+    noise seed K."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -192,23 +193,20 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
                              "min_response_subscribers": 2, "band_low": -0.3,
                              "band_high": 1.6, "n_lines": 16},
         "identifier": {"hops": HOPS, "baseline_settle": SETTLE}})
-    if spread:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        if starts:
-            for ns, delay in spread_starts(spread, hops=HOPS, period=PERIOD,
-                                           most=most).items():
-                data[f"{ns}/sweep_excitation"] = {"ros__parameters": {"start_delay": delay}}
-        else:
-            discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
-                "ros__parameters"]["discard_periods"]
-            for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
-                data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
-        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    if seeds:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        for ns in seeds:
-            data[f"{ns}/network_sim"] = {"ros__parameters": {"seed": int(ns.lstrip("/f"))}}
-        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    if not (spread or seeds):
+        return path
+    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if spread and starts:
+        for ns, delay in spread_starts(spread, hops=HOPS, period=PERIOD, most=most).items():
+            data[f"{ns}/sweep_excitation"] = {"ros__parameters": {"start_delay": delay}}
+    elif spread:
+        discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
+            "ros__parameters"]["discard_periods"]
+        for ns, periods in spread_discards(spread, hops=HOPS, discard=discard).items():
+            data[f"{ns}/identifier"] = {"ros__parameters": {"discard_periods": periods}}
+    for ns in seeds or []:
+        data[f"{ns}/network_sim"] = {"ros__parameters": {"seed": int(ns.lstrip("/f"))}}
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
 

@@ -151,9 +151,9 @@ class Worker:
     def _call(self, job: Callable[[], None]) -> None:
         try:
             job()
+        except _Cancelled:
+            raise
         except BaseException as exc:  # noqa: B036 - report and keep serving
-            if isinstance(exc, _Cancelled):
-                raise
             if not self.stopping:
                 self._on_error(exc)
 
@@ -173,9 +173,7 @@ class Worker:
             else:
                 with self._cond:
                     self._cond.wait_for(lambda: not self._busy, timeout)
-        if self._thread is not None and not (self._busy and self._thread.is_alive()):
-            return True
-        if self._thread is None and not self._busy:
+        if not self._busy or (self._thread is not None and not self._thread.is_alive()):
             return True
         self._cancel()
         return False
