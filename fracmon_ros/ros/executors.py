@@ -23,8 +23,8 @@ import time
 
 from rclpy.executors import Executor, SingleThreadedExecutor
 
-__all__ = ["DEFAULT", "ENTITY_PACE", "EXECUTOR_ENV", "EXECUTORS", "MAX_AUTO_PACE", "PacedExecutor",
-           "auto_pace", "entity_count", "executor_kind", "make_executor"]
+__all__ = ["DEFAULT", "DRAIN", "ENTITY_PACE", "EXECUTOR_ENV", "EXECUTORS", "MAX_AUTO_PACE",
+           "PacedExecutor", "auto_pace", "entity_count", "executor_kind", "make_executor"]
 
 EXECUTOR_ENV = "FRACMON_EXECUTOR"
 EXECUTORS = ("events", "single")
@@ -44,6 +44,10 @@ ENTITY_PACE = 1.3e-4
 """Seconds of pace per entity for :func:`auto_pace`: ten times the CPU a wait costs per entity
 (13 µs, ``benchmarks/bench_host_wait.py``: 13.5 ms per wait of a host of 25 formations, 775
 entities), so that waits take at most ~10 % of a core."""
+
+DRAIN = 64
+"""Messages a :class:`PacedExecutor` takes from one ready subscription in one round (the
+recorder's own ``DRAIN_BATCH``): a bound, so that one flooded topic does not hold the others."""
 
 MAX_AUTO_PACE = 0.2
 """The longest pace :func:`auto_pace` chooses (s): what a callback may wait beyond its due time."""
@@ -89,6 +93,12 @@ class PacedExecutor(SingleThreadedExecutor):
     middleware's reception time is what a recorder logs), so this adds at most ``interval`` of
     latency to each callback, timers included; :meth:`hurry` (a callback that left work
     queued) makes the next wait start at once.  ``interval`` 0: rclpy's executor.
+
+    A ready subscription is drained, up to :data:`DRAIN` messages a round, not taken once:
+    rclpy's executor takes one message per subscription per wait, so a paced topic could carry at
+    most one message per ``interval`` and its queue grew (a hosted simulator of 25 blocks a second
+    ran at 0.45× real time in a host of 25 formations, paced at 0.089 s).  A subscription that
+    still had messages after :data:`DRAIN` hurries the next round.
     """
 
     def __init__(self, interval: float, *, context=None) -> None:
@@ -109,3 +119,20 @@ class PacedExecutor(SingleThreadedExecutor):
             time.sleep(delay)
         self._round = time.monotonic()
         yield from super()._wait_for_ready_callbacks(*args, **kwargs)
+
+    def _take_subscription(self, sub):  # noqa: ANN001, ANN202 - rclpy's internal signature
+        first = super()._take_subscription(sub)
+        if first is None:
+            return None
+        take_one = super()._take_subscription
+
+        async def _execute() -> None:
+            await first()
+            for _ in range(DRAIN - 1):
+                more = take_one(sub)
+                if more is None:
+                    return
+                await more()
+            self._hurry = True  # more may be queued: the next round at once
+
+        return _execute

@@ -109,6 +109,43 @@ def test_paced_executor_waits_between_rounds_unless_hurried():
         rclpy.try_shutdown(context=context)
 
 
+def test_paced_executor_drains_a_ready_subscription_each_round():
+    """PacedExecutor: the messages queued on a subscription all run in one round (rclpy's
+    executor takes one per wait: a paced topic would carry one message per interval), at most
+    DRAIN of them, and a subscription left with more hurries the next round."""
+    from std_msgs.msg import Int32
+
+    from fracmon_ros.ros.executors import DRAIN, PacedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        node = rclpy.create_node("executor_drain", context=context)
+        got: list[int] = []
+        node.create_subscription(Int32, "drained", lambda m: got.append(m.data), DRAIN + 40)
+        pub = node.create_publisher(Int32, "drained", DRAIN + 40)
+        executor = PacedExecutor(1.0, context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 5.0
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline, "no match"
+            time.sleep(0.01)
+        for k in range(DRAIN + 20):
+            pub.publish(Int32(data=k))
+        time.sleep(0.2)  # all delivered to the reader's queue (intra-process, one host)
+        executor.spin_once(timeout_sec=0.5)
+        assert got == list(range(DRAIN)), got[:5]
+        # the rest at once, without the 1 s pause: the round was hurried
+        start = time.monotonic()
+        while len(got) < DRAIN + 20 and time.monotonic() - start < 0.9:
+            executor.spin_once(timeout_sec=0.05)
+        assert got == list(range(DRAIN + 20)) and time.monotonic() - start < 0.9
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
 def test_make_executor_paces_the_single_threaded_one_only():
     from rclpy.executors import SingleThreadedExecutor
 
