@@ -157,18 +157,14 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     procs["d"].wait(10)
     restart_ns = time.time_ns()  # the dead host's blocks were received before; the new one's
     # come after its start-up (an import alone takes over a second)
-    killed = len(diag.proc.lines())
+    killed = diag.update()
     before = {ns: int(diag.statuses(ident(ns))[-1]["blocks"]) for ns in _formations("d")}
     procs["d"] = spawn(hosts.command("d", _host_cmd("d", params)), env=env, name="host_d again")
     deadline = time.monotonic() + 180  # start-up and two periods, on a loaded machine
     for ns in _formations("d"):  # an estimate of the new identifier (it counts from 0)
-        while not any(int(s.get("estimates", 0)) >= 1 and int(s["blocks"]) < before[ns]
-                      for line in diag.proc.lines()[killed:]
-                      for s in Diagnostics.parse(line, ident(ns))):
-            assert time.monotonic() < deadline, f"{ns} did not come back: " + "\n".join(
-                json.dumps(s) for line in diag.proc.lines()[killed:][-200:]
-                for s in Diagnostics.parse(line, ident(ns)))[-3000:]
-            time.sleep(0.5)
+        diag.wait(ident(ns), lambda s, ns=ns: int(s.get("estimates", 0)) >= 1
+                  and int(s["blocks"]) < before[ns], f"{ns} coming back",
+                  max(0.0, deadline - time.monotonic()), since=killed)
     for h in HOSTS:
         procs[h].send(signal.SIGINT)
     for h in HOSTS:
