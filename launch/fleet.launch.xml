@@ -41,6 +41,10 @@
   <arg name="bag" default="" description="recorder output directory; empty = runs/TIME/bag"/>
   <arg name="fleet_monitor" default="true" description="also start fleet_monitor"/>
   <let name="listeners" value="$(eval '2 if \'$(var record)\'.lower() == \'true\' else 1')"/>
+  <!-- a formation host's close budget is 0.08 s per node (formation_host.CLOSE_PER_NODE, 3 per
+       formation), at least 3 s: launch waits that long (at least its usual 5 s) before SIGTERM -->
+  <let name="sigterm_timeout"
+       value="$(eval 'max(5.0, 1.0 + 0.24 * -(-$(var formations) // max(1, $(var hosts))))')"/>
 
   <set_env name="ROS_DISCOVERY_SERVER" value="$(var discovery_server)"
            if="$(eval '\'true\' if \'$(var discovery_server)\' else \'false\'')"/>

@@ -29,6 +29,11 @@ and a callback that raises is caught; either is reported as that node's ERROR on
 (status ``"<namespace>/<node>: formation host"``, the reason in its message), logged once (then
 every 100th time), and the host and every other node run on.  The host's own status
 (``"/<host>: formation host"``) counts the nodes it runs and the failures.
+
+Closing (SIGINT): the lanes stop first, then each hosted node closes and is destroyed in the order
+it was created; the host's close budget is :data:`CLOSE_PER_NODE` per node, at least the node
+processes' 3 s (:func:`close_budget`), since destroying DDS endpoints costs more the more a
+participant holds.  ``fleet.launch.xml`` waits as long before its SIGTERM.
 """
 
 from __future__ import annotations
@@ -58,7 +63,13 @@ from ..ros.executors import (
     executor_kind,
     make_executor,
 )
-from ..ros.lifetime import bounded_close, close_then_exit, die_with_parent
+from ..ros.lifetime import (
+    CLOSE_TIMEOUT,
+    bounded_close,
+    close_then_exit,
+    close_timeout,
+    die_with_parent,
+)
 from ..ros.node import FracmonNode
 from ..ros.params import FIXED, declare_string_array, guard_fixed
 from ..ros.runtime import StopSignals
@@ -66,7 +77,8 @@ from ..ros.security import init_rclpy
 from ._common import SIGNAL_POLL, close_node
 from ._worker import share_worker_threads, stop_shared_lanes
 
-__all__ = ["NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "forwarded_args", "main"]
+__all__ = ["CLOSE_PER_NODE", "NODE_CLASSES", "FORMATION_KINDS", "FormationHost", "close_budget",
+           "forwarded_args", "main"]
 
 NODE_CLASSES = {
     "network_sim": "fracmon_ros.nodes.network_sim:NetworkSimNode",
@@ -79,6 +91,15 @@ NODE_CLASSES = {
 
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
+
+CLOSE_PER_NODE = 0.08
+"""Seconds of the host's close budget per hosted node, where that is more than the node
+processes' :data:`~fracmon_ros.ros.lifetime.CLOSE_TIMEOUT`: destroying a node's DDS endpoints
+costs in proportion to the endpoints still in the participant (Fast DDS searches them), so a
+host's close grows faster than its nodes.  75 nodes closed in 0.6 s alone and in 4.8 s with
+four such hosts closing at once on 2 cores (64 ms a node); ``FRACMON_CLOSE_TIMEOUT`` overrides
+it as for every node process."""
+
 
 HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace", "worker_threads",
                "shared_diagnostics")
@@ -290,7 +311,9 @@ class FormationHost(FracmonNode):
         bag, the workers' threads)."""
         self.diag.retain([])
         stop_shared_lanes()  # no new fits for the nodes not yet closed
-        for node in reversed(self.hosted):
+        # in creation order: DDS finds an endpoint to delete by a search from the oldest
+        # (150 nodes: 1.5 s, against 2.1 s newest first)
+        for node in self.hosted:
             # no wait for each of many nodes' statuses: the host's close budget could not hold it
             close_node(node, deliver_wait=0.0)
         self.hosted.clear()
@@ -333,7 +356,7 @@ def main(args: Sequence[str] | None = None) -> int:
                                    f"{time.monotonic() - t0:.1f} s; executor pace {pace:.3f} s")
             spin_host(host, executor, lambda: stop.requested is not None)
     except BaseException:  # a bug: close as well, then let Python report it (status 1)
-        with bounded_close("formation_host"):
+        with bounded_close("formation_host", close_budget(host)):
             _close(host)
         raise
 
@@ -341,7 +364,15 @@ def main(args: Sequence[str] | None = None) -> int:
         _close(host)
         return status
 
-    close_then_exit("formation_host", close)  # closed: the process ends at once
+    # closed: the process ends at once
+    close_then_exit("formation_host", close, close_budget(host))
+
+
+def close_budget(host: FormationHost | None) -> float:
+    """Seconds the host may take to close: :data:`CLOSE_PER_NODE` per hosted node, at least
+    :data:`~fracmon_ros.ros.lifetime.CLOSE_TIMEOUT` (``FRACMON_CLOSE_TIMEOUT`` overrides)."""
+    nodes = len(host.hosted) if host is not None else 0
+    return close_timeout(max(CLOSE_TIMEOUT, CLOSE_PER_NODE * nodes))
 
 
 def _close(host: FormationHost | None) -> None:

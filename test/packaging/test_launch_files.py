@@ -240,3 +240,8 @@ def test_fleet_hosts_share_the_formations(count: int, hosts: int):
             "-p min_subscribers:=2 -p min_response_subscribers:=2")
         assert substitute(node.get("respawn"), values) == "true"
     assert sorted(seen, key=lambda s: int(s[2:])) == [f"/f{i}" for i in range(1, count + 1)]
+    # launch waits for a host's close budget (formation_host.close_budget) before SIGTERM
+    from fracmon_ros.nodes.formation_host import CLOSE_PER_NODE
+
+    per_host = -(-count // hosts) * 3
+    assert float(values["sigterm_timeout"]) >= max(5.0, CLOSE_PER_NODE * per_host), values
