@@ -16,11 +16,13 @@ defaults are in config/): 1x real time, a 3.95 s multisine (8 lines, 1.6-40 rad/
 of 2 estimates, and a recorder of the response and alert topics only.  One formation of d
 (:data:`FAST`) sends small blocks, so that the outage may outlast its writer's history (100
 blocks); the others' history covers the outage (10 blocks), which the recorder receives again
-when the cable is back.  With these settings 5 formations per host (20) passed in 46-50 s at load
-average 4-10 and in 136-218 s at 14-30 (other sessions on the 2 cores; once at 30 a formation
-host overran its close budget, exit 3); 25 per host (100) did not reach every baseline within
-300-500 s at load 11-30 (host start-up: 23 s for 15 nodes at load 25).  The capacity
-figures for 100 formations are in BENCHMARKS.md ("Fleet capacity")."""
+when the cable is back.  With these settings 25 formations per host (100) passed in 65-76 s on
+an otherwise idle 2-core machine (2026-12-24: the formation hosts closing in creation order
+within their per-node budget, the paced executor draining each ready subscription, this test
+parsing each echoed line once); before, the same 100 took 134 s and a host overran its 3 s close
+budget (exit 3), the test's own parsing of the echo took 60 % of a core, and FAST's simulator,
+paced to one block per executor round, ran at 0.45x real time.  The capacity figures for
+N = 100 on one host are in BENCHMARKS.md ("Fleet capacity")."""
 
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
 from diagnostics_echo import Diagnostics  # noqa: E402
 
 HOSTS = ("a", "b", "c", "d")
-PER_HOST = 5
+PER_HOST = 25
 BLOCK = 100
 """Samples per block (0.01 s each): one block per formation per wall second at 1x real time."""
 FAST = f"/f{3 * PER_HOST + 1}"
