@@ -8,7 +8,8 @@ Data between processes goes by shared memory (Fast DDS's default transports), so
 datagrams are discovery and other metatraffic.
 
 A point is ``LAYOUT:N:DISCOVERY`` — ``node`` (every node its own process) or ``hK`` (K formation
-hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor, ``hKs``
+hosts, formation i on host 1 + (i-1) mod K; ``hKe`` the same with the EventsExecutor (which a host
+with identifiers refuses since 2026-12-24: its ``e`` rows were ``SystemError`` loops), ``hKs``
 with each host's windows spread over half a period by longer discards, as ``fracmon demo``
 spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s instead of 5 s,
 :data:`SHORT_BLOCK`, ``hKsd`` spread by staggering the sweeps' starts

@@ -92,6 +92,12 @@ NODE_CLASSES = {
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
 
+MESSAGE_INFO_KINDS = ("identifier", "recorder")
+"""The hosted executables whose subscriptions take ``(msg, info)`` (the publisher's GID: one
+source per topic), which the EventsExecutor of the Kilted wheels cannot call: a host with one of
+them refuses ``executor:=events`` (it ended every ``spin_once`` with a SystemError, ten a
+second, and nothing was estimated)."""
+
 CLOSE_PER_NODE = 0.08
 """Seconds of the host's close budget per hosted node, where that is more than the node
 processes' :data:`~fracmon_ros.ros.lifetime.CLOSE_TIMEOUT`: destroying a node's DDS endpoints
@@ -215,6 +221,12 @@ class FormationHost(FracmonNode):
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
                              f"{', '.join(NODE_CLASSES)})")
+        needing = [k for k in kinds if k in MESSAGE_INFO_KINDS]
+        if self.executor_kind == "events" and needing:
+            raise ValueError(f"executor events: rclpy's EventsExecutor cannot deliver a "
+                             f"message's MessageInfo, which {', '.join(needing)} "
+                             f"need{'s' * (len(needing) == 1)} (fracmon_ros/ros/executors.py); "
+                             "use executor:=single")
         if not formations:
             raise ValueError("formations: no namespace given (e.g. -p formations:=[/f1,/f2])")
         bad = [f for f in formations if not f.strip("/") or " " in f]

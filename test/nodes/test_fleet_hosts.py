@@ -143,3 +143,12 @@ def test_host_refuses_bad_arguments(run):
     assert proc.returncode == 2
     assert "formations: no namespace given" in proc.stderr
     assert "Traceback" not in proc.stderr
+    # the EventsExecutor cannot call the identifier's (msg, info) callbacks: refused, not ten
+    # SystemErrors a second
+    proc = run([*node_command("formation_host"), "--ros-args", "-p", "formations:=[/f1]",
+                "-p", "executor:=events"], timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines()[-1] == (
+        "error: executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
+        "which identifier needs (fracmon_ros/ros/executors.py); use executor:=single")
+    assert "Traceback" not in proc.stderr
