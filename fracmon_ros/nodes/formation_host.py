@@ -60,6 +60,7 @@ from ..ros.executors import (
     MAX_AUTO_PACE,
     auto_pace,
     entity_count,
+    events_refusal,
     executor_kind,
     make_executor,
 )
@@ -91,12 +92,6 @@ NODE_CLASSES = {
 
 FORMATION_KINDS = ("network_sim", "identifier", "sweep_excitation")
 """A formation's nodes (the default of ``nodes``)."""
-
-MESSAGE_INFO_KINDS = ("identifier", "recorder")
-"""The hosted executables whose subscriptions take ``(msg, info)`` (the publisher's GID: one
-source per topic), which the EventsExecutor of the Kilted wheels cannot call: a host with one of
-them refuses ``executor:=events`` (it ended every ``spin_once`` with a SystemError, ten a
-second, and nothing was estimated)."""
 
 CLOSE_PER_NODE = 0.08
 """Seconds of the host's close budget per hosted node, where that is more than the node
@@ -221,12 +216,6 @@ class FormationHost(FracmonNode):
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
                              f"{', '.join(NODE_CLASSES)})")
-        needing = [k for k in kinds if k in MESSAGE_INFO_KINDS]
-        if self.executor_kind == "events" and needing:
-            raise ValueError(f"executor events: rclpy's EventsExecutor cannot deliver a "
-                             f"message's MessageInfo, which {', '.join(needing)} "
-                             f"need{'s' * (len(needing) == 1)} (fracmon_ros/ros/executors.py); "
-                             "use executor:=single")
         if not formations:
             raise ValueError("formations: no namespace given (e.g. -p formations:=[/f1,/f2])")
         bad = [f for f in formations if not f.strip("/") or " " in f]
@@ -250,6 +239,12 @@ class FormationHost(FracmonNode):
             share_worker_threads(0)
             share_diagnostics(None)
         self.diag.retain(self.hosted)  # not those of nodes that failed to start
+        # (an identifier's or a recorder's (msg, info) callbacks ended every spin_once with a
+        # SystemError, ten a second, and nothing was estimated)
+        refusal = events_refusal(self.hosted, "use executor:=single") \
+            if self.executor_kind == "events" else None
+        if refusal is not None:
+            raise ValueError(refusal)
         self.get_logger().info(
             f"hosting {len(self.hosted)} nodes of {len(formations)} formations "
             f"({', '.join(kinds)}) in one process" +

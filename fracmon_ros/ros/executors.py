@@ -24,7 +24,8 @@ import time
 from rclpy.executors import Executor, SingleThreadedExecutor
 
 __all__ = ["DEFAULT", "DRAIN", "ENTITY_PACE", "EXECUTOR_ENV", "EXECUTORS", "MAX_AUTO_PACE",
-           "PacedExecutor", "auto_pace", "entity_count", "executor_kind", "make_executor"]
+           "PacedExecutor", "auto_pace", "entity_count", "events_refusal", "executor_kind",
+           "make_executor"]
 
 EXECUTOR_ENV = "FRACMON_EXECUTOR"
 EXECUTORS = ("events", "single")
@@ -67,6 +68,22 @@ def auto_pace(entities: int) -> float:
     entities, so a larger host waits less often (25 formations: 0.1 s, 50: 0.2 s; one node
     process's few dozen: a few ms)."""
     return min(ENTITY_PACE * max(entities, 0), MAX_AUTO_PACE)
+
+
+def events_refusal(nodes, instead: str) -> str | None:  # noqa: ANN001 - rclpy nodes
+    """Why the EventsExecutor cannot spin ``nodes`` (see the module text): the line naming the
+    first node with a subscription whose callback takes ``(msg, info)``, ending with ``instead``
+    (what to do); None when there is none."""
+    from rclpy.subscription import Subscription
+
+    needing = [node.get_fully_qualified_name() for node in nodes
+               if any(sub._callback_type is Subscription.CallbackType.WithMessageInfo
+                      for sub in node.subscriptions)]
+    if not needing:
+        return None
+    more = f" (and {len(needing) - 1} more)" if len(needing) > 1 else ""
+    return (f"executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
+            f"which {needing[0]}{more} needs; {instead}")
 
 
 def make_executor(kind: str | None = None, context=None, pace: float = 0.0) -> Executor:

@@ -150,5 +150,5 @@ def test_host_refuses_bad_arguments(run):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines()[-1] == (
         "error: executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
-        "which identifier needs (fracmon_ros/ros/executors.py); use executor:=single")
+        "which /f1/identifier needs; use executor:=single")
     assert "Traceback" not in proc.stderr

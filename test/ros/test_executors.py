@@ -146,6 +146,30 @@ def test_paced_executor_drains_a_ready_subscription_each_round():
         rclpy.try_shutdown(context=context)
 
 
+def test_events_refusal_names_the_nodes_that_take_message_info():
+    from std_msgs.msg import Empty
+
+    from fracmon_ros.ros.executors import events_refusal
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=None)
+    try:
+        plain = rclpy.create_node("plain", context=context)
+        plain.create_subscription(Empty, "e", lambda m: None, 1)
+        infos = [rclpy.create_node(f"info{k}", namespace="/f1", context=context)
+                 for k in range(3)]
+        for node in infos:
+            node.create_subscription(Empty, "e", lambda m, info: None, 1)
+        assert events_refusal([plain], "no") is None
+        assert events_refusal([plain, *infos], "use single") == (
+            "executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
+            "which /f1/info0 (and 2 more) needs; use single")
+        for node in (plain, *infos):
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
 def test_make_executor_paces_the_single_threaded_one_only():
     from rclpy.executors import SingleThreadedExecutor
 
