@@ -111,7 +111,7 @@ class NetworkSimNode(FracmonNode):
         self.dt: float | None = None
         self.guard = BlockGuard(_GUARD_LIMITS, channels=("force",), follow_period=True)
         self.seq = 0
-        self.sim_seconds = 0.0
+        self.sim_seconds = 0.0  # CPU seconds spent simulating (this node's blocks only)
         self.sample_time = 0.0
         self.reference_rms: float | None = None
         self.running_square = 0.0
@@ -305,16 +305,18 @@ class NetworkSimNode(FracmonNode):
         if verdict.start:
             self._start_time = block.stamp - first * dt
         self.sample_time = self._start_time + (first + f.size) * dt
-        t = time.perf_counter()
+        # CPU time of this thread (the worker's): the wall time of a block in a busy host is
+        # mostly its wait for the GIL
+        t = time.thread_time()
         if self.readout is not None:
             messages = self.readout.step_block(self._start_time + first * dt, f, self._noise)
-            self.sim_seconds += time.perf_counter() - t
+            self.sim_seconds += time.thread_time() - t
             self.sensor_pub.publish(messages)
             self.counters["blocks"] += 1
             self.counters["samples"] += f.size
             return
         x = self._noise(self.sim.step_block(f))
-        self.sim_seconds += time.perf_counter() - t
+        self.sim_seconds += time.thread_time() - t
         out = block_msg(first, dt, self._start_time, f, x, self.seq, self.model.name,
                         "network_sim")
         self.seq += 1
