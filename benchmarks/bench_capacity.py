@@ -39,7 +39,11 @@ nothing lost, p99 ≤ 2 s, start-up ≤ 60 s.
     .venv/bin/python benchmarks/bench_capacity.py --render
 
 Results accumulate in ``benchmarks/results/capacity.json`` (a point measured again replaces its
-row); the Markdown section is printed from all of them.
+row); the Markdown section is printed from all of them.  ``--base COMMIT`` runs each point with
+that commit's ``fracmon_ros`` first (``git archive``, as below), then with this code: the base
+rows go to ``benchmarks/results/capacity_base.json``, for the prose's side-by-side figures:
+
+    .venv/bin/python benchmarks/bench_capacity.py --base ba9d0dd h2sdfn:100:server
 
 **Start-up only** (``--startup``): each point is measured until every formation's first
 estimate, then stopped; the phases (launch → every node on ``/diagnostics`` → every sweep
@@ -101,6 +105,9 @@ a baseline every healthy formation alarmed from (``test/core/online/test_baselin
 the rows measured before 2026-12-24 03:30 had none."""
 RESULTS = HERE / "results" / "capacity.json"
 STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
+BASE_RESULTS = HERE / "results" / "capacity_base.json"
+"""Whole runs of an earlier commit (``--base``), each measured just before this code's run of
+the same point: the side-by-side rows the prose of "Fleet capacity" compares with."""
 
 
 def _flags(layout: str) -> str:
@@ -550,8 +557,9 @@ def main() -> int:
                         "bag under OUT/<point> (default: a temporary directory)")
     parser.add_argument("--startup", action="store_true", help="measure start-up only "
                         "(to every formation's first estimate), into fleet_startup.json")
-    parser.add_argument("--base", default=None, help="with --startup: also run the graph with "
-                        "this commit's fracmon_ros, alternating with this code")
+    parser.add_argument("--base", default=None, help="also run the graph with this commit's "
+                        "fracmon_ros first (with --startup: alternating with this code); the "
+                        "whole runs' base rows go to capacity_base.json")
     parser.add_argument("--rounds", type=int, default=1, help="with --startup: runs per code")
     parser.add_argument("--redetect", type=Path, default=None, metavar="OUT",
                         help="recompute the detection delays of the points kept under OUT "
@@ -572,18 +580,26 @@ def main() -> int:
         write_results("capacity", {"rows": rows})
     if args.startup:
         return startup(args.points, args.base, args.rounds, args.out)
-    for spec in args.points:
-        import tempfile
+    import tempfile
 
-        if args.out is not None:
-            row = point(spec, args.out / spec.replace(":", "_"))
-        else:
-            with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
-                row = point(spec, Path(tmp))
-        print(json.dumps({k: v for k, v in row.items()}, default=str), file=sys.stderr,
-              flush=True)
-        rows = [r for r in rows if r["point"] != spec] + [row]
-        write_results("capacity", {"rows": rows})
+    with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
+        base_tree = None
+        if args.base is not None:
+            base_tree = code_at(args.base, Path(tmp) / "base")
+            check_code(base_tree, {**os.environ, "PYTHONPATH": str(base_tree)}, Path(tmp))
+        for spec in args.points:
+            name = spec.replace(":", "_")
+            if base_tree is not None:  # side by side: the base first, then this code
+                row = {**point(spec, (args.out or Path(tmp)) / f"{name}_base", False,
+                               base_tree), "code": args.base}
+                print(json.dumps(row, default=str), file=sys.stderr, flush=True)
+                based = json.loads(BASE_RESULTS.read_text())["rows"] \
+                    if BASE_RESULTS.exists() else []
+                write_results("capacity_base", {"rows": based + [row]})
+            row = point(spec, (args.out or Path(tmp)) / name)
+            print(json.dumps(row, default=str), file=sys.stderr, flush=True)
+            rows = [r for r in rows if r["point"] != spec] + [row]
+            write_results("capacity", {"rows": rows})
     print_section(rows)
     return 0
 
