@@ -39,6 +39,7 @@ from conftest import netns_hosts
 from fracmon_ros.bagio.loss import block_header
 from fracmon_ros.commands.demos.discovery import DiscoveryServer
 from fracmon_ros.commands.demos.processes import config_dir, node_command, write_overrides
+from fracmon_ros.ros.lifetime import CLOSE_TIMEOUT_ENV
 from fracmon_ros.testing import netns
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "helpers"))
@@ -56,6 +57,8 @@ formation's blocks lost in runs on a loaded machine), so the loss is counted exa
 is, but not required to be above 0."""
 FAST_BLOCK = 4
 OUTAGE = 10.0
+HOST_CLOSE = 30.0
+"""The hosts' close budget in this test (``FRACMON_CLOSE_TIMEOUT``), seconds."""
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 RECORDED = r"^(?!/f\d+/(response|damage_alert)$)"
 """The recorder's ``exclude``: every topic but the formations' responses and alerts."""
@@ -126,7 +129,11 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     recorder = spawn(hosts.command("a", [*node_command("recorder"), "--ros-args", "-p",
                                          f"output:={bag}", "-p", f"exclude:={RECORDED}"]),
                      env=seeing, name="recorder")
-    procs = {h: spawn(hosts.command(h, _host_cmd(h, params)), env=env, name=f"host_{h}")
+    # how fast a host closes is the benchmarks' concern (its budget, 0.08 s a node, guards
+    # launch's SIGTERM): here it must close cleanly, which a loaded machine may take longer for
+    # (75 nodes in over 6 s with the rest of the suite on the other core)
+    host_env = {**env, CLOSE_TIMEOUT_ENV: str(HOST_CLOSE)}
+    procs = {h: spawn(hosts.command(h, _host_cmd(h, params)), env=host_env, name=f"host_{h}")
              for h in HOSTS}
     every = [ns for h in HOSTS for ns in _formations(h)]
 
@@ -161,7 +168,8 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     # come after its start-up (an import alone takes over a second)
     killed = diag.update()
     before = {ns: int(diag.statuses(ident(ns))[-1]["blocks"]) for ns in _formations("d")}
-    procs["d"] = spawn(hosts.command("d", _host_cmd("d", params)), env=env, name="host_d again")
+    procs["d"] = spawn(hosts.command("d", _host_cmd("d", params)), env=host_env,
+                       name="host_d again")
     deadline = time.monotonic() + 180  # start-up and two periods, on a loaded machine
     for ns in _formations("d"):  # an estimate of the new identifier (it counts from 0)
         diag.wait(ident(ns), lambda s, ns=ns: int(s.get("estimates", 0)) >= 1
@@ -170,7 +178,7 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     for h in HOSTS:
         procs[h].send(signal.SIGINT)
     for h in HOSTS:
-        assert procs[h].wait(30) == 0, procs[h].describe()
+        assert procs[h].wait(HOST_CLOSE + 15) == 0, procs[h].describe()
     recorder.stop(30)
     assert recorder.popen.returncode == 0, recorder.describe()
 
