@@ -88,7 +88,7 @@ test: venv
 	export ROS_DOMAIN_ID=$$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; \
 	echo "ROS_DOMAIN_ID=$$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"; \
 	rc=0; \
-	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope test $(PYTEST_ARGS) || rc=$$?; \
+	$(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope --durations=10 test $(PYTEST_ARGS) || rc=$$?; \
 	$(VENV)/bin/ruff check . || rc=$$((rc == 0 ? 1 : rc)); \
 	exit $$rc
 
