@@ -19,9 +19,10 @@ blocks); the others' history covers the outage (10 blocks), which the recorder r
 when the cable is back.  With these settings 25 formations per host (100) passed in 65-79 s on
 a 2-core machine otherwise idle or running other graph tests, 91 s once in the full suite
 (2026-12-24: the formation hosts closing in creation order within their budget, the paced
-executor draining each ready subscription, this test parsing each echoed line once); before, the same 100 took 134 s and a host overran its 3 s close
-budget (exit 3), the test's own parsing of the echo took 60 % of a core, and FAST's simulator,
-paced to one block per executor round, ran at 0.45x real time.  The capacity figures for
+executor draining each ready subscription, this test parsing each echoed line once); before,
+the same 100 took 134 s and a host overran its 3 s close budget (exit 3), the test's own
+parsing of the echo took 60 % of a core, and FAST's simulator, paced to one block per executor
+round, ran at 0.45x real time.  The capacity figures for
 N = 100 on one host are in BENCHMARKS.md ("Fleet capacity")."""
 
 from __future__ import annotations
