@@ -226,6 +226,20 @@ class Process:
 
 
 @pytest.fixture
+def rclpy_context():
+    """A fresh rclpy context in this process (this run's ``ROS_DOMAIN_ID``), shut down after
+    the test."""
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=None)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture
 def spawn(ros_env: dict[str, str]) -> Iterator[Callable[..., Process]]:
     """Start processes with ``ros_env``; all are stopped at teardown."""
     started: list[Process] = []

@@ -22,15 +22,8 @@ DELAY = 1.5
 """Wall seconds of ``start_delay`` (a few of the sweep's 50 ms waiting ticks)."""
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=None)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
-def test_first_block_comes_start_delay_after_the_subscriber(context):
+def test_first_block_comes_start_delay_after_the_subscriber(rclpy_context):
+    context = rclpy_context
     ns = f"/sweep_start_{time.monotonic_ns() % 10**6}"
     sweep = SweepExcitationNode(context=context, namespace=ns, parameter_overrides=[
         Parameter("start_delay", value=DELAY), Parameter("real_time_factor", value=100.0),

@@ -23,93 +23,78 @@ def test_kind_from_argument_environment_and_default(monkeypatch):
 
 
 @pytest.mark.parametrize("kind", ["events", "single"])
-def test_both_executors_run_timers_and_subscriptions(kind):
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = rclpy.create_node(f"executor_{kind}", context=context)
-        got: list[str] = []
-        pub = node.create_publisher(String, "~/chatter", 10)
-        node.create_subscription(String, "~/chatter", lambda m: got.append(m.data), 10)
-        ticks = []
-        node.create_timer(0.01, lambda: (ticks.append(1), pub.publish(String(data="x"))))
-        executor = make_executor(kind, context=context)
-        executor.add_node(node)
-        for _ in range(500):
-            executor.spin_once(timeout_sec=0.01)
-            if len(got) >= 3:
-                break
-        assert len(ticks) >= 3 and got[:3] == ["x", "x", "x"]
-        executor.remove_node(node)
-        executor.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+def test_both_executors_run_timers_and_subscriptions(kind, rclpy_context):
+    node = rclpy.create_node(f"executor_{kind}", context=rclpy_context)
+    got: list[str] = []
+    pub = node.create_publisher(String, "~/chatter", 10)
+    node.create_subscription(String, "~/chatter", lambda m: got.append(m.data), 10)
+    ticks = []
+    node.create_timer(0.01, lambda: (ticks.append(1), pub.publish(String(data="x"))))
+    executor = make_executor(kind, context=rclpy_context)
+    executor.add_node(node)
+    for _ in range(500):
+        executor.spin_once(timeout_sec=0.01)
+        if len(got) >= 3:
+            break
+    assert len(ticks) >= 3 and got[:3] == ["x", "x", "x"]
+    executor.remove_node(node)
+    executor.shutdown()
+    node.destroy_node()
 
 
-def test_events_executor_still_cannot_deliver_message_info():
+def test_events_executor_still_cannot_deliver_message_info(rclpy_context):
     """Why ``single`` is the default (ros/executors.py): the nodes' subscriptions take
     ``(msg, MessageInfo)`` to know each message's publisher, and this rclpy's EventsExecutor fails
     on such a callback.  When this test fails, rclpy has fixed it: make ``events`` the default."""
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = rclpy.create_node("executor_info", context=context)
-        infos: list[object] = []
-        pub = node.create_publisher(String, "~/chatter", 10)
-        node.create_subscription(String, "~/chatter", lambda m, info: infos.append(info), 10)
-        node.create_timer(0.01, lambda: pub.publish(String(data="x")))
-        for kind in ("single", "events"):
-            executor = make_executor(kind, context=context)
-            executor.add_node(node)
-            try:
-                for _ in range(500):
-                    executor.spin_once(timeout_sec=0.01)
-                    if infos:
-                        break
-                outcome = "delivered" if infos else "nothing"
-            except SystemError:
-                outcome = "SystemError"
-            executor.remove_node(node)
-            executor.shutdown()
-            assert outcome == ("delivered" if kind == "single" else "SystemError"), kind
-            infos.clear()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    node = rclpy.create_node("executor_info", context=rclpy_context)
+    infos: list[object] = []
+    pub = node.create_publisher(String, "~/chatter", 10)
+    node.create_subscription(String, "~/chatter", lambda m, info: infos.append(info), 10)
+    node.create_timer(0.01, lambda: pub.publish(String(data="x")))
+    for kind in ("single", "events"):
+        executor = make_executor(kind, context=rclpy_context)
+        executor.add_node(node)
+        try:
+            for _ in range(500):
+                executor.spin_once(timeout_sec=0.01)
+                if infos:
+                    break
+            outcome = "delivered" if infos else "nothing"
+        except SystemError:
+            outcome = "SystemError"
+        executor.remove_node(node)
+        executor.shutdown()
+        assert outcome == ("delivered" if kind == "single" else "SystemError"), kind
+        infos.clear()
+    node.destroy_node()
 
 
-def test_paced_executor_waits_between_rounds_unless_hurried():
+def test_paced_executor_waits_between_rounds_unless_hurried(rclpy_context):
     """PacedExecutor: a 1 ms timer runs at most once per interval (one wait per interval), and
     at every round when hurried."""
     from fracmon_ros.ros.executors import PacedExecutor
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = rclpy.create_node("executor_paced", context=context)
-        executor = PacedExecutor(0.1, context=context)
-        ticks = []
-        node.create_timer(0.001, lambda: ticks.append(1))
-        executor.add_node(node)
-        start = time.monotonic()
-        while time.monotonic() - start < 0.5:
-            executor.spin_once(timeout_sec=0.05)
-        assert 1 <= len(ticks) <= 0.5 / 0.1 + 2
-        # hurried: 20 more ticks within 3 s (paced at 1 s per round: at most 4)
-        executor.interval, goal = 1.0, len(ticks) + 20
-        start = time.monotonic()
-        while len(ticks) < goal and time.monotonic() - start < 3.0:
-            executor.hurry()
-            executor.spin_once(timeout_sec=0.05)
-        assert len(ticks) >= goal
-        executor.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    node = rclpy.create_node("executor_paced", context=rclpy_context)
+    executor = PacedExecutor(0.1, context=rclpy_context)
+    ticks = []
+    node.create_timer(0.001, lambda: ticks.append(1))
+    executor.add_node(node)
+    start = time.monotonic()
+    while time.monotonic() - start < 0.5:
+        executor.spin_once(timeout_sec=0.05)
+    assert 1 <= len(ticks) <= 0.5 / 0.1 + 2
+    # hurried: 20 more ticks within 3 s (paced at 1 s per round: at most 4)
+    executor.interval, goal = 1.0, len(ticks) + 20
+    start = time.monotonic()
+    while len(ticks) < goal and time.monotonic() - start < 3.0:
+        executor.hurry()
+        executor.spin_once(timeout_sec=0.05)
+    assert len(ticks) >= goal
+    executor.shutdown()
+    node.destroy_node()
 
 
-def test_paced_executor_drains_a_ready_subscription_each_round():
+def test_paced_executor_drains_a_ready_subscription_each_round(rclpy_context):
     """PacedExecutor: the messages queued on a subscription all run in one round (rclpy's
     executor takes one per wait: a paced topic would carry one message per interval), at most
     DRAIN of them, and a subscription left with more hurries the next round."""
@@ -117,104 +102,84 @@ def test_paced_executor_drains_a_ready_subscription_each_round():
 
     from fracmon_ros.ros.executors import DRAIN, PacedExecutor
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = rclpy.create_node("executor_drain", context=context)
-        got: list[int] = []
-        node.create_subscription(Int32, "drained", lambda m: got.append(m.data), DRAIN + 40)
-        pub = node.create_publisher(Int32, "drained", DRAIN + 40)
-        executor = PacedExecutor(1.0, context=context)
-        executor.add_node(node)
-        deadline = time.monotonic() + 5.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline, "no match"
-            time.sleep(0.01)
-        for k in range(DRAIN + 20):
-            pub.publish(Int32(data=k))
-        time.sleep(0.2)  # all delivered to the reader's queue (intra-process, one host)
-        executor.spin_once(timeout_sec=0.5)
-        assert got == list(range(DRAIN)), got[:5]
-        # the rest at once, without the 1 s pause: the round was hurried
-        start = time.monotonic()
-        while len(got) < DRAIN + 20 and time.monotonic() - start < 0.9:
-            executor.spin_once(timeout_sec=0.05)
-        assert got == list(range(DRAIN + 20)) and time.monotonic() - start < 0.9
-        executor.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    node = rclpy.create_node("executor_drain", context=rclpy_context)
+    got: list[int] = []
+    node.create_subscription(Int32, "drained", lambda m: got.append(m.data), DRAIN + 40)
+    pub = node.create_publisher(Int32, "drained", DRAIN + 40)
+    executor = PacedExecutor(1.0, context=rclpy_context)
+    executor.add_node(node)
+    deadline = time.monotonic() + 5.0
+    while pub.get_subscription_count() < 1:
+        assert time.monotonic() < deadline, "no match"
+        time.sleep(0.01)
+    for k in range(DRAIN + 20):
+        pub.publish(Int32(data=k))
+    time.sleep(0.2)  # all delivered to the reader's queue (intra-process, one host)
+    executor.spin_once(timeout_sec=0.5)
+    assert got == list(range(DRAIN)), got[:5]
+    # the rest at once, without the 1 s pause: the round was hurried
+    start = time.monotonic()
+    while len(got) < DRAIN + 20 and time.monotonic() - start < 0.9:
+        executor.spin_once(timeout_sec=0.05)
+    assert got == list(range(DRAIN + 20)) and time.monotonic() - start < 0.9
+    executor.shutdown()
+    node.destroy_node()
 
 
-def test_events_refusal_names_the_nodes_that_take_message_info():
+def test_events_refusal_names_the_nodes_that_take_message_info(rclpy_context):
     from std_msgs.msg import Empty
 
     from fracmon_ros.ros.executors import events_refusal
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        plain = rclpy.create_node("plain", context=context)
-        plain.create_subscription(Empty, "e", lambda m: None, 1)
-        infos = [rclpy.create_node(f"info{k}", namespace="/f1", context=context)
-                 for k in range(3)]
-        for node in infos:
-            node.create_subscription(Empty, "e", lambda m, info: None, 1)
-        assert events_refusal([plain], "no") is None
-        assert events_refusal([plain, *infos], "use single") == (
-            "executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
-            "which /f1/info0 (and 2 more) needs; use single")
-        for node in (plain, *infos):
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    plain = rclpy.create_node("plain", context=rclpy_context)
+    plain.create_subscription(Empty, "e", lambda m: None, 1)
+    infos = [rclpy.create_node(f"info{k}", namespace="/f1", context=rclpy_context)
+             for k in range(3)]
+    for node in infos:
+        node.create_subscription(Empty, "e", lambda m, info: None, 1)
+    assert events_refusal([plain], "no") is None
+    assert events_refusal([plain, *infos], "use single") == (
+        "executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
+        "which /f1/info0 (and 2 more) needs; use single")
+    for node in (plain, *infos):
+        node.destroy_node()
 
 
-def test_make_executor_paces_the_single_threaded_one_only():
+def test_make_executor_paces_the_single_threaded_one_only(rclpy_context):
     from rclpy.executors import SingleThreadedExecutor
 
     from fracmon_ros.ros.executors import PacedExecutor
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        paced = make_executor("single", context=context, pace=0.05)
-        assert isinstance(paced, PacedExecutor) and paced.interval == 0.05
-        plain = make_executor("single", context=context)
-        assert type(plain) is SingleThreadedExecutor
-        events = make_executor("events", context=context, pace=0.05)
-        assert not isinstance(events, SingleThreadedExecutor)
-        assert type(events).__name__ == "EventsExecutor"
-    finally:
-        rclpy.try_shutdown(context=context)
+    paced = make_executor("single", context=rclpy_context, pace=0.05)
+    assert isinstance(paced, PacedExecutor) and paced.interval == 0.05
+    plain = make_executor("single", context=rclpy_context)
+    assert type(plain) is SingleThreadedExecutor
+    events = make_executor("events", context=rclpy_context, pace=0.05)
+    assert not isinstance(events, SingleThreadedExecutor)
+    assert type(events).__name__ == "EventsExecutor"
 
 
-def test_auto_pace_grows_with_the_wait_set_up_to_its_cap():
+def test_auto_pace_grows_with_the_wait_set_up_to_its_cap(rclpy_context):
     """A node's entities are counted (timers, subscriptions, services and the rest); the pace is
     ENTITY_PACE per entity, at most MAX_AUTO_PACE."""
     from std_msgs.msg import Empty
 
     from fracmon_ros.ros.executors import ENTITY_PACE, MAX_AUTO_PACE, auto_pace, entity_count
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = rclpy.create_node("executor_counted", context=context)
-        before = entity_count([node])
-        assert before >= 6  # rclpy's parameter services at least
-        node.create_timer(1.0, lambda: None)
-        node.create_subscription(Empty, "counted", lambda _msg: None, 1)
-        assert entity_count([node]) == before + 2 + 2  # + the subscription's two event handlers
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    node = rclpy.create_node("executor_counted", context=rclpy_context)
+    before = entity_count([node])
+    assert before >= 6  # rclpy's parameter services at least
+    node.create_timer(1.0, lambda: None)
+    node.create_subscription(Empty, "counted", lambda _msg: None, 1)
+    assert entity_count([node]) == before + 2 + 2  # + the subscription's two event handlers
+    node.destroy_node()
     assert auto_pace(0) == 0.0
     assert auto_pace(100) == pytest.approx(100 * ENTITY_PACE)
     assert auto_pace(1550) == MAX_AUTO_PACE  # 50 formations in one host
     assert 0.05 < auto_pace(775) < MAX_AUTO_PACE  # 25
 
 
-def test_fracmon_nodes_have_no_default_event_handlers():
+def test_fracmon_nodes_have_no_default_event_handlers(rclpy_context):
     """FracmonNode: no rclpy QoS-event handler on its publishers and subscriptions (those of
     /parameter_events included); handlers a node asks for are kept."""
     from rclpy.event_handler import SubscriptionEventCallbacks
@@ -222,19 +187,14 @@ def test_fracmon_nodes_have_no_default_event_handlers():
 
     from fracmon_ros.ros.node import FracmonNode
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=None)
-    try:
-        node = FracmonNode("no_handlers", context=context)
-        node.create_publisher(Empty, "out", 1)
-        node.create_subscription(Empty, "in", lambda _msg: None, 1)
-        assert list(node.waitables) == []
-        node.create_subscription(Empty, "in2", lambda _msg: None, 1, event_callbacks=(
-            SubscriptionEventCallbacks(matched=lambda _info: None)))
-        assert len(list(node.waitables)) == 3  # matched + the two defaults it asked for
-        plain = rclpy.create_node("with_handlers", context=context)
-        assert len(list(plain.waitables)) == 2  # rclpy's own /parameter_events publisher's
-        node.destroy_node()
-        plain.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+    node = FracmonNode("no_handlers", context=rclpy_context)
+    node.create_publisher(Empty, "out", 1)
+    node.create_subscription(Empty, "in", lambda _msg: None, 1)
+    assert list(node.waitables) == []
+    node.create_subscription(Empty, "in2", lambda _msg: None, 1, event_callbacks=(
+        SubscriptionEventCallbacks(matched=lambda _info: None)))
+    assert len(list(node.waitables)) == 3  # matched + the two defaults it asked for
+    plain = rclpy.create_node("with_handlers", context=rclpy_context)
+    assert len(list(plain.waitables)) == 2  # rclpy's own /parameter_events publisher's
+    node.destroy_node()
+    plain.destroy_node()
