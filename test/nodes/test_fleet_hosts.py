@@ -132,23 +132,22 @@ def test_ten_formations_in_two_hosts(spawn, run, fleet_observer, tmp_path):
         assert "Traceback" not in host.stderr, host.describe()
 
 
+def _refusal(run, *args: str) -> str:
+    """The one line ``formation_host args`` ends with when it refuses them (exit 2, no
+    traceback)."""
+    proc = run([*node_command("formation_host"), *args], timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc.stderr.strip().splitlines()[-1]
+
+
 def test_host_refuses_bad_arguments(run):
-    proc = run([*node_command("formation_host"), "--ros-args", "-p", "nodes:=[simulator]",
-                "-p", "formations:=[/f1]"], timeout=60)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines()[-1] == (
+    assert _refusal(run, "--ros-args", "-p", "nodes:=[simulator]", "-p", "formations:=[/f1]") == (
         "error: nodes: unknown executable simulator (one of network_sim, identifier, "
         "sweep_excitation, recorder, fleet_monitor)")
-    proc = run([*node_command("formation_host")], timeout=60)
-    assert proc.returncode == 2
-    assert "formations: no namespace given" in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert "formations: no namespace given" in _refusal(run)
     # the EventsExecutor cannot call the identifier's (msg, info) callbacks: refused, not ten
     # SystemErrors a second
-    proc = run([*node_command("formation_host"), "--ros-args", "-p", "formations:=[/f1]",
-                "-p", "executor:=events"], timeout=60)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines()[-1] == (
+    assert _refusal(run, "--ros-args", "-p", "formations:=[/f1]", "-p", "executor:=events") == (
         "error: executor events: rclpy's EventsExecutor cannot deliver a message's MessageInfo, "
         "which /f1/identifier needs; use executor:=single")
-    assert "Traceback" not in proc.stderr
