@@ -84,7 +84,7 @@ from ..bagio.loss import LossTracker
 from ..bagio.select import TopicFilter
 from ..bagio.writer import BagWriteFailed, RecordedTopic
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status
-from ..ros.executors import PacedExecutor, auto_pace, entity_count
+from ..ros.executors import DRAIN, PacedExecutor, auto_pace, entity_count
 from ..ros.lifetime import (
     RECORDER_CLOSE_TIMEOUT,
     bounded_close,
@@ -135,8 +135,10 @@ FULL_RECOUNT_EVERY = 60
 """Every how many discoveries the publishers are counted whether or not the nodes changed
 (30 s at the default ``discovery_period``)."""
 
-DRAIN_BATCH = 64
-"""Messages a subscription callback takes from its queue at most, besides its own."""
+DRAIN_BATCH = DRAIN
+"""Messages a subscription callback takes from its queue at most, besides its own: the paced
+executor's own bound per round (it drains a ready subscription too; this callback's drain also
+serves an executor without a pace, and the close)."""
 
 TAKE_LIMIT = 0.5
 """Seconds after a stop signal during which the recorder still writes queued messages into the

@@ -48,7 +48,8 @@ entities), so that waits take at most ~10 % of a core."""
 
 DRAIN = 64
 """Messages a :class:`PacedExecutor` takes from one ready subscription in one round (the
-recorder's own ``DRAIN_BATCH``): a bound, so that one flooded topic does not hold the others."""
+recorder's callbacks take as many: ``DRAIN_BATCH``): a bound, so that one flooded topic does not
+hold the others."""
 
 MAX_AUTO_PACE = 0.2
 """The longest pace :func:`auto_pace` chooses (s): what a callback may wait beyond its due time."""
@@ -150,6 +151,6 @@ class PacedExecutor(SingleThreadedExecutor):
                 if more is None:
                     return
                 await more()
-            self._hurry = True  # more may be queued: the next round at once
+            self.hurry()  # more may be queued: the next round at once
 
         return _execute
