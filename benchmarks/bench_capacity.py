@@ -509,6 +509,13 @@ def _ratios(rows: list[dict]) -> None:
                   f"{multi['udp_startup_datagrams']} at start-up.\n")
 
 
+def _base_tree(base: str, tmp: Path) -> Path:
+    """``base``'s ``fracmon_ros`` unpacked under ``tmp``, checked to be what children import."""
+    tree = code_at(base, tmp / "base")
+    check_code(tree, {**os.environ, "PYTHONPATH": str(tree)}, tmp)
+    return tree
+
+
 def startup(points: list[str], base: str | None, rounds: int, out: Path | None) -> int:
     """``--startup``: each point's start-up phases, base and this code alternating."""
     import tempfile
@@ -519,9 +526,7 @@ def startup(points: list[str], base: str | None, rounds: int, out: Path | None) 
                               capture_output=True, text=True, check=False).stdout.strip()
         codes: dict[str, Path | None] = {f"this code ({head or '?'})": None}
         if base is not None:
-            tree = code_at(base, Path(tmp) / "base")
-            check_code(tree, {**os.environ, "PYTHONPATH": str(tree)}, Path(tmp))
-            codes = {base: tree, **codes}
+            codes = {base: _base_tree(base, Path(tmp)), **codes}
         for r in range(rounds):
             for spec in points:
                 for code, tree in codes.items():
@@ -583,10 +588,7 @@ def main() -> int:
     import tempfile
 
     with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
-        base_tree = None
-        if args.base is not None:
-            base_tree = code_at(args.base, Path(tmp) / "base")
-            check_code(base_tree, {**os.environ, "PYTHONPATH": str(base_tree)}, Path(tmp))
+        base_tree = _base_tree(args.base, Path(tmp)) if args.base is not None else None
         for spec in args.points:
             name = spec.replace(":", "_")
             if base_tree is not None:  # side by side: the base first, then this code
