@@ -12,7 +12,14 @@ Start: once ``min_subscribers`` listen to the force (and ``min_response_subscrib
 response), and ``start_delay`` wall seconds after that: a fleet staggers its sweeps so that the
 formations of one host do not publish their blocks, and complete their windows, all at once
 (``fracmon demo`` does it: :func:`~fracmon_ros.commands.demos.formations.spread_starts`).  Sample
-time is unaffected: the first block is sample 0 whenever it comes.
+time is unaffected: the first block is sample 0 whenever it comes.  With ``start_delay_from:
+process`` the delay counts from the process's start instead
+(:func:`~fracmon_ros.ros.lifetime.process_started`), a clock every sweep of a formation host
+shares: a host creating 150 nodes takes ~20 s, and the delays counted from each sweep's
+subscribers came on top of it, whereas from the common clock they run while the later nodes are
+created.  A sweep whose subscribers come after its due time starts then with sample time from
+the due time: the blocks owed since (at most :data:`BURST`) go out at once, so its windows end
+when they would have.
 
 Kinds: ``multisine`` (lines on the harmonics nearest ``n_lines`` log-spaced targets between
 ``10^band_low`` and ``10^band_high`` rad/s, or every ``step`` decades; ``period: 0`` picks the
@@ -40,6 +47,7 @@ from fracmon_ros.core.measurement.random_excitation import BandLimitedNoise
 
 from ..core.errors import ConfigurationError
 from ..ros.diagnostics import OK, STALE, WARN, DiagnosticsReporter, Status
+from ..ros.lifetime import process_started
 from ..ros.node import FracmonNode
 from ..ros.params import Param, declare
 from ..ros.topics import (
@@ -89,10 +97,20 @@ PARAMS = (
           "simulator and a recorder).", low=1, high=1000),
     Param("min_response_subscribers", 0, "Also wait for this many other subscribers to the "
           "response topic (e.g. the identifier and a recorder).", low=0, high=1000),
-    Param("start_delay", 0.0, "Wall seconds between the subscribers being there and the first "
-          "block (a fleet staggers its sweeps so that their blocks, and so the windows of its "
-          "identifiers, do not all arrive at once).", low=0.0, high=86400.0),
+    Param("start_delay", 0.0, "Wall seconds between the subscribers being there (or the "
+          "process's start: start_delay_from) and the first block (a fleet staggers its sweeps "
+          "so that their blocks, and so the windows of its identifiers, do not all arrive at "
+          "once).", low=0.0, high=86400.0),
+    Param("start_delay_from", "subscribers", "What start_delay counts from: subscribers (their "
+          "being there), or process (the process's start: the sweeps of one formation host keep "
+          "their spacing however long their nodes take to be created; a sweep whose subscribers "
+          "come later starts then, with the blocks it owes since, at most BURST, at once).",
+          choices=("subscribers", "process")),
 )
+
+BURST = 20
+"""Blocks one tick publishes at most: no burst can overrun a subscriber's queue (the blocks' QoS
+keeps 100), and the most a sweep owes when it starts after its due time."""
 
 
 def design_plan(p, model=None):
@@ -172,6 +190,7 @@ class SweepExcitationNode(FracmonNode):
         self.last_probe_wall = 0.0
         self.wall0 = 0.0
         self.sample0 = 0
+        self.process_start = process_started()
         self._rtf = float(self.p.real_time_factor)
         self.p.on_change(self._on_params)
         self.diag = DiagnosticsReporter(self, hardware_id=self.model.name)
@@ -190,6 +209,12 @@ class SweepExcitationNode(FracmonNode):
                 f"({getattr(self.signal, 'samples_per_period', 0)} samples of {self.dt} s), "
                 f"blocks of {self.block}, real-time factor {self._rtf:g}, plan id "
                 f"{self.plan_id}")
+
+    def _due(self) -> float:
+        """The monotonic time of the first block: ``start_delay`` after the subscribers came
+        (``ready_wall``) or after the process started."""
+        origin = self.process_start if self.p.start_delay_from == "process" else self.ready_wall
+        return origin + float(self.p.start_delay)
 
     def _timer_period(self) -> float:
         """Seconds between ticks: 1 ms as fast as possible; 0.05 s while waiting to start;
@@ -231,18 +256,23 @@ class SweepExcitationNode(FracmonNode):
                     or self.count_subscribers(self.response_topic) - 1
                     < int(self.p.min_response_subscribers)):
                 return
+            now = time.monotonic()
             if self.ready_wall is None:
-                self.ready_wall = time.monotonic()
-            if time.monotonic() - self.ready_wall < float(self.p.start_delay):
+                self.ready_wall = now
+            due = self._due()
+            if now < due:
                 return
             self.started = True
-            self.wall0, self.sample0 = time.monotonic(), self.next_index
+            # started late (start_delay_from process): sample time from the due time, so the
+            # blocks owed since go out now, at most a burst of them
+            owed = 0.0 if self._rtf <= 0 else BURST * self.block * self.dt / self._rtf
+            self.wall0, self.sample0 = max(due, now - owed), self.next_index
             self._retime()
             self.get_logger().info("excitation started")
         duration = float(self.p.duration)
         end = math.inf if duration <= 0 else int(round(duration / self.dt))
         lead = int(self.p.max_lead_blocks)
-        burst = 20  # blocks per tick at most: no burst can overrun a subscriber's queue
+        burst = BURST
         if self._rtf > 0:
             allowed = self.sample0 + (time.monotonic() - self.wall0) * self._rtf / self.dt
             if allowed - self.next_index > burst * self.block:
@@ -299,8 +329,9 @@ class SweepExcitationNode(FracmonNode):
                   "subscribers": self.force_pub.get_subscription_count()}
         if not self.started:
             if self.ready_wall is not None:
-                return Status(OK, f"starting after a delay of {float(self.p.start_delay):g} s",
-                              values)
+                origin = " from the process's start" * (self.p.start_delay_from == "process")
+                return Status(OK, f"starting after a delay of {float(self.p.start_delay):g} s"
+                              f"{origin}", values)
             return Status(WARN, "waiting for a subscriber to the force topic", values)
         if self.finished:
             return Status(STALE, "excitation finished", values)

@@ -1,4 +1,10 @@
-"""How a node process ends: a bounded close, and no life beyond the process that started it.
+"""A node process's life: when it started, a bounded close, and no life beyond the process that
+started it.
+
+* :func:`process_started` — the ``time.monotonic()`` of the process's start, as the kernel
+  has it: the common clock of the nodes of one process (a formation host's sweeps count their
+  ``start_delay`` from it, so their spacing does not depend on how long each node took to be
+  created).
 
 * :func:`bounded_close` — once a node has been told to stop, closing it (draining, closing a bag,
   destroying the node, shutting rclpy down) may take at most :data:`CLOSE_TIMEOUT` seconds (the
@@ -28,13 +34,15 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import NoReturn
 
 __all__ = ["CLOSE_TIMEOUT", "CLOSE_TIMEOUT_ENV", "CLOSE_TIMEOUT_STATUS", "PARENT_ENV",
            "RECORDER_CLOSE_TIMEOUT",
-           "bounded_close", "close_then_exit", "close_timeout", "die_with_parent", "exit_now"]
+           "bounded_close", "close_then_exit", "close_timeout", "die_with_parent", "exit_now",
+           "process_started"]
 
 CLOSE_TIMEOUT = 3.0
 """Seconds a node may take to close after it noticed a stop signal (it notices within 0.1 s on
@@ -143,3 +151,21 @@ def die_with_parent() -> None:
         return
     if os.getppid() != int(wanted):
         os.kill(os.getpid(), signal.SIGTERM)
+
+
+_IMPORTED = time.monotonic()
+
+
+def process_started() -> float:
+    """The ``time.monotonic()`` at which this process started: now less its age, the start
+    time in ``/proc/self/stat`` (clock ticks since boot, field 22, proc(5)) against
+    ``CLOCK_BOOTTIME`` (the same clock; a suspend since the start would count in the age).
+    Where ``/proc`` is not there: when this module was first imported."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            fields = f.read().rpartition(")")[2].split()  # the command name may hold spaces
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of the whole line
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - started
+    except (OSError, ValueError, IndexError, AttributeError):
+        return _IMPORTED
+    return time.monotonic() - max(0.0, age)

@@ -56,3 +56,62 @@ def test_first_block_comes_start_delay_after_the_subscriber(rclpy_context):
         executor.remove_node(sweep)
         executor.shutdown()
         sweep.destroy_node()
+
+
+BLOCK_WALL = 1.0
+"""Wall seconds of one block in the process-clock test (100 samples of 0.01 s at 1×)."""
+
+
+@pytest.mark.parametrize("owed", [2.3, -1.5], ids=["due-before-subscriber", "due-after"])
+def test_start_delay_from_process_keeps_the_due_time(rclpy_context, owed):
+    """``start_delay_from: process``: sample time runs from the process's start plus the
+    delay.  Due ``owed`` s before the subscriber comes, the blocks owed since go out at once
+    (2 whole blocks for 2.3 s), every later one on the due time's schedule; due after it, none
+    before then.  No block is ever early: block k (from 0) is complete at due + (k + 1) s."""
+    from fracmon_ros.ros.lifetime import process_started
+
+    context = rclpy_context
+    ns = f"/sweep_clock_{time.monotonic_ns() % 10**6}"
+    subscribe_at = time.monotonic() + 0.5  # a tick or so after the sweep exists
+    delay = subscribe_at - process_started() - owed
+    sweep = SweepExcitationNode(context=context, namespace=ns, parameter_overrides=[
+        Parameter("start_delay", value=delay), Parameter("start_delay_from", value="process"),
+        Parameter("real_time_factor", value=1.0), Parameter("block_size", value=100),
+        Parameter("n_lines", value=4)])
+    executor = make_executor(context=context)
+    executor.add_node(sweep)
+    listener = None
+    try:
+        while time.monotonic() < subscribe_at:
+            executor.spin_once(timeout_sec=0.01)
+        assert not sweep.started
+        listener = rclpy.create_node("listener", namespace=ns, context=context)
+        blocks: list[tuple[int, float]] = []
+        listener.create_subscription(
+            SampleBlock, FORCE_TOPIC,
+            lambda m: blocks.append((int(m.first_sample_index), time.monotonic())), BLOCK_QOS)
+        executor.add_node(listener)
+        deadline = time.monotonic() + 30.0
+        while len(blocks) < 4 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            if sweep.ready_wall is not None and not sweep.started:
+                assert "from the process's start" in sweep._status().message
+        assert len(blocks) == 4, f"{len(blocks)} force blocks within 30 s"
+        due = sweep._due()
+        assert due == pytest.approx(sweep.process_start + delay)
+        late = sweep.ready_wall - due  # how long after its due time the sweep could start
+        assert late == pytest.approx(owed, abs=0.45)
+        for k, (first, at) in enumerate(blocks):
+            assert first == 100 * k
+            assert at >= due + (k + 1) * BLOCK_WALL - 0.05, f"block {k} early"
+        owed_blocks = max(0, int(late // BLOCK_WALL))
+        assert owed_blocks == (2 if owed > 0 else 0)
+        for k in range(owed_blocks):  # at once, not one block time apart from the start
+            assert blocks[k][1] - sweep.ready_wall < 0.9, f"owed block {k} not sent at once"
+    finally:
+        if listener is not None:
+            executor.remove_node(listener)
+            listener.destroy_node()
+        executor.remove_node(sweep)
+        executor.shutdown()
+        sweep.destroy_node()
