@@ -104,7 +104,7 @@ PARAMS = (
     Param("start_delay_from", "subscribers", "What start_delay counts from: subscribers (their "
           "being there), or process (the process's start: the sweeps of one formation host keep "
           "their spacing however long their nodes take to be created; a sweep whose subscribers "
-          "come later starts then, with the blocks it owes since, at most BURST, at once).",
+          "come later starts then, with the blocks it owes since, at most 20, at once).",
           choices=("subscribers", "process")),
 )
 

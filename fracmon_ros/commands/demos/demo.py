@@ -291,10 +291,11 @@ def run(args: argparse.Namespace) -> int:
     node_file = None if attach else run_dir / "params.yaml"
     if node_file is not None:
         entries = resolved_entries(plans, {"sweep_excitation": sweep})
-        if hosts:  # each host's sweeps staggered (formations.spread_starts)
+        if hosts:  # each host's sweeps staggered (formations.spread_starts) from its start
             hosted = [[p.namespace for p in h] for h in host_formations(plans, hosts)]
             for ns, delay in spread_starts(hosted, entries).items():
-                entries[f"{ns}/sweep_excitation"]["ros__parameters"]["start_delay"] = delay
+                entries[f"{ns}/sweep_excitation"]["ros__parameters"].update(
+                    start_delay=delay, start_delay_from="process")
         node_file.write_text(yaml.safe_dump(entries, sort_keys=False), encoding="utf-8")
 
     import rclpy
