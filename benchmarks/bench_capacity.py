@@ -16,7 +16,9 @@ spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s i
 (``formations.spread_starts``) over half a period, ``hKsdf`` over a whole one, as the demo
 spreads them now; a ``t`` flag, e.g. ``h2sdft``, runs the hosts with a worker thread and a
 ``/diagnostics`` publisher per node, as before the hosts shared them, an ``n`` flag gives
-formation K the noise seed K); N
+formation K the noise seed K, a ``c`` flag counts the staggered starts from the host's start
+(``start_delay_from: process``), an ``a`` flag has blocks of a fifth of the period,
+:data:`PERIOD_BLOCK`); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
 observer and the recorder super clients). The formations are ``config/demo.yaml``'s tree with a
@@ -92,9 +94,11 @@ DAMAGED = 3
 P99_GOAL, STARTUP_GOAL = 2.0, 60.0
 HOPS = 1
 """Estimates per period."""
-DEMO_BLOCK, SHORT_BLOCK = 500, 100
-"""Samples per block (0.01 s each): ``config/demo.yaml``'s (5 s at 1×), and the ``b`` layouts'
-(1 s).  Every sweep starts when its subscribers are there, so the fleet's blocks arrive together,
+DEMO_BLOCK, SHORT_BLOCK, PERIOD_BLOCK = 500, 100, 366
+"""Samples per block (0.01 s each): ``config/demo.yaml``'s (5 s at 1×), the ``b`` layouts'
+(1 s), and the ``a`` layouts' (a fifth of the 1830-sample period: every window, one period
+after one discarded, ends with a block instead of up to 5 s before its block's end).  Every
+sweep starts when its subscribers are there, so the fleet's blocks arrive together,
 and a window completes only with a block: 5 s blocks may gather the spread windows of a host
 into groups fitted one after another (at N = 50 on 2 hosts an estimate's 0.16 s of CPU took
 1.8 s of wall time, the latency), which the ``b`` layouts test."""
@@ -137,8 +141,17 @@ def _spread(layout: str) -> float:
 
 
 def _block(layout: str) -> int:
-    """Samples per block of ``layout``: :data:`SHORT_BLOCK` with the ``b`` flag."""
-    return SHORT_BLOCK if "b" in _flags(layout) else DEMO_BLOCK
+    """Samples per block of ``layout``: :data:`SHORT_BLOCK` with the ``b`` flag,
+    :data:`PERIOD_BLOCK` with the ``a`` flag."""
+    flags = _flags(layout)
+    return SHORT_BLOCK if "b" in flags else PERIOD_BLOCK if "a" in flags else DEMO_BLOCK
+
+
+def _common_clock(layout: str) -> bool:
+    """The ``c`` flag: the staggered sweeps count their delays from their host's start
+    (``start_delay_from: process``), not from their subscribers being there, so the spread runs
+    while the host creates its nodes."""
+    return "c" in _flags(layout)
 
 
 def _unshared(layout: str) -> bool:
@@ -169,8 +182,10 @@ def _label(r: dict) -> str:
     _, executor, spread = _layout(r["layout"])
     notes = (["EventsExecutor"] * (executor == "events") + ["windows spread"] * spread
              + ["1 s blocks"] * (_block(r["layout"]) == SHORT_BLOCK)
+             + ["blocks of a fifth of a period"] * (_block(r["layout"]) == PERIOD_BLOCK)
              + ["sweeps staggered"] * _starts(r["layout"])
              + ["over a whole period"] * (_spread(r["layout"]) == 1.0)
+             + ["from the host's start"] * _common_clock(r["layout"])
              + ["a thread and an array per node"] * _unshared(r["layout"])
              + ["a noise seed per formation"] * _seeded(r["layout"]))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
@@ -187,12 +202,13 @@ def spread_discards(hosted: list[list[str]], hops: int, discard: float) -> dict[
 
 def _overrides(out: Path, spread: list[list[str]] | None = None,
                block: int = DEMO_BLOCK, starts: bool = False,
-               most: float = 1.0, seeds: list[str] | None = None) -> Path:
+               most: float = 1.0, seeds: list[str] | None = None,
+               common_clock: bool = False) -> Path:
     """The benchmark's settings over ``config/demo.yaml``'s, blocks of ``block`` samples; with
     ``spread`` (the formations of each host), each host's windows spread as the demo spreads
     them (at one estimate per period, over half a period: :func:`spread_discards`, or with
-    ``starts`` the sweeps' ``spread_starts``); with ``seeds`` (namespaces ``/fK``), formation K's
-    noise seed K."""
+    ``starts`` the sweeps' ``spread_starts``, counted from the host's start with
+    ``common_clock``); with ``seeds`` (namespaces ``/fK``), formation K's noise seed K."""
     import yaml
 
     out.mkdir(parents=True, exist_ok=True)
@@ -205,8 +221,10 @@ def _overrides(out: Path, spread: list[list[str]] | None = None,
         return path
     data = yaml.safe_load(path.read_text(encoding="utf-8"))
     if spread and starts:
+        origin = "process" if common_clock else "subscribers"
         for ns, delay in spread_starts(spread, hops=HOPS, period=PERIOD, most=most).items():
-            data[f"{ns}/sweep_excitation"] = {"ros__parameters": {"start_delay": delay}}
+            data[f"{ns}/sweep_excitation"] = {"ros__parameters": {
+                "start_delay": delay, "start_delay_from": origin}}
     elif spread:
         discard = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))["/**/identifier"][
             "ros__parameters"]["discard_periods"]
@@ -317,7 +335,7 @@ def point(spec: str, out: Path, startup_only: bool = False,
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(
             out, hosted(names, hosts_n) if spread else None, _block(layout), _starts(layout),
-            _spread(layout), names if _seeded(layout) else None))
+            _spread(layout), names if _seeded(layout) else None, _common_clock(layout)))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
             if hosts_n:

@@ -38,6 +38,7 @@ participant holds.  ``fleet.launch.xml`` waits as long before its SIGTERM.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 import time
@@ -359,6 +360,7 @@ def main(args: Sequence[str] | None = None) -> int:
             executor = make_executor(host.executor_kind, pace=pace)
             for node in (host, *host.hosted):
                 executor.add_node(node)
+            freeze_created()
             host.get_logger().info(f"{len(host.hosted)} nodes up in "
                                    f"{time.monotonic() - t0:.1f} s; executor pace {pace:.3f} s")
             spin_host(host, executor, lambda: stop.requested is not None)
@@ -373,6 +375,17 @@ def main(args: Sequence[str] | None = None) -> int:
 
     # closed: the process ends at once
     close_then_exit("formation_host", close, close_budget(host))
+
+
+def freeze_created() -> None:
+    """Move every object made so far (the hosted nodes, their parameters, handles and
+    imported modules: ~130 000 at 50 formations) out of the garbage collector's sight
+    (``gc.freeze``): they live as long as the process, and each full collection scanned them
+    all again with the GIL held, a pause for every hosted node's callbacks and fits.  Measured
+    in a host of 50 formations over a 200 s run: full collections 1.28–1.33 s in all, the
+    longest 0.15 s; frozen, 0.14–0.17 s, the longest 0.03 s."""
+    gc.collect()
+    gc.freeze()
 
 
 def close_budget(host: FormationHost | None) -> float:

@@ -60,6 +60,27 @@ def test_forwarded_args_keep_params_only():
     assert forwarded_args(["formation_host"]) == []
 
 
+def test_freeze_created_hides_what_exists_from_the_collector():
+    """What exists when the host has created its nodes is frozen (a full collection no longer
+    scans it); what is made later is collected as before."""
+    import gc
+
+    class Cyclic:
+        pass
+
+    kept = [Cyclic() for _ in range(1000)]
+    try:
+        formation_host.freeze_created()
+        assert gc.get_freeze_count() >= len(kept)
+        later = Cyclic()
+        later.me = later  # garbage in a cycle, made after the freeze
+        before = gc.get_freeze_count()
+        del later
+        assert gc.collect() >= 1 and gc.get_freeze_count() == before
+    finally:
+        gc.unfreeze()  # the rest of the test session as before
+
+
 @pytest.mark.graph
 @pytest.mark.parametrize("executor", ["single", "events"])
 def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
