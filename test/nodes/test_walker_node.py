@@ -170,7 +170,12 @@ def test_walker_sim_node(spawn, ros_env, monkeypatch):
         j = joints[-1]
         assert list(j.name) == ["theta1", "theta2"] and len(j.effort) == 2 and j.effort[1] == 0
         stamps = np.array([_stamp(m) for m in joints])
-        assert np.allclose(np.diff(stamps), 0.01, atol=1e-6)  # every sample, in sample time
+        # in sample time: 0.01 s apart, or a whole number of samples where this process, at
+        # 2000 joint states a wall second, fell more than the history (200) behind on a loaded
+        # machine and missed some (KEEP_LAST: the viewer's topic, not the data path)
+        steps = np.diff(stamps) / 0.01
+        assert np.allclose(steps, np.round(steps), atol=1e-4) and steps.min() > 0.5, steps
+        assert np.mean(np.round(steps) == 1) >= 0.95, steps
 
         client = AsyncParameterClient(node, f"{ns}/walker_sim")
         assert client.wait_for_services(20.0)
