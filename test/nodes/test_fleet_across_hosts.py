@@ -19,7 +19,11 @@ blocks); the others' history covers the outage (10 blocks), which the recorder r
 when the cable is back.  With these settings 25 formations per host (100) passed in 65-79 s on
 a 2-core machine otherwise idle or running other graph tests, 91 s once in the full suite
 (2026-12-24: the formation hosts closing in creation order within their budget, the paced
-executor draining each ready subscription, this test parsing each echoed line once); before,
+executor draining each ready subscription, this test parsing each echoed line once), and on a
+morning the same machine did the same work 10-30 % slower, 91.7 s alone (to every baseline
+33.9 s, the outage until the recorder has d again 16.1 s, d killed until each of its formations
+estimates again 27.4 s, four hosts closing at once 9.5 s, the recorder and the bag 4.2 s) and
+92-95 s in the full suite; before,
 the same 100 took 134 s and a host overran its 3 s close budget (exit 3), the test's own
 parsing of the echo took 60 % of a core, and FAST's simulator, paced to one block per executor
 round, ran at 0.45x real time.  The capacity figures for
