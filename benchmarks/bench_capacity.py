@@ -109,6 +109,9 @@ a baseline every healthy formation alarmed from (``test/core/online/test_baselin
 the rows measured before 2026-12-24 03:30 had none."""
 RESULTS = HERE / "results" / "capacity.json"
 STARTUP_RESULTS = HERE / "results" / "fleet_startup.json"
+RUNS_RESULTS = HERE / "results" / "capacity_runs.json"
+"""Every whole run of this code, kept (``capacity.json`` keeps a point's latest run only): the
+table of runs that "Fleet capacity" ends with."""
 BASE_RESULTS = HERE / "results" / "capacity_base.json"
 """Whole runs of an earlier commit (``--base``), each measured just before this code's run of
 the same point: the side-by-side rows the prose of "Fleet capacity" compares with."""
@@ -534,15 +537,43 @@ def _base_tree(base: str, tmp: Path) -> Path:
     return tree
 
 
+def _this_code() -> str:
+    """``this code (<short HEAD>)``, with ``+`` when the code (not the results) has changes
+    not committed."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(HERE.parent), *args], capture_output=True,
+                              text=True, check=False).stdout.strip()
+    head = git("rev-parse", "--short", "HEAD") or "?"
+    changed = git("status", "--porcelain", "--untracked-files=no", "--", "fracmon_ros",
+                  "benchmarks/*.py", "config", "launch", "msg_defs")
+    return f"this code ({head}{'+' if changed else ''})"
+
+
+def print_runs(runs: list[dict]) -> None:
+    """The table of every kept run (:data:`RUNS_RESULTS`), by point, then in time."""
+    if not runs:
+        return
+    print("Every whole run kept (`benchmarks/results/capacity_runs.json`; the table above has "
+          "each point's latest):\n")
+    print("| point | code | measured | CPU % / formation | first estimates (s) | "
+          "latency p50 / p99 worst (s) | lost bag / identifiers | ok |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in sorted(runs, key=lambda r: (r["point"], r.get("finished", ""))):
+        print(f"| {r['point']} | {r.get('code', '—')} | {r.get('finished', '—')} | "
+              f"{_f(r['cpu_per_formation_percent'], '.2f')} | "
+              f"{_f(r['startup_first_estimate_s'], '.1f')} | {_f(r['latency_p50_s'], '.2f')} / "
+              f"{_f(r['latency_p99_worst_s'], '.2f')} | {_f(r['bag_lost'], '.0f')} / "
+              f"{_f(r['identifier_lost_blocks'], '.0f')} | {'yes' if r['ok'] else 'no'} |")
+    print()
+
+
 def startup(points: list[str], base: str | None, rounds: int, out: Path | None) -> int:
     """``--startup``: each point's start-up phases, base and this code alternating."""
     import tempfile
 
     rows = json.loads(STARTUP_RESULTS.read_text())["rows"] if STARTUP_RESULTS.exists() else []
     with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
-        head = subprocess.run(["git", "-C", str(HERE.parent), "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, check=False).stdout.strip()
-        codes: dict[str, Path | None] = {f"this code ({head or '?'})": None}
+        codes: dict[str, Path | None] = {_this_code(): None}
         if base is not None:
             codes = {base: _base_tree(base, Path(tmp)), **codes}
         for r in range(rounds):
@@ -616,12 +647,18 @@ def main() -> int:
                 based = json.loads(BASE_RESULTS.read_text())["rows"] \
                     if BASE_RESULTS.exists() else []
                 write_results("capacity_base", {"rows": based + [row]})
-            row = point(spec, (args.out or Path(tmp)) / name)
+            row = {**point(spec, (args.out or Path(tmp)) / name), "code": _this_code()}
             print(json.dumps(row, default=str), file=sys.stderr, flush=True)
             rows = [r for r in rows if r["point"] != spec] + [row]
             write_results("capacity", {"rows": rows})
+            write_results("capacity_runs", {"rows": _runs() + [row]})
     print_section(rows)
+    print_runs(_runs())
     return 0
+
+
+def _runs() -> list[dict]:
+    return json.loads(RUNS_RESULTS.read_text())["rows"] if RUNS_RESULTS.exists() else []
 
 
 if __name__ == "__main__":
