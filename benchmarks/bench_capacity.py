@@ -571,7 +571,7 @@ def startup(points: list[str], base: str | None, rounds: int, out: Path | None) 
     """``--startup``: each point's start-up phases, base and this code alternating."""
     import tempfile
 
-    rows = json.loads(STARTUP_RESULTS.read_text())["rows"] if STARTUP_RESULTS.exists() else []
+    rows = _rows(STARTUP_RESULTS)
     with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
         codes: dict[str, Path | None] = {_this_code(): None}
         if base is not None:
@@ -620,7 +620,7 @@ def main() -> int:
                              "(their bags and /diagnostics logs), measuring nothing")
     args = parser.parse_args()
     signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
-    rows = json.loads(RESULTS.read_text())["rows"] if RESULTS.exists() else []
+    rows = _rows(RESULTS)
     if args.points:
         reason = unavailable()
         if reason is not None:
@@ -644,21 +644,25 @@ def main() -> int:
                 row = {**point(spec, (args.out or Path(tmp)) / f"{name}_base", False,
                                base_tree), "code": args.base}
                 print(json.dumps(row, default=str), file=sys.stderr, flush=True)
-                based = json.loads(BASE_RESULTS.read_text())["rows"] \
-                    if BASE_RESULTS.exists() else []
-                write_results("capacity_base", {"rows": based + [row]})
+                _append(BASE_RESULTS, row)
             row = {**point(spec, (args.out or Path(tmp)) / name), "code": _this_code()}
             print(json.dumps(row, default=str), file=sys.stderr, flush=True)
             rows = [r for r in rows if r["point"] != spec] + [row]
             write_results("capacity", {"rows": rows})
-            write_results("capacity_runs", {"rows": _runs() + [row]})
+            _append(RUNS_RESULTS, row)
     print_section(rows)
-    print_runs(_runs())
+    print_runs(_rows(RUNS_RESULTS))
     return 0
 
 
-def _runs() -> list[dict]:
-    return json.loads(RUNS_RESULTS.read_text())["rows"] if RUNS_RESULTS.exists() else []
+def _rows(path: Path) -> list[dict]:
+    """The rows of the results file ``path`` (none before its first run)."""
+    return json.loads(path.read_text())["rows"] if path.exists() else []
+
+
+def _append(path: Path, row: dict) -> None:
+    """``row`` after the rows already in the results file ``path``."""
+    write_results(path.stem, {"rows": _rows(path) + [row]})
 
 
 if __name__ == "__main__":
