@@ -63,6 +63,10 @@ from ._common import NETWORK_PARAMS, network_model, run_node
 
 __all__ = ["SweepExcitationNode", "main", "PARAMS", "design_plan", "wall_period"]
 
+BURST = 20
+"""Blocks one tick publishes at most: no burst can overrun a subscriber's queue (the blocks' QoS
+keeps 100), and the most a sweep owes when it starts after its due time."""
+
 PARAMS = (
     *NETWORK_PARAMS,
     Param("kind", "multisine", "Excitation signal.",
@@ -104,13 +108,9 @@ PARAMS = (
     Param("start_delay_from", "subscribers", "What start_delay counts from: subscribers (their "
           "being there), or process (the process's start: the sweeps of one formation host keep "
           "their spacing however long their nodes take to be created; a sweep whose subscribers "
-          "come later starts then, with the blocks it owes since, at most 20, at once).",
+          f"come later starts then, with the blocks it owes since, at most {BURST}, at once).",
           choices=("subscribers", "process")),
 )
-
-BURST = 20
-"""Blocks one tick publishes at most: no burst can overrun a subscriber's queue (the blocks' QoS
-keeps 100), and the most a sweep owes when it starts after its due time."""
 
 
 def design_plan(p, model=None):
