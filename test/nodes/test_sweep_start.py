@@ -5,6 +5,7 @@ says which of the two it waits for."""
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import pytest
 
@@ -22,23 +23,41 @@ DELAY = 1.5
 """Wall seconds of ``start_delay`` (a few of the sweep's 50 ms waiting ticks)."""
 
 
-def test_first_block_comes_start_delay_after_the_subscriber(rclpy_context):
-    context = rclpy_context
-    ns = f"/sweep_start_{time.monotonic_ns() % 10**6}"
+@contextmanager
+def _sweep(context, name: str, *overrides: Parameter):
+    """A sweep (4 lines, ``overrides``) in a namespace of its own, spun by its own executor, and
+    ``listen(callback)``, which subscribes a listener node there to its force blocks; every node
+    destroyed after."""
+    ns = f"/{name}_{time.monotonic_ns() % 10**6}"
     sweep = SweepExcitationNode(context=context, namespace=ns, parameter_overrides=[
-        Parameter("start_delay", value=DELAY), Parameter("real_time_factor", value=100.0),
-        Parameter("n_lines", value=4)])
+        *overrides, Parameter("n_lines", value=4)])
     executor = make_executor(context=context)
     executor.add_node(sweep)
+    listeners = []
+
+    def listen(callback) -> None:
+        node = rclpy.create_node("listener", namespace=ns, context=context)
+        node.create_subscription(SampleBlock, FORCE_TOPIC, callback, BLOCK_QOS)
+        executor.add_node(node)
+        listeners.append(node)
+
     try:
+        yield sweep, executor, listen
+    finally:
+        for node in (*listeners, sweep):
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+
+
+def test_first_block_comes_start_delay_after_the_subscriber(rclpy_context):
+    with _sweep(rclpy_context, "sweep_start", Parameter("start_delay", value=DELAY),
+                Parameter("real_time_factor", value=100.0)) as (sweep, executor, listen):
         for _ in range(20):  # nobody listens: no start, and the status says so
             executor.spin_once(timeout_sec=0.01)
         assert sweep._status().level == WARN and not sweep.started
-        listener = rclpy.create_node("listener", namespace=ns, context=context)
         blocks: list[float] = []
-        listener.create_subscription(SampleBlock, FORCE_TOPIC,
-                                     lambda m: blocks.append(time.monotonic()), BLOCK_QOS)
-        executor.add_node(listener)
+        listen(lambda m: blocks.append(time.monotonic()))
         subscribed = time.monotonic()
         deadline = subscribed + DELAY + 30.0
         while not blocks and time.monotonic() < deadline:
@@ -50,13 +69,6 @@ def test_first_block_comes_start_delay_after_the_subscriber(rclpy_context):
         # the sweep sees the subscriber only after it exists, and waits DELAY from then on
         assert blocks[0] - subscribed >= DELAY
         assert sweep.started and sweep._status().message == "exciting"
-        executor.remove_node(listener)
-        listener.destroy_node()
-    finally:
-        executor.remove_node(sweep)
-        executor.shutdown()
-        sweep.destroy_node()
-
 
 BLOCK_WALL = 1.0
 """Wall seconds of one block in the process-clock test (100 samples of 0.01 s at 1×)."""
@@ -70,27 +82,17 @@ def test_start_delay_from_process_keeps_the_due_time(rclpy_context, owed):
     before then.  No block is ever early: block k (from 0) is complete at due + (k + 1) s."""
     from fracmon_ros.ros.lifetime import process_started
 
-    context = rclpy_context
-    ns = f"/sweep_clock_{time.monotonic_ns() % 10**6}"
     subscribe_at = time.monotonic() + 0.5  # a tick or so after the sweep exists
     delay = subscribe_at - process_started() - owed
-    sweep = SweepExcitationNode(context=context, namespace=ns, parameter_overrides=[
-        Parameter("start_delay", value=delay), Parameter("start_delay_from", value="process"),
-        Parameter("real_time_factor", value=1.0), Parameter("block_size", value=100),
-        Parameter("n_lines", value=4)])
-    executor = make_executor(context=context)
-    executor.add_node(sweep)
-    listener = None
-    try:
+    with _sweep(rclpy_context, "sweep_clock", Parameter("start_delay", value=delay),
+                Parameter("start_delay_from", value="process"),
+                Parameter("real_time_factor", value=1.0),
+                Parameter("block_size", value=100)) as (sweep, executor, listen):
         while time.monotonic() < subscribe_at:
             executor.spin_once(timeout_sec=0.01)
         assert not sweep.started
-        listener = rclpy.create_node("listener", namespace=ns, context=context)
         blocks: list[tuple[int, float]] = []
-        listener.create_subscription(
-            SampleBlock, FORCE_TOPIC,
-            lambda m: blocks.append((int(m.first_sample_index), time.monotonic())), BLOCK_QOS)
-        executor.add_node(listener)
+        listen(lambda m: blocks.append((int(m.first_sample_index), time.monotonic())))
         deadline = time.monotonic() + 30.0
         while len(blocks) < 4 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
@@ -108,10 +110,3 @@ def test_start_delay_from_process_keeps_the_due_time(rclpy_context, owed):
         assert owed_blocks == (2 if owed > 0 else 0)
         for k in range(owed_blocks):  # at once, not one block time apart from the start
             assert blocks[k][1] - sweep.ready_wall < 0.9, f"owed block {k} not sent at once"
-    finally:
-        if listener is not None:
-            executor.remove_node(listener)
-            listener.destroy_node()
-        executor.remove_node(sweep)
-        executor.shutdown()
-        sweep.destroy_node()
