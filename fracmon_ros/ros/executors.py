@@ -21,7 +21,18 @@ from __future__ import annotations
 import os
 import time
 
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import (
+    ConditionReachedException,
+    Executor,
+    ExternalShutdownException,
+    ShutdownException,
+    SingleThreadedExecutor,
+    TimeoutException,
+)
+from rclpy.utilities import timeout_sec_to_nsec
+
+from .wait_set import KeptWaitSet, key_of, supported
 
 __all__ = ["DEFAULT", "DRAIN", "ENTITY_PACE", "EXECUTOR_ENV", "EXECUTORS", "MAX_AUTO_PACE",
            "PacedExecutor", "auto_pace", "entity_count", "events_refusal", "executor_kind",
@@ -117,6 +128,11 @@ class PacedExecutor(SingleThreadedExecutor):
     most one message per ``interval`` and its queue grew (a hosted simulator of 25 blocks a second
     ran at 0.45× real time in a host of 25 formations, paced at 0.089 s).  A subscription that
     still had messages after :data:`DRAIN` hurries the next round.
+
+    The wait set is kept between rounds (:class:`~fracmon_ros.ros.wait_set.KeptWaitSet`) while
+    the nodes' entities stay the same, instead of rclpy's rebuild at every wait; rclpy's own
+    rounds serve what it does not cover (nodes with guard conditions, coroutine callbacks still
+    in progress, an explicit node list).
     """
 
     def __init__(self, interval: float, *, context=None) -> None:
@@ -125,18 +141,80 @@ class PacedExecutor(SingleThreadedExecutor):
         """Seconds between the starts of two waits (may be changed while spinning)."""
         self._round = 0.0
         self._hurry = False
+        self._kept: KeptWaitSet | None = None
+        self._takes = {"timer": self._take_timer, "subscription": self._take_subscription,
+                       "client": self._take_client, "service": self._take_service,
+                       "waitable": self._take_waitable}
 
     def hurry(self) -> None:
         """Start the next wait without pausing."""
         self._hurry = True
 
-    def _wait_for_ready_callbacks(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+    def _wait_for_ready_callbacks(self, timeout_sec=None, nodes=None,  # noqa: ANN001, ANN202
+                                  condition=lambda: False):  # noqa: ANN001
         delay = self._round + self.interval - time.monotonic()
         hurry, self._hurry = self._hurry, False
         if delay > 0 and not hurry:
             time.sleep(delay)
         self._round = time.monotonic()
-        yield from super()._wait_for_ready_callbacks(*args, **kwargs)
+        with self._tasks_lock:  # rclpy keeps each handler's task until its next wait
+            self._tasks = [t for t in self._tasks if not t[0].done()]
+            pending = bool(self._tasks)
+        if nodes is not None or pending:
+            yield from super()._wait_for_ready_callbacks(timeout_sec, nodes, condition)
+        else:
+            yield from self._kept_rounds(timeout_sec, condition)
+
+    def _kept_wait_set(self) -> KeptWaitSet | None:
+        """The kept wait set of the executor's nodes now (built again if they changed); None
+        when rclpy's rounds must serve them (:func:`~fracmon_ros.ros.wait_set.supported`)."""
+        nodes = self.get_nodes()
+        key = key_of(nodes)
+        if self._kept is None or self._kept.key != key:
+            self._kept = None
+            if supported(nodes):
+                self._kept = KeptWaitSet(key, [self._guard, self._sigint_gc], self._context)
+        return self._kept
+
+    def _kept_rounds(self, timeout_sec, condition):  # noqa: ANN001, ANN202
+        """rclpy's ``_wait_for_ready_callbacks`` on the kept wait set: wait until something is
+        ready to run (or ``timeout_sec``: TimeoutException), then yield a handler for each ready
+        waitable, timer, subscription, client and service in rclpy's order."""
+        timeout_nsec = timeout_sec_to_nsec(timeout_sec)
+        deadline = time.monotonic_ns() + timeout_nsec if timeout_nsec > 0 else None
+        yielded = False
+        while not yielded and not self._is_shutdown and not condition():
+            kept = self._kept_wait_set()
+            if kept is None:
+                left = timeout_sec if deadline is None else \
+                    max(0, deadline - time.monotonic_ns()) / 1e9
+                yield from super()._wait_for_ready_callbacks(left, None, condition)
+                return
+            wait_nsec = timeout_nsec if deadline is None else \
+                max(0, deadline - time.monotonic_ns())
+            try:
+                ready = kept.wait(wait_nsec)
+            except InvalidHandle:  # destroyed since the key was taken: build it again
+                self._kept = None
+                continue
+            if self._is_shutdown:
+                raise ShutdownException()
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            for kind, entity, node in ready:
+                # a timer may be ready in the wait set but cancelled since (as rclpy checks)
+                if kind == "timer" and not entity.handle.is_timer_ready():
+                    continue
+                group = entity.callback_group
+                if group is not None and group.can_execute(entity):
+                    yielded = True
+                    yield self._make_handler(entity, node, self._takes[kind]), entity, node
+            if timeout_nsec == 0 or (deadline is not None and time.monotonic_ns() >= deadline):
+                raise TimeoutException()
+        if self._is_shutdown:
+            raise ShutdownException()
+        if condition():
+            raise ConditionReachedException()
 
     def _take_subscription(self, sub):  # noqa: ANN001, ANN202 - rclpy's internal signature
         first = super()._take_subscription(sub)

@@ -198,3 +198,94 @@ def test_fracmon_nodes_have_no_default_event_handlers(rclpy_context):
     assert len(list(plain.waitables)) == 2  # rclpy's own /parameter_events publisher's
     node.destroy_node()
     plain.destroy_node()
+
+
+def test_paced_executor_keeps_its_wait_set_until_the_entities_change(rclpy_context,
+                                                                     monkeypatch):
+    """PacedExecutor keeps one wait set while the nodes' entities stay the same: timers,
+    subscriptions and services all run from it; an entity created or destroyed while spinning
+    builds a new one (the new subscription is served, the destroyed one no longer); a node with
+    a waitable (a QoS event handler) is served from it too; one with a guard condition is
+    waited on rclpy's way, and served."""
+    from rcl_interfaces.srv import ListParameters
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Int32
+
+    from fracmon_ros.ros import wait_set
+    from fracmon_ros.ros.executors import PacedExecutor
+    from fracmon_ros.ros.node import FracmonNode
+
+    built = []
+    real_init = wait_set.KeptWaitSet.__init__
+
+    def counted(self, *args, **kwargs):
+        built.append(1)
+        real_init(self, *args, **kwargs)
+
+    monkeypatch.setattr(wait_set.KeptWaitSet, "__init__", counted)
+    # (rclpy's plain nodes have QoS event handlers, waitables: FracmonNode's have none)
+    node = FracmonNode("executor_kept", context=rclpy_context)
+    client_node = FracmonNode("executor_kept_client", context=rclpy_context)
+    ticks, got, late = [], [], []
+    node.create_timer(0.01, lambda: ticks.append(1))
+    first = node.create_subscription(Int32, "kept", lambda m: got.append(m.data), 10)
+    pub = node.create_publisher(Int32, "kept", 10)
+    # the node's own parameter service
+    client = client_node.create_client(ListParameters, "/executor_kept/list_parameters")
+    executor = PacedExecutor(0.005, context=rclpy_context)
+    executor.add_node(node)
+    executor.add_node(client_node)
+
+    def spin_until(done, seconds: float = 5.0) -> None:
+        deadline = time.monotonic() + seconds
+        while not done():
+            assert time.monotonic() < deadline, "not served in time"
+            executor.spin_once(timeout_sec=0.05)
+
+    spin_until(lambda: pub.get_subscription_count() >= 1 and client.service_is_ready()
+               and len(ticks) >= 2)
+    builds = len(built)
+    assert builds >= 1
+    future = client.call_async(ListParameters.Request())
+    spin_until(future.done)
+    assert "use_sim_time" in future.result().result.names
+    for k in range(3):
+        pub.publish(Int32(data=k))
+    spin_until(lambda: len(got) >= 3 and len(ticks) >= 20)
+    assert got == [0, 1, 2]
+    # nothing created or destroyed meanwhile: the same wait set for every round
+    # (call_async's coroutine round aside, which is rclpy's)
+    assert len(built) == builds
+    # a new subscription while spinning: a new wait set, and it is served
+    node.create_subscription(Int32, "kept", lambda m: late.append(m.data), 10)
+    node.destroy_subscription(first)
+    spin_until(lambda: pub.get_subscription_count() == 1)
+    pub.publish(Int32(data=7))
+    spin_until(lambda: late == [7])
+    assert got == [0, 1, 2] and len(built) > builds
+    # a node with a waitable (a QoS event handler): kept too, and its event runs (a reliable
+    # reader offered a best-effort writer: incompatible QoS)
+    events = FracmonNode("executor_kept_events", context=rclpy_context)
+    seen, incompatible = [], []
+    events.create_subscription(Int32, "kept", lambda m: seen.append(m.data), 10,
+                               event_callbacks=SubscriptionEventCallbacks(
+                                   incompatible_qos=incompatible.append))
+    executor.add_node(events)
+    builds = len(built)
+    spin_until(lambda: pub.get_subscription_count() == 2)
+    pub.publish(Int32(data=8))
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    events.create_publisher(Int32, "kept", best_effort)
+    spin_until(lambda: seen == [8] and late == [7, 8] and incompatible)
+    assert len(built) > builds
+    # a guard condition: rclpy's rounds (no new kept wait set), and it is served
+    builds, guarded = len(built), []
+    guard = events.create_guard_condition(lambda: guarded.append(1))
+    guard.trigger()
+    pub.publish(Int32(data=9))
+    spin_until(lambda: guarded and seen == [8, 9])
+    assert len(built) == builds
+    executor.shutdown()
+    for n in (node, client_node, events):
+        n.destroy_node()
