@@ -28,7 +28,8 @@ namespace (a second identifier) is reported as WARN.
 Publishers are identities (:mod:`fracmon_ros.ros.sources`): ``response`` and ``excitation/plan``
 each follow one source, the node named by ``response_source`` / ``plan_source`` or else the
 first publisher heard; blocks and plans of any other publisher are counted and ignored, and
-``/diagnostics`` lists the publishers of each input (WARN when there are several).
+``/diagnostics`` lists the publishers of each input (WARN when another node publishes one,
+or messages were ignored: :meth:`~fracmon_ros.core.online.sources.SourceSelector.rivals`).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ at start, when a message arrives from a GID the graph did not list, and with a `
 report at most every :data:`REFRESH_SECONDS`) and the GID of each message
 (``MessageInfo["publisher_gid"]``, given to subscription callbacks that take two arguments).
 :meth:`InputSources.merge` adds the publisher counts to a node's status: WARN when an input has
-more than one publisher, naming their nodes.
+a rival publisher (another node's) or ignored messages, naming the publishers.
 """
 
 from __future__ import annotations
@@ -127,7 +127,8 @@ class InputSources:
             self.refresh()
 
     def merge(self, status: Status) -> Status:
-        """``status`` with the publisher counts of every input (WARN when one has several)."""
+        """``status`` with the publisher counts of every input (WARN when one has a rival or
+        ignored messages)."""
         self._due()
         warn, text, values = sources_report(self.selectors.values())
         level, message = status.level, status.message

@@ -198,8 +198,9 @@ def _run(hosts, spawn, env, tmp_path) -> None:
     # no false alarm anywhere, no identifier ever WARN or ERROR
     assert alerts == 0
     for ns in every:
-        levels = {s["level"] for s in diag.statuses(ident(ns)) if "baseline_order" in s}
-        assert levels <= {OK, STALE}, (ns, levels)
+        bad = {s["message"] for s in diag.statuses(ident(ns))
+               if "baseline_order" in s and s["level"] not in (OK, STALE)}
+        assert not bad, (ns, bad)
     for h in ("a", "b", "c"):  # the others never noticed
         for ns in _formations(h):
             last = diag.statuses(ident(ns))[-1]

@@ -138,6 +138,20 @@ class SourceSelector:
         """
         return sorted(self._name(gid) for gid in self.nodes if gid != self.followed)
 
+    def rivals(self) -> list[str]:
+        """Node names of the other publishers that may be another producer: named, and not the
+        followed node.  The graph lists a killed process's publishers until their DDS lease
+        expires, under its node's name or none (a host killed and started again sees its old
+        simulator's for up to a lease); such a publisher, silent, cannot disturb the stream, and
+        its first message would be ignored and counted.
+
+        Returns
+        -------
+        list of str
+        """
+        return sorted(name for gid, name in self.nodes.items()
+                      if gid != self.followed and name and name != self.followed_node)
+
 
 def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict[str, object]]:
     """The ``/diagnostics`` report of the inputs' publishers.
@@ -150,8 +164,9 @@ def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict
     Returns
     -------
     tuple
-        ``(warn, text, key-values)``: warn when any input has more than one publisher or messages
-        were ignored; the text names the nodes of the others.
+        ``(warn, text, key-values)``: warn when any input has a rival publisher
+        (:meth:`SourceSelector.rivals`) or messages were ignored; the text names every other
+        publisher.
     """
     warn, parts, values = False, [], {}
     for sel in selectors:
@@ -161,7 +176,7 @@ def sources_report(selectors: Iterable[SourceSelector]) -> tuple[bool, str, dict
         if sel.source_changes:
             values[f"{sel.topic}: source_changes"] = sel.source_changes
         others = sel.others()
-        if len(sel.nodes) > 1 or sel.ignored:
+        if sel.rivals() or sel.ignored:
             warn = True
             names = others or sorted(sel.ignored)
             parts.append(f"{sel.publisher_count} publishers on {sel.topic} (following "

@@ -59,3 +59,24 @@ def test_restart_while_the_killed_publisher_is_still_listed() -> None:
     assert sel.accept(RESTARTED) and sel.source_changes == 1
     assert not sel.accept(REAL)  # a second live node of that name: counted, not followed
     assert sel.accept(RESTARTED) and sel.source_changes == 1
+
+
+def test_silent_ghosts_of_a_killed_process_are_counted_not_warned() -> None:
+    """A host killed and started again: its new identifier's graph still lists the old
+    simulator's publisher (nameless, or under the same node name) until its lease expires.
+    Silent, it is counted, not warned about; once it sends, or a publisher of another node
+    is listed, the input warns."""
+    sel = SourceSelector("/ns/response")
+    sel.publishers_seen([(RESTARTED, "/ns/network_sim"), (REAL, "/ns/network_sim")])
+    assert sel.accept(RESTARTED)
+    assert sources_report([sel])[0] is False
+    sel.publishers_seen([(RESTARTED, "/ns/network_sim"), (REAL, "")])
+    warn, _, values = sources_report([sel])
+    assert not warn and values["/ns/response: publishers"] == 2
+    assert not sel.accept(REAL)  # the nameless one speaks: ignored, and now a warning
+    warn, text, _ = sources_report([sel])
+    assert warn and "1 messages" in text
+    other = SourceSelector("/ns/response")
+    other.publishers_seen([(REAL, "/ns/network_sim"), (INTRUDER, "/ns/intruder")])
+    assert other.accept(REAL)
+    assert other.rivals() == ["/ns/intruder"] and sources_report([other])[0] is True
