@@ -172,10 +172,13 @@ def _seeded(layout: str) -> bool:
 
 
 def _host_args(layout: str) -> list[str]:
-    """The host parameters of ``layout`` beyond formations and executor."""
+    """The host parameters of ``layout`` beyond formations and executor: never the host's own
+    stagger (``spread_starts``, since 2026-12-24 15:00): each layout's starts are the params
+    file's (:func:`_overrides`), the same for a base commit's hosts, which lack it."""
+    own = ["-p", "spread_starts:=false"]
     if not _unshared(layout):
-        return []
-    return ["-p", "worker_threads:=0", "-p", "shared_diagnostics:=false"]
+        return own
+    return [*own, "-p", "worker_threads:=0", "-p", "shared_diagnostics:=false"]
 
 
 def _label(r: dict) -> str:

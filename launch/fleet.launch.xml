@@ -11,7 +11,9 @@
 
      hosts:=K (1 … 8) runs the formations' nodes in K formation_host processes (one DDS
      participant each), formation i on host 1 + (i-1) mod K; every node keeps its name
-     (/f37/network_sim), parameters and services. A host that dies is started again
+     (/f37/network_sim), parameters and services. Each host staggers its formations' sweeps
+     over one hop (its spread_starts: start_phase j/n of a hop for its j-th of n formations),
+     so that their estimates do not come all at once. A host that dies is started again
      (respawn:=true), with its formations. hosts:=0 starts every node as its own process
      instead (at most 8 formations).
 

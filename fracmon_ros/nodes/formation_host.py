@@ -14,6 +14,10 @@ host node (default name ``formation_host``; ``-r __node:=host1`` as launch gives
   share (the identifiers' fits, the simulators' blocks; :mod:`fracmon_ros.nodes._worker`), 0 for
   a thread per node, and ``shared_diagnostics`` (default true): the hosted nodes' statuses go
   out in the host's one array a second (:func:`~fracmon_ros.ros.diagnostics.share_diagnostics`),
+* ``spread_starts`` (default true): formation j (from 0) of the n hosted starts its sweep
+  ``start_phase`` = j · min(1/hops, 1)/n of its period after the host's start (``start_delay_from:
+  process``; :mod:`fracmon_ros.core.fleet.stagger`), so that the host's identifiers do not all
+  complete their windows, and fit, in the same block arrival,
 
 and creates every hosted node in its own rclpy context (one DDS participant for the process) with
 ``namespace=<formation>``, so each keeps its name, parameters, parameter services, topics and
@@ -51,7 +55,10 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
+from ..core.fleet.stagger import start_phase
+from ..core.online.config import WindowSettings
 from ..ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter, Status, share_diagnostics
 from ..ros.executors import (
     DEFAULT,
@@ -104,7 +111,7 @@ it as for every node process."""
 
 
 HOST_PARAMS = ("formations", "nodes", "executor", "executor_pace", "worker_threads",
-               "shared_diagnostics")
+               "shared_diagnostics", "spread_starts")
 """The host's own parameters (not forwarded to the hosted nodes)."""
 
 EXECUTOR_PACE = -1.0
@@ -213,6 +220,12 @@ class FormationHost(FracmonNode):
                 description="The hosted nodes' /diagnostics statuses (names unchanged) go out in "
                             "the host's one DiagnosticArray a second, not one per node "
                             f"({FIXED}).")).value)
+        self.spread_starts = bool(self.declare_parameter(
+            "spread_starts", True, ParameterDescriptor(
+                description="Stagger the hosted sweeps: formation j (from 0) of the n hosted "
+                            "gets start_phase j·min(1/hops, 1)/n and start_delay_from process, "
+                            "so that the identifiers' windows end at different moments; false: "
+                            f"the sweeps' own start parameters ({FIXED}).")).value)
         unknown = [k for k in kinds if k not in NODE_CLASSES]
         if unknown:
             raise ValueError(f"nodes: unknown executable {', '.join(unknown)} (one of "
@@ -232,10 +245,10 @@ class FormationHost(FracmonNode):
         share_worker_threads(self.worker_threads)
         share_diagnostics(self.diag if shared_diagnostics else None)
         try:
-            for ns in formations:
+            for j, ns in enumerate(formations):
                 ns = "/" + ns.strip("/")
                 for kind in kinds:
-                    self._start(kind, ns)
+                    self._start(kind, ns, self._overrides(kind, ns, j, len(formations)))
         finally:
             share_worker_threads(0)
             share_diagnostics(None)
@@ -258,11 +271,25 @@ class FormationHost(FracmonNode):
             return self.executor_pace
         return auto_pace(entity_count([self, *self.hosted]))
 
-    def _start(self, kind: str, ns: str) -> None:
+    def _overrides(self, kind: str, ns: str, j: int, n: int) -> list[Parameter]:
+        """The parameters the host gives the node of ``kind`` of formation ``ns``, the ``j``-th
+        of ``n``: the sweep's staggered start with ``spread_starts`` (its hops those of the
+        formation's identifier, created before it, else the identifier's default)."""
+        if kind != "sweep_excitation" or not self.spread_starts:
+            return []
+        hops = WindowSettings().hops
+        last = self.hosted[-1] if self.hosted else None
+        if last is not None and last.get_namespace() == ns and last.get_name() == "identifier":
+            hops = int(last.get_parameter("hops").value)
+        return [Parameter("start_phase", value=start_phase(j, n, hops)),
+                Parameter("start_delay_from", value="process")]
+
+    def _start(self, kind: str, ns: str, overrides: Sequence[Parameter] = ()) -> None:
         fqn = f"{ns}/{kind}"
         try:
             node = node_class(kind)(namespace=ns, context=self.context,
-                                    cli_args=self.node_args, use_global_arguments=False)
+                                    cli_args=self.node_args, use_global_arguments=False,
+                                    parameter_overrides=list(overrides))
         except Exception as exc:  # one formation's mistake: its ERROR, not the host's end
             self._failed(fqn, exc, started=False)
             return

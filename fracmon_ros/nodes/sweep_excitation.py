@@ -9,17 +9,17 @@ most ``max_lead_blocks`` blocks ahead of the last ``response`` block seen; after
 an answer one block is sent anyway (a restarted simulator then picks up the stream).
 
 Start: once ``min_subscribers`` listen to the force (and ``min_response_subscribers`` to the
-response), and ``start_delay`` wall seconds after that: a fleet staggers its sweeps so that the
-formations of one host do not publish their blocks, and complete their windows, all at once
-(``fracmon demo`` does it: :func:`~fracmon_ros.commands.demos.formations.spread_starts`).  Sample
-time is unaffected: the first block is sample 0 whenever it comes.  With ``start_delay_from:
-process`` the delay counts from the process's start instead
-(:func:`~fracmon_ros.ros.lifetime.process_started`), a clock every sweep of a formation host
-shares: a host creating 150 nodes takes ~20 s, and the delays counted from each sweep's
-subscribers came on top of it, whereas from the common clock they run while the later nodes are
-created.  A sweep whose subscribers come after its due time starts then with sample time from
-the due time: the blocks owed since (at most :data:`BURST`) go out at once, so its windows end
-when they would have.
+response), and ``start_delay`` wall seconds plus ``start_phase`` of a period after that: a fleet
+staggers its sweeps so that the formations of one host do not publish their blocks, and complete
+their windows, all at once (a formation host gives its sweeps their ``start_phase``: its
+``spread_starts``, :mod:`fracmon_ros.core.fleet.stagger`). Sample time is unaffected: the first
+block is sample 0 whenever it comes. With ``start_delay_from: process`` the delay counts from the
+process's start instead (:func:`~fracmon_ros.ros.lifetime.process_started`), a clock every sweep of
+a formation host shares: a host creating 150 nodes takes ~20 s, and the delays counted from each
+sweep's subscribers came on top of it, whereas from the common clock they run while the later nodes
+are created. A sweep whose subscribers come after its due time starts then with sample time from
+the due time: the blocks owed since (at most :data:`BURST`) go out at once, so its windows end when
+they would have.
 
 Kinds: ``multisine`` (lines on the harmonics nearest ``n_lines`` log-spaced targets between
 ``10^band_low`` and ``10^band_high`` rad/s, or every ``step`` decades; ``period: 0`` picks the
@@ -110,6 +110,9 @@ PARAMS = (
           "their spacing however long their nodes take to be created; a sweep whose subscribers "
           f"come later starts then, with the blocks it owes since, at most {BURST}, at once).",
           choices=("subscribers", "process")),
+    Param("start_phase", 0.0, "Fraction of the excitation period (in wall time) added to "
+          "start_delay: a formation host staggers its sweeps with it (its spread_starts).",
+          low=0.0, high=1.0),
 )
 
 
@@ -153,8 +156,15 @@ def wall_period(params: dict[str, Any]) -> float:
     values = {spec.name: params.get(spec.name, spec.default) for spec in PARAMS}
     rtf = float(values["real_time_factor"])
     if values["kind"] != "multisine" or rtf <= 0:
+        return math.nan  # no plan to design
+    return _wall_period(values["kind"], design_plan(SimpleNamespace(**values)), rtf)
+
+
+def _wall_period(kind: str, signal: Any, rtf: float) -> float:
+    """``signal``'s period over ``rtf``; NaN unless a multisine at ``rtf`` > 0."""
+    if kind != "multisine" or rtf <= 0:
         return math.nan
-    return float(design_plan(SimpleNamespace(**values)).period) / rtf
+    return float(signal.period) / rtf
 
 
 class SweepExcitationNode(FracmonNode):
@@ -210,11 +220,19 @@ class SweepExcitationNode(FracmonNode):
                 f"blocks of {self.block}, real-time factor {self._rtf:g}, plan id "
                 f"{self.plan_id}")
 
+    def start_delay(self) -> float:
+        """Wall seconds from the origin to the first block: ``start_delay`` plus
+        ``start_phase`` of a wall period (none for an excitation without a period, or at
+        ``real_time_factor`` 0)."""
+        period = _wall_period(self.kind, self.signal, self._rtf)
+        phase = float(self.p.start_phase) * period if math.isfinite(period) else 0.0
+        return float(self.p.start_delay) + phase
+
     def _due(self) -> float:
-        """The monotonic time of the first block: ``start_delay`` after the subscribers came
-        (``ready_wall``) or after the process started."""
+        """The monotonic time of the first block: :meth:`start_delay` after the subscribers
+        came (``ready_wall``) or after the process started."""
         origin = self.process_start if self.p.start_delay_from == "process" else self.ready_wall
-        return origin + float(self.p.start_delay)
+        return origin + self.start_delay()
 
     def _timer_period(self) -> float:
         """Seconds between ticks: 1 ms as fast as possible; 0.05 s while waiting to start;
@@ -330,7 +348,7 @@ class SweepExcitationNode(FracmonNode):
         if not self.started:
             if self.ready_wall is not None:
                 origin = " from the process's start" * (self.p.start_delay_from == "process")
-                return Status(OK, f"starting after a delay of {float(self.p.start_delay):g} s"
+                return Status(OK, f"starting after a delay of {self.start_delay():.6g} s"
                               f"{origin}", values)
             return Status(WARN, "waiting for a subscriber to the force topic", values)
         if self.finished:

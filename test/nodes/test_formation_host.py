@@ -160,3 +160,46 @@ def test_failures_are_the_failing_nodes(monkeypatch, ros_env, executor):
         spinner.shutdown()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize("spread", [True, False])
+def test_spread_starts_stagger_the_hosted_sweeps(monkeypatch, ros_env, spread):
+    """With ``spread_starts`` (the default) formation j of a host's n starts its sweep
+    j·min(1/hops, 1)/n of its period after the host's start, hops those of its identifier;
+    without, each sweep keeps its own start parameters."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    for name in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(name, ros_env[name])
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    try:
+        # hops 2 for the hosted nodes (the host forwards its -p arguments to them)
+        host = FormationHost(["formation_host", "--ros-args", "-p", "hops:=2"],
+                             context=context, parameter_overrides=[
+            Parameter("formations", value=["/f1", "/f2", "/f3", "/f4"]),
+            Parameter("nodes", value=["identifier", "sweep_excitation"]),
+            Parameter("spread_starts", value=spread)])
+        try:
+            sweeps = [n for n in host.hosted if n.get_name() == "sweep_excitation"]
+            assert [s.get_namespace() for s in sweeps] == ["/f1", "/f2", "/f3", "/f4"]
+            phases = [s.get_parameter("start_phase").value for s in sweeps]
+            origins = {s.get_parameter("start_delay_from").value for s in sweeps}
+            wall = sweeps[0].signal.period / sweeps[0].p.real_time_factor
+            if spread:
+                assert phases == pytest.approx([0, 1 / 8, 2 / 8, 3 / 8], abs=1e-12)
+                assert origins == {"process"}
+                # one clock for all (the process's start, read by each sweep from /proc and
+                # the clocks, to a few µs): due times an eighth of a period apart
+                dues = [s._due() for s in sweeps]
+                assert [d - dues[0] for d in dues] == pytest.approx(
+                    [k * wall / 8 for k in range(4)], abs=1e-4)
+            else:
+                assert phases == [0.0] * 4 and origins == {"subscribers"}
+                assert {s.start_delay() for s in sweeps} == {0.0}
+        finally:
+            host.close()
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -69,7 +69,6 @@ from .formations import (
     plan_formations,
     read_params_file,
     resolved_entries,
-    spread_starts,
 )
 from .processes import (
     NodeProcess,
@@ -290,12 +289,8 @@ def run(args: argparse.Namespace) -> int:
         sweep["real_time_factor"] = float(args.real_time_factor)
     node_file = None if attach else run_dir / "params.yaml"
     if node_file is not None:
+        # (formation hosts stagger their sweeps themselves: their spread_starts)
         entries = resolved_entries(plans, {"sweep_excitation": sweep})
-        if hosts:  # each host's sweeps staggered (formations.spread_starts) from its start
-            hosted = [[p.namespace for p in h] for h in host_formations(plans, hosts)]
-            for ns, delay in spread_starts(hosted, entries).items():
-                entries[f"{ns}/sweep_excitation"]["ros__parameters"].update(
-                    start_delay=delay, start_delay_from="process")
         node_file.write_text(yaml.safe_dump(entries, sort_keys=False), encoding="utf-8")
 
     import rclpy

@@ -40,6 +40,7 @@ from pathlib import Path
 
 from fracmon_ros.core.diagnosis.alerts import KIND_NAMES
 from fracmon_ros.core.errors import ConfigurationError
+from fracmon_ros.core.fleet.stagger import MAX_SPREAD, start_phase
 from fracmon_ros.core.networks.model import NetworkModel, parse_network
 from fracmon_ros.core.online.config import WindowSettings
 from fracmon_ros.limits import load_yaml
@@ -58,13 +59,6 @@ FORMATION_NODES = ("identifier", "network_sim", "sweep_excitation")
 
 _WINDOWS = WindowSettings()
 """The identifier's window defaults (``hops``, ``discard_periods``)."""
-MAX_SPREAD = 1.0
-"""At most this fraction of a period between a host's first and last formation's windows: one
-whole hop, so that a host's estimates come evenly over the time between two of one formation's
-(at one estimate per period, N = 50 on 2 hosts at 1×: latency p99 1.4 s, against 4.5–7.5 s
-over half a period, whose estimates came twice as fast as the hosts fitted them; the last
-formation's first estimate comes ~one period later)."""
-
 _SCHEDULE_KEYS = ("damage", "inject_after_periods", "expect", "watch_periods")
 _EXPECT = ("alert", "none", *KIND_NAMES.values())
 _NETWORK_DEFAULTS = {"network": "tree", "layers": 7, "vehicles": 1000, "k": 2.0, "b": 1.0,
@@ -277,6 +271,6 @@ def spread_starts(hosted: list[list[str]], entries: dict[str, dict] | None = Non
                 if key not in periods:
                     periods[key] = wall_period(sweep)
                 wall = periods[key]
-            delay = j * min(1.0 / h, most) / len(host) * wall
+            delay = start_phase(j, len(host), h, most) * wall
             out[ns] = round(delay, 3) if math.isfinite(delay) else 0.0
     return out
