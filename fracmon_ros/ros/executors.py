@@ -150,6 +150,11 @@ class PacedExecutor(SingleThreadedExecutor):
         """Start the next wait without pausing."""
         self._hurry = True
 
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        done = super().shutdown(timeout_sec)
+        self._kept = None  # its rcl wait set goes with the executor, not after the context
+        return done
+
     def _wait_for_ready_callbacks(self, timeout_sec=None, nodes=None,  # noqa: ANN001, ANN202
                                   condition=lambda: False):  # noqa: ANN001
         delay = self._round + self.interval - time.monotonic()

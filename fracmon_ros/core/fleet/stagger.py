@@ -29,6 +29,22 @@ def start_phase(j: int, n: int, hops: int, most: float = MAX_SPREAD) -> float:
     """φ_j of the module docstring: the fraction of an excitation period by which formation
     ``j`` (from 0) of a host's ``n`` starts later, for ``hops`` estimates per period.
 
+    Parameters
+    ----------
+    j
+        The formation's place among its host's (0 … n − 1).
+    n
+        Formations on the host.
+    hops
+        Estimates per excitation period of the formation's identifier (≥ 1).
+    most
+        The most periods the host's starts spread over (default :data:`MAX_SPREAD`).
+
+    Returns
+    -------
+    float
+        φ_j, in periods (0 for the first formation).
+
     >>> start_phase(1, 4, hops=4)
     0.0625
     """
