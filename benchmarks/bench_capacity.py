@@ -47,6 +47,12 @@ rows go to ``benchmarks/results/capacity_base.json``, for the prose's side-by-si
 
     .venv/bin/python benchmarks/bench_capacity.py --base ba9d0dd h2sdfn:100:server
 
+``--busy FRACTION`` runs each point beside a busy loop taking that fraction of one core (the
+margin a slower or shared machine leaves); those runs go to ``capacity_runs.json`` only, marked
+so, not to the point's row:
+
+    .venv/bin/python benchmarks/bench_capacity.py --busy 0.6 --base 9560fcd h2sdfnca:100:server
+
 **Start-up only** (``--startup``): each point is measured until every formation's first
 estimate, then stopped; the phases (launch → every node on ``/diagnostics`` → every sweep
 exciting → the first and the last formation's first estimate) go to
@@ -72,6 +78,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -562,7 +570,9 @@ def print_runs(runs: list[dict]) -> None:
           "latency p50 / p99 worst (s) | lost bag / identifiers | ok |")
     print("|---|---|---|---|---|---|---|---|")
     for r in sorted(runs, key=lambda r: (r["point"], r.get("finished", ""))):
-        print(f"| {r['point']} | {r.get('code', '—')} | {r.get('finished', '—')} | "
+        code = r.get("code", "—") + (f", beside a busy loop of {r['busy']:.0%} of a core"
+                                     if r.get("busy") else "")
+        print(f"| {r['point']} | {code} | {r.get('finished', '—')} | "
               f"{_f(r['cpu_per_formation_percent'], '.2f')} | "
               f"{_f(r['startup_first_estimate_s'], '.1f')} | {_f(r['latency_p50_s'], '.2f')} / "
               f"{_f(r['latency_p99_worst_s'], '.2f')} | {_f(r['bag_lost'], '.0f')} / "
@@ -618,6 +628,10 @@ def main() -> int:
                         "fracmon_ros first (with --startup: alternating with this code); the "
                         "whole runs' base rows go to capacity_base.json")
     parser.add_argument("--rounds", type=int, default=1, help="with --startup: runs per code")
+    parser.add_argument("--busy", type=float, default=0.0, metavar="FRACTION",
+                        help="run each point beside a busy loop taking this fraction of one "
+                             "core (a slower machine's margin); such runs go to the kept runs "
+                             "only, not to the point's row")
     parser.add_argument("--redetect", type=Path, default=None, metavar="OUT",
                         help="recompute the detection delays of the points kept under OUT "
                              "(their bags and /diagnostics logs), measuring nothing")
@@ -641,21 +655,53 @@ def main() -> int:
 
     with tempfile.TemporaryDirectory(prefix="bench_capacity_") as tmp:
         base_tree = _base_tree(args.base, Path(tmp)) if args.base is not None else None
+        beside = {"busy": args.busy} if args.busy > 0 else {}
         for spec in args.points:
             name = spec.replace(":", "_")
             if base_tree is not None:  # side by side: the base first, then this code
-                row = {**point(spec, (args.out or Path(tmp)) / f"{name}_base", False,
-                               base_tree), "code": args.base}
+                with busy_loop(args.busy):
+                    row = {**point(spec, (args.out or Path(tmp)) / f"{name}_base", False,
+                                   base_tree), "code": args.base, **beside}
                 print(json.dumps(row, default=str), file=sys.stderr, flush=True)
                 _append(BASE_RESULTS, row)
-            row = {**point(spec, (args.out or Path(tmp)) / name), "code": _this_code()}
+            with busy_loop(args.busy):
+                row = {**point(spec, (args.out or Path(tmp)) / name), "code": _this_code(),
+                       **beside}
             print(json.dumps(row, default=str), file=sys.stderr, flush=True)
-            rows = [r for r in rows if r["point"] != spec] + [row]
-            write_results("capacity", {"rows": rows})
+            if not beside:
+                rows = [r for r in rows if r["point"] != spec] + [row]
+                write_results("capacity", {"rows": rows})
             _append(RUNS_RESULTS, row)
     print_section(rows)
     print_runs(_rows(RUNS_RESULTS))
     return 0
+
+
+BUSY_LOOP = """
+import sys, time
+share = float(sys.argv[1])
+while True:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 0.1 * share:
+        pass
+    time.sleep(max(0.0, 0.1 - (time.monotonic() - t0)))
+"""
+"""``--busy``: busy for ``share`` of every 0.1 s, asleep the rest."""
+
+
+@contextmanager
+def busy_loop(share: float) -> Iterator[None]:
+    """A process taking ``share`` of one core (:data:`BUSY_LOOP`) while the block runs
+    (nothing for ``share`` 0)."""
+    if share <= 0:
+        yield
+        return
+    loop = subprocess.Popen([sys.executable, "-c", BUSY_LOOP, str(share)])
+    try:
+        yield
+    finally:
+        loop.kill()
+        loop.wait()
 
 
 def _rows(path: Path) -> list[dict]:
