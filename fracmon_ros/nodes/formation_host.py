@@ -122,7 +122,9 @@ its wait set from Python at every wait, in proportion to the entities of every n
 publishing its ``/diagnostics`` at 1 Hz and blocks arriving between, a host of 50 formations
 waits 20 times a second even at a 50 ms pace.  Measured (``benchmarks/bench_host_wait.py``, 50
 formations at 1×): 57, 37 and 28 % of a core at a pace of 0.05, 0.1 and 0.2 s — each wait ~20
-ms of CPU.  A callback starts at most the pace later than it is due."""
+ms of CPU.  A callback starts at most the pace later than it is due.  (Measured with rclpy's
+rebuild at every wait; the kept wait set of :mod:`fracmon_ros.ros.wait_set` costs less per wait,
+and the pace was left as it was.)"""
 
 WORKER_THREADS = 1
 """Default ``worker_threads``: one thread for every hosted identifier's fits, one for every
@@ -202,8 +204,8 @@ class FormationHost(FracmonNode):
                 description="single: seconds between the starts of two executor waits, 0 = "
                             "rclpy's own pace, negative = chosen from the hosted nodes' "
                             f"entities, {ENTITY_PACE:g} s each, at most {MAX_AUTO_PACE:g} s "
-                            "(each wait rebuilds the wait set of every hosted node in Python; "
-                            f"{FIXED}).")).value)
+                            "(each wait costs CPU in proportion to every hosted node's "
+                            f"entities; {FIXED}).")).value)
         if not self.executor_pace <= 1.0:
             raise ValueError(f"executor_pace = {self.executor_pace}: expected at most 1 s "
                              "(negative: chosen from the host's size)")

@@ -53,9 +53,10 @@ def executor_kind(kind: str | None = None) -> str:
 
 
 ENTITY_PACE = 1.3e-4
-"""Seconds of pace per entity for :func:`auto_pace`: ten times the CPU a wait costs per entity
-(13 µs, ``benchmarks/bench_host_wait.py``: 13.5 ms per wait of a host of 25 formations, 775
-entities), so that waits take at most ~10 % of a core."""
+"""Seconds of pace per entity for :func:`auto_pace`: ten times the CPU a wait cost per entity
+with rclpy's rebuild (13 µs, ``benchmarks/bench_host_wait.py``: 13.5 ms per wait of a host of
+25 formations, 775 entities), so that waits take at most ~10 % of a core; the kept wait set
+(:class:`PacedExecutor`) costs less, and the pace was left as it was."""
 
 DRAIN = 64
 """Messages a :class:`PacedExecutor` takes from one ready subscription in one round (the
