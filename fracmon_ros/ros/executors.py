@@ -191,18 +191,19 @@ class PacedExecutor(SingleThreadedExecutor):
         yielded = False
         while not yielded and not self._is_shutdown and not condition():
             kept = self._kept_wait_set()
-            if kept is None:
+            ready = None
+            if kept is not None:
+                wait_nsec = timeout_nsec if deadline is None else \
+                    max(0, deadline - time.monotonic_ns())
+                try:
+                    ready = kept.wait(wait_nsec)
+                except InvalidHandle:  # an entity destroyed but still listed: rclpy skips it
+                    self._kept = None
+            if ready is None:
                 left = timeout_sec if deadline is None else \
                     max(0, deadline - time.monotonic_ns()) / 1e9
                 yield from super()._wait_for_ready_callbacks(left, None, condition)
                 return
-            wait_nsec = timeout_nsec if deadline is None else \
-                max(0, deadline - time.monotonic_ns())
-            try:
-                ready = kept.wait(wait_nsec)
-            except InvalidHandle:  # destroyed since the key was taken: build it again
-                self._kept = None
-                continue
             if self._is_shutdown:
                 raise ShutdownException()
             if not self._context.ok():

@@ -122,8 +122,9 @@ class KeptWaitSet:
             for kind in KINDS:
                 table = self._by_pointer[kind]
                 for pointer in ws.get_ready_entities(kind):
-                    order, entity, node = table[pointer]
-                    ready.append((order, kind, entity, node))
+                    hit = table.get(pointer)  # None: a waitable's own (it said so above)
+                    if hit is not None:
+                        ready.append((hit[0], kind, hit[1], hit[2]))
         ready.sort(key=lambda item: item[0])
         return [(kind, entity, node) for _, kind, entity, node in ready]
 

@@ -279,12 +279,20 @@ def test_paced_executor_keeps_its_wait_set_until_the_entities_change(rclpy_conte
     events.create_publisher(Int32, "kept", best_effort)
     spin_until(lambda: seen == [8] and late == [7, 8] and incompatible)
     assert len(built) > builds
+    # a subscription destroyed by itself (its node still lists it): that round is rclpy's,
+    # which skips the dead handle, and the others are served
+    doomed = events.create_subscription(Int32, "kept", lambda m: None, 10)
+    spin_until(lambda: pub.get_subscription_count() == 3)
+    executor.spin_once(timeout_sec=0.05)
+    doomed.destroy()
+    pub.publish(Int32(data=9))
+    spin_until(lambda: seen == [8, 9] and late == [7, 8, 9])
     # a guard condition: rclpy's rounds (no new kept wait set), and it is served
     builds, guarded = len(built), []
     guard = events.create_guard_condition(lambda: guarded.append(1))
     guard.trigger()
-    pub.publish(Int32(data=9))
-    spin_until(lambda: guarded and seen == [8, 9])
+    pub.publish(Int32(data=10))
+    spin_until(lambda: guarded and seen == [8, 9, 10])
     assert len(built) == builds
     executor.shutdown()
     for n in (node, client_node, events):
