@@ -17,7 +17,8 @@ spread them before (:func:`spread_discards`), ``hKsb`` that with blocks of 1 s i
 spreads them now; a ``t`` flag, e.g. ``h2sdft``, runs the hosts with a worker thread and a
 ``/diagnostics`` publisher per node, as before the hosts shared them, an ``n`` flag gives
 formation K the noise seed K, a ``c`` flag counts the staggered starts from the host's start
-(``start_delay_from: process``), an ``a`` flag has blocks of a fifth of the period,
+(``start_delay_from: process``), an ``o`` flag has the hosts stagger them themselves
+(``spread_starts``) instead of the params file, an ``a`` flag has blocks of a fifth of the period,
 :data:`PERIOD_BLOCK`); N
 formations ``/f1 … /fN``; ``subnet`` (multicast), ``localhost`` (127.0.0.1 only, at most about
 32 processes) or ``server`` (a discovery server in the namespace, every process its client; the
@@ -165,6 +166,14 @@ def _common_clock(layout: str) -> bool:
     return "c" in _flags(layout)
 
 
+def _own_stagger(layout: str) -> bool:
+    """The ``o`` flag: the hosts stagger their sweeps themselves (their ``spread_starts``, as
+    every host since 2026-12-24 15:00 does, e.g. in ``fleet.launch.xml``: over one hop, at most
+    a period, from the host's start), not from the params file's delays (the ``d``/``f``/``c``
+    flags say what that spread is)."""
+    return "o" in _flags(layout)
+
+
 def _unshared(layout: str) -> bool:
     """The ``t`` flag: the hosts as before 2026-12-24 05:10 — a worker thread and a
     ``/diagnostics`` publisher per hosted node (``worker_threads`` 0, ``shared_diagnostics``
@@ -183,7 +192,7 @@ def _host_args(layout: str) -> list[str]:
     """The host parameters of ``layout`` beyond formations and executor: never the host's own
     stagger (``spread_starts``, since 2026-12-24 15:00): each layout's starts are the params
     file's (:func:`_overrides`), the same for a base commit's hosts, which lack it."""
-    own = ["-p", "spread_starts:=false"]
+    own = [] if _own_stagger(layout) else ["-p", "spread_starts:=false"]
     if not _unshared(layout):
         return own
     return [*own, "-p", "worker_threads:=0", "-p", "shared_diagnostics:=false"]
@@ -200,6 +209,7 @@ def _label(r: dict) -> str:
              + ["sweeps staggered"] * _starts(r["layout"])
              + ["over a whole period"] * (_spread(r["layout"]) == 1.0)
              + ["from the host's start"] * _common_clock(r["layout"])
+             + ["by the hosts themselves"] * _own_stagger(r["layout"])
              + ["a thread and an array per node"] * _unshared(r["layout"])
              + ["a noise seed per formation"] * _seeded(r["layout"]))
     return f"{r['hosts']} hosts" + (f" ({', '.join(notes)})" if notes else "")
@@ -348,7 +358,8 @@ def point(spec: str, out: Path, startup_only: bool = False,
         # the observer and the recorder see the whole graph: super clients of the server
         place.env["ROS_SUPER_CLIENT"] = "TRUE" if server else "FALSE"
         graph = FleetGraph(place, out, "h", _overrides(
-            out, hosted(names, hosts_n) if spread else None, _block(layout), _starts(layout),
+            out, hosted(names, hosts_n) if spread and not _own_stagger(layout) else None,
+            _block(layout), _starts(layout),
             _spread(layout), names if _seeded(layout) else None, _common_clock(layout)))
         place.env.pop("ROS_SUPER_CLIENT")
         try:
