@@ -168,7 +168,7 @@ def _common_clock(layout: str) -> bool:
 
 def _own_stagger(layout: str) -> bool:
     """The ``o`` flag: the hosts stagger their sweeps themselves (their ``spread_starts``, as
-    every host since 2026-12-24 15:00 does, e.g. in ``fleet.launch.xml``: over one hop, at most
+    every host since 2026-12-24 does, e.g. in ``fleet.launch.xml``: over one hop, at most
     a period, from the host's start), not from the params file's delays (the ``d``/``f``/``c``
     flags say what that spread is)."""
     return "o" in _flags(layout)
@@ -190,7 +190,7 @@ def _seeded(layout: str) -> bool:
 
 def _host_args(layout: str) -> list[str]:
     """The host parameters of ``layout`` beyond formations and executor: never the host's own
-    stagger (``spread_starts``, since 2026-12-24 15:00): each layout's starts are the params
+    stagger (``spread_starts``, since 2026-12-24): each layout's starts are the params
     file's (:func:`_overrides`), the same for a base commit's hosts, which lack it."""
     own = [] if _own_stagger(layout) else ["-p", "spread_starts:=false"]
     if not _unshared(layout):
