@@ -189,9 +189,10 @@ def _seeded(layout: str) -> bool:
 
 
 def _host_args(layout: str) -> list[str]:
-    """The host parameters of ``layout`` beyond formations and executor: never the host's own
-    stagger (``spread_starts``, since 2026-12-24): each layout's starts are the params
-    file's (:func:`_overrides`), the same for a base commit's hosts, which lack it."""
+    """The host parameters of ``layout`` beyond formations and executor: the host's own
+    stagger (``spread_starts``, since 2026-12-24) off unless the ``o`` flag says so, so that
+    each layout's starts are the params file's (:func:`_overrides`), the same for a base
+    commit's hosts, which lack it."""
     own = [] if _own_stagger(layout) else ["-p", "spread_starts:=false"]
     if not _unshared(layout):
         return own
