@@ -174,11 +174,10 @@ class PacedExecutor(SingleThreadedExecutor):
     def _kept_wait_set(self) -> KeptWaitSet | None:
         """The kept wait set of the executor's nodes now (built again if they changed); None
         when rclpy's rounds must serve them (:func:`~fracmon_ros.ros.wait_set.supported`)."""
-        nodes = self.get_nodes()
-        key = key_of(nodes)
+        key = key_of(self.get_nodes())
         if self._kept is None or self._kept.key != key:
             self._kept = None
-            if supported(nodes):
+            if supported(key):
                 self._kept = KeptWaitSet(key, [self._guard, self._sigint_gc], self._context)
         return self._kept
 
@@ -191,18 +190,16 @@ class PacedExecutor(SingleThreadedExecutor):
         yielded = False
         while not yielded and not self._is_shutdown and not condition():
             kept = self._kept_wait_set()
+            left = timeout_nsec if deadline is None else max(0, deadline - time.monotonic_ns())
             ready = None
             if kept is not None:
-                wait_nsec = timeout_nsec if deadline is None else \
-                    max(0, deadline - time.monotonic_ns())
                 try:
-                    ready = kept.wait(wait_nsec)
+                    ready = kept.wait(left)
                 except InvalidHandle:  # an entity destroyed but still listed: rclpy skips it
                     self._kept = None
             if ready is None:
-                left = timeout_sec if deadline is None else \
-                    max(0, deadline - time.monotonic_ns()) / 1e9
-                yield from super()._wait_for_ready_callbacks(left, None, condition)
+                yield from super()._wait_for_ready_callbacks(
+                    timeout_sec if deadline is None else left / 1e9, None, condition)
                 return
             if self._is_shutdown:
                 raise ShutdownException()

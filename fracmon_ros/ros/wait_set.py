@@ -47,9 +47,10 @@ def key_of(nodes: Sequence[Any]) -> tuple:
                   tuple(node.waitables), tuple(node.guards)) for node in nodes)
 
 
-def supported(nodes: Sequence[Any]) -> bool:
-    """Whether none of ``nodes`` has a guard condition (module docstring)."""
-    return not any(next(iter(node.guards), None) is not None for node in nodes)
+def supported(key: tuple) -> bool:
+    """Whether none of the nodes of ``key`` (:func:`key_of`) has a guard condition (module
+    docstring)."""
+    return not any(guards for *_, guards in key)
 
 
 class KeptWaitSet:
@@ -75,24 +76,22 @@ class KeptWaitSet:
         self._by_pointer = {k: {e.handle.pointer: (o, e, n) for o, e, n in entries}
                             for k, entries in self._entries.items()}
         self._context = context
-        self._handles = [e.handle for k in KINDS for _, e, _ in self._entries[k]] + \
-            [gc.handle for gc in self.guards] + [w for _, w, _ in self._waitables]
         size = NumberOfEntities(len(self._entries["subscription"]), len(self.guards),
                                 len(self._entries["timer"]), len(self._entries["client"]),
                                 len(self._entries["service"]))
         for _, waitable, _ in self._waitables:
             size += waitable.get_num_entities()
-        self._wait_set = _rclpy.WaitSet(
+        ws = self._wait_set = _rclpy.WaitSet(
             size.num_subscriptions, size.num_guard_conditions, size.num_timers,
             size.num_clients, size.num_services, size.num_events, context.handle)
-        self._adders = (
-            [(self._wait_set.add_timer, e.handle) for _, e, _ in self._entries["timer"]]
-            + [(self._wait_set.add_subscription, e.handle)
-               for _, e, _ in self._entries["subscription"]]
-            + [(self._wait_set.add_client, e.handle) for _, e, _ in self._entries["client"]]
-            + [(self._wait_set.add_service, e.handle) for _, e, _ in self._entries["service"]]
-            + [(self._wait_set.add_guard_condition, gc.handle) for gc in self.guards]
-            + [(w.add_to_wait_set, self._wait_set) for _, w, _ in self._waitables])
+        add = {"timer": ws.add_timer, "subscription": ws.add_subscription,
+               "client": ws.add_client, "service": ws.add_service}
+        self._adders = [(add[k], e.handle) for k in KINDS for _, e, _ in self._entries[k]] + \
+            [(ws.add_guard_condition, gc.handle) for gc in self.guards]
+        """(add, handle) per entity and guard condition, in the order they are added."""
+        self._handles = [handle for _, handle in self._adders] + \
+            [w for _, w, _ in self._waitables]
+        """What each wait enters (marks in use) first."""
 
     @contextmanager
     def _entered(self) -> Iterator[None]:
@@ -116,6 +115,8 @@ class KeptWaitSet:
             ws.clear_entities()
             for add, handle in self._adders:
                 add(handle)
+            for _, waitable, _ in self._waitables:
+                waitable.add_to_wait_set(ws)
             ws.wait(timeout_nsec)
             ready = [(order, "waitable", w, node) for order, w, node in self._waitables
                      if w.is_ready(ws)]
